@@ -1,0 +1,79 @@
+//! What every aerodynamic component receives (the local air data) and returns (force and
+//! moment about the centre of gravity, in body axes).
+
+use nalgebra::Vector3;
+
+/// Force and moment of one component, in body (FRD) axes, moment about the CG.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Loads {
+    /// Force on the aircraft, body axes (N).
+    pub force_body: Vector3<f64>,
+    /// Moment about the centre of gravity, body axes (N m).
+    pub moment_body: Vector3<f64>,
+}
+
+impl Loads {
+    /// A force applied at `point_body` (m, from the CG): its moment is `point × force`.
+    pub fn at_point(force_body: Vector3<f64>, point_body: &Vector3<f64>) -> Self {
+        Self {
+            force_body,
+            moment_body: point_body.cross(&force_body),
+        }
+    }
+}
+
+impl std::ops::Add for Loads {
+    type Output = Loads;
+    fn add(self, o: Loads) -> Loads {
+        Loads {
+            force_body: self.force_body + o.force_body,
+            moment_body: self.moment_body + o.moment_body,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Loads {
+    fn add_assign(&mut self, o: Loads) {
+        self.force_body += o.force_body;
+        self.moment_body += o.moment_body;
+    }
+}
+
+/// The air as the aircraft meets it at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirData {
+    /// Air density (kg/m³).
+    pub density_kg_m3: f64,
+    /// Speed of sound (m/s).
+    pub sound_speed_m_s: f64,
+    /// Velocity of the CG relative to the air mass, body axes (m/s): body velocity minus wind.
+    pub vel_air_body: Vector3<f64>,
+    /// Body angular rates p, q, r (rad/s).
+    pub omega_body: Vector3<f64>,
+    /// The main rotor's wake, for the surfaces it washes.
+    pub wake: Wake,
+}
+
+impl AirData {
+    /// Velocity relative to the air of a point fixed to the body at `point_body` (m from CG).
+    #[inline]
+    pub fn point_vel_air_body(&self, point_body: &Vector3<f64>) -> Vector3<f64> {
+        self.vel_air_body + self.omega_body.cross(point_body)
+    }
+}
+
+/// The main rotor's induced flow, as seen by surfaces below and behind it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Wake {
+    /// Mean induced velocity at the disc, along the shaft, positive downward through the disc
+    /// (m/s); the fully developed far wake carries about twice this.
+    pub induced_vel_m_s: f64,
+    /// Wake skew angle χ from the shaft axis (rad): 0 in hover, towards π/2 in fast flight.
+    pub skew_rad: f64,
+    /// Hub position, body axes (m from CG).
+    pub hub_body: Vector3<f64>,
+    /// Unit vector along the shaft pointing down through the disc, body axes.
+    pub shaft_down_body: Vector3<f64>,
+    /// Rotor radius (m).
+    pub radius_m: f64,
+}
