@@ -5,6 +5,7 @@
 //! with hub and blade frames for rotors. Vectors carry their frame in their name
 //! (`vel_body`, `pos_ned`); rotations are named `a_from_b`.
 
+pub mod aerofoil;
+pub mod loads;
 pub mod table;
 pub mod validate;
-pub mod loads;

@@ -75,11 +75,7 @@ impl Table1 {
         if y.len() != x.points.len() {
             return Err(ConfigError::invalid(
                 key,
-                format!(
-                    "{} breakpoints but {} values",
-                    x.points.len(),
-                    y.len()
-                ),
+                format!("{} breakpoints but {} values", x.points.len(), y.len()),
             ));
         }
         validate::all_in_range(&validate::key(key, "y"), &y, -1e12, 1e12)?;
@@ -130,7 +126,11 @@ impl Table2 {
         if z.len() != x.points.len() {
             return Err(ConfigError::invalid(
                 key,
-                format!("{} rows expected (one per x), found {}", x.points.len(), z.len()),
+                format!(
+                    "{} rows expected (one per x), found {}",
+                    x.points.len(),
+                    z.len()
+                ),
             ));
         }
         let mut flat = Vec::with_capacity(x.points.len() * y.points.len());
@@ -138,7 +138,11 @@ impl Table2 {
             if row.len() != y.points.len() {
                 return Err(ConfigError::invalid(
                     format!("{key}[{i}]"),
-                    format!("{} values expected (one per y), found {}", y.points.len(), row.len()),
+                    format!(
+                        "{} values expected (one per y), found {}",
+                        y.points.len(),
+                        row.len()
+                    ),
                 ));
             }
             validate::all_in_range(&format!("{key}[{i}]"), row, -1e12, 1e12)?;
@@ -174,11 +178,29 @@ mod tests {
     #[test]
     fn exact_at_nodes_linear_between_clamped_outside() {
         let t = Table1::new("t", vec![0.0, 1.0, 3.0], vec![0.0, 2.0, -2.0]).unwrap();
-        assert_eq!(t.lookup(1.0), Lookup { value: 2.0, clamped: false });
+        assert_eq!(
+            t.lookup(1.0),
+            Lookup {
+                value: 2.0,
+                clamped: false
+            }
+        );
         assert_relative_eq!(t.at(0.5), 1.0);
         assert_relative_eq!(t.at(2.0), 0.0);
-        assert_eq!(t.lookup(5.0), Lookup { value: -2.0, clamped: true });
-        assert_eq!(t.lookup(-1.0), Lookup { value: 0.0, clamped: true });
+        assert_eq!(
+            t.lookup(5.0),
+            Lookup {
+                value: -2.0,
+                clamped: true
+            }
+        );
+        assert_eq!(
+            t.lookup(-1.0),
+            Lookup {
+                value: 0.0,
+                clamped: true
+            }
+        );
     }
 
     #[test]
@@ -202,7 +224,10 @@ mod tests {
         let f = |x: f64, y: f64| 1.0 + 2.0 * x - 3.0 * y + 0.5 * x * y;
         let xs = vec![0.0, 1.0, 2.5];
         let ys = vec![-1.0, 0.0, 4.0];
-        let z = xs.iter().map(|&x| ys.iter().map(|&y| f(x, y)).collect()).collect();
+        let z = xs
+            .iter()
+            .map(|&x| ys.iter().map(|&y| f(x, y)).collect())
+            .collect();
         let t = Table2::new("t", xs, ys, z).unwrap();
         for (x, y) in [(0.3, -0.2), (1.7, 3.1), (2.5, 4.0)] {
             let l = t.lookup(x, y);

@@ -90,7 +90,10 @@ pub fn breakpoints(key: &str, values: &[f64], min_len: usize) -> Result<(), Conf
     if values.len() < min_len {
         return Err(ConfigError::invalid(
             key,
-            format!("needs at least {min_len} breakpoints, found {}", values.len()),
+            format!(
+                "needs at least {min_len} breakpoints, found {}",
+                values.len()
+            ),
         ));
     }
     for (i, &v) in values.iter().enumerate() {
@@ -104,7 +107,10 @@ pub fn breakpoints(key: &str, values: &[f64], min_len: usize) -> Result<(), Conf
         if i > 0 && v <= values[i - 1] {
             return Err(ConfigError::invalid(
                 format!("{key}[{i}]"),
-                format!("breakpoints must increase strictly ({} then {v})", values[i - 1]),
+                format!(
+                    "breakpoints must increase strictly ({} then {v})",
+                    values[i - 1]
+                ),
             ));
         }
     }

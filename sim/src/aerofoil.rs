@@ -1,0 +1,303 @@
+//! Aerofoil section coefficients CL(α, M) and CD(α, M) over the full circle α ∈ [−180°, 180°],
+//! for blade elements (which meet reverse flow on the retreating side) and lifting surfaces.
+//!
+//! An aerofoil is either given as tables in the aircraft file, or generated from a few
+//! published section properties (`kind = "parametric"`):
+//!
+//! - attached flow, |α| ≤ α_stall: CL = a·α/β with the Prandtl–Glauert factor
+//!   β = √(1 − M²) (β floored at 0.44, i.e. M ≥ 0.9 is treated as M = 0.9), and
+//!   CD = δ0 + δ2·CL² + ΔCD(M) (Helisim's profile-drag form, Padfield ch. 3);
+//! - compressibility drag rise by Lock's fourth-power law, ΔCD = 20 (M − M_crit)⁴ above
+//!   M_crit = M_dd − (0.1/80)^(1/3) (Mason, *Configuration Aerodynamics*, ch. 7);
+//! - separated flow (including reverse flow near ±180°): a flat plate, CL = CDmax·sin α cos α and
+//!   CD = δ0 + CDmax·sin²α (Hoerner; Leishman, *Principles of Helicopter Aerodynamics*, §7);
+//! - between α_stall and α_stall + `stall_blend_deg` the two are blended linearly.
+//!
+//! Both forms are stored as bilinear tables on a uniform 1° × 0.05 Mach grid, so a lookup is
+//! O(1) with no branching on the model.
+
+use crate::table::Table2;
+use crate::validate::{self, ConfigError};
+use serde::Deserialize;
+use std::f64::consts::PI;
+
+/// An aerofoil section as written in the aircraft file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RawAerofoil {
+    /// Generated from section properties.
+    Parametric {
+        name: String,
+        /// Incompressible lift-curve slope a0 (1/rad).
+        lift_slope_per_rad: f64,
+        /// Maximum lift coefficient in attached flow (incompressible).
+        cl_max: f64,
+        /// Profile drag at zero lift, δ0.
+        cd0: f64,
+        /// Lift-dependent profile drag, δ2 in CD = δ0 + δ2·CL².
+        cd_cl2: f64,
+        /// Flat-plate drag at 90° (CDmax).
+        cd_max: f64,
+        /// Drag-divergence Mach number M_dd.
+        mach_drag_divergence: f64,
+        /// Width of the blend from attached to flat-plate flow past stall (deg).
+        #[serde(default = "default_blend_deg")]
+        stall_blend_deg: f64,
+    },
+    /// Given as tables: `cl[i][j]` and `cd[i][j]` at `alpha_deg[i]`, `mach[j]`.
+    /// `alpha_deg` must span −180…180.
+    Table {
+        name: String,
+        alpha_deg: Vec<f64>,
+        mach: Vec<f64>,
+        cl: Vec<Vec<f64>>,
+        cd: Vec<Vec<f64>>,
+    },
+}
+
+fn default_blend_deg() -> f64 {
+    8.0
+}
+
+impl RawAerofoil {
+    /// The aerofoil's name, by which rotors, propellers and surfaces refer to it.
+    pub fn name(&self) -> &str {
+        match self {
+            Self::Parametric { name, .. } | Self::Table { name, .. } => name,
+        }
+    }
+}
+
+/// Section coefficients over α ∈ [−π, π] and Mach.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Aerofoil {
+    pub name: String,
+    cl: Table2,
+    cd: Table2,
+}
+
+/// Wraps an angle to [−π, π].
+#[inline]
+pub fn wrap_pi(a: f64) -> f64 {
+    if (-PI..=PI).contains(&a) {
+        a
+    } else {
+        a - 2.0 * PI * (a / (2.0 * PI)).round()
+    }
+}
+
+impl Aerofoil {
+    /// Validates a raw section; `section` is its path in the file (`aerofoil[1]`).
+    pub fn from_raw(section: &str, raw: &RawAerofoil) -> Result<Self, ConfigError> {
+        let k = |n: &str| validate::key(section, n);
+        match raw {
+            RawAerofoil::Parametric {
+                name,
+                lift_slope_per_rad,
+                cl_max,
+                cd0,
+                cd_cl2,
+                cd_max,
+                mach_drag_divergence,
+                stall_blend_deg,
+            } => {
+                let a0 =
+                    validate::in_range(&k("lift_slope_per_rad"), *lift_slope_per_rad, 1.0, 8.0)?;
+                let cl_max = validate::in_range(&k("cl_max"), *cl_max, 0.3, 3.0)?;
+                let cd0 = validate::in_range(&k("cd0"), *cd0, 0.0, 0.2)?;
+                let cd_cl2 = validate::in_range(&k("cd_cl2"), *cd_cl2, 0.0, 50.0)?;
+                let cd_max = validate::in_range(&k("cd_max"), *cd_max, 0.5, 2.5)?;
+                let mdd = validate::in_range(
+                    &k("mach_drag_divergence"),
+                    *mach_drag_divergence,
+                    0.4,
+                    1.0,
+                )?;
+                let blend = validate::in_range(&k("stall_blend_deg"), *stall_blend_deg, 0.5, 30.0)?
+                    .to_radians();
+                let params = Parametric {
+                    a0,
+                    cl_max,
+                    cd0,
+                    cd_cl2,
+                    cd_max,
+                    mdd,
+                    blend,
+                };
+                let alpha: Vec<f64> = (0..=360)
+                    .map(|i| (-180.0 + i as f64).to_radians())
+                    .collect();
+                let mach: Vec<f64> = (0..=20).map(|j| 0.05 * j as f64).collect();
+                let mut cl = Vec::with_capacity(alpha.len());
+                let mut cd = Vec::with_capacity(alpha.len());
+                for &a in &alpha {
+                    let (rl, rd): (Vec<f64>, Vec<f64>) =
+                        mach.iter().map(|&m| params.eval(a, m)).unzip();
+                    cl.push(rl);
+                    cd.push(rd);
+                }
+                Ok(Self {
+                    name: name.clone(),
+                    cl: Table2::new(&k("cl"), alpha.clone(), mach.clone(), cl)?,
+                    cd: Table2::new(&k("cd"), alpha, mach, cd)?,
+                })
+            }
+            RawAerofoil::Table {
+                name,
+                alpha_deg,
+                mach,
+                cl,
+                cd,
+            } => {
+                validate::breakpoints(&k("alpha_deg"), alpha_deg, 3)?;
+                let first = alpha_deg[0];
+                let last = alpha_deg[alpha_deg.len() - 1];
+                if first > -180.0 || last < 180.0 {
+                    return Err(ConfigError::invalid(
+                        k("alpha_deg"),
+                        format!("must span -180 to 180 (reverse flow), found {first} to {last}"),
+                    ));
+                }
+                validate::all_in_range(&k("mach"), mach, 0.0, 3.0)?;
+                let alpha: Vec<f64> = alpha_deg.iter().map(|a| a.to_radians()).collect();
+                Ok(Self {
+                    name: name.clone(),
+                    cl: Table2::new(&k("cl"), alpha.clone(), mach.clone(), cl.clone())?,
+                    cd: Table2::new(&k("cd"), alpha, mach.clone(), cd.clone())?,
+                })
+            }
+        }
+    }
+
+    /// (CL, CD) at angle of attack `alpha_rad` (any value; wrapped to ±π) and Mach number.
+    #[inline]
+    pub fn coefficients(&self, alpha_rad: f64, mach: f64) -> (f64, f64) {
+        let a = wrap_pi(alpha_rad);
+        (self.cl.lookup(a, mach).value, self.cd.lookup(a, mach).value)
+    }
+}
+
+/// The parametric section model (see the module docs).
+struct Parametric {
+    a0: f64,
+    cl_max: f64,
+    cd0: f64,
+    cd_cl2: f64,
+    cd_max: f64,
+    mdd: f64,
+    blend: f64,
+}
+
+impl Parametric {
+    fn eval(&self, alpha: f64, mach: f64) -> (f64, f64) {
+        let beta = (1.0 - mach.min(0.9).powi(2)).sqrt();
+        let slope = self.a0 / beta;
+        let alpha_stall = self.cl_max / self.a0; // CLmax is taken as incompressible
+        let m_crit = self.mdd - (0.1f64 / 80.0).cbrt();
+        let drag_rise = if mach > m_crit {
+            20.0 * (mach - m_crit).powi(4)
+        } else {
+            0.0
+        };
+        let (s, c) = alpha.sin_cos();
+        let cl_plate = self.cd_max * s * c;
+        let cd_plate = self.cd0 + self.cd_max * s * s + drag_rise;
+        let attached = |a: f64| {
+            let cl = slope * a;
+            (cl, self.cd0 + self.cd_cl2 * cl * cl + drag_rise)
+        };
+        let x = alpha.abs();
+        if x <= alpha_stall {
+            attached(alpha)
+        } else if x <= alpha_stall + self.blend {
+            let f = (x - alpha_stall) / self.blend;
+            let (cl_a, cd_a) = attached(alpha_stall * alpha.signum());
+            (cl_a + f * (cl_plate - cl_a), cd_a + f * (cd_plate - cd_a))
+        } else {
+            (cl_plate, cd_plate)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn naca0012() -> Aerofoil {
+        let raw: RawAerofoil = toml::from_str(
+            r#"
+            kind = "parametric"
+            name = "test"
+            lift_slope_per_rad = 5.73
+            cl_max = 1.2
+            cd0 = 0.008
+            cd_cl2 = 0.0
+            cd_max = 2.0
+            mach_drag_divergence = 0.8
+            "#,
+        )
+        .unwrap();
+        Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
+    }
+
+    #[test]
+    fn attached_flow_slope_and_prandtl_glauert() {
+        let f = naca0012();
+        let a = 4f64.to_radians();
+        assert_relative_eq!(f.coefficients(a, 0.0).0, 5.73 * a, max_relative = 1e-9);
+        // Prandtl–Glauert at M = 0.5: slope / sqrt(0.75).
+        assert_relative_eq!(
+            f.coefficients(a, 0.5).0,
+            5.73 * a / 0.75f64.sqrt(),
+            max_relative = 1e-9
+        );
+        assert_relative_eq!(f.coefficients(0.0, 0.3).1, 0.008, max_relative = 1e-9);
+    }
+
+    #[test]
+    fn reverse_flow_and_wrap() {
+        let f = naca0012();
+        // α near 180° is reverse flow on a flat plate: small CL of the plate's sign, low drag.
+        let (cl, cd) = f.coefficients(175f64.to_radians(), 0.2);
+        assert!(cl < 0.0 && cl > -0.4, "cl {cl}");
+        assert!(cd < 0.1, "cd {cd}");
+        // 90°: maximum drag.
+        assert_relative_eq!(f.coefficients(PI / 2.0, 0.0).1, 2.008, max_relative = 1e-6);
+        // Wrapping: 370° is 10°.
+        let a = f.coefficients(370f64.to_radians(), 0.0);
+        let b = f.coefficients(10f64.to_radians(), 0.0);
+        assert_relative_eq!(a.0, b.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn drag_rises_above_critical_mach_and_is_odd_in_lift() {
+        let f = naca0012();
+        assert!(f.coefficients(0.0, 0.9).1 > 0.008 + 0.005);
+        assert_relative_eq!(f.coefficients(0.0, 0.5).1, 0.008, max_relative = 1e-9);
+        for deg in [3.0, 30.0, 120.0, 170.0] {
+            let a: f64 = f64::to_radians(deg);
+            let (p, dp) = f.coefficients(a, 0.3);
+            let (n, dn) = f.coefficients(-a, 0.3);
+            assert_relative_eq!(p, -n, epsilon = 1e-9);
+            assert_relative_eq!(dp, dn, epsilon = 1e-9);
+        }
+    }
+
+    #[test]
+    fn table_must_span_full_circle() {
+        let raw: RawAerofoil = toml::from_str(
+            r#"
+            kind = "table"
+            name = "short"
+            alpha_deg = [-20.0, 0.0, 20.0]
+            mach = [0.0, 1.0]
+            cl = [[-2.0, -2.0], [0.0, 0.0], [2.0, 2.0]]
+            cd = [[0.1, 0.1], [0.01, 0.01], [0.1, 0.1]]
+            "#,
+        )
+        .unwrap();
+        let e = Aerofoil::from_raw("aerofoil[2]", &raw).unwrap_err();
+        assert_eq!(e.key(), Some("aerofoil[2].alpha_deg"));
+    }
+}
