@@ -7,5 +7,7 @@
 
 pub mod aerofoil;
 pub mod loads;
+pub mod rigid_body;
+pub mod rotor;
 pub mod table;
 pub mod validate;
