@@ -5,7 +5,12 @@
 //! with hub and blade frames for rotors. Vectors carry their frame in their name
 //! (`vel_body`, `pos_ned`); rotations are named `a_from_b`.
 
+pub mod actuators;
 pub mod aerofoil;
+pub mod atmosphere;
+pub mod controls;
+pub mod ground;
 pub mod loads;
 pub mod table;
 pub mod validate;
+pub mod wind;
