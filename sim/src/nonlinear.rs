@@ -1,0 +1,477 @@
+//! The nonlinear plant of the paper's section 3: every component of an [`Aircraft`] summed
+//! into one 6-DOF rigid body (Eqs. 5–6), with blade flap, rotor inflow, propeller inflow,
+//! rotor speed, engine and actuator states.
+//!
+//! # State vector
+//! `[ rigid body (13) | drivetrain azimuth ψ, Ω, Q_engine, ∫e (4) | per rotor: β_k, β̇_k, λ0,
+//! λ1s, λ1c | per propeller: λi | actuator positions (6) ]`; [`NonlinearPlant::state_names`]
+//! names each entry with its unit.
+//!
+//! # Coupled body–blade accelerations
+//! The blades' mass is part of the aircraft's mass and inertia (blades at zero flap); what the
+//! body feels of the blades' motion relative to it is their inertial reaction. A blade's flap
+//! acceleration depends on the body's linear and angular acceleration y = [a_cg; ω̇], and the
+//! body's acceleration on every blade's flap acceleration, linearly. The rotor returns, per
+//! blade, β̈ = a + bᵀy and a reaction Iβ·b·β̈; the plant then solves the 6×6 system
+//! (diag(m, J) − Σ Iβ b bᵀ) y = F + Σ Iβ b a exactly, so the hub-motion terms enter the flap
+//! equations with no lag and no iteration. (diag(m, J) − Σ Iβ b bᵀ is positive definite: a
+//! freely hinged blade lowers the effective mass the body shows normal to it.)
+//!
+//! The drivetrain's reaction: what accelerates the rotor decelerates the airframe about the
+//! main shaft, −J_drive Ω̇ (the aerodynamic torque reaction is already in the rotor's moment).
+
+use crate::aircraft::Aircraft;
+use crate::atmosphere::{geopotential_altitude_m, isa};
+use crate::controls::Controls;
+use crate::drivetrain::{DrivetrainOutput, DrivetrainState};
+use crate::fuselage::FuselageOutput;
+use crate::ground::{self, GroundContact};
+use crate::loads::{AirData, Loads, Wake};
+use crate::plant::{Environment, Plant, Schedule};
+use crate::rigid_body::{self, RigidBodyState, RIGID_BODY_STATES, STANDARD_GRAVITY_M_S2};
+use crate::rotor::{RotorInput, RotorOutput};
+use nalgebra::{Matrix6, Vector3, Vector6};
+
+/// Offsets of the state groups in the flat state vector.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StateLayout {
+    /// Drivetrain azimuth, then speed, engine torque, governor integral.
+    pub drivetrain: usize,
+    /// Start of each rotor's block (flap angles, flap rates, inflow).
+    pub rotors: Vec<usize>,
+    /// Index of each propeller's inflow state.
+    pub propellers: Vec<usize>,
+    /// Start of the six actuator positions.
+    pub actuators: usize,
+    pub len: usize,
+}
+
+/// Drivetrain states: azimuth, then the three of [`DrivetrainState`].
+pub const DRIVETRAIN_STATES: usize = 4;
+
+/// The nonlinear compound-helicopter plant.
+#[derive(Debug, Clone)]
+pub struct NonlinearPlant {
+    pub aircraft: Aircraft,
+    pub layout: StateLayout,
+}
+
+/// Everything the derivative computed on the way, for the `loads` command and logs.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Report {
+    pub airspeed_m_s: f64,
+    pub density_kg_m3: f64,
+    /// Sum of all aerodynamic, ground and rotor-inertial loads (gravity excluded).
+    pub total: LoadsReport,
+    pub rotors: Vec<RotorReport>,
+    pub propellers: Vec<PropellerReport>,
+    pub surfaces: Vec<SurfaceReport>,
+    pub fuselage: ComponentReport,
+    pub gear: GearReport,
+    pub drivetrain: DrivetrainReport,
+    /// Body accelerations: u̇, v̇, ẇ (m/s²) and ṗ, q̇, ṙ (rad/s²).
+    pub vel_dot_body_m_s2: [f64; 3],
+    pub omega_dot_body_rad_s2: [f64; 3],
+}
+
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct LoadsReport {
+    pub force_body_n: [f64; 3],
+    pub moment_body_n_m: [f64; 3],
+}
+
+impl From<Loads> for LoadsReport {
+    fn from(l: Loads) -> Self {
+        Self {
+            force_body_n: [l.force_body.x, l.force_body.y, l.force_body.z],
+            moment_body_n_m: [l.moment_body.x, l.moment_body.y, l.moment_body.z],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RotorReport {
+    pub name: String,
+    pub thrust_n: f64,
+    pub torque_n_m: f64,
+    pub power_w: f64,
+    pub rotor_speed_rad_s: f64,
+    pub thrust_coefficient: f64,
+    pub advance_ratio: f64,
+    pub inflow: [f64; 3],
+    /// β0, β1c, β1s (rad).
+    pub flapping_rad: [f64; 3],
+    pub aero: LoadsReport,
+    pub inertial: LoadsReport,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct PropellerReport {
+    pub name: String,
+    pub pitch_rad: f64,
+    pub thrust_n: f64,
+    pub torque_n_m: f64,
+    pub power_w: f64,
+    pub speed_rad_s: f64,
+    pub loads: LoadsReport,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct SurfaceReport {
+    pub name: String,
+    pub lift_n: f64,
+    pub alpha_rad: f64,
+    pub clamped: bool,
+    pub loads: LoadsReport,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct ComponentReport {
+    pub loads: LoadsReport,
+    pub alpha_rad: f64,
+    pub beta_rad: f64,
+    pub download_n: f64,
+    pub clamped: bool,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct GearReport {
+    pub loads: LoadsReport,
+    pub legs_in_contact: usize,
+    pub normal_force_n: f64,
+    pub max_compression_m: f64,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct DrivetrainReport {
+    pub rotor_speed_rad_s: f64,
+    pub reference_rad_s: f64,
+    /// Aerodynamic load torque referred to the main-rotor shaft (N m).
+    pub load_torque_n_m: f64,
+    pub engine_torque_n_m: f64,
+    pub engine_power_w: f64,
+    pub power_limited: bool,
+}
+
+impl NonlinearPlant {
+    pub fn new(aircraft: Aircraft) -> Self {
+        let mut i = RIGID_BODY_STATES;
+        let drivetrain = i;
+        i += DRIVETRAIN_STATES;
+        let rotors = aircraft
+            .rotors
+            .iter()
+            .map(|r| {
+                let start = i;
+                i += r.state_len();
+                start
+            })
+            .collect();
+        let propellers = aircraft
+            .propellers
+            .iter()
+            .map(|_| {
+                i += 1;
+                i - 1
+            })
+            .collect();
+        let actuators = i;
+        i += Controls::COUNT;
+        let layout = StateLayout { drivetrain, rotors, propellers, actuators, len: i };
+        Self { aircraft, layout }
+    }
+
+    /// The drivetrain states of `x`.
+    pub fn drivetrain_state(&self, x: &[f64]) -> DrivetrainState {
+        let d = self.layout.drivetrain;
+        DrivetrainState::from_array([x[d + 1], x[d + 2], x[d + 3]])
+    }
+
+    /// Main-rotor azimuth reference ψ (rad) of `x`.
+    pub fn azimuth_rad(&self, x: &[f64]) -> f64 {
+        x[self.layout.drivetrain]
+    }
+
+    /// Sets the drivetrain states of `x`.
+    pub fn set_drivetrain_state(&self, x: &mut [f64], s: &DrivetrainState) {
+        let d = self.layout.drivetrain;
+        x[d + 1..d + 4].copy_from_slice(&s.to_array());
+    }
+
+    /// Sets the actuator positions of `x`.
+    pub fn set_actuator_positions(&self, x: &mut [f64], c: &Controls) {
+        let a = self.layout.actuators;
+        x[a..a + Controls::COUNT].copy_from_slice(&c.to_array());
+    }
+
+    /// A state at rest on the ground level with the rotor at its scheduled speed, flat pitch
+    /// and the governor settled (engine torque balancing the rotor at flat pitch is found by the
+    /// caller's first steps).
+    pub fn initial_state(&self, rb: &RigidBodyState, controls: &Controls, env: &Environment) -> Vec<f64> {
+        let mut x = vec![0.0; self.layout.len];
+        self.set_rigid_body(&mut x, rb);
+        let omega = env.rotor_speed_reference_rad_s.unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(0.0));
+        self.set_drivetrain_state(&mut x, &self.aircraft.drivetrain.trimmed_state(omega, 0.0));
+        for (r, &start) in self.aircraft.rotors.iter().zip(&self.layout.rotors) {
+            // A small uniform inflow so that the mass-flow parameter starts regular.
+            x[start + 2 * r.blades] = 0.02;
+        }
+        for &p in &self.layout.propellers {
+            x[p] = 0.01;
+        }
+        self.set_actuator_positions(&mut x, controls);
+        x
+    }
+
+    /// The derivative, optionally filling a report of every component's contribution.
+    pub fn evaluate(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64], mut report: Option<&mut Report>) {
+        let ac = &self.aircraft;
+        let lay = &self.layout;
+        let rb = RigidBodyState::from_slice(x);
+        let act = self.actuator_positions(x);
+        let act_arr = act.to_array();
+        let d = lay.drivetrain;
+        let psi = x[d];
+        let dt_state = self.drivetrain_state(x);
+        let omega = dt_state.rotor_speed_rad_s;
+
+        let altitude = env.origin_altitude_m - rb.pos_ned.z;
+        let atm = isa(geopotential_altitude_m(altitude), env.temperature_offset_k);
+        let vel_air_body = rb.vel_body - env.wind_body(&rb);
+        let airspeed = vel_air_body.norm();
+        let gravity_body = rb.gravity_body(STANDARD_GRAVITY_M_S2);
+        let mut air = AirData {
+            density_kg_m3: atm.density_kg_m3,
+            sound_speed_m_s: atm.sound_speed_m_s,
+            vel_air_body,
+            omega_body: rb.omega_body,
+            wake: Wake::default(),
+        };
+
+        let mass = &ac.mass;
+        let mut m_eff = Matrix6::zeros();
+        for i in 0..3 {
+            m_eff[(i, i)] = mass.mass_kg;
+        }
+        m_eff.fixed_view_mut::<3, 3>(3, 3).copy_from(&mass.inertia_body);
+        let mut rhs = Vector6::zeros();
+        let mut total = Loads::default();
+        let mut load_torque = 0.0;
+
+        // Rotors.
+        let mut rotor_out: [RotorOutput; 2] = Default::default();
+        let mut extra_rotors: Vec<RotorOutput> = Vec::new();
+        for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
+            let nb = rotor.blades;
+            let input = RotorInput {
+                air: &air,
+                gravity_body,
+                drivetrain_azimuth_rad: psi,
+                drivetrain_speed_rad_s: omega,
+                theta0_rad: act.theta0_rad,
+                a1_rad: act.a1_rad,
+                b1_rad: act.b1_rad,
+                flap: &x[start..start + nb],
+                flap_rate: &x[start + nb..start + 2 * nb],
+                inflow: [x[start + 2 * nb], x[start + 2 * nb + 1], x[start + 2 * nb + 2]],
+            };
+            let out = if ri < rotor_out.len() {
+                &mut rotor_out[ri]
+            } else {
+                extra_rotors.push(RotorOutput::default());
+                extra_rotors.last_mut().expect("just pushed")
+            };
+            rotor.evaluate(&input, out);
+            total += out.aero + out.inertial;
+            load_torque += rotor.gear_ratio * out.torque_n_m;
+            for k in 0..nb {
+                let b = out.flap_coupling[k];
+                m_eff -= b * b.transpose() * out.flap_inertia_kg_m2;
+                rhs += b * (out.flap_inertia_kg_m2 * out.flap_free[k]);
+            }
+        }
+        air.wake = rotor_out[0].wake;
+
+        // Propellers.
+        for (pi, (prop, &ix)) in ac.propellers.iter().zip(&lay.propellers).enumerate() {
+            let pitch = prop.pitch_rad(act.pa_rad, act.pd_rad);
+            let out = prop.evaluate(&air, omega, pitch, x[ix]);
+            total += out.loads;
+            load_torque += prop.gear_ratio * out.torque_n_m;
+            dx[ix] = out.inflow_rate_per_s;
+            if let Some(r) = report.as_deref_mut() {
+                r.propellers.push(PropellerReport {
+                    name: prop.name.clone(),
+                    pitch_rad: pitch,
+                    thrust_n: out.thrust_n,
+                    torque_n_m: out.torque_n_m,
+                    power_w: out.power_w,
+                    speed_rad_s: out.speed_rad_s,
+                    loads: out.loads.into(),
+                });
+            }
+            let _ = pi;
+        }
+
+        // Airframe.
+        for s in &ac.surfaces {
+            let out = s.loads(&air, &act_arr);
+            total += out.loads;
+            if let Some(r) = report.as_deref_mut() {
+                r.surfaces.push(SurfaceReport {
+                    name: s.name.clone(),
+                    lift_n: out.lift_n,
+                    alpha_rad: out.alpha_rad,
+                    clamped: out.clamped,
+                    loads: out.loads.into(),
+                });
+            }
+        }
+        let fus: FuselageOutput = ac.fuselage.loads(&air);
+        total += fus.loads;
+        let (gear_loads, contact): (Loads, GroundContact) =
+            ground::gear_loads(&ac.gear, &rb.pos_ned, &rb.ned_from_body, &rb.vel_body, &rb.omega_body, env.ground_down_m);
+        total += gear_loads;
+
+        // Drivetrain and its reaction on the airframe about the main shaft.
+        let reference = env.rotor_speed_reference_rad_s.unwrap_or_else(|| ac.drivetrain.reference_rad_s(airspeed));
+        let (dt_dot, dt_out): (DrivetrainState, DrivetrainOutput) = ac.drivetrain.derivative(&dt_state, reference, load_torque);
+        let main = &ac.rotors[0];
+        let spin_body = main.body_from_hub * Vector3::new(0.0, 0.0, -main.sense);
+        let drive_reaction = -spin_body * (ac.drivetrain.inertia_kg_m2() * dt_dot.rotor_speed_rad_s);
+
+        // Coupled body–blade accelerations.
+        let force = total.force_body + gravity_body * mass.mass_kg;
+        let w = rb.omega_body;
+        let moment = total.moment_body + drive_reaction - w.cross(&(mass.inertia_body * w));
+        rhs += Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+        let y = m_eff.lu().solve(&rhs).unwrap_or_else(Vector6::zeros);
+        let a_cg = Vector3::new(y[0], y[1], y[2]);
+        let w_dot = Vector3::new(y[3], y[4], y[5]);
+        let v_dot = a_cg - w.cross(&rb.vel_body);
+
+        rigid_body::kinematics(x, &rb, dx);
+        dx[3..6].copy_from_slice(v_dot.as_slice());
+        dx[10..13].copy_from_slice(w_dot.as_slice());
+        dx[d] = omega;
+        dx[d + 1..d + 4].copy_from_slice(&dt_dot.to_array());
+        for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
+            let out = if ri < rotor_out.len() { &rotor_out[ri] } else { &extra_rotors[ri - rotor_out.len()] };
+            let nb = rotor.blades;
+            for k in 0..nb {
+                dx[start + k] = x[start + nb + k];
+                dx[start + nb + k] = out.flap_free[k] + out.flap_coupling[k].dot(&y);
+            }
+            dx[start + 2 * nb..start + 2 * nb + 3].copy_from_slice(&out.inflow_rates);
+        }
+        let act_dot = ac.actuators.derivative(&act, u);
+        dx[lay.actuators..lay.actuators + Controls::COUNT].copy_from_slice(&act_dot.to_array());
+
+        if let Some(r) = report {
+            r.airspeed_m_s = airspeed;
+            r.density_kg_m3 = atm.density_kg_m3;
+            r.total = total.into();
+            r.fuselage = ComponentReport {
+                loads: fus.loads.into(),
+                alpha_rad: fus.alpha_rad,
+                beta_rad: fus.beta_rad,
+                download_n: fus.download_n,
+                clamped: fus.clamped,
+            };
+            r.gear = GearReport {
+                loads: gear_loads.into(),
+                legs_in_contact: contact.legs_in_contact,
+                normal_force_n: contact.normal_force_n,
+                max_compression_m: contact.max_compression_m,
+            };
+            r.drivetrain = DrivetrainReport {
+                rotor_speed_rad_s: omega,
+                reference_rad_s: reference,
+                load_torque_n_m: load_torque,
+                engine_torque_n_m: dt_state.engine_torque_n_m,
+                engine_power_w: dt_out.engine_power_w,
+                power_limited: dt_out.power_limited,
+            };
+            for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
+                let out = if ri < rotor_out.len() { &rotor_out[ri] } else { &extra_rotors[ri - rotor_out.len()] };
+                let (b0, b1c, b1s) = rotor.multiblade(&x[start..start + rotor.blades], psi);
+                r.rotors.push(RotorReport {
+                    name: rotor.name.clone(),
+                    thrust_n: out.thrust_n,
+                    torque_n_m: out.torque_n_m,
+                    power_w: out.power_w,
+                    rotor_speed_rad_s: out.rotor_speed_rad_s,
+                    thrust_coefficient: out.forcing.ct,
+                    advance_ratio: out.forcing.mu,
+                    inflow: [x[start + 2 * rotor.blades], x[start + 2 * rotor.blades + 1], x[start + 2 * rotor.blades + 2]],
+                    flapping_rad: [b0, b1c, b1s],
+                    aero: out.aero.into(),
+                    inertial: out.inertial.into(),
+                });
+            }
+            r.vel_dot_body_m_s2 = [v_dot.x, v_dot.y, v_dot.z];
+            r.omega_dot_body_rad_s2 = [w_dot.x, w_dot.y, w_dot.z];
+        }
+    }
+}
+
+impl Plant for NonlinearPlant {
+    fn state_len(&self) -> usize {
+        self.layout.len
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let mut n: Vec<String> = [
+            "north_m", "east_m", "down_m", "u_m_s", "v_m_s", "w_m_s", "q_w", "q_x", "q_y", "q_z", "p_rad_s", "q_rad_s",
+            "r_rad_s", "azimuth_rad", "rotor_speed_rad_s", "engine_torque_n_m", "governor_integral_rad",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        for r in &self.aircraft.rotors {
+            for k in 0..r.blades {
+                n.push(format!("{}_beta_{}_rad", r.name, k + 1));
+            }
+            for k in 0..r.blades {
+                n.push(format!("{}_beta_dot_{}_rad_s", r.name, k + 1));
+            }
+            for s in ["lambda0", "lambda1s", "lambda1c"] {
+                n.push(format!("{}_{s}", r.name));
+            }
+        }
+        for p in &self.aircraft.propellers {
+            n.push(format!("{}_lambda", p.name));
+        }
+        for c in Controls::NAMES {
+            n.push(format!("{c}_position_rad"));
+        }
+        n
+    }
+
+    fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]) {
+        self.evaluate(x, u, env, dx, None);
+    }
+
+    fn rigid_body(&self, x: &[f64]) -> RigidBodyState {
+        RigidBodyState::from_slice(x)
+    }
+
+    fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState) {
+        rb.write(x);
+    }
+
+    fn actuator_positions(&self, x: &[f64]) -> Controls {
+        let a = self.layout.actuators;
+        let mut arr = [0.0; Controls::COUNT];
+        arr.copy_from_slice(&x[a..a + Controls::COUNT]);
+        Controls::from_array(arr)
+    }
+
+    fn schedule(&self, x: &[f64], env: &Environment) -> Schedule {
+        let rb = self.rigid_body(x);
+        Schedule {
+            airspeed_m_s: (rb.vel_body - env.wind_body(&rb)).norm(),
+            rotor_speed_rad_s: x[self.layout.drivetrain + 1],
+        }
+    }
+}

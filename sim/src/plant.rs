@@ -1,0 +1,82 @@
+//! The plant interface shared by the nonlinear model and the LPV model: a state vector, its
+//! time derivative as a pure function of state, commands and environment, and the quantities
+//! that every user of a plant needs (rigid-body state, scheduling parameters).
+//!
+//! Written once against this trait: the integrator, trim, linearisation, the scenario runner
+//! and the MAVLink vehicle.
+
+use crate::controls::Controls;
+use crate::rigid_body::RigidBodyState;
+use nalgebra::Vector3;
+
+/// What the world supplies to the plant at one instant (held constant over a step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Environment {
+    /// Steady wind: velocity of the air mass in NED (m/s).
+    pub wind_ned: Vector3<f64>,
+    /// Turbulence velocity along body axes (m/s).
+    pub gust_body: Vector3<f64>,
+    /// NED down coordinate of the (flat) ground plane (m); 0 puts it at the origin.
+    pub ground_down_m: f64,
+    /// Geometric altitude of the NED origin above mean sea level (m).
+    pub origin_altitude_m: f64,
+    /// ISA temperature offset (K).
+    pub temperature_offset_k: f64,
+    /// When set, the governor holds this rotor speed instead of its airspeed schedule (rad/s).
+    pub rotor_speed_reference_rad_s: Option<f64>,
+}
+
+impl Default for Environment {
+    fn default() -> Self {
+        Self {
+            wind_ned: Vector3::zeros(),
+            gust_body: Vector3::zeros(),
+            ground_down_m: 0.0,
+            origin_altitude_m: 0.0,
+            temperature_offset_k: 0.0,
+            rotor_speed_reference_rad_s: None,
+        }
+    }
+}
+
+impl Environment {
+    /// Environment far above the ground (for trim and linearisation).
+    pub fn free_air() -> Self {
+        Self {
+            ground_down_m: 1e9,
+            ..Self::default()
+        }
+    }
+
+    /// Wind velocity (steady and gust) in body axes for an attitude.
+    pub fn wind_body(&self, rb: &RigidBodyState) -> Vector3<f64> {
+        rb.ned_from_body.inverse_transform_vector(&self.wind_ned) + self.gust_body
+    }
+}
+
+/// The scheduling parameters ρ = [V, Ω] of the paper.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Schedule {
+    /// True airspeed (m/s).
+    pub airspeed_m_s: f64,
+    /// Main-rotor speed (rad/s).
+    pub rotor_speed_rad_s: f64,
+}
+
+/// A flight-dynamics plant.
+pub trait Plant {
+    /// Length of the state vector.
+    fn state_len(&self) -> usize;
+    /// Name of every state, with its unit (`u_m_s`, `beta_3_rad`).
+    fn state_names(&self) -> Vec<String>;
+    /// Writes ẋ = f(x, u, env) into `dx`. Pure: no hidden state.
+    fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]);
+    /// The rigid-body part of a state.
+    fn rigid_body(&self, x: &[f64]) -> RigidBodyState;
+    /// Overwrites the rigid-body part of a state.
+    fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState);
+    /// Actuator positions (the controls actually applied) of a state.
+    fn actuator_positions(&self, x: &[f64]) -> Controls;
+    /// Scheduling parameters of a state.
+    fn schedule(&self, x: &[f64], env: &Environment) -> Schedule;
+}
