@@ -6,6 +6,8 @@
 //! (`vel_body`, `pos_ned`); rotations are named `a_from_b`.
 
 pub mod aerofoil;
+pub mod drivetrain;
 pub mod loads;
+pub mod propeller;
 pub mod table;
 pub mod validate;
