@@ -7,12 +7,21 @@
 
 pub mod actuators;
 pub mod aerofoil;
+pub mod aircraft;
 pub mod atmosphere;
 pub mod controls;
+pub mod drivetrain;
+pub mod fuselage;
 pub mod ground;
+pub mod integrator;
 pub mod loads;
+pub mod nonlinear;
+pub mod plant;
+pub mod propeller;
 pub mod rigid_body;
 pub mod rotor;
+pub mod rotor_wash;
+pub mod surfaces;
 pub mod table;
 pub mod validate;
 pub mod wind;
