@@ -6,6 +6,9 @@
 //! (`vel_body`, `pos_ned`); rotations are named `a_from_b`.
 
 pub mod aerofoil;
+pub mod fuselage;
 pub mod loads;
+pub mod rotor_wash;
+pub mod surfaces;
 pub mod table;
 pub mod validate;

@@ -1,0 +1,222 @@
+//! Where the main-rotor wake meets a body-fixed point: the induced velocity the wake adds to the
+//! air there, for the wing, tail surfaces and fuselage that sit below and behind the rotor.
+//!
+//! Model (after the rigid skewed-cylinder wake of Heyson and Katzoff, NACA Report 1319, in the
+//! simplified "inside or outside the wake" form used for interference in flight-dynamics
+//! models; Padfield, *Helicopter Flight Dynamics*, ch. 3 (rotor-wake interference at the
+//! empennage) and ch. 4B; Leishman, *Principles of Helicopter Aerodynamics*, ch. 2 and 10):
+//!
+//! - the wake is a cylinder of rotor radius R that leaves the disc and is swept back from the
+//!   shaft by the wake skew angle χ (0 in hover, towards π/2 in fast flight). Its axis passes
+//!   through the hub along the shaft-down direction rotated towards body −x by χ. **The skew is
+//!   taken in the body x–z plane** (a rotation about the body y axis): sideslip, which would
+//!   swing the wake sideways, is ignored — a simplification;
+//! - a point is inside the wake when its distance from the skewed axis, measured in the plane of
+//!   the disc after projecting the point back along the skewed axis, is below R. The edge is
+//!   smoothed by a raised cosine from full wash at 0.85 R to none at 1.15 R so that the loads of
+//!   a surface the wake sweeps across stay continuous in χ and in the geometry;
+//! - only points downstream of the disc (below its plane) are washed. Both the points and the
+//!   disc are fixed to the body, so a point never crosses the plane in flight and the cut-off
+//!   at the plane introduces no discontinuity in time;
+//! - inside the wake the air moves along the shaft, down through the disc, at
+//!   `factor · induced_vel_m_s`. The caller chooses the factor for the point: about 1 at the
+//!   disc, growing towards 2 in the fully developed far wake — the momentum-theory value, the
+//!   slipstream having contracted to 1/√2 of the disc radius (Leishman ch. 2). The contraction
+//!   itself is not modelled; the cylinder keeps radius R.
+//!
+//! A negative induced velocity (windmill state) is passed through: the air then moves up along
+//! the shaft. The function is pure and allocation-free.
+
+use crate::loads::Wake;
+use nalgebra::Vector3;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Half-width of the smooth wake edge as a fraction of the rotor radius: full wash inside
+/// (1 − 0.15) R, none outside (1 + 0.15) R.
+pub const EDGE_HALF_WIDTH_FRACTION: f64 = 0.15;
+
+/// Below this cosine between the skewed wake axis and the shaft (χ within about 0.06° of π/2)
+/// the wake lies in the disc plane and reaches no point below it (the projected distance tends
+/// to infinity, so the wash tends to zero continuously).
+const MIN_AXIS_COSINE: f64 = 1e-3;
+
+/// How far a body-fixed point is inside the wake: 1 well inside, 0 outside, a raised cosine
+/// across the edge. See the module docs for the geometry.
+pub fn wake_weight(wake: &Wake, point_body: &Vector3<f64>) -> f64 {
+    let radius = wake.radius_m;
+    if !(radius.is_finite() && radius > 0.0 && wake.skew_rad.is_finite()) {
+        return 0.0;
+    }
+    let Some(down) = wake.shaft_down_body.try_normalize(1e-9) else {
+        return 0.0;
+    };
+    if !down.iter().all(|c| c.is_finite()) {
+        return 0.0;
+    }
+    let rel_body = point_body - wake.hub_body;
+    let below_m = rel_body.dot(&down);
+    if below_m.is_nan() || below_m <= 0.0 {
+        return 0.0; // upstream of the disc (or on it), or a non-finite point
+    }
+    // The wake axis: shaft-down rotated about body y so that it leans back towards −x by χ.
+    let chi = wake.skew_rad.clamp(0.0, FRAC_PI_2);
+    let (sin_chi, cos_chi) = chi.sin_cos();
+    let axis_body = Vector3::new(
+        down.x * cos_chi - down.z * sin_chi,
+        down.y,
+        down.x * sin_chi + down.z * cos_chi,
+    );
+    let axis_cos = axis_body.dot(&down);
+    if axis_cos < MIN_AXIS_COSINE {
+        return 0.0;
+    }
+    // Back along the wake axis to the disc plane; the distance there from the hub.
+    let on_disc_body = rel_body - axis_body * (below_m / axis_cos);
+    let dist_m = on_disc_body.norm();
+    let inner = (1.0 - EDGE_HALF_WIDTH_FRACTION) * radius;
+    let outer = (1.0 + EDGE_HALF_WIDTH_FRACTION) * radius;
+    if dist_m <= inner {
+        1.0
+    } else if dist_m >= outer {
+        0.0
+    } else {
+        0.5 * (1.0 + (PI * (dist_m - inner) / (outer - inner)).cos())
+    }
+}
+
+/// The velocity of the air the rotor wake adds at `point_body` (m from the CG), body axes
+/// (m/s): along `shaft_down_body` with magnitude `factor · induced_vel_m_s` inside the wake,
+/// zero outside it and above the disc. The point's velocity relative to the local air is its
+/// velocity relative to the undisturbed air **minus** this.
+pub fn wash_velocity_body(wake: &Wake, point_body: &Vector3<f64>, factor: f64) -> Vector3<f64> {
+    let weight = wake_weight(wake, point_body);
+    if weight == 0.0 {
+        return Vector3::zeros();
+    }
+    // wake_weight > 0 implies the shaft vector normalises.
+    let down = wake
+        .shaft_down_body
+        .try_normalize(1e-9)
+        .unwrap_or_else(Vector3::zeros);
+    down * (weight * factor * wake.induced_vel_m_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Estimated X3-class main rotor: R ≈ 6.3 m, hub 1.6 m above and a little ahead of the CG,
+    /// hover induced velocity ≈ 12 m/s (test values, estimates).
+    fn wake(chi_deg: f64) -> Wake {
+        Wake {
+            induced_vel_m_s: 12.0,
+            skew_rad: chi_deg.to_radians(),
+            hub_body: Vector3::new(0.2, 0.0, -1.6),
+            shaft_down_body: Vector3::new(0.0, 0.0, 1.0),
+            radius_m: 6.3,
+        }
+    }
+
+    #[test]
+    fn hover_point_below_hub_gets_factor_times_vi_downward() {
+        let w = wake(0.0);
+        let v = wash_velocity_body(&w, &Vector3::new(0.2, 0.0, 1.0), 1.4);
+        assert_relative_eq!(v, Vector3::new(0.0, 0.0, 1.4 * 12.0), epsilon = 1e-12);
+        // Along the shaft, whatever its tilt (forward tilt of 5°: down leans aft).
+        let tilt = 5f64.to_radians();
+        let w = Wake {
+            shaft_down_body: Vector3::new(-tilt.sin(), 0.0, tilt.cos()),
+            ..w
+        };
+        let v = wash_velocity_body(&w, &Vector3::new(0.0, 0.5, 0.5), 1.0);
+        assert_relative_eq!(v.norm(), 12.0, epsilon = 1e-12);
+        assert!(v.x < 0.0 && v.z > 0.0, "{v}");
+    }
+
+    #[test]
+    fn point_outside_the_radius_gets_nothing() {
+        let w = wake(0.0);
+        // 1.2 R to the side, below the disc: beyond the smooth edge.
+        let p = Vector3::new(0.2, 1.2 * 6.3, 0.0);
+        assert_eq!(wash_velocity_body(&w, &p, 1.0), Vector3::zeros());
+        // Inside the edge band it is partial, strictly between 0 and 1.
+        let p = Vector3::new(0.2, 6.3, 0.0);
+        let k = wake_weight(&w, &p);
+        assert!(k > 0.0 && k < 1.0, "{k}");
+        assert_relative_eq!(k, 0.5, epsilon = 1e-12); // exactly at R: half
+    }
+
+    #[test]
+    fn high_skew_reaches_a_point_far_behind_that_hover_does_not() {
+        // A tail point 9.2 m aft of the hub and 2 m below the disc.
+        let p = Vector3::new(-9.0, 0.0, 0.4);
+        assert_eq!(wake_weight(&wake(0.0), &p), 0.0);
+        assert_relative_eq!(wake_weight(&wake(75.0), &p), 1.0);
+        // A wing point 1.6 m straight below the hub: washed at moderate skew, then left ahead of
+        // the wake (its projection lands 1.6·tan χ forward of the hub) as χ grows.
+        let wing = Vector3::new(0.2, 0.0, 0.0);
+        assert_relative_eq!(wake_weight(&wake(0.0), &wing), 1.0);
+        assert_relative_eq!(wake_weight(&wake(60.0), &wing), 1.0);
+        let k = wake_weight(&wake(75.0), &wing);
+        assert!(k > 0.0 && k < 1.0, "{k}");
+        assert_eq!(wake_weight(&wake(85.0), &wing), 0.0);
+        // With the axis in the disc plane nothing below the disc is washed.
+        assert_eq!(wake_weight(&wake(90.0), &p), 0.0);
+        // A point ahead of the disc edge is not reached by the aft-skewed wake.
+        let ahead = Vector3::new(0.2 + 6.0, 0.0, 0.4);
+        assert!(wake_weight(&wake(0.0), &ahead) > 0.5);
+        assert_eq!(wake_weight(&wake(60.0), &ahead), 0.0);
+    }
+
+    #[test]
+    fn continuous_across_the_edge() {
+        let w = wake(30.0);
+        let mut prev = wash_velocity_body(&w, &Vector3::new(0.2, 0.0, 0.5), 2.0);
+        let mut max_jump: f64 = 0.0;
+        let mut seen_partial = false;
+        // March sideways 1 mm at a time from the axis to well outside the wake.
+        for i in 1..=9000 {
+            let p = Vector3::new(-0.7, 1e-3 * i as f64, 0.5);
+            let v = wash_velocity_body(&w, &p, 2.0);
+            max_jump = max_jump.max((v - prev).norm());
+            let k = wake_weight(&w, &p);
+            seen_partial |= k > 0.01 && k < 0.99;
+            prev = v;
+        }
+        assert!(seen_partial, "the march must cross the edge");
+        assert_eq!(prev, Vector3::zeros(), "the march must leave the wake");
+        // Largest slope of the raised cosine is π/(2·0.3 R) per metre of 2·12 m/s, about 0.02 m/s
+        // per millimetre; a hard edge would jump by the full 24 m/s.
+        assert!(max_jump < 0.03, "jump {max_jump} m/s over 1 mm");
+    }
+
+    #[test]
+    fn points_above_the_disc_get_nothing() {
+        let w = wake(0.0);
+        assert_eq!(
+            wash_velocity_body(&w, &Vector3::new(0.2, 0.0, -2.0), 1.0),
+            Vector3::zeros()
+        );
+        let w = wake(60.0);
+        assert_eq!(
+            wash_velocity_body(&w, &Vector3::new(-3.0, 0.0, -1.7), 1.0),
+            Vector3::zeros()
+        );
+    }
+
+    #[test]
+    fn degenerate_wake_gives_zero_not_nan() {
+        let mut w = wake(0.0);
+        w.radius_m = 0.0;
+        let p = Vector3::new(0.2, 0.0, 1.0);
+        assert_eq!(wash_velocity_body(&w, &p, 1.0), Vector3::zeros());
+        let w = Wake::default();
+        assert_eq!(wash_velocity_body(&w, &p, 1.0), Vector3::zeros());
+        let mut w = wake(f64::NAN);
+        assert_eq!(wash_velocity_body(&w, &p, 1.0), Vector3::zeros());
+        w.skew_rad = 0.0;
+        w.shaft_down_body = Vector3::new(f64::NAN, 0.0, 1.0);
+        assert_eq!(wash_velocity_body(&w, &p, 1.0), Vector3::zeros());
+    }
+}
