@@ -1,1 +1,28 @@
-fn main() {}
+//! `compound-sitl`: the command line of the compound-helicopter simulator.
+//!
+//! Raw arguments are parsed by clap into [`cli::Cli`], validated into the library's types, and
+//! handed to one module per subcommand. `main` returns an exit code: 0 when the job did what
+//! it says, 1 on any error (printed with its cause chain), 2 on bad usage (clap's own).
+
+mod aircraft_arg;
+mod bench;
+mod cli;
+mod loads;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    let result = match cli.command {
+        cli::Command::Loads(args) => loads::run(&args),
+        cli::Command::Bench(args) => bench::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

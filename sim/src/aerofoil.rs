@@ -13,10 +13,18 @@
 //!   CD = δ0 + CDmax·sin²α (Hoerner; Leishman, *Principles of Helicopter Aerodynamics*, §7);
 //! - between α_stall and α_stall + `stall_blend_deg` the two are blended linearly.
 //!
-//! Both forms are stored as bilinear tables on a uniform 1° × 0.05 Mach grid, so a lookup is
-//! O(1) with no branching on the model.
+//! Both forms are stored as one bilinear table of (CL, CD) pairs on a uniform 1° × 0.05 Mach
+//! grid (α −180…180°, M 0…1, clamped above M = 1), so a lookup is O(1) with no branching on the
+//! model. A table given in the file is resampled onto that grid at load by bilinear
+//! interpolation of its own breakpoints; values at breakpoints on the grid are kept exactly.
 
 use crate::table::Table2;
+
+/// Grid of the stored table: α step (deg), Mach step, and their counts.
+const ALPHA_STEP_DEG: f64 = 1.0;
+const ALPHA_POINTS: usize = 361;
+const MACH_STEP: f64 = 0.05;
+const MACH_POINTS: usize = 21;
 use crate::validate::{self, ConfigError};
 use serde::Deserialize;
 use std::f64::consts::PI;
@@ -72,8 +80,8 @@ impl RawAerofoil {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Aerofoil {
     pub name: String,
-    cl: Table2,
-    cd: Table2,
+    /// (CL, CD) at α = −180° + i·1°, M = j·0.05, row-major in α.
+    grid: Vec<[f64; 2]>,
 }
 
 /// Wraps an angle to [−π, π].
@@ -124,23 +132,7 @@ impl Aerofoil {
                     mdd,
                     blend,
                 };
-                let alpha: Vec<f64> = (0..=360)
-                    .map(|i| (-180.0 + i as f64).to_radians())
-                    .collect();
-                let mach: Vec<f64> = (0..=20).map(|j| 0.05 * j as f64).collect();
-                let mut cl = Vec::with_capacity(alpha.len());
-                let mut cd = Vec::with_capacity(alpha.len());
-                for &a in &alpha {
-                    let (rl, rd): (Vec<f64>, Vec<f64>) =
-                        mach.iter().map(|&m| params.eval(a, m)).unzip();
-                    cl.push(rl);
-                    cd.push(rd);
-                }
-                Ok(Self {
-                    name: name.clone(),
-                    cl: Table2::new(&k("cl"), alpha.clone(), mach.clone(), cl)?,
-                    cd: Table2::new(&k("cd"), alpha, mach, cd)?,
-                })
+                Ok(Self::sampled(name, |a, m| params.eval(a, m)))
             }
             RawAerofoil::Table {
                 name,
@@ -160,20 +152,49 @@ impl Aerofoil {
                 }
                 validate::all_in_range(&k("mach"), mach, 0.0, 3.0)?;
                 let alpha: Vec<f64> = alpha_deg.iter().map(|a| a.to_radians()).collect();
-                Ok(Self {
-                    name: name.clone(),
-                    cl: Table2::new(&k("cl"), alpha.clone(), mach.clone(), cl.clone())?,
-                    cd: Table2::new(&k("cd"), alpha, mach.clone(), cd.clone())?,
-                })
+                let cl = Table2::new(&k("cl"), alpha.clone(), mach.clone(), cl.clone())?;
+                let cd = Table2::new(&k("cd"), alpha, mach.clone(), cd.clone())?;
+                Ok(Self::sampled(name, |a, m| {
+                    (cl.lookup(a, m).value, cd.lookup(a, m).value)
+                }))
             }
+        }
+    }
+
+    /// Samples a section model onto the stored grid.
+    fn sampled(name: &str, f: impl Fn(f64, f64) -> (f64, f64)) -> Self {
+        let mut grid = Vec::with_capacity(ALPHA_POINTS * MACH_POINTS);
+        for i in 0..ALPHA_POINTS {
+            let a = (-180.0 + ALPHA_STEP_DEG * i as f64).to_radians();
+            for j in 0..MACH_POINTS {
+                let (cl, cd) = f(a, MACH_STEP * j as f64);
+                grid.push([cl, cd]);
+            }
+        }
+        Self {
+            name: name.to_string(),
+            grid,
         }
     }
 
     /// (CL, CD) at angle of attack `alpha_rad` (any value; wrapped to ±π) and Mach number.
     #[inline]
     pub fn coefficients(&self, alpha_rad: f64, mach: f64) -> (f64, f64) {
-        let a = wrap_pi(alpha_rad);
-        (self.cl.lookup(a, mach).value, self.cd.lookup(a, mach).value)
+        let fa = (wrap_pi(alpha_rad) + PI) * (180.0 / PI / ALPHA_STEP_DEG);
+        let i = (fa as usize).min(ALPHA_POINTS - 2);
+        let ta = fa - i as f64;
+        let fm = mach.clamp(0.0, MACH_STEP * (MACH_POINTS - 1) as f64) / MACH_STEP;
+        let j = (fm as usize).min(MACH_POINTS - 2);
+        let tm = fm - j as f64;
+        let row0 = i * MACH_POINTS + j;
+        let row1 = row0 + MACH_POINTS;
+        let g = &self.grid;
+        let lerp = |k: usize| {
+            let lo = g[row0][k] + tm * (g[row0 + 1][k] - g[row0][k]);
+            let hi = g[row1][k] + tm * (g[row1 + 1][k] - g[row1][k]);
+            lo + ta * (hi - lo)
+        };
+        (lerp(0), lerp(1))
     }
 }
 

@@ -74,7 +74,8 @@ pub struct Aircraft {
 impl Aircraft {
     /// Parses and validates an aircraft file's text.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let raw: RawAircraft = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let raw: RawAircraft =
+            toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         Self::from_raw(&raw)
     }
 
@@ -89,7 +90,13 @@ impl Aircraft {
     pub fn builtin(name: &str) -> Result<Self, ConfigError> {
         let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-            ConfigError::invalid("aircraft", format!("no built-in aircraft `{name}`; built in: {}", names.join(", ")))
+            ConfigError::invalid(
+                "aircraft",
+                format!(
+                    "no built-in aircraft `{name}`; built in: {}",
+                    names.join(", ")
+                ),
+            )
         })?;
         Self::from_toml_str(text)
     }
@@ -105,18 +112,31 @@ impl Aircraft {
         for (i, a) in raw.aerofoil.iter().enumerate() {
             let section = format!("aerofoil[{i}]");
             if aerofoils.iter().any(|b| b.name == a.name()) {
-                return Err(ConfigError::invalid(format!("{section}.name"), format!("`{}` is defined twice", a.name())));
+                return Err(ConfigError::invalid(
+                    format!("{section}.name"),
+                    format!("`{}` is defined twice", a.name()),
+                ));
             }
             aerofoils.push(Aerofoil::from_raw(&section, a)?);
         }
         let find = |key: String, name: &str| {
-            aerofoils.iter().find(|a| a.name == name).cloned().ok_or_else(|| {
-                let names: Vec<&str> = aerofoils.iter().map(|a| a.name.as_str()).collect();
-                ConfigError::invalid(key, format!("no aerofoil named `{name}` (defined: {})", names.join(", ")))
-            })
+            aerofoils
+                .iter()
+                .find(|a| a.name == name)
+                .cloned()
+                .ok_or_else(|| {
+                    let names: Vec<&str> = aerofoils.iter().map(|a| a.name.as_str()).collect();
+                    ConfigError::invalid(
+                        key,
+                        format!("no aerofoil named `{name}` (defined: {})", names.join(", ")),
+                    )
+                })
         };
         if raw.rotor.is_empty() {
-            return Err(ConfigError::invalid("rotor", "at least one rotor is needed"));
+            return Err(ConfigError::invalid(
+                "rotor",
+                "at least one rotor is needed",
+            ));
         }
         let rotors = raw
             .rotor
@@ -145,7 +165,10 @@ impl Aircraft {
             .map(|(i, s)| Surface::from_raw(&format!("surface[{i}]"), s))
             .collect::<Result<Vec<_>, _>>()?;
         if raw.gear.is_empty() {
-            return Err(ConfigError::invalid("gear", "at least three gear legs are needed to stand"));
+            return Err(ConfigError::invalid(
+                "gear",
+                "at least three gear legs are needed to stand",
+            ));
         }
         Ok(Self {
             name: raw.aircraft.name.clone(),
@@ -159,5 +182,94 @@ impl Aircraft {
             actuators: Actuators::from_raw("actuators", &raw.actuators)?,
             gear: ground::gear_from_raw(&raw.gear)?,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_aircraft_loads() {
+        for (name, _) in BUILTIN {
+            let a = Aircraft::builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(!a.rotors.is_empty() && a.gear.len() >= 3, "{name}");
+        }
+        assert!(Aircraft::builtin("concorde").is_err());
+    }
+
+    /// Every numeric value of a shipped file states its source: a `[S…]` citation or an `[E]`
+    /// estimate mark in the comment of its line, or it is a model setting or a definition said
+    /// to be one.
+    #[test]
+    fn every_shipped_value_cites_a_source() {
+        for (name, text) in BUILTIN {
+            for (n, line) in text.lines().enumerate() {
+                let code = line.split('#').next().unwrap_or("").trim();
+                let Some((_, value)) = code.split_once('=') else {
+                    continue;
+                };
+                let v = value.trim().trim_start_matches('[').trim_start();
+                let numeric = v.starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '.');
+                if !numeric {
+                    continue;
+                }
+                let comment = line.split_once('#').map(|(_, c)| c).unwrap_or("");
+                let cited = comment.contains("[S")
+                    || comment.contains("[E]")
+                    || comment.contains("model resolution")
+                    || comment.contains("breakpoints")
+                    || comment.contains("definition");
+                assert!(
+                    cited,
+                    "{name}.toml line {}: `{}` has no source",
+                    n + 1,
+                    line.trim()
+                );
+            }
+        }
+    }
+
+    fn x3_text() -> &'static str {
+        BUILTIN[0].1
+    }
+
+    #[test]
+    fn a_missing_key_is_refused_naming_it() {
+        let text = x3_text().replacen("radius_m = 6.3", "", 1);
+        let e = Aircraft::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.contains("radius_m"), "{e}");
+    }
+
+    #[test]
+    fn a_negative_radius_is_refused_naming_key_and_range() {
+        let text = x3_text().replacen("radius_m = 6.3", "radius_m = -6.3", 1);
+        let e = Aircraft::from_toml_str(&text).unwrap_err();
+        assert_eq!(e.key(), Some("rotor[0].radius_m"));
+        assert!(
+            e.to_string().contains("-6.3") && e.to_string().contains("0.2 to 30"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_nan_is_refused_naming_the_key() {
+        let text = x3_text().replacen("mass_kg = 5200.0", "mass_kg = nan", 1);
+        let e = Aircraft::from_toml_str(&text).unwrap_err();
+        assert_eq!(e.key(), Some("mass.mass_kg"));
+    }
+
+    #[test]
+    fn an_unknown_aerofoil_or_key_is_refused() {
+        let text = x3_text().replacen(
+            "aerofoil = \"main_rotor_section\"",
+            "aerofoil = \"naca\"",
+            1,
+        );
+        let e = Aircraft::from_toml_str(&text).unwrap_err();
+        assert_eq!(e.key(), Some("rotor[0].aerofoil"));
+        let text = x3_text().replacen("mass_kg = 5200.0", "mass_kg = 5200.0\nmass_lb = 1.0", 1);
+        let e = Aircraft::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.contains("mass_lb"), "{e}");
     }
 }

@@ -26,7 +26,14 @@ impl Rk4 {
     }
 
     /// Advances `x` by `dt_s` with the commands `u` and environment `env` held over the step.
-    pub fn step<P: Plant + ?Sized>(&mut self, plant: &P, x: &mut [f64], u: &Controls, env: &Environment, dt_s: f64) {
+    pub fn step<P: Plant + ?Sized>(
+        &mut self,
+        plant: &P,
+        x: &mut [f64],
+        u: &Controls,
+        env: &Environment,
+        dt_s: f64,
+    ) {
         self.step_masked(plant, x, u, env, dt_s, None);
     }
 

@@ -28,7 +28,7 @@ use crate::fuselage::FuselageOutput;
 use crate::ground::{self, GroundContact};
 use crate::loads::{AirData, Loads, Wake};
 use crate::plant::{Environment, Plant, Schedule};
-use crate::rigid_body::{self, RigidBodyState, RIGID_BODY_STATES, STANDARD_GRAVITY_M_S2};
+use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
 use crate::rotor::{RotorInput, RotorOutput};
 use nalgebra::{Matrix6, Vector3, Vector6};
 
@@ -177,7 +177,13 @@ impl NonlinearPlant {
             .collect();
         let actuators = i;
         i += Controls::COUNT;
-        let layout = StateLayout { drivetrain, rotors, propellers, actuators, len: i };
+        let layout = StateLayout {
+            drivetrain,
+            rotors,
+            propellers,
+            actuators,
+            len: i,
+        };
         Self { aircraft, layout }
     }
 
@@ -207,10 +213,17 @@ impl NonlinearPlant {
     /// A state at rest on the ground level with the rotor at its scheduled speed, flat pitch
     /// and the governor settled (engine torque balancing the rotor at flat pitch is found by the
     /// caller's first steps).
-    pub fn initial_state(&self, rb: &RigidBodyState, controls: &Controls, env: &Environment) -> Vec<f64> {
+    pub fn initial_state(
+        &self,
+        rb: &RigidBodyState,
+        controls: &Controls,
+        env: &Environment,
+    ) -> Vec<f64> {
         let mut x = vec![0.0; self.layout.len];
         self.set_rigid_body(&mut x, rb);
-        let omega = env.rotor_speed_reference_rad_s.unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(0.0));
+        let omega = env
+            .rotor_speed_reference_rad_s
+            .unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(0.0));
         self.set_drivetrain_state(&mut x, &self.aircraft.drivetrain.trimmed_state(omega, 0.0));
         for (r, &start) in self.aircraft.rotors.iter().zip(&self.layout.rotors) {
             // A small uniform inflow so that the mass-flow parameter starts regular.
@@ -224,7 +237,14 @@ impl NonlinearPlant {
     }
 
     /// The derivative, optionally filling a report of every component's contribution.
-    pub fn evaluate(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64], mut report: Option<&mut Report>) {
+    pub fn evaluate(
+        &self,
+        x: &[f64],
+        u: &Controls,
+        env: &Environment,
+        dx: &mut [f64],
+        mut report: Option<&mut Report>,
+    ) {
         let ac = &self.aircraft;
         let lay = &self.layout;
         let rb = RigidBodyState::from_slice(x);
@@ -253,7 +273,9 @@ impl NonlinearPlant {
         for i in 0..3 {
             m_eff[(i, i)] = mass.mass_kg;
         }
-        m_eff.fixed_view_mut::<3, 3>(3, 3).copy_from(&mass.inertia_body);
+        m_eff
+            .fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&mass.inertia_body);
         let mut rhs = Vector6::zeros();
         let mut total = Loads::default();
         let mut load_torque = 0.0;
@@ -273,7 +295,11 @@ impl NonlinearPlant {
                 b1_rad: act.b1_rad,
                 flap: &x[start..start + nb],
                 flap_rate: &x[start + nb..start + 2 * nb],
-                inflow: [x[start + 2 * nb], x[start + 2 * nb + 1], x[start + 2 * nb + 2]],
+                inflow: [
+                    x[start + 2 * nb],
+                    x[start + 2 * nb + 1],
+                    x[start + 2 * nb + 2],
+                ],
             };
             let out = if ri < rotor_out.len() {
                 &mut rotor_out[ri]
@@ -329,16 +355,26 @@ impl NonlinearPlant {
         }
         let fus: FuselageOutput = ac.fuselage.loads(&air);
         total += fus.loads;
-        let (gear_loads, contact): (Loads, GroundContact) =
-            ground::gear_loads(&ac.gear, &rb.pos_ned, &rb.ned_from_body, &rb.vel_body, &rb.omega_body, env.ground_down_m);
+        let (gear_loads, contact): (Loads, GroundContact) = ground::gear_loads(
+            &ac.gear,
+            &rb.pos_ned,
+            &rb.ned_from_body,
+            &rb.vel_body,
+            &rb.omega_body,
+            env.ground_down_m,
+        );
         total += gear_loads;
 
         // Drivetrain and its reaction on the airframe about the main shaft.
-        let reference = env.rotor_speed_reference_rad_s.unwrap_or_else(|| ac.drivetrain.reference_rad_s(airspeed));
-        let (dt_dot, dt_out): (DrivetrainState, DrivetrainOutput) = ac.drivetrain.derivative(&dt_state, reference, load_torque);
+        let reference = env
+            .rotor_speed_reference_rad_s
+            .unwrap_or_else(|| ac.drivetrain.reference_rad_s(airspeed));
+        let (dt_dot, dt_out): (DrivetrainState, DrivetrainOutput) =
+            ac.drivetrain.derivative(&dt_state, reference, load_torque);
         let main = &ac.rotors[0];
         let spin_body = main.body_from_hub * Vector3::new(0.0, 0.0, -main.sense);
-        let drive_reaction = -spin_body * (ac.drivetrain.inertia_kg_m2() * dt_dot.rotor_speed_rad_s);
+        let drive_reaction =
+            -spin_body * (ac.drivetrain.inertia_kg_m2() * dt_dot.rotor_speed_rad_s);
 
         // Coupled body–blade accelerations.
         let force = total.force_body + gravity_body * mass.mass_kg;
@@ -356,7 +392,11 @@ impl NonlinearPlant {
         dx[d] = omega;
         dx[d + 1..d + 4].copy_from_slice(&dt_dot.to_array());
         for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
-            let out = if ri < rotor_out.len() { &rotor_out[ri] } else { &extra_rotors[ri - rotor_out.len()] };
+            let out = if ri < rotor_out.len() {
+                &rotor_out[ri]
+            } else {
+                &extra_rotors[ri - rotor_out.len()]
+            };
             let nb = rotor.blades;
             for k in 0..nb {
                 dx[start + k] = x[start + nb + k];
@@ -393,7 +433,11 @@ impl NonlinearPlant {
                 power_limited: dt_out.power_limited,
             };
             for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
-                let out = if ri < rotor_out.len() { &rotor_out[ri] } else { &extra_rotors[ri - rotor_out.len()] };
+                let out = if ri < rotor_out.len() {
+                    &rotor_out[ri]
+                } else {
+                    &extra_rotors[ri - rotor_out.len()]
+                };
                 let (b0, b1c, b1s) = rotor.multiblade(&x[start..start + rotor.blades], psi);
                 r.rotors.push(RotorReport {
                     name: rotor.name.clone(),
@@ -403,7 +447,11 @@ impl NonlinearPlant {
                     rotor_speed_rad_s: out.rotor_speed_rad_s,
                     thrust_coefficient: out.forcing.ct,
                     advance_ratio: out.forcing.mu,
-                    inflow: [x[start + 2 * rotor.blades], x[start + 2 * rotor.blades + 1], x[start + 2 * rotor.blades + 2]],
+                    inflow: [
+                        x[start + 2 * rotor.blades],
+                        x[start + 2 * rotor.blades + 1],
+                        x[start + 2 * rotor.blades + 2],
+                    ],
                     flapping_rad: [b0, b1c, b1s],
                     aero: out.aero.into(),
                     inertial: out.inertial.into(),
@@ -422,8 +470,23 @@ impl Plant for NonlinearPlant {
 
     fn state_names(&self) -> Vec<String> {
         let mut n: Vec<String> = [
-            "north_m", "east_m", "down_m", "u_m_s", "v_m_s", "w_m_s", "q_w", "q_x", "q_y", "q_z", "p_rad_s", "q_rad_s",
-            "r_rad_s", "azimuth_rad", "rotor_speed_rad_s", "engine_torque_n_m", "governor_integral_rad",
+            "north_m",
+            "east_m",
+            "down_m",
+            "u_m_s",
+            "v_m_s",
+            "w_m_s",
+            "q_w",
+            "q_x",
+            "q_y",
+            "q_z",
+            "p_rad_s",
+            "q_rad_s",
+            "r_rad_s",
+            "azimuth_rad",
+            "rotor_speed_rad_s",
+            "engine_torque_n_m",
+            "governor_integral_rad",
         ]
         .iter()
         .map(|s| s.to_string())

@@ -53,6 +53,7 @@
 //! stopped rotor is not singular (the inflow state then means vi / that speed).
 
 use crate::aerofoil::Aerofoil;
+use crate::fastmath;
 use crate::loads::{AirData, Loads};
 use crate::validate::{self, ConfigError};
 use nalgebra::Vector3;
@@ -345,7 +346,7 @@ impl Propeller {
                 let u2 = ut * ut + up * up;
                 let u = u2.sqrt();
                 // (wrapped to ±π by the aerofoil lookup)
-                let alpha = pitch_rad + el.twist_rad - up.atan2(ut);
+                let alpha = pitch_rad + el.twist_rad - fastmath::atan2(up, ut);
                 let (cl, cd) = self.aerofoil.coefficients(alpha, u * inv_a);
                 let qu = half_rho * u * el.area_m2;
                 let d_thrust = qu * (cl * ut - cd * up);

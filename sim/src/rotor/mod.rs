@@ -333,7 +333,7 @@ impl Rotor {
                 let w2 = ut * ut + up * up;
                 let w = w2.sqrt();
                 let theta = pitch_base + self.twist_rad * (e + rho) / r;
-                let alpha = theta - up.atan2(ut);
+                let alpha = theta - crate::fastmath::atan2(up, ut);
                 let (cl, cd) = self.aerofoil.coefficients(alpha, w * inv_sound);
                 let cl = cl * self.element_lift[j];
                 let kq = half_rho_c_dr * w;

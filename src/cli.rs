@@ -1,0 +1,95 @@
+//! The command-line grammar (clap derive). Values here are raw user input; each subcommand
+//! validates them before use.
+
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "compound-sitl",
+    version,
+    about = "Software-in-the-loop flight simulator of a compound helicopter"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Forces, moments, rotor power and torque, propeller thrusts and the wing/rotor lift share
+    /// for a frozen flight condition (rotor flap and inflow converged to their periodic state).
+    Loads(LoadsArgs),
+    /// Performance figures of the simulator.
+    Bench(BenchArgs),
+}
+
+/// Which aircraft: a built-in name or a TOML file.
+#[derive(Debug, Args, Clone)]
+pub struct AircraftArg {
+    /// Aircraft: a built-in name (x3, lynx, bo105) or the path of an aircraft TOML file.
+    #[arg(long, default_value = "x3")]
+    pub aircraft: String,
+}
+
+#[derive(Debug, Args)]
+pub struct LoadsArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// True airspeed along the flight path (m/s); negative flies backwards.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Climb rate (m/s, positive up).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub climb_rate: f64,
+    /// Sideslip of the flight path (deg, positive: air from the right).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub sideslip_deg: f64,
+    /// Pressure altitude (m).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub altitude: f64,
+    /// Pitch attitude (deg).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub pitch_deg: f64,
+    /// Roll attitude (deg).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub roll_deg: f64,
+    /// Rotor speed (rpm); default: the aircraft's schedule at this airspeed.
+    #[arg(long)]
+    pub rotor_speed_rpm: Option<f64>,
+    /// Main-rotor collective θ0 at the shaft centre (deg).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub theta0_deg: f64,
+    /// Lateral cyclic A1 (deg, positive tilts the disc right).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub a1_deg: f64,
+    /// Longitudinal cyclic B1 (deg, positive tilts the disc forward).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub b1_deg: f64,
+    /// Mean propeller pitch Pa (deg).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub pa_deg: f64,
+    /// Differential propeller pitch Pd (deg).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub pd_deg: f64,
+    /// Rudder δr (deg).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub delta_r_deg: f64,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// Physics step (s).
+    #[arg(long, default_value_t = 0.002)]
+    pub dt: f64,
+    /// Simulated seconds per measurement.
+    #[arg(long, default_value_t = 20.0)]
+    pub seconds: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}

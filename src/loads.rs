@@ -1,0 +1,233 @@
+//! `compound-sitl loads`: the loads of every component for a frozen flight condition, averaged
+//! over one rotor revolution after the blades and inflow have reached their periodic state.
+
+use crate::aircraft_arg;
+use crate::cli::LoadsArgs;
+use anyhow::{Result, bail};
+use nalgebra::Vector3;
+use serde_json::{Map, Value, json};
+use sim::controls::Controls;
+use sim::nonlinear::NonlinearPlant;
+use sim::periodic::{self, PeriodicOptions};
+use sim::plant::Environment;
+use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
+
+/// Radians per revolution-per-minute.
+const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
+
+fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
+    if !(v.is_finite() && (lo..=hi).contains(&v)) {
+        bail!("--{name} = {v} is out of range: allowed {lo} to {hi}");
+    }
+    Ok(v)
+}
+
+pub fn run(args: &LoadsArgs) -> Result<()> {
+    let aircraft = aircraft_arg::load(&args.aircraft.aircraft)?;
+    let speed = check("speed", args.speed, -30.0, 120.0)?;
+    let climb = check("climb-rate", args.climb_rate, -20.0, 20.0)?;
+    let beta = check("sideslip-deg", args.sideslip_deg, -90.0, 90.0)?.to_radians();
+    let altitude = check("altitude", args.altitude, -500.0, 8000.0)?;
+    let pitch = check("pitch-deg", args.pitch_deg, -60.0, 60.0)?.to_radians();
+    let roll = check("roll-deg", args.roll_deg, -80.0, 80.0)?.to_radians();
+    let deg = |name: &str, v: f64| check(name, v, -90.0, 90.0).map(f64::to_radians);
+    let controls = Controls {
+        a1_rad: deg("a1-deg", args.a1_deg)?,
+        b1_rad: deg("b1-deg", args.b1_deg)?,
+        pd_rad: deg("pd-deg", args.pd_deg)?,
+        theta0_rad: deg("theta0-deg", args.theta0_deg)?,
+        pa_rad: deg("pa-deg", args.pa_deg)?,
+        delta_r_rad: deg("delta-r-deg", args.delta_r_deg)?,
+    };
+    let controls = aircraft.actuators.clamp_command(&controls);
+    let omega = match args.rotor_speed_rpm {
+        Some(rpm) => check("rotor-speed-rpm", rpm, 10.0, 2000.0)? * RAD_S_PER_RPM,
+        None => aircraft.drivetrain.reference_rad_s(speed.abs()),
+    };
+    let plant = NonlinearPlant::new(aircraft);
+    let env = Environment {
+        origin_altitude_m: altitude,
+        rotor_speed_reference_rad_s: Some(omega),
+        ..Environment::free_air()
+    };
+    let att = ned_from_body_euler(roll, pitch, 0.0);
+    let vel_ned = Vector3::new(speed * beta.cos(), speed * beta.sin(), -climb);
+    let rb = RigidBodyState {
+        ned_from_body: att,
+        vel_body: att.inverse_transform_vector(&vel_ned),
+        ..Default::default()
+    };
+    let x0 = plant.initial_state(&rb, &controls, &env);
+    let sol = periodic::converge(
+        &plant,
+        &x0,
+        &controls,
+        &env,
+        &PeriodicOptions::default(),
+        true,
+    );
+    let reports: Vec<Value> = sol
+        .reports
+        .iter()
+        .map(serde_json::to_value)
+        .collect::<Result<_, _>>()?;
+    let mean = average(&reports);
+    let d = &sol.mean_derivative;
+    let accel = json!({
+        "vel_dot_body_m_s2": [d[3], d[4], d[5]],
+        "omega_dot_body_rad_s2": [d[10], d[11], d[12]],
+    });
+    let lift = |v: &Value| -v["aero"]["force_body_n"][2].as_f64().unwrap_or(0.0);
+    let rotor_lift: f64 = mean["rotors"]
+        .as_array()
+        .map(|a| a.iter().map(lift).sum())
+        .unwrap_or(0.0);
+    let surface_lift: f64 = mean["surfaces"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .map(|s| -s["loads"]["force_body_n"][2].as_f64().unwrap_or(0.0))
+                .sum()
+        })
+        .unwrap_or(0.0);
+    let lift_total = rotor_lift + surface_lift;
+    let out = json!({
+        "aircraft": plant.aircraft.name,
+        "condition": {
+            "speed_m_s": speed, "climb_rate_m_s": climb, "sideslip_deg": args.sideslip_deg,
+            "altitude_m": altitude, "pitch_deg": args.pitch_deg, "roll_deg": args.roll_deg,
+            "rotor_speed_rpm": omega / RAD_S_PER_RPM,
+            "controls_deg": Controls::NAMES.iter().zip(controls.to_array()).map(|(n, v)| (n.to_string(), json!(v.to_degrees()))).collect::<Map<_, _>>(),
+        },
+        "flap_repeat_error_rad": sol.flap_repeat_error_rad,
+        "mean_over_revolution": mean,
+        "lift_share": {
+            "rotors": if lift_total != 0.0 { rotor_lift / lift_total } else { 0.0 },
+            "surfaces": if lift_total != 0.0 { surface_lift / lift_total } else { 0.0 },
+        },
+        "accelerations_with_gravity": accel,
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print_table(&out);
+    }
+    Ok(())
+}
+
+/// Mean of a set of JSON documents of one shape: numbers averaged, booleans OR-ed, the rest
+/// taken from the first.
+fn average(values: &[Value]) -> Value {
+    fn add(acc: &mut Value, v: &Value, n: f64) {
+        match (acc, v) {
+            (Value::Number(a), Value::Number(b)) => {
+                let s = a.as_f64().unwrap_or(0.0) + b.as_f64().unwrap_or(0.0) / n;
+                *a = serde_json::Number::from_f64(s).unwrap_or_else(|| 0.into());
+            }
+            (Value::Bool(a), Value::Bool(b)) => *a |= *b,
+            (Value::Array(a), Value::Array(b)) => {
+                a.iter_mut().zip(b).for_each(|(x, y)| add(x, y, n))
+            }
+            (Value::Object(a), Value::Object(b)) => {
+                for (k, x) in a.iter_mut() {
+                    if let Some(y) = b.get(k) {
+                        add(x, y, n);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    fn zero(v: &Value) -> Value {
+        match v {
+            Value::Number(_) => json!(0.0),
+            Value::Bool(_) => json!(false),
+            Value::Array(a) => Value::Array(a.iter().map(zero).collect()),
+            Value::Object(o) => {
+                Value::Object(o.iter().map(|(k, x)| (k.clone(), zero(x))).collect())
+            }
+            other => other.clone(),
+        }
+    }
+    let Some(first) = values.first() else {
+        return Value::Null;
+    };
+    let mut acc = zero(first);
+    for v in values {
+        add(&mut acc, v, values.len() as f64);
+    }
+    acc
+}
+
+fn print_table(out: &Value) {
+    let m = &out["mean_over_revolution"];
+    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
+    let vec3 = |v: &Value| format!("{:>10.0} {:>10.0} {:>10.0}", f(&v[0]), f(&v[1]), f(&v[2]));
+    println!(
+        "{} — frozen condition, mean over one revolution",
+        out["aircraft"].as_str().unwrap_or("")
+    );
+    println!("condition: {}", out["condition"]);
+    println!(
+        "\n{:<22} {:>10} {:>10} {:>10}   {:>10} {:>10} {:>10}",
+        "component", "X N", "Y N", "Z N", "L N m", "M N m", "N N m"
+    );
+    let row = |name: &str, l: &Value| {
+        println!(
+            "{name:<22} {}   {}",
+            vec3(&l["force_body_n"]),
+            vec3(&l["moment_body_n_m"])
+        )
+    };
+    for r in m["rotors"].as_array().into_iter().flatten() {
+        row(
+            &format!("rotor {}", r["name"].as_str().unwrap_or("")),
+            &r["aero"],
+        );
+    }
+    for p in m["propellers"].as_array().into_iter().flatten() {
+        row(
+            &format!("propeller {}", p["name"].as_str().unwrap_or("")),
+            &p["loads"],
+        );
+    }
+    for s in m["surfaces"].as_array().into_iter().flatten() {
+        row(s["name"].as_str().unwrap_or(""), &s["loads"]);
+    }
+    row("fuselage", &m["fuselage"]["loads"]);
+    row("gear", &m["gear"]["loads"]);
+    row("total (no gravity)", &m["total"]);
+    println!();
+    for r in m["rotors"].as_array().into_iter().flatten() {
+        println!(
+            "rotor {}: thrust {:.0} N, torque {:.0} N m, power {:.1} kW, CT {:.5}, mu {:.3}, flapping b0/b1c/b1s {:.2}/{:.2}/{:.2} deg",
+            r["name"].as_str().unwrap_or(""),
+            f(&r["thrust_n"]),
+            f(&r["torque_n_m"]),
+            f(&r["power_w"]) / 1e3,
+            f(&r["thrust_coefficient"]),
+            f(&r["advance_ratio"]),
+            f(&r["flapping_rad"][0]).to_degrees(),
+            f(&r["flapping_rad"][1]).to_degrees(),
+            f(&r["flapping_rad"][2]).to_degrees()
+        );
+    }
+    for p in m["propellers"].as_array().into_iter().flatten() {
+        println!(
+            "propeller {}: pitch {:.1} deg, thrust {:.0} N, power {:.1} kW",
+            p["name"].as_str().unwrap_or(""),
+            f(&p["pitch_rad"]).to_degrees(),
+            f(&p["thrust_n"]),
+            f(&p["power_w"]) / 1e3
+        );
+    }
+    println!(
+        "lift share: rotors {:.3}, surfaces {:.3}",
+        f(&out["lift_share"]["rotors"]),
+        f(&out["lift_share"]["surfaces"])
+    );
+    println!(
+        "accelerations (gravity included): {}",
+        out["accelerations_with_gravity"]
+    );
+}
