@@ -74,6 +74,10 @@ pub struct LoadsArgs {
     /// Rudder δr (deg).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub delta_r_deg: f64,
+    /// Trim first: find θ0, A1, B1, Pd, pitch and roll that balance the aircraft at this
+    /// condition (with Pa and δr as given), instead of using the values given.
+    #[arg(long)]
+    pub trim: bool,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,

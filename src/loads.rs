@@ -3,13 +3,14 @@
 
 use crate::aircraft_arg;
 use crate::cli::LoadsArgs;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use nalgebra::Vector3;
 use serde_json::{Map, Value, json};
 use sim::controls::Controls;
 use sim::nonlinear::NonlinearPlant;
 use sim::periodic::{self, PeriodicOptions};
 use sim::plant::Environment;
+use sim::trim::{self, TrimCondition};
 use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
 
 /// Radians per revolution-per-minute.
@@ -45,6 +46,23 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
         None => aircraft.drivetrain.reference_rad_s(speed.abs()),
     };
     let plant = NonlinearPlant::new(aircraft);
+    let (controls, pitch, roll) = if args.trim {
+        if beta != 0.0 {
+            bail!("--sideslip-deg must be 0 with --trim (trim flies along the heading)");
+        }
+        let cond = TrimCondition {
+            airspeed_m_s: speed,
+            climb_rate_m_s: climb,
+            altitude_m: altitude,
+            rotor_speed_rad_s: Some(omega),
+            pa_rad: controls.pa_rad,
+            delta_r_rad: controls.delta_r_rad,
+        };
+        let t = trim::trim(&plant, &cond, None).context("trim")?;
+        (t.controls, t.pitch_rad, t.roll_rad)
+    } else {
+        (controls, pitch, roll)
+    };
     let env = Environment {
         origin_altitude_m: altitude,
         rotor_speed_reference_rad_s: Some(omega),
@@ -95,7 +113,7 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
         "aircraft": plant.aircraft.name,
         "condition": {
             "speed_m_s": speed, "climb_rate_m_s": climb, "sideslip_deg": args.sideslip_deg,
-            "altitude_m": altitude, "pitch_deg": args.pitch_deg, "roll_deg": args.roll_deg,
+            "altitude_m": altitude, "pitch_deg": pitch.to_degrees(), "roll_deg": roll.to_degrees(), "trimmed": args.trim,
             "rotor_speed_rpm": omega / RAD_S_PER_RPM,
             "controls_deg": Controls::NAMES.iter().zip(controls.to_array()).map(|(n, v)| (n.to_string(), json!(v.to_degrees()))).collect::<Map<_, _>>(),
         },
@@ -180,10 +198,9 @@ fn print_table(out: &Value) {
         )
     };
     for r in m["rotors"].as_array().into_iter().flatten() {
-        row(
-            &format!("rotor {}", r["name"].as_str().unwrap_or("")),
-            &r["aero"],
-        );
+        let name = r["name"].as_str().unwrap_or("");
+        row(&format!("rotor {name}"), &r["aero"]);
+        row(&format!("rotor {name} blades"), &r["inertial"]);
     }
     for p in m["propellers"].as_array().into_iter().flatten() {
         row(

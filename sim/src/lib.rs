@@ -25,5 +25,6 @@ pub mod rotor;
 pub mod rotor_wash;
 pub mod surfaces;
 pub mod table;
+pub mod trim;
 pub mod validate;
 pub mod wind;

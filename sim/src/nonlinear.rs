@@ -61,7 +61,8 @@ pub struct NonlinearPlant {
 pub struct Report {
     pub airspeed_m_s: f64,
     pub density_kg_m3: f64,
-    /// Sum of all aerodynamic, ground and rotor-inertial loads (gravity excluded).
+    /// Sum of all aerodynamic, ground and blade-inertial loads (gravity excluded): with gravity
+    /// and the body's own inertia it accounts for the body accelerations.
     pub total: LoadsReport,
     pub rotors: Vec<RotorReport>,
     pub propellers: Vec<PropellerReport>,
@@ -102,6 +103,8 @@ pub struct RotorReport {
     /// β0, β1c, β1s (rad).
     pub flapping_rad: [f64; 3],
     pub aero: LoadsReport,
+    /// Inertial reaction of the blades' motion relative to the body (flap accelerations
+    /// included).
     pub inertial: LoadsReport,
 }
 
@@ -410,7 +413,7 @@ impl NonlinearPlant {
         if let Some(r) = report {
             r.airspeed_m_s = airspeed;
             r.density_kg_m3 = atm.density_kg_m3;
-            r.total = total.into();
+            let mut total_with_flap = total;
             r.fuselage = ComponentReport {
                 loads: fus.loads.into(),
                 alpha_rad: fus.alpha_rad,
@@ -439,6 +442,16 @@ impl NonlinearPlant {
                     &extra_rotors[ri - rotor_out.len()]
                 };
                 let (b0, b1c, b1s) = rotor.multiblade(&x[start..start + rotor.blades], psi);
+                // The blades' flap-acceleration reaction, now that β̈ is known.
+                let mut flap_reaction = Vector6::zeros();
+                for k in 0..rotor.blades {
+                    flap_reaction += out.flap_coupling[k] * (out.flap_inertia_kg_m2 * dx[start + rotor.blades + k]);
+                }
+                let flap_loads = Loads {
+                    force_body: flap_reaction.fixed_rows::<3>(0).into(),
+                    moment_body: flap_reaction.fixed_rows::<3>(3).into(),
+                };
+                total_with_flap += flap_loads;
                 r.rotors.push(RotorReport {
                     name: rotor.name.clone(),
                     thrust_n: out.thrust_n,
@@ -454,9 +467,10 @@ impl NonlinearPlant {
                     ],
                     flapping_rad: [b0, b1c, b1s],
                     aero: out.aero.into(),
-                    inertial: out.inertial.into(),
+                    inertial: (out.inertial + flap_loads).into(),
                 });
             }
+            r.total = total_with_flap.into();
             r.vel_dot_body_m_s2 = [v_dot.x, v_dot.y, v_dot.z];
             r.omega_dot_body_rad_s2 = [w_dot.x, w_dot.y, w_dot.z];
         }

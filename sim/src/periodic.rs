@@ -2,6 +2,10 @@
 //! attitude, velocity and rates, the rotor speed and controls held, while blade flap, inflow
 //! and propeller inflow run until they repeat every revolution. Loads averaged over the last
 //! revolution are what trim balances and what the `loads` command prints.
+//!
+//! At the start of every revolution the engine torque and governor state are reset to balance
+//! the current load at the held rotor speed, so that the airframe feels the engine's reaction
+//! of a rotor in steady rotation (no spurious spin-down torque).
 
 use crate::controls::Controls;
 use crate::integrator::Rk4;
@@ -68,9 +72,21 @@ pub fn converge(
     let steps_per_rev = ((2.0 * PI / omega) / opts.dt_s).round().max(8.0) as usize;
     // Make one revolution an integer number of steps.
     let dt = 2.0 * PI / omega / steps_per_rev as f64;
-    for _ in 0..opts.settle_revolutions * steps_per_rev {
-        rk.step_masked(plant, &mut x, controls, env, dt, Some(&mask));
+    let balance_drivetrain = |x: &mut Vec<f64>| {
+        let mut dx = vec![0.0; x.len()];
+        let mut r = Report::default();
+        plant.evaluate(x, controls, env, &mut dx, Some(&mut r));
+        let omega = plant.drivetrain_state(x).rotor_speed_rad_s;
+        let balanced = plant.aircraft.drivetrain.trimmed_state(omega, r.drivetrain.load_torque_n_m);
+        plant.set_drivetrain_state(x, &balanced);
+    };
+    for _ in 0..opts.settle_revolutions {
+        balance_drivetrain(&mut x);
+        for _ in 0..steps_per_rev {
+            rk.step_masked(plant, &mut x, controls, env, dt, Some(&mask));
+        }
     }
+    balance_drivetrain(&mut x);
     let flap_ranges: Vec<(usize, usize)> = plant
         .aircraft
         .rotors

@@ -305,8 +305,12 @@ impl Propeller {
 
     /// Blade pitch at 0.75 R from the pilot's (or autopilot's) Pa and Pd: mixed, then clamped.
     pub fn pitch_rad(&self, pa_rad: f64, pd_rad: f64) -> f64 {
-        let mixed = self.pitch_bias_rad + self.pitch_from_pa * pa_rad + self.pitch_from_pd * pd_rad;
-        mixed.clamp(self.pitch_min_rad, self.pitch_max_rad)
+        self.mixed_pitch_rad(pa_rad, pd_rad).clamp(self.pitch_min_rad, self.pitch_max_rad)
+    }
+
+    /// Blade pitch at 0.75 R from the mixing law alone, before the limits (rad).
+    pub fn mixed_pitch_rad(&self, pa_rad: f64, pd_rad: f64) -> f64 {
+        self.pitch_bias_rad + self.pitch_from_pa * pa_rad + self.pitch_from_pd * pd_rad
     }
 
     /// Loads, thrust, torque and the inflow derivative at one instant: a pure function of its
