@@ -10,8 +10,8 @@ use sim::controls::Controls;
 use sim::nonlinear::NonlinearPlant;
 use sim::periodic::{self, PeriodicOptions};
 use sim::plant::Environment;
-use sim::trim::{self, TrimCondition};
 use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
+use sim::trim::{self, TrimCondition};
 
 /// Radians per revolution-per-minute.
 const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;

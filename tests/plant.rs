@@ -26,8 +26,15 @@ const HOVER: TrimCondition = TrimCondition {
 fn x3_hover_trim_is_in_the_sanity_range() {
     let plant = x3();
     let t = trim::trim(&plant, &HOVER, None).expect("hover trims");
-    assert!(t.residual.iter().all(|r| r.abs() < trim::TOLERANCE), "{:?}", t.residual);
-    let env = Environment { rotor_speed_reference_rad_s: Some(plant.drivetrain_state(&t.state).rotor_speed_rad_s), ..Environment::free_air() };
+    assert!(
+        t.residual.iter().all(|r| r.abs() < trim::TOLERANCE),
+        "{:?}",
+        t.residual
+    );
+    let env = Environment {
+        rotor_speed_reference_rad_s: Some(plant.drivetrain_state(&t.state).rotor_speed_rad_s),
+        ..Environment::free_air()
+    };
     let mut dx = vec![0.0; plant.state_len()];
     let mut r = Report::default();
     plant.evaluate(&t.state, &t.controls, &env, &mut dx, Some(&mut r));
@@ -35,15 +42,36 @@ fn x3_hover_trim_is_in_the_sanity_range() {
     // x3-class.md: CT/σ ≈ 0.08, main-rotor power 0.8–1.0 MW, torque ≈ 27 kN m.
     let power_mw = rotor.power_w / 1e6;
     assert!((0.8..1.0).contains(&power_mw), "rotor power {power_mw} MW");
-    assert!((20e3..32e3).contains(&rotor.torque_n_m), "torque {}", rotor.torque_n_m);
+    assert!(
+        (20e3..32e3).contains(&rotor.torque_n_m),
+        "torque {}",
+        rotor.torque_n_m
+    );
     // Anti-torque: about ±5 kN per propeller, pitches inside −15…40°.
     for p in &r.propellers {
-        assert!((2.5e3..8e3).contains(&p.thrust_n.abs()), "{} thrust {}", p.name, p.thrust_n);
-        assert!((-15.0..=40.0).contains(&p.pitch_rad.to_degrees()), "{} pitch {}", p.name, p.pitch_rad.to_degrees());
+        assert!(
+            (2.5e3..8e3).contains(&p.thrust_n.abs()),
+            "{} thrust {}",
+            p.name,
+            p.thrust_n
+        );
+        assert!(
+            (-15.0..=40.0).contains(&p.pitch_rad.to_degrees()),
+            "{} pitch {}",
+            p.name,
+            p.pitch_rad.to_degrees()
+        );
     }
-    assert!(r.propellers[0].thrust_n * r.propellers[1].thrust_n < 0.0, "props push opposite ways");
+    assert!(
+        r.propellers[0].thrust_n * r.propellers[1].thrust_n < 0.0,
+        "props push opposite ways"
+    );
     // The paper's sign: Pd > 0 balances the torque in hover.
-    assert!(t.controls.pd_rad > 0.0, "Pd {}", t.controls.pd_rad.to_degrees());
+    assert!(
+        t.controls.pd_rad > 0.0,
+        "Pd {}",
+        t.controls.pd_rad.to_degrees()
+    );
     println!(
         "hover trim: θ0 {:.2}° A1 {:.2}° B1 {:.2}° Pd {:.2}° θ {:.2}° φ {:.2}°, power {:.0} kW, props {:.0}/{:.0} N",
         t.controls.theta0_rad.to_degrees(),
@@ -63,8 +91,14 @@ fn x3_rests_on_its_gear_and_lifts_off_vertically() {
     let plant = x3();
     let env = Environment::default();
     // Start 5 cm above the static ground contact with the rotor turning at flat pitch.
-    let rb = RigidBodyState { pos_ned: nalgebra::Vector3::new(0.0, 0.0, -1.65), ..Default::default() };
-    let flat = Controls { theta0_rad: 7.5f64.to_radians(), ..Default::default() };
+    let rb = RigidBodyState {
+        pos_ned: nalgebra::Vector3::new(0.0, 0.0, -1.65),
+        ..Default::default()
+    };
+    let flat = Controls {
+        theta0_rad: 7.5f64.to_radians(),
+        ..Default::default()
+    };
     let mut x = plant.initial_state(&rb, &flat, &env);
     let mut rk = Rk4::new(plant.state_len());
     let dt = 0.002;
@@ -73,14 +107,30 @@ fn x3_rests_on_its_gear_and_lifts_off_vertically() {
     }
     let rb = plant.rigid_body(&x);
     assert!(x.iter().all(|v| v.is_finite()));
-    assert!(rb.vel_ned().norm() < 0.02, "still at rest: {:?}", rb.vel_ned());
-    assert!(rb.pos_ned.z > -1.62 && rb.pos_ned.z < -1.50, "on the gear: down {}", rb.pos_ned.z);
+    assert!(
+        rb.vel_ned().norm() < 0.02,
+        "still at rest: {:?}",
+        rb.vel_ned()
+    );
+    assert!(
+        rb.pos_ned.z > -1.62 && rb.pos_ned.z < -1.50,
+        "on the gear: down {}",
+        rb.pos_ned.z
+    );
     let (roll, pitch, _) = rb.euler_rad();
-    assert!(roll.abs() < 0.03 && pitch.abs() < 0.05, "level: {roll} {pitch}");
+    assert!(
+        roll.abs() < 0.03 && pitch.abs() < 0.05,
+        "level: {roll} {pitch}"
+    );
     // Hover-trim controls plus 1° of collective: it leaves the ground going up, not sideways
     // (open loop, so it is judged over the first 3 s only).
-    let hover = trim::trim(&plant, &HOVER, None).expect("hover trims").controls;
-    let up = Controls { theta0_rad: hover.theta0_rad + 1f64.to_radians(), ..hover };
+    let hover = trim::trim(&plant, &HOVER, None)
+        .expect("hover trims")
+        .controls;
+    let up = Controls {
+        theta0_rad: hover.theta0_rad + 1f64.to_radians(),
+        ..hover
+    };
     let z0 = rb.pos_ned.z;
     let horiz0 = rb.pos_ned.xy();
     for _ in 0..(3.0 / dt) as usize {
@@ -90,5 +140,8 @@ fn x3_rests_on_its_gear_and_lifts_off_vertically() {
     let climb = z0 - rb.pos_ned.z;
     let drift = (rb.pos_ned.xy() - horiz0).norm();
     assert!(climb > 1.0, "climbed {climb} m");
-    assert!(drift < 0.5 * climb, "drifted {drift} m while climbing {climb} m");
+    assert!(
+        drift < 0.5 * climb,
+        "drifted {drift} m while climbing {climb} m"
+    );
 }

@@ -47,7 +47,6 @@ impl Rk4 {
         dt_s: f64,
         frozen: Option<&[bool]>,
     ) {
-        let n = x.len();
         let mask = |d: &mut [f64]| {
             if let Some(f) = frozen {
                 for (di, &fi) in d.iter_mut().zip(f) {
@@ -59,23 +58,30 @@ impl Rk4 {
         };
         plant.derivative(x, u, env, &mut self.k1);
         mask(&mut self.k1);
-        for i in 0..n {
-            self.tmp[i] = x[i] + 0.5 * dt_s * self.k1[i];
-        }
+        axpy(&mut self.tmp, x, 0.5 * dt_s, &self.k1);
         plant.derivative(&self.tmp, u, env, &mut self.k2);
         mask(&mut self.k2);
-        for i in 0..n {
-            self.tmp[i] = x[i] + 0.5 * dt_s * self.k2[i];
-        }
+        axpy(&mut self.tmp, x, 0.5 * dt_s, &self.k2);
         plant.derivative(&self.tmp, u, env, &mut self.k3);
         mask(&mut self.k3);
-        for i in 0..n {
-            self.tmp[i] = x[i] + dt_s * self.k3[i];
-        }
+        axpy(&mut self.tmp, x, dt_s, &self.k3);
         plant.derivative(&self.tmp, u, env, &mut self.k4);
         mask(&mut self.k4);
-        for i in 0..n {
-            x[i] += dt_s / 6.0 * (self.k1[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
+        let h = dt_s / 6.0;
+        for (((xi, a), (b, c)), d) in x
+            .iter_mut()
+            .zip(&self.k1)
+            .zip(self.k2.iter().zip(&self.k3))
+            .zip(&self.k4)
+        {
+            *xi += h * (a + 2.0 * b + 2.0 * c + d);
         }
+    }
+}
+
+/// out = x + h·k.
+fn axpy(out: &mut [f64], x: &[f64], h: f64, k: &[f64]) {
+    for ((o, xi), ki) in out.iter_mut().zip(x).zip(k) {
+        *o = xi + h * ki;
     }
 }

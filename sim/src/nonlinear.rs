@@ -445,7 +445,8 @@ impl NonlinearPlant {
                 // The blades' flap-acceleration reaction, now that β̈ is known.
                 let mut flap_reaction = Vector6::zeros();
                 for k in 0..rotor.blades {
-                    flap_reaction += out.flap_coupling[k] * (out.flap_inertia_kg_m2 * dx[start + rotor.blades + k]);
+                    flap_reaction += out.flap_coupling[k]
+                        * (out.flap_inertia_kg_m2 * dx[start + rotor.blades + k]);
                 }
                 let flap_loads = Loads {
                     force_body: flap_reaction.fixed_rows::<3>(0).into(),

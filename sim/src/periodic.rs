@@ -77,7 +77,10 @@ pub fn converge(
         let mut r = Report::default();
         plant.evaluate(x, controls, env, &mut dx, Some(&mut r));
         let omega = plant.drivetrain_state(x).rotor_speed_rad_s;
-        let balanced = plant.aircraft.drivetrain.trimmed_state(omega, r.drivetrain.load_torque_n_m);
+        let balanced = plant
+            .aircraft
+            .drivetrain
+            .trimmed_state(omega, r.drivetrain.load_torque_n_m);
         plant.set_drivetrain_state(x, &balanced);
     };
     for _ in 0..opts.settle_revolutions {

@@ -305,7 +305,8 @@ impl Propeller {
 
     /// Blade pitch at 0.75 R from the pilot's (or autopilot's) Pa and Pd: mixed, then clamped.
     pub fn pitch_rad(&self, pa_rad: f64, pd_rad: f64) -> f64 {
-        self.mixed_pitch_rad(pa_rad, pd_rad).clamp(self.pitch_min_rad, self.pitch_max_rad)
+        self.mixed_pitch_rad(pa_rad, pd_rad)
+            .clamp(self.pitch_min_rad, self.pitch_max_rad)
     }
 
     /// Blade pitch at 0.75 R from the mixing law alone, before the limits (rad).

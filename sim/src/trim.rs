@@ -51,11 +51,19 @@ pub struct Trim {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TrimError {
     #[error("trim needs {control} = {value_deg:.2} deg, beyond its limit {limit_deg:.2} deg")]
-    ControlLimit { control: &'static str, value_deg: f64, limit_deg: f64 },
+    ControlLimit {
+        control: &'static str,
+        value_deg: f64,
+        limit_deg: f64,
+    },
     #[error("trim did not converge in {iterations} iterations (residual {residual:.3e})")]
     NotConverged { iterations: usize, residual: f64 },
     #[error("trim condition `{field}` = {value} is out of range: allowed {allowed}")]
-    BadCondition { field: &'static str, value: f64, allowed: &'static str },
+    BadCondition {
+        field: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
 }
 
 /// Residual tolerance: accelerations below this (m/s² and rad/s² alike).
@@ -96,28 +104,72 @@ fn setup(
 }
 
 /// Mean body accelerations for the unknowns `z`; also returns the converged state.
-fn residual(plant: &NonlinearPlant, cond: &TrimCondition, z: &Vector6<f64>, warm: Option<&[f64]>, env: &Environment) -> (Vector6<f64>, Vec<f64>) {
+fn residual(
+    plant: &NonlinearPlant,
+    cond: &TrimCondition,
+    z: &Vector6<f64>,
+    warm: Option<&[f64]>,
+    env: &Environment,
+) -> (Vector6<f64>, Vec<f64>) {
     let (x, controls) = setup(plant, cond, z, warm, env);
-    let opts = PeriodicOptions { settle_revolutions: if warm.is_some() { 6 } else { 14 }, ..Default::default() };
+    let opts = PeriodicOptions {
+        settle_revolutions: if warm.is_some() { 6 } else { 14 },
+        ..Default::default()
+    };
     let sol = periodic::converge(plant, &x, &controls, env, &opts, false);
     let d = &sol.mean_derivative;
-    (Vector6::new(d[3], d[4], d[5], d[10], d[11], d[12]), sol.state)
+    (
+        Vector6::new(d[3], d[4], d[5], d[10], d[11], d[12]),
+        sol.state,
+    )
 }
 
 /// Trims `plant` for `cond`, starting from `guess` (θ0, A1, B1, Pd, θ, φ in rad) or a hover-like
 /// default.
-pub fn trim(plant: &NonlinearPlant, cond: &TrimCondition, guess: Option<[f64; 6]>) -> Result<Trim, TrimError> {
+pub fn trim(
+    plant: &NonlinearPlant,
+    cond: &TrimCondition,
+    guess: Option<[f64; 6]>,
+) -> Result<Trim, TrimError> {
     let check = |field, v: f64, lo: f64, hi: f64, allowed| {
-        if v.is_finite() && (lo..=hi).contains(&v) { Ok(()) } else { Err(TrimError::BadCondition { field, value: v, allowed }) }
+        if v.is_finite() && (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(TrimError::BadCondition {
+                field,
+                value: v,
+                allowed,
+            })
+        }
     };
-    check("airspeed_m_s", cond.airspeed_m_s, -30.0, 120.0, "-30 to 120")?;
-    check("climb_rate_m_s", cond.climb_rate_m_s, -20.0, 20.0, "-20 to 20")?;
-    check("altitude_m", cond.altitude_m, -500.0, 8000.0, "-500 to 8000")?;
+    check(
+        "airspeed_m_s",
+        cond.airspeed_m_s,
+        -30.0,
+        120.0,
+        "-30 to 120",
+    )?;
+    check(
+        "climb_rate_m_s",
+        cond.climb_rate_m_s,
+        -20.0,
+        20.0,
+        "-20 to 20",
+    )?;
+    check(
+        "altitude_m",
+        cond.altitude_m,
+        -500.0,
+        8000.0,
+        "-500 to 8000",
+    )?;
     if let Some(w) = cond.rotor_speed_rad_s {
         check("rotor_speed_rad_s", w, 1.0, 300.0, "1 to 300")?;
     }
     let ac = &plant.aircraft;
-    let omega = cond.rotor_speed_rad_s.unwrap_or_else(|| ac.drivetrain.reference_rad_s(cond.airspeed_m_s.abs()));
+    let omega = cond
+        .rotor_speed_rad_s
+        .unwrap_or_else(|| ac.drivetrain.reference_rad_s(cond.airspeed_m_s.abs()));
     let env = Environment {
         origin_altitude_m: cond.altitude_m,
         rotor_speed_reference_rad_s: Some(omega),
@@ -138,7 +190,10 @@ pub fn trim(plant: &NonlinearPlant, cond: &TrimCondition, guess: Option<[f64; 6]
             let (rp, _) = residual(plant, cond, &zp, Some(&x), &env);
             jac.set_column(j, &((rp - r) / steps[j]));
         }
-        let dz = jac.lu().solve(&(-r)).ok_or(TrimError::NotConverged { iterations: it, residual: r.amax() })?;
+        let dz = jac.lu().solve(&(-r)).ok_or(TrimError::NotConverged {
+            iterations: it,
+            residual: r.amax(),
+        })?;
         // Limit each step to 5° per unknown: the Jacobian is only locally valid.
         let scale = (dz.amax() / 5f64.to_radians()).max(1.0);
         z += dz / scale;
@@ -149,7 +204,10 @@ pub fn trim(plant: &NonlinearPlant, cond: &TrimCondition, guess: Option<[f64; 6]
     if r.amax() < TOLERANCE {
         return finish(plant, cond, z, x, r, MAX_ITERATIONS, &env);
     }
-    Err(TrimError::NotConverged { iterations: MAX_ITERATIONS, residual: r.amax() })
+    Err(TrimError::NotConverged {
+        iterations: MAX_ITERATIONS,
+        residual: r.amax(),
+    })
 }
 
 fn finish(
@@ -168,7 +226,11 @@ fn finish(
         let (lo, hi) = (ch[ci].min_rad, ch[ci].max_rad);
         if v < lo || v > hi {
             let limit = if v < lo { lo } else { hi };
-            return Err(TrimError::ControlLimit { control: NAMES[zi], value_deg: v.to_degrees(), limit_deg: limit.to_degrees() });
+            return Err(TrimError::ControlLimit {
+                control: NAMES[zi],
+                value_deg: v.to_degrees(),
+                limit_deg: limit.to_degrees(),
+            });
         }
     }
     let (_, controls) = setup(plant, cond, &z, Some(&x), env);
@@ -187,7 +249,10 @@ fn finish(
     let mut report = crate::nonlinear::Report::default();
     plant.evaluate(&x, &controls, env, &mut dx, Some(&mut report));
     let omega = plant.drivetrain_state(&x).rotor_speed_rad_s;
-    let balanced = plant.aircraft.drivetrain.trimmed_state(omega, report.drivetrain.load_torque_n_m);
+    let balanced = plant
+        .aircraft
+        .drivetrain
+        .trimmed_state(omega, report.drivetrain.load_torque_n_m);
     plant.set_drivetrain_state(&mut x, &balanced);
     Ok(Trim {
         controls,

@@ -97,10 +97,8 @@ fn settle_with(
         let mut out = RotorOutput::default();
         rotor.evaluate(&input, &mut out);
         let mut dx = vec![0.0; n];
-        for k in 0..nb {
-            dx[k] = x[nb + k];
-            dx[nb + k] = out.flap_free[k];
-        }
+        dx[..nb].copy_from_slice(&x[nb..2 * nb]);
+        dx[nb..2 * nb].copy_from_slice(&out.flap_free[..nb]);
         dx[2 * nb..].copy_from_slice(&out.inflow_rates);
         if uniform_inflow {
             dx[2 * nb + 1] = 0.0;
