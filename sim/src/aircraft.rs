@@ -13,7 +13,7 @@ use crate::fuselage::{Fuselage, RawFuselage};
 use crate::ground::{self, GearLeg, RawGearLeg};
 use crate::propeller::{Propeller, RawPropeller};
 use crate::rigid_body::{MassProperties, RawMass};
-use crate::rotor::{RawRotor, Rotor};
+use crate::rotor::{MAX_ROTORS, RawRotor, Rotor};
 use crate::surfaces::{RawSurface, Surface};
 use crate::validate::ConfigError;
 use serde::Deserialize;
@@ -132,10 +132,13 @@ impl Aircraft {
                     )
                 })
         };
-        if raw.rotor.is_empty() {
+        if raw.rotor.is_empty() || raw.rotor.len() > MAX_ROTORS {
             return Err(ConfigError::invalid(
                 "rotor",
-                "at least one rotor is needed",
+                format!(
+                    "1 to {MAX_ROTORS} rotors are supported, found {}",
+                    raw.rotor.len()
+                ),
             ));
         }
         let rotors = raw

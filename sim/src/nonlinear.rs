@@ -29,7 +29,7 @@ use crate::ground::{self, GroundContact};
 use crate::loads::{AirData, Loads, Wake};
 use crate::plant::{Environment, Plant, Schedule};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
-use crate::rotor::{RotorInput, RotorOutput};
+use crate::rotor::{MAX_ROTORS, RotorInput, RotorOutput};
 use nalgebra::{Matrix6, Vector3, Vector6};
 
 /// Offsets of the state groups in the flat state vector.
@@ -284,9 +284,8 @@ impl NonlinearPlant {
         let mut load_torque = 0.0;
 
         // Rotors.
-        let mut rotor_out: [RotorOutput; 2] = Default::default();
-        let mut extra_rotors: Vec<RotorOutput> = Vec::new();
-        for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
+        let mut rotor_out: [RotorOutput; MAX_ROTORS] = Default::default();
+        for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(rotor_out.iter_mut()) {
             let nb = rotor.blades;
             let input = RotorInput {
                 air: &air,
@@ -304,12 +303,6 @@ impl NonlinearPlant {
                     x[start + 2 * nb + 2],
                 ],
             };
-            let out = if ri < rotor_out.len() {
-                &mut rotor_out[ri]
-            } else {
-                extra_rotors.push(RotorOutput::default());
-                extra_rotors.last_mut().expect("just pushed")
-            };
             rotor.evaluate(&input, out);
             total += out.aero + out.inertial;
             load_torque += rotor.gear_ratio * out.torque_n_m;
@@ -322,7 +315,7 @@ impl NonlinearPlant {
         air.wake = rotor_out[0].wake;
 
         // Propellers.
-        for (pi, (prop, &ix)) in ac.propellers.iter().zip(&lay.propellers).enumerate() {
+        for (prop, &ix) in ac.propellers.iter().zip(&lay.propellers) {
             let pitch = prop.pitch_rad(act.pa_rad, act.pd_rad);
             let out = prop.evaluate(&air, omega, pitch, x[ix]);
             total += out.loads;
@@ -339,7 +332,6 @@ impl NonlinearPlant {
                     loads: out.loads.into(),
                 });
             }
-            let _ = pi;
         }
 
         // Airframe.
@@ -394,12 +386,7 @@ impl NonlinearPlant {
         dx[10..13].copy_from_slice(w_dot.as_slice());
         dx[d] = omega;
         dx[d + 1..d + 4].copy_from_slice(&dt_dot.to_array());
-        for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
-            let out = if ri < rotor_out.len() {
-                &rotor_out[ri]
-            } else {
-                &extra_rotors[ri - rotor_out.len()]
-            };
+        for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(&rotor_out) {
             let nb = rotor.blades;
             for k in 0..nb {
                 dx[start + k] = x[start + nb + k];
@@ -435,12 +422,7 @@ impl NonlinearPlant {
                 engine_power_w: dt_out.engine_power_w,
                 power_limited: dt_out.power_limited,
             };
-            for (ri, (rotor, &start)) in ac.rotors.iter().zip(&lay.rotors).enumerate() {
-                let out = if ri < rotor_out.len() {
-                    &rotor_out[ri]
-                } else {
-                    &extra_rotors[ri - rotor_out.len()]
-                };
+            for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(&rotor_out) {
                 let (b0, b1c, b1s) = rotor.multiblade(&x[start..start + rotor.blades], psi);
                 // The blades' flap-acceleration reaction, now that β̈ is known.
                 let mut flap_reaction = Vector6::zeros();

@@ -44,6 +44,8 @@ use std::f64::consts::PI;
 
 /// Most blades a rotor may have (fixed-size per-blade scratch in the hot path).
 pub const MAX_BLADES: usize = 8;
+/// Most lifting rotors an aircraft may have (fixed-size per-rotor scratch in the hot path).
+pub const MAX_ROTORS: usize = 4;
 
 /// Sense of rotation seen from above.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
