@@ -771,7 +771,7 @@ mod tests {
                 let lift_dir = drag_dir.cross(&st.radial_body) * sense;
                 let ut = -wind.dot(&st.tangential_body);
                 let up = -wind.dot(&p.thrust_axis_body);
-                let alpha = pitch + el.twist_rad - up.atan2(ut);
+                let alpha = pitch + el.twist_rad - fastmath::atan2(up, ut);
                 let (cl, cd) = p.aerofoil.coefficients(alpha, u / SOUND);
                 let f = (lift_dir * cl + drag_dir * cd)
                     * (0.5 * RHO * u * u * el.area_m2 * p.blade_weight);
