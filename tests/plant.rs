@@ -145,3 +145,56 @@ fn x3_rests_on_its_gear_and_lifts_off_vertically() {
         "drifted {drift} m while climbing {climb} m"
     );
 }
+
+/// The conventional helicopters built from the same components trim in hover, with the main
+/// rotor at momentum-theory inflow and a tail rotor that balances the torque.
+#[test]
+fn lynx_and_bo105_trim_in_hover() {
+    for (name, weight_n, power_kw) in [
+        ("lynx", 4313.7 * 9.80665, 600.0..800.0),
+        ("bo105", 2200.0 * 9.80665, 270.0..370.0),
+    ] {
+        let plant = NonlinearPlant::new(Aircraft::builtin(name).unwrap());
+        let t = trim::trim(&plant, &HOVER, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let env = Environment {
+            rotor_speed_reference_rad_s: Some(plant.drivetrain_state(&t.state).rotor_speed_rad_s),
+            ..Environment::free_air()
+        };
+        let mut dx = vec![0.0; plant.state_len()];
+        let mut r = Report::default();
+        plant.evaluate(&t.state, &t.controls, &env, &mut dx, Some(&mut r));
+        let rotor = &r.rotors[0];
+        // Thrust carries the weight plus the airframe download (a few per cent).
+        assert!(
+            rotor.thrust_n > weight_n && rotor.thrust_n < 1.08 * weight_n,
+            "{name}: thrust {}",
+            rotor.thrust_n
+        );
+        let ct = rotor.thrust_coefficient;
+        let lambda_mt = (ct / 2.0).sqrt();
+        assert!(
+            (rotor.inflow[0] - lambda_mt).abs() < 0.01 * lambda_mt,
+            "{name}: λ0 {} vs {lambda_mt}",
+            rotor.inflow[0]
+        );
+        assert!(
+            power_kw.contains(&(rotor.power_w / 1e3)),
+            "{name}: power {} kW",
+            rotor.power_w / 1e3
+        );
+        // One tail rotor pushing the tail to the right (anti-torque of an anticlockwise rotor).
+        assert_eq!(r.propellers.len(), 1);
+        assert!(
+            r.propellers[0].thrust_n > 0.0,
+            "{name}: tail rotor {}",
+            r.propellers[0].thrust_n
+        );
+        println!(
+            "{name} hover: θ0 {:.2}° pedal {:.2}° power {:.0} kW tail rotor {:.0} N",
+            t.controls.theta0_rad.to_degrees(),
+            t.controls.pd_rad.to_degrees(),
+            rotor.power_w / 1e3,
+            r.propellers[0].thrust_n
+        );
+    }
+}

@@ -51,6 +51,10 @@ pub enum RawAerofoil {
         /// Width of the blend from attached to flat-plate flow past stall (deg).
         #[serde(default = "default_blend_deg")]
         stall_blend_deg: f64,
+        /// Apply the Prandtl–Glauert factor to the lift slope. Off for sections whose slope is
+        /// already an effective value over the disc (Helisim's a0).
+        #[serde(default = "default_true")]
+        prandtl_glauert: bool,
     },
     /// Given as tables: `cl[i][j]` and `cd[i][j]` at `alpha_deg[i]`, `mach[j]`.
     /// `alpha_deg` must span −180…180.
@@ -65,6 +69,10 @@ pub enum RawAerofoil {
 
 fn default_blend_deg() -> f64 {
     8.0
+}
+
+fn default_true() -> bool {
+    true
 }
 
 impl RawAerofoil {
@@ -108,6 +116,7 @@ impl Aerofoil {
                 cd_max,
                 mach_drag_divergence,
                 stall_blend_deg,
+                prandtl_glauert,
             } => {
                 let a0 =
                     validate::in_range(&k("lift_slope_per_rad"), *lift_slope_per_rad, 1.0, 8.0)?;
@@ -131,6 +140,7 @@ impl Aerofoil {
                     cd_max,
                     mdd,
                     blend,
+                    prandtl_glauert: *prandtl_glauert,
                 };
                 Ok(Self::sampled(name, |a, m| params.eval(a, m)))
             }
@@ -207,11 +217,16 @@ struct Parametric {
     cd_max: f64,
     mdd: f64,
     blend: f64,
+    prandtl_glauert: bool,
 }
 
 impl Parametric {
     fn eval(&self, alpha: f64, mach: f64) -> (f64, f64) {
-        let beta = (1.0 - mach.min(0.9).powi(2)).sqrt();
+        let beta = if self.prandtl_glauert {
+            (1.0 - mach.min(0.9).powi(2)).sqrt()
+        } else {
+            1.0
+        };
         let slope = self.a0 / beta;
         let alpha_stall = self.cl_max / self.a0; // CLmax is taken as incompressible
         let m_crit = self.mdd - (0.1f64 / 80.0).cbrt();
@@ -274,6 +289,27 @@ mod tests {
             max_relative = 1e-9
         );
         assert_relative_eq!(f.coefficients(0.0, 0.3).1, 0.008, max_relative = 1e-9);
+    }
+
+    #[test]
+    fn prandtl_glauert_can_be_switched_off() {
+        let raw: RawAerofoil = toml::from_str(
+            r#"
+            kind = "parametric"
+            name = "effective"
+            lift_slope_per_rad = 6.0
+            cl_max = 1.2
+            cd0 = 0.008
+            cd_cl2 = 0.0
+            cd_max = 2.0
+            mach_drag_divergence = 0.8
+            prandtl_glauert = false
+            "#,
+        )
+        .unwrap();
+        let f = Aerofoil::from_raw("aerofoil[0]", &raw).unwrap();
+        let a = 4f64.to_radians();
+        assert_relative_eq!(f.coefficients(a, 0.6).0, 6.0 * a, max_relative = 1e-9);
     }
 
     #[test]

@@ -127,7 +127,7 @@ pub struct Rotor {
     /// Element midpoints measured from the hinge (m) and their width (m).
     element_rho_m: Vec<f64>,
     element_width_m: f64,
-    /// 1 inside the tip-loss radius, 0 outside (per element).
+    /// Fraction of each element's span inboard of the tip-loss radius B·R (1 inside, 0 outside).
     element_lift: Vec<f64>,
 }
 
@@ -202,9 +202,10 @@ impl Rotor {
         .into_inner();
         let width = (r - cut) / n as f64;
         let element_rho_m: Vec<f64> = (0..n).map(|j| cut + (j as f64 + 0.5) * width - e).collect();
+        // The fraction of each element's span inboard of B·R carries lift.
         let element_lift = element_rho_m
             .iter()
-            .map(|&rho| if rho + e <= tip * r { 1.0 } else { 0.0 })
+            .map(|&rho| ((tip * r - (rho + e - 0.5 * width)) / width).clamp(0.0, 1.0))
             .collect();
         Ok(Self {
             name: raw.name.clone(),

@@ -323,3 +323,34 @@ fn bad_rotor_values_are_refused_naming_the_key() {
     let e = Rotor::from_raw("rotor[0]", &raw, aerofoil(0.009)).unwrap_err();
     assert_eq!(e.key(), Some("rotor[0].chord_m"));
 }
+
+#[test]
+fn tip_loss_removes_lift_outboard_of_b_r() {
+    let mut raw: RawRotor = toml::from_str(
+        r#"
+        name = "main"
+        position_m = [0.0, 0.0, 0.0]
+        shaft_tilt_forward_deg = 0.0
+        rotation = "ccw_from_above"
+        blades = 4
+        radius_m = 5.0
+        chord_m = 0.3
+        root_cutout_m = 1.0
+        twist_deg = 0.0
+        hinge_offset_m = 0.0
+        blade_mass_kg = 30.0
+        elements = 10
+        aerofoil = "test"
+        tip_loss_factor = 0.97
+        "#,
+    )
+    .unwrap();
+    let r = Rotor::from_raw("rotor[0]", &raw, aerofoil(0.009)).unwrap();
+    // Elements 0.4 m wide from 1 m: the last spans 4.6–5.0 m and lifts inboard of 4.85 m only.
+    let lifting_span: f64 = r.element_lift.iter().sum::<f64>() * r.element_width_m;
+    assert_relative_eq!(lifting_span, 0.97 * 5.0 - 1.0, max_relative = 1e-12);
+    assert_relative_eq!(r.element_lift[9], 0.625, max_relative = 1e-12);
+    raw.tip_loss_factor = 1.0;
+    let r = Rotor::from_raw("rotor[0]", &raw, aerofoil(0.009)).unwrap();
+    assert!(r.element_lift.iter().all(|&f| (f - 1.0).abs() < 1e-12));
+}
