@@ -4,7 +4,7 @@
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
 use sim::integrator::Rk4;
-use sim::nonlinear::{NonlinearPlant, Report};
+use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::RigidBodyState;
 use sim::trim::{self, TrimCondition};
@@ -31,13 +31,7 @@ fn x3_hover_trim_is_in_the_sanity_range() {
         "{:?}",
         t.residual
     );
-    let env = Environment {
-        rotor_speed_reference_rad_s: Some(plant.drivetrain_state(&t.state).rotor_speed_rad_s),
-        ..Environment::free_air()
-    };
-    let mut dx = vec![0.0; plant.state_len()];
-    let mut r = Report::default();
-    plant.evaluate(&t.state, &t.controls, &env, &mut dx, Some(&mut r));
+    let r = t.report(&plant);
     let rotor = &r.rotors[0];
     // x3-class.md: CT/σ ≈ 0.08, main-rotor power 0.8–1.0 MW, torque ≈ 27 kN m.
     let power_mw = rotor.power_w / 1e6;
@@ -156,13 +150,7 @@ fn lynx_and_bo105_trim_in_hover() {
     ] {
         let plant = NonlinearPlant::new(Aircraft::builtin(name).unwrap());
         let t = trim::trim(&plant, &HOVER, None).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let env = Environment {
-            rotor_speed_reference_rad_s: Some(plant.drivetrain_state(&t.state).rotor_speed_rad_s),
-            ..Environment::free_air()
-        };
-        let mut dx = vec![0.0; plant.state_len()];
-        let mut r = Report::default();
-        plant.evaluate(&t.state, &t.controls, &env, &mut dx, Some(&mut r));
+        let r = t.report(&plant);
         let rotor = &r.rotors[0];
         // Thrust carries the weight plus the airframe download (a few per cent).
         assert!(

@@ -260,31 +260,6 @@ mod tests {
         }
     }
 
-    /// The TOML example of the module documentation.
-    fn doc_example() -> String {
-        let src = include_str!("fuselage.rs");
-        let mut out = String::new();
-        let mut inside = false;
-        for line in src.lines() {
-            let Some(doc) = line.strip_prefix("//!") else {
-                continue;
-            };
-            let doc = doc.strip_prefix(' ').unwrap_or(doc);
-            if doc.starts_with("```") {
-                if inside {
-                    break;
-                }
-                inside = doc == "```toml";
-                continue;
-            }
-            if inside {
-                out.push_str(doc);
-                out.push('\n');
-            }
-        }
-        out
-    }
-
     #[test]
     fn module_doc_example_is_valid() {
         #[derive(Deserialize)]
@@ -292,7 +267,10 @@ mod tests {
         struct File {
             fuselage: RawFuselage,
         }
-        let file: File = toml::from_str(&doc_example()).unwrap();
+        let file: File = toml::from_str(&crate::validate::toml_doc_example(include_str!(
+            "fuselage.rs"
+        )))
+        .unwrap();
         let fus = Fuselage::from_raw("fuselage", &file.fuselage).unwrap();
         assert_eq!(fus, x3());
     }

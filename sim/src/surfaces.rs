@@ -592,34 +592,9 @@ mod tests {
 
     const NO_CONTROLS: [f64; 6] = [0.0; 6];
 
-    /// The TOML example of the module documentation.
-    fn doc_example() -> String {
-        let src = include_str!("surfaces.rs");
-        let mut out = String::new();
-        let mut inside = false;
-        for line in src.lines() {
-            let Some(doc) = line.strip_prefix("//!") else {
-                continue;
-            };
-            let doc = doc.strip_prefix(' ').unwrap_or(doc);
-            if doc.starts_with("```") {
-                if inside {
-                    break;
-                }
-                inside = doc == "```toml";
-                continue;
-            }
-            if inside {
-                out.push_str(doc);
-                out.push('\n');
-            }
-        }
-        out
-    }
-
     #[test]
     fn module_doc_example_is_valid() {
-        let text = doc_example();
+        let text = crate::validate::toml_doc_example(include_str!("surfaces.rs"));
         let file: File = toml::from_str(&text).unwrap();
         assert_eq!(file.surface.len(), 2);
         let wing = Surface::from_raw("surface[0]", &file.surface[0]).unwrap();

@@ -10,7 +10,7 @@
 //! actuator limits is reported with the limiting control, never returned as a trim.
 
 use crate::controls::Controls;
-use crate::nonlinear::NonlinearPlant;
+use crate::nonlinear::{NonlinearPlant, Report};
 use crate::periodic::{self, PeriodicOptions};
 use crate::plant::{Environment, Plant};
 use crate::rigid_body::{RigidBodyState, ned_from_body_euler};
@@ -45,6 +45,24 @@ pub struct Trim {
     /// Remaining mean accelerations u̇ v̇ ẇ (m/s²) and ṗ q̇ ṙ (rad/s²).
     pub residual: [f64; 6],
     pub iterations: usize,
+    /// The environment the trim holds in (altitude, rotor-speed reference).
+    pub environment: Environment,
+}
+
+impl Trim {
+    /// Every component's contribution at the trimmed state.
+    pub fn report(&self, plant: &NonlinearPlant) -> Report {
+        let mut dx = vec![0.0; plant.state_len()];
+        let mut r = Report::default();
+        plant.evaluate(
+            &self.state,
+            &self.controls,
+            &self.environment,
+            &mut dx,
+            Some(&mut r),
+        );
+        r
+    }
 }
 
 /// Why a condition did not trim.
@@ -246,7 +264,7 @@ fn finish(
     }
     // Balance the drivetrain at this rotor speed and load.
     let mut dx = vec![0.0; x.len()];
-    let mut report = crate::nonlinear::Report::default();
+    let mut report = Report::default();
     plant.evaluate(&x, &controls, env, &mut dx, Some(&mut report));
     let omega = plant.drivetrain_state(&x).rotor_speed_rad_s;
     let balanced = plant
@@ -261,5 +279,6 @@ fn finish(
         state: x,
         residual: [r[0], r[1], r[2], r[3], r[4], r[5]],
         iterations,
+        environment: *env,
     })
 }

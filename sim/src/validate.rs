@@ -123,6 +123,32 @@ pub fn vec3(key: &str, v: [f64; 3], limit: f64) -> Result<nalgebra::Vector3<f64>
     Ok(nalgebra::Vector3::new(v[0], v[1], v[2]))
 }
 
+/// The first ```` ```toml ```` block of a module's `//!` documentation, so that tests can check
+/// that the example a module documents is a valid file section.
+#[cfg(test)]
+pub(crate) fn toml_doc_example(module_source: &str) -> String {
+    let mut out = String::new();
+    let mut inside = false;
+    for line in module_source.lines() {
+        let Some(doc) = line.strip_prefix("//!") else {
+            continue;
+        };
+        let doc = doc.strip_prefix(' ').unwrap_or(doc);
+        if doc.starts_with("```") {
+            if inside {
+                break;
+            }
+            inside = doc == "```toml";
+            continue;
+        }
+        if inside {
+            out.push_str(doc);
+            out.push('\n');
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
