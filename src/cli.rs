@@ -74,8 +74,8 @@ pub struct LoadsArgs {
     /// Rudder δr (deg).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub delta_r_deg: f64,
-    /// Trim first: find θ0, A1, B1, Pd, pitch and roll that balance the aircraft at this
-    /// condition (with Pa and δr as given), instead of using the values given.
+    /// Trim first and use the trimmed controls and attitudes instead of the values given (the
+    /// aircraft file's `[trim]` schedules resolve the redundant controls).
     #[arg(long)]
     pub trim: bool,
     /// Print JSON instead of a table.

@@ -47,16 +47,12 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
     };
     let plant = NonlinearPlant::new(aircraft);
     let (controls, pitch, roll) = if args.trim {
-        if beta != 0.0 {
-            bail!("--sideslip-deg must be 0 with --trim (trim flies along the heading)");
-        }
         let cond = TrimCondition {
             airspeed_m_s: speed,
             climb_rate_m_s: climb,
+            sideslip_rad: beta,
             altitude_m: altitude,
             rotor_speed_rad_s: Some(omega),
-            pa_rad: controls.pa_rad,
-            delta_r_rad: controls.delta_r_rad,
         };
         let t = trim::trim(&plant, &cond, None).context("trim")?;
         (t.controls, t.pitch_rad, t.roll_rad)

@@ -7,6 +7,7 @@ use sim::integrator::Rk4;
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::RigidBodyState;
+use sim::table::Table1;
 use sim::trim::{self, TrimCondition};
 
 fn x3() -> NonlinearPlant {
@@ -16,10 +17,9 @@ fn x3() -> NonlinearPlant {
 const HOVER: TrimCondition = TrimCondition {
     airspeed_m_s: 0.0,
     climb_rate_m_s: 0.0,
+    sideslip_rad: 0.0,
     altitude_m: 0.0,
     rotor_speed_rad_s: None,
-    pa_rad: 0.0,
-    delta_r_rad: 0.0,
 };
 
 #[test]
@@ -116,9 +116,13 @@ fn x3_rests_on_its_gear_and_lifts_off_vertically() {
         roll.abs() < 0.03 && pitch.abs() < 0.05,
         "level: {roll} {pitch}"
     );
-    // Hover-trim controls plus 1° of collective: it leaves the ground going up, not sideways
-    // (open loop, so it is judged over the first 3 s only).
-    let hover = trim::trim(&plant, &HOVER, None)
+    // Controls that hover at the attitude the gear holds (pitch and roll of the aircraft at
+    // rest), plus 1° of collective: it leaves the ground going up, not sideways (open loop, so
+    // it is judged over the first 3 s only).
+    let mut level = plant.clone();
+    level.aircraft.trim.pitch_rad =
+        Some(Table1::new("pitch", vec![0.0, 1.0], vec![pitch, pitch]).unwrap());
+    let hover = trim::trim(&level, &HOVER, None)
         .expect("hover trims")
         .controls;
     let up = Controls {

@@ -15,6 +15,7 @@ use crate::propeller::{Propeller, RawPropeller};
 use crate::rigid_body::{MassProperties, RawMass};
 use crate::rotor::{MAX_ROTORS, RawRotor, Rotor};
 use crate::surfaces::{RawSurface, Surface};
+use crate::trim::{RawTrimSchedule, TrimSchedule};
 use crate::validate::ConfigError;
 use serde::Deserialize;
 use std::path::Path;
@@ -52,6 +53,8 @@ pub struct RawAircraft {
     pub fuselage: RawFuselage,
     pub actuators: RawActuators,
     pub gear: Vec<RawGearLeg>,
+    #[serde(default)]
+    pub trim: Option<RawTrimSchedule>,
 }
 
 /// A validated aircraft, every value in SI units.
@@ -69,6 +72,8 @@ pub struct Aircraft {
     pub fuselage: Fuselage,
     pub actuators: Actuators,
     pub gear: Vec<GearLeg>,
+    /// How trim resolves the redundant controls.
+    pub trim: TrimSchedule,
 }
 
 impl Aircraft {
@@ -184,6 +189,10 @@ impl Aircraft {
             fuselage: Fuselage::from_raw("fuselage", &raw.fuselage)?,
             actuators: Actuators::from_raw("actuators", &raw.actuators)?,
             gear: ground::gear_from_raw(&raw.gear)?,
+            trim: match &raw.trim {
+                Some(t) => TrimSchedule::from_raw("trim", t)?,
+                None => TrimSchedule::default(),
+            },
         })
     }
 }

@@ -1,45 +1,154 @@
 //! Trim: the controls and attitudes at which the aircraft, with its rotor in periodic steady
 //! state, has zero mean body accelerations over a revolution.
 //!
-//! Unknowns: collective θ0, cyclics A1 and B1, differential propeller pitch Pd, pitch θ and
-//! roll φ; equations: the six body accelerations u̇, v̇, ẇ, ṗ, q̇, ṙ averaged over one
-//! revolution. The remaining controls — mean propeller pitch Pa and rudder δr, which a compound
-//! has in excess of the six equations — are given by the caller. Newton iteration with a
-//! forward-difference Jacobian; every residual evaluation re-converges blade flap and inflow
-//! from the previous solution (warm start). A condition that cannot be trimmed within the
-//! actuator limits is reported with the limiting control, never returned as a trim.
+//! Six equations — the body accelerations u̇, v̇, ẇ, ṗ, q̇, ṙ averaged over one revolution — and
+//! more than six ways to meet them: a compound has six controls (A1, B1, Pd, θ0, Pa, δr) and two
+//! free attitudes (φ, θ). The redundancy is resolved as the paper's control scheme does, by
+//! schedules over airspeed declared in the aircraft file (`[trim]`):
+//!
+//! - **pitch attitude** follows `pitch_deg(V)` when the file gives one (compound helicopters:
+//!   forward force is then balanced by the mean propeller pitch Pa, an unknown); without a
+//!   schedule θ is an unknown and Pa is held at 0 (conventional helicopters, whose Pa does
+//!   nothing);
+//! - **yaw** is one command c (rad) shared by the differential propeller pitch and the rudder,
+//!   Pd = k_pd(V)·c and δr = k_r(V)·c, with the two non-dimensional factors in [0, 1] the paper
+//!   schedules on speed (Pd in hover, the rudder at speed).
+//!
+//! Unknowns: θ0, A1, B1, c, φ and either Pa (scheduled pitch) or θ. Newton iteration with a
+//! forward-difference Jacobian; every residual re-converges blade flap and inflow from the last
+//! solution (warm start), and sweeps warm-start each speed from the previous trim. A condition
+//! that cannot be trimmed within the actuator, propeller-pitch or power limits is reported with
+//! the limiting quantity, never returned as a trim.
 
 use crate::controls::Controls;
 use crate::nonlinear::{NonlinearPlant, Report};
 use crate::periodic::{self, PeriodicOptions};
 use crate::plant::{Environment, Plant};
 use crate::rigid_body::{RigidBodyState, ned_from_body_euler};
+use crate::table::Table1;
+use crate::validate::{self, ConfigError};
 use nalgebra::{Matrix6, Vector3, Vector6};
+use serde::Deserialize;
 use thiserror::Error;
+
+/// The `[trim]` section of an aircraft file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTrimSchedule {
+    /// Breakpoints (m/s).
+    pub schedule_airspeed_m_s: Vec<f64>,
+    /// Pitch attitude at each breakpoint (deg); absent: pitch is trimmed, Pa held at 0.
+    #[serde(default)]
+    pub pitch_deg: Option<Vec<f64>>,
+    /// Share of the yaw command given to Pd at each breakpoint (0…1).
+    pub yaw_pd_factor: Vec<f64>,
+    /// Share of the yaw command given to the rudder at each breakpoint (0…1).
+    pub yaw_rudder_factor: Vec<f64>,
+}
+
+/// Validated trim schedules over airspeed (clamped outside the breakpoints).
+#[derive(Debug, Clone)]
+pub struct TrimSchedule {
+    /// Pitch attitude (rad) against airspeed, if scheduled.
+    pub pitch_rad: Option<Table1>,
+    pub yaw_pd_factor: Table1,
+    pub yaw_rudder_factor: Table1,
+}
+
+impl Default for TrimSchedule {
+    /// Conventional: pitch trimmed, yaw by Pd alone.
+    fn default() -> Self {
+        let constant = |v: f64| {
+            Table1::new("trim", vec![0.0, 1.0], vec![v, v]).expect("a constant table is valid")
+        };
+        Self {
+            pitch_rad: None,
+            yaw_pd_factor: constant(1.0),
+            yaw_rudder_factor: constant(0.0),
+        }
+    }
+}
+
+impl TrimSchedule {
+    pub fn from_raw(section: &str, raw: &RawTrimSchedule) -> Result<Self, ConfigError> {
+        let k = |n: &str| validate::key(section, n);
+        let x = raw.schedule_airspeed_m_s.clone();
+        validate::all_in_range(&k("schedule_airspeed_m_s"), &x, -50.0, 150.0)?;
+        let pitch_rad = match &raw.pitch_deg {
+            Some(p) => {
+                validate::all_in_range(&k("pitch_deg"), p, -30.0, 30.0)?;
+                Some(Table1::new(
+                    &k("pitch_deg"),
+                    x.clone(),
+                    p.iter().map(|d| d.to_radians()).collect(),
+                )?)
+            }
+            None => None,
+        };
+        validate::all_in_range(&k("yaw_pd_factor"), &raw.yaw_pd_factor, 0.0, 1.0)?;
+        validate::all_in_range(&k("yaw_rudder_factor"), &raw.yaw_rudder_factor, 0.0, 1.0)?;
+        for (i, (a, b)) in raw
+            .yaw_pd_factor
+            .iter()
+            .zip(&raw.yaw_rudder_factor)
+            .enumerate()
+        {
+            if a + b <= 0.0 {
+                return Err(ConfigError::invalid(
+                    format!("{section}.yaw_pd_factor[{i}]"),
+                    "Pd and rudder factors are both 0: nothing controls yaw",
+                ));
+            }
+        }
+        Ok(Self {
+            pitch_rad,
+            yaw_pd_factor: Table1::new(&k("yaw_pd_factor"), x.clone(), raw.yaw_pd_factor.clone())?,
+            yaw_rudder_factor: Table1::new(
+                &k("yaw_rudder_factor"),
+                x,
+                raw.yaw_rudder_factor.clone(),
+            )?,
+        })
+    }
+}
 
 /// A steady flight condition to trim for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrimCondition {
-    /// Horizontal airspeed along the heading (m/s), still air.
+    /// Airspeed (m/s), still air; negative flies backwards.
     pub airspeed_m_s: f64,
     /// Climb rate (m/s, positive up).
     pub climb_rate_m_s: f64,
+    /// Sideslip of the flight path from the heading (rad, positive: air from the right).
+    pub sideslip_rad: f64,
     /// Geometric altitude (m).
     pub altitude_m: f64,
     /// Rotor speed (rad/s); `None` takes the governor's schedule at this airspeed.
     pub rotor_speed_rad_s: Option<f64>,
-    /// Mean propeller pitch Pa (rad), held.
-    pub pa_rad: f64,
-    /// Rudder (rad), held.
-    pub delta_r_rad: f64,
+}
+
+impl TrimCondition {
+    /// Level flight at sea level on the rotor-speed schedule.
+    pub fn level(airspeed_m_s: f64) -> Self {
+        Self {
+            airspeed_m_s,
+            climb_rate_m_s: 0.0,
+            sideslip_rad: 0.0,
+            altitude_m: 0.0,
+            rotor_speed_rad_s: None,
+        }
+    }
 }
 
 /// A trimmed flight condition.
 #[derive(Debug, Clone)]
 pub struct Trim {
+    pub condition: TrimCondition,
     pub controls: Controls,
     pub pitch_rad: f64,
     pub roll_rad: f64,
+    /// The shared yaw command c (rad): Pd = k_pd·c, δr = k_r·c.
+    pub yaw_command_rad: f64,
     /// The converged plant state (rotor periodic, drivetrain balanced).
     pub state: Vec<f64>,
     /// Remaining mean accelerations u̇ v̇ ẇ (m/s²) and ṗ q̇ ṙ (rad/s²).
@@ -63,6 +172,24 @@ impl Trim {
         );
         r
     }
+
+    /// The unknowns of this trim, to warm-start a neighbouring one.
+    pub fn unknowns(&self, plant: &NonlinearPlant) -> [f64; 6] {
+        let scheduled = plant.aircraft.trim.pitch_rad.is_some();
+        let free = if scheduled {
+            self.controls.pa_rad
+        } else {
+            self.pitch_rad
+        };
+        [
+            self.controls.theta0_rad,
+            self.controls.a1_rad,
+            self.controls.b1_rad,
+            self.yaw_command_rad,
+            free,
+            self.roll_rad,
+        ]
+    }
 }
 
 /// Why a condition did not trim.
@@ -70,11 +197,15 @@ impl Trim {
 pub enum TrimError {
     #[error("trim needs {control} = {value_deg:.2} deg, beyond its limit {limit_deg:.2} deg")]
     ControlLimit {
-        control: &'static str,
+        control: String,
         value_deg: f64,
         limit_deg: f64,
     },
-    #[error("trim did not converge in {iterations} iterations (residual {residual:.3e})")]
+    #[error("trim needs {required_kw:.0} kW, beyond the power limit {limit_kw:.0} kW")]
+    PowerLimit { required_kw: f64, limit_kw: f64 },
+    #[error(
+        "trim did not converge in {iterations} iterations (largest mean acceleration {residual:.3e})"
+    )]
     NotConverged { iterations: usize, residual: f64 },
     #[error("trim condition `{field}` = {value} is out of range: allowed {allowed}")]
     BadCondition {
@@ -84,66 +215,89 @@ pub enum TrimError {
     },
 }
 
-/// Residual tolerance: accelerations below this (m/s² and rad/s² alike).
+/// Residual tolerance: every mean acceleration below this (m/s² and rad/s² alike).
 pub const TOLERANCE: f64 = 1e-4;
-const MAX_ITERATIONS: usize = 25;
-const NAMES: [&str; 6] = ["theta0", "a1", "b1", "pd", "pitch", "roll"];
+const MAX_ITERATIONS: usize = 30;
+/// Forward-difference step of every unknown (rad).
+const JACOBIAN_STEP_RAD: f64 = 1e-4;
+/// Largest Newton step of any unknown (rad): the Jacobian is only locally valid.
+const MAX_STEP_RAD: f64 = 0.0873;
 
-/// The state and environment of a frozen condition with the unknowns `z`.
-fn setup(
-    plant: &NonlinearPlant,
-    cond: &TrimCondition,
-    z: &Vector6<f64>,
-    warm: Option<&[f64]>,
-    env: &Environment,
-) -> (Vec<f64>, Controls) {
-    let controls = Controls {
-        theta0_rad: z[0],
-        a1_rad: z[1],
-        b1_rad: z[2],
-        pd_rad: z[3],
-        pa_rad: cond.pa_rad,
-        delta_r_rad: cond.delta_r_rad,
-    };
-    let att = ned_from_body_euler(z[5], z[4], 0.0);
-    let vel_ned = Vector3::new(cond.airspeed_m_s, 0.0, -cond.climb_rate_m_s);
-    let rb = RigidBodyState {
-        ned_from_body: att,
-        vel_body: att.inverse_transform_vector(&vel_ned),
-        pos_ned: Vector3::new(0.0, 0.0, 0.0),
-        ..Default::default()
-    };
-    let mut x = match warm {
-        Some(w) => w.to_vec(),
-        None => plant.initial_state(&rb, &controls, env),
-    };
-    plant.set_rigid_body(&mut x, &rb);
-    (x, controls)
+/// Maps the unknowns to controls and attitudes.
+struct Unknowns<'a> {
+    plant: &'a NonlinearPlant,
+    cond: &'a TrimCondition,
 }
 
-/// Mean body accelerations for the unknowns `z`; also returns the converged state.
-fn residual(
-    plant: &NonlinearPlant,
-    cond: &TrimCondition,
-    z: &Vector6<f64>,
-    warm: Option<&[f64]>,
-    env: &Environment,
-) -> (Vector6<f64>, Vec<f64>) {
-    let (x, controls) = setup(plant, cond, z, warm, env);
-    let opts = PeriodicOptions {
-        settle_revolutions: if warm.is_some() { 6 } else { 14 },
-        ..Default::default()
-    };
-    let sol = periodic::converge(plant, &x, &controls, env, &opts, false);
-    let d = &sol.mean_derivative;
-    (
-        Vector6::new(d[3], d[4], d[5], d[10], d[11], d[12]),
-        sol.state,
-    )
+impl Unknowns<'_> {
+    /// (controls, pitch, roll) for unknowns `z`.
+    fn decode(&self, z: &Vector6<f64>) -> (Controls, f64, f64) {
+        let s = &self.plant.aircraft.trim;
+        let v = self.cond.airspeed_m_s;
+        let yaw = z[3];
+        let (pa, pitch) = match &s.pitch_rad {
+            Some(p) => (z[4], p.at(v)),
+            None => (0.0, z[4]),
+        };
+        let controls = Controls {
+            theta0_rad: z[0],
+            a1_rad: z[1],
+            b1_rad: z[2],
+            pd_rad: s.yaw_pd_factor.at(v) * yaw,
+            pa_rad: pa,
+            delta_r_rad: s.yaw_rudder_factor.at(v) * yaw,
+        };
+        (controls, pitch, z[5])
+    }
+
+    /// The plant state for unknowns `z`, from `warm` when given.
+    fn state(
+        &self,
+        z: &Vector6<f64>,
+        warm: Option<&[f64]>,
+        env: &Environment,
+    ) -> (Vec<f64>, Controls) {
+        let (controls, pitch, roll) = self.decode(z);
+        let c = self.cond;
+        let att = ned_from_body_euler(roll, pitch, 0.0);
+        let (sb, cb) = c.sideslip_rad.sin_cos();
+        let vel_ned = Vector3::new(c.airspeed_m_s * cb, c.airspeed_m_s * sb, -c.climb_rate_m_s);
+        let rb = RigidBodyState {
+            ned_from_body: att,
+            vel_body: att.inverse_transform_vector(&vel_ned),
+            ..Default::default()
+        };
+        let mut x = match warm {
+            Some(w) => w.to_vec(),
+            None => self.plant.initial_state(&rb, &controls, env),
+        };
+        self.plant.set_rigid_body(&mut x, &rb);
+        (x, controls)
+    }
+
+    /// Mean body accelerations for `z`, and the converged state.
+    fn residual(
+        &self,
+        z: &Vector6<f64>,
+        warm: Option<&[f64]>,
+        env: &Environment,
+    ) -> (Vector6<f64>, Vec<f64>) {
+        let (x, controls) = self.state(z, warm, env);
+        let opts = PeriodicOptions {
+            settle_revolutions: if warm.is_some() { 6 } else { 14 },
+            ..Default::default()
+        };
+        let sol = periodic::converge(self.plant, &x, &controls, env, &opts, false);
+        let d = &sol.mean_derivative;
+        (
+            Vector6::new(d[3], d[4], d[5], d[10], d[11], d[12]),
+            sol.state,
+        )
+    }
 }
 
-/// Trims `plant` for `cond`, starting from `guess` (θ0, A1, B1, Pd, θ, φ in rad) or a hover-like
-/// default.
+/// Trims `plant` for `cond`, starting from `guess` (the unknowns of a neighbouring trim, see
+/// [`Trim::unknowns`]) or a hover-like default.
 pub fn trim(
     plant: &NonlinearPlant,
     cond: &TrimCondition,
@@ -174,6 +328,7 @@ pub fn trim(
         20.0,
         "-20 to 20",
     )?;
+    check("sideslip_rad", cond.sideslip_rad, -1.6, 1.6, "-1.6 to 1.6")?;
     check(
         "altitude_m",
         cond.altitude_m,
@@ -193,92 +348,123 @@ pub fn trim(
         rotor_speed_reference_rad_s: Some(omega),
         ..Environment::free_air()
     };
-    let theta0_mid = 0.5 * (ac.actuators.channels[3].min_rad + ac.actuators.channels[3].max_rad);
-    let mut z = Vector6::from(guess.unwrap_or([theta0_mid, 0.0, 0.0, 0.0, 0.0, 0.0]));
-    let (mut r, mut x) = residual(plant, cond, &z, None, &env);
-    let steps = [1e-4, 1e-4, 1e-4, 1e-4, 1e-4, 1e-4];
-    for it in 0..MAX_ITERATIONS {
-        if r.amax() < TOLERANCE {
-            return finish(plant, cond, z, x, r, it, &env);
+    let u = Unknowns { plant, cond };
+    let theta0 = &ac.actuators.channels[3];
+    let mut z = Vector6::from(guess.unwrap_or([
+        0.5 * (theta0.min_rad + theta0.max_rad),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ]));
+    let (mut r, mut x) = u.residual(&z, None, &env);
+    let mut iterations = 0;
+    while r.amax() >= TOLERANCE {
+        if iterations == MAX_ITERATIONS {
+            return Err(TrimError::NotConverged {
+                iterations,
+                residual: r.amax(),
+            });
         }
         let mut jac = Matrix6::zeros();
         for j in 0..6 {
             let mut zp = z;
-            zp[j] += steps[j];
-            let (rp, _) = residual(plant, cond, &zp, Some(&x), &env);
-            jac.set_column(j, &((rp - r) / steps[j]));
+            zp[j] += JACOBIAN_STEP_RAD;
+            let (rp, _) = u.residual(&zp, Some(&x), &env);
+            jac.set_column(j, &((rp - r) / JACOBIAN_STEP_RAD));
         }
         let dz = jac.lu().solve(&(-r)).ok_or(TrimError::NotConverged {
-            iterations: it,
+            iterations,
             residual: r.amax(),
         })?;
-        // Limit each step to 5° per unknown: the Jacobian is only locally valid.
-        let scale = (dz.amax() / 5f64.to_radians()).max(1.0);
-        z += dz / scale;
-        let out = residual(plant, cond, &z, Some(&x), &env);
-        r = out.0;
-        x = out.1;
+        z += dz / (dz.amax() / MAX_STEP_RAD).max(1.0);
+        (r, x) = u.residual(&z, Some(&x), &env);
+        iterations += 1;
     }
-    if r.amax() < TOLERANCE {
-        return finish(plant, cond, z, x, r, MAX_ITERATIONS, &env);
-    }
-    Err(TrimError::NotConverged {
-        iterations: MAX_ITERATIONS,
-        residual: r.amax(),
-    })
+    finish(&u, z, x, r, iterations, env)
 }
 
 fn finish(
-    plant: &NonlinearPlant,
-    cond: &TrimCondition,
+    u: &Unknowns,
     z: Vector6<f64>,
     mut x: Vec<f64>,
     r: Vector6<f64>,
     iterations: usize,
-    env: &Environment,
+    env: Environment,
 ) -> Result<Trim, TrimError> {
-    let ch = &plant.aircraft.actuators.channels;
-    // Unknown index → actuator channel (Controls::NAMES order: a1, b1, pd, theta0, pa, delta_r).
-    for (zi, ci) in [(0usize, 3usize), (1, 0), (2, 1), (3, 2)] {
-        let v = z[zi];
-        let (lo, hi) = (ch[ci].min_rad, ch[ci].max_rad);
-        if v < lo || v > hi {
-            let limit = if v < lo { lo } else { hi };
+    let plant = u.plant;
+    let (controls, pitch, roll) = u.decode(&z);
+    let arr = controls.to_array();
+    for (i, ch) in plant.aircraft.actuators.channels.iter().enumerate() {
+        if arr[i] < ch.min_rad || arr[i] > ch.max_rad {
             return Err(TrimError::ControlLimit {
-                control: NAMES[zi],
-                value_deg: v.to_degrees(),
-                limit_deg: limit.to_degrees(),
+                control: Controls::NAMES[i].to_string(),
+                value_deg: arr[i].to_degrees(),
+                limit_deg: arr[i].clamp(ch.min_rad, ch.max_rad).to_degrees(),
             });
         }
     }
-    let (_, controls) = setup(plant, cond, &z, Some(&x), env);
     for p in &plant.aircraft.propellers {
         let pitch = p.mixed_pitch_rad(controls.pa_rad, controls.pd_rad);
         if pitch < p.pitch_min_rad || pitch > p.pitch_max_rad {
             return Err(TrimError::ControlLimit {
-                control: "propeller pitch",
+                control: format!("propeller {} pitch", p.name),
                 value_deg: pitch.to_degrees(),
                 limit_deg: pitch.clamp(p.pitch_min_rad, p.pitch_max_rad).to_degrees(),
             });
         }
     }
-    // Balance the drivetrain at this rotor speed and load.
+    // Balance the drivetrain at this rotor speed and load, and check the power.
     let mut dx = vec![0.0; x.len()];
     let mut report = Report::default();
-    plant.evaluate(&x, &controls, env, &mut dx, Some(&mut report));
+    plant.evaluate(&x, &controls, &env, &mut dx, Some(&mut report));
+    let dt = &plant.aircraft.drivetrain;
     let omega = plant.drivetrain_state(&x).rotor_speed_rad_s;
-    let balanced = plant
-        .aircraft
-        .drivetrain
-        .trimmed_state(omega, report.drivetrain.load_torque_n_m);
-    plant.set_drivetrain_state(&mut x, &balanced);
+    let load = report.drivetrain.load_torque_n_m;
+    let required_w = load * omega / dt.efficiency();
+    if required_w > dt.power_max_w() {
+        return Err(TrimError::PowerLimit {
+            required_kw: required_w / 1e3,
+            limit_kw: dt.power_max_w() / 1e3,
+        });
+    }
+    plant.set_drivetrain_state(&mut x, &dt.trimmed_state(omega, load));
     Ok(Trim {
+        condition: *u.cond,
         controls,
-        pitch_rad: z[4],
-        roll_rad: z[5],
+        pitch_rad: pitch,
+        roll_rad: roll,
+        yaw_command_rad: z[3],
         state: x,
         residual: [r[0], r[1], r[2], r[3], r[4], r[5]],
         iterations,
-        environment: *env,
+        environment: env,
     })
+}
+
+/// Trims a sequence of conditions, each warm-started from the last success; `progress` is
+/// called after each.
+pub fn sweep(
+    plant: &NonlinearPlant,
+    conditions: &[TrimCondition],
+    mut progress: impl FnMut(usize),
+) -> Vec<Result<Trim, TrimError>> {
+    let mut guess = None;
+    conditions
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let t = trim(plant, c, guess).or_else(|e| match (&e, guess) {
+                // A warm start can lead Newton astray after a large jump: retry cold.
+                (TrimError::NotConverged { .. }, Some(_)) => trim(plant, c, None),
+                _ => Err(e),
+            });
+            if let Ok(t) = &t {
+                guess = Some(t.unknowns(plant));
+            }
+            progress(i);
+            t
+        })
+        .collect()
 }
