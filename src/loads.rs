@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use nalgebra::Vector3;
 use serde_json::{Map, Value, json};
 use sim::controls::Controls;
-use sim::nonlinear::NonlinearPlant;
+use sim::nonlinear::{NonlinearPlant, Report};
 use sim::periodic::{self, PeriodicOptions};
 use sim::plant::Environment;
 use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
@@ -80,31 +80,14 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
         &PeriodicOptions::default(),
         true,
     );
-    let reports: Vec<Value> = sol
-        .reports
-        .iter()
-        .map(serde_json::to_value)
-        .collect::<Result<_, _>>()?;
-    let mean = average(&reports);
+    let report = Report::mean(&sol.reports);
+    let shares = report.lift_shares();
+    let mean = serde_json::to_value(&report)?;
     let d = &sol.mean_derivative;
     let accel = json!({
         "vel_dot_body_m_s2": [d[3], d[4], d[5]],
         "omega_dot_body_rad_s2": [d[10], d[11], d[12]],
     });
-    let lift = |v: &Value| -v["aero"]["force_body_n"][2].as_f64().unwrap_or(0.0);
-    let rotor_lift: f64 = mean["rotors"]
-        .as_array()
-        .map(|a| a.iter().map(lift).sum())
-        .unwrap_or(0.0);
-    let surface_lift: f64 = mean["surfaces"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|s| -s["loads"]["force_body_n"][2].as_f64().unwrap_or(0.0))
-                .sum()
-        })
-        .unwrap_or(0.0);
-    let lift_total = rotor_lift + surface_lift;
     let out = json!({
         "aircraft": plant.aircraft.name,
         "condition": {
@@ -115,10 +98,7 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
         },
         "flap_repeat_error_rad": sol.flap_repeat_error_rad,
         "mean_over_revolution": mean,
-        "lift_share": {
-            "rotors": if lift_total != 0.0 { rotor_lift / lift_total } else { 0.0 },
-            "surfaces": if lift_total != 0.0 { surface_lift / lift_total } else { 0.0 },
-        },
+        "lift_share": shares,
         "accelerations_with_gravity": accel,
     });
     if args.json {
@@ -127,50 +107,6 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
         print_table(&out);
     }
     Ok(())
-}
-
-/// Mean of a set of JSON documents of one shape: numbers averaged, booleans OR-ed, the rest
-/// taken from the first.
-fn average(values: &[Value]) -> Value {
-    fn add(acc: &mut Value, v: &Value, n: f64) {
-        match (acc, v) {
-            (Value::Number(a), Value::Number(b)) => {
-                let s = a.as_f64().unwrap_or(0.0) + b.as_f64().unwrap_or(0.0) / n;
-                *a = serde_json::Number::from_f64(s).unwrap_or_else(|| 0.into());
-            }
-            (Value::Bool(a), Value::Bool(b)) => *a |= *b,
-            (Value::Array(a), Value::Array(b)) => {
-                a.iter_mut().zip(b).for_each(|(x, y)| add(x, y, n))
-            }
-            (Value::Object(a), Value::Object(b)) => {
-                for (k, x) in a.iter_mut() {
-                    if let Some(y) = b.get(k) {
-                        add(x, y, n);
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    fn zero(v: &Value) -> Value {
-        match v {
-            Value::Number(_) => json!(0.0),
-            Value::Bool(_) => json!(false),
-            Value::Array(a) => Value::Array(a.iter().map(zero).collect()),
-            Value::Object(o) => {
-                Value::Object(o.iter().map(|(k, x)| (k.clone(), zero(x))).collect())
-            }
-            other => other.clone(),
-        }
-    }
-    let Some(first) = values.first() else {
-        return Value::Null;
-    };
-    let mut acc = zero(first);
-    for v in values {
-        add(&mut acc, v, values.len() as f64);
-    }
-    acc
 }
 
 fn print_table(out: &Value) {

@@ -31,6 +31,7 @@ use crate::plant::{Environment, Plant, Schedule};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
 use crate::rotor::{MAX_ROTORS, RotorInput, RotorOutput};
 use nalgebra::{Matrix6, Vector3, Vector6};
+use serde_json::{Value, json};
 
 /// Offsets of the state groups in the flat state vector.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -57,7 +58,7 @@ pub struct NonlinearPlant {
 }
 
 /// Everything the derivative computed on the way, for the `loads` command and logs.
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Report {
     pub airspeed_m_s: f64,
     pub density_kg_m3: f64,
@@ -75,7 +76,7 @@ pub struct Report {
     pub omega_dot_body_rad_s2: [f64; 3],
 }
 
-#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub struct LoadsReport {
     pub force_body_n: [f64; 3],
     pub moment_body_n_m: [f64; 3],
@@ -90,7 +91,7 @@ impl From<Loads> for LoadsReport {
     }
 }
 
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct RotorReport {
     pub name: String,
     pub thrust_n: f64,
@@ -108,7 +109,7 @@ pub struct RotorReport {
     pub inertial: LoadsReport,
 }
 
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct PropellerReport {
     pub name: String,
     pub pitch_rad: f64,
@@ -119,7 +120,7 @@ pub struct PropellerReport {
     pub loads: LoadsReport,
 }
 
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceReport {
     pub name: String,
     pub lift_n: f64,
@@ -128,7 +129,7 @@ pub struct SurfaceReport {
     pub loads: LoadsReport,
 }
 
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct ComponentReport {
     pub loads: LoadsReport,
     pub alpha_rad: f64,
@@ -137,7 +138,7 @@ pub struct ComponentReport {
     pub clamped: bool,
 }
 
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct GearReport {
     pub loads: LoadsReport,
     pub legs_in_contact: usize,
@@ -145,7 +146,7 @@ pub struct GearReport {
     pub max_compression_m: f64,
 }
 
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct DrivetrainReport {
     pub rotor_speed_rad_s: f64,
     pub reference_rad_s: f64,
@@ -154,6 +155,94 @@ pub struct DrivetrainReport {
     pub engine_torque_n_m: f64,
     pub engine_power_w: f64,
     pub power_limited: bool,
+}
+
+/// Shares of the vertical (body −z) force carried by the rotors and by the lifting surfaces.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LiftShares {
+    pub rotors: f64,
+    pub surfaces: f64,
+}
+
+impl Report {
+    /// The mean of reports of one aircraft (e.g. over a revolution): numbers averaged, flags
+    /// OR-ed, names from the first.
+    pub fn mean(reports: &[Report]) -> Report {
+        let values: Vec<Value> = reports
+            .iter()
+            .filter_map(|r| serde_json::to_value(r).ok())
+            .collect();
+        serde_json::from_value(average_json(&values))
+            .expect("the mean keeps the shape and types of a report")
+    }
+
+    /// How the lift is shared between rotors and surfaces.
+    pub fn lift_shares(&self) -> LiftShares {
+        let rotors: f64 = self.rotors.iter().map(|r| -r.aero.force_body_n[2]).sum();
+        let surfaces: f64 = self.surfaces.iter().map(|s| -s.loads.force_body_n[2]).sum();
+        let total = rotors + surfaces;
+        if total == 0.0 {
+            LiftShares {
+                rotors: 0.0,
+                surfaces: 0.0,
+            }
+        } else {
+            LiftShares {
+                rotors: rotors / total,
+                surfaces: surfaces / total,
+            }
+        }
+    }
+
+    /// Total shaft power of all rotors and propellers (W).
+    pub fn shaft_power_w(&self) -> f64 {
+        self.rotors.iter().map(|r| r.power_w).sum::<f64>()
+            + self.propellers.iter().map(|p| p.power_w).sum::<f64>()
+    }
+}
+
+/// Mean of a set of JSON documents of one shape: floating-point numbers averaged, booleans
+/// OR-ed, integers (counts) and the rest taken from the first.
+fn average_json(values: &[Value]) -> Value {
+    fn add(acc: &mut Value, v: &Value, n: f64) {
+        match (acc, v) {
+            (Value::Number(a), Value::Number(b)) if a.is_f64() => {
+                let s = a.as_f64().unwrap_or(0.0) + b.as_f64().unwrap_or(0.0) / n;
+                *a = serde_json::Number::from_f64(s).unwrap_or_else(|| 0.into());
+            }
+            (Value::Bool(a), Value::Bool(b)) => *a |= *b,
+            (Value::Array(a), Value::Array(b)) => {
+                a.iter_mut().zip(b).for_each(|(x, y)| add(x, y, n))
+            }
+            (Value::Object(a), Value::Object(b)) => {
+                for (k, x) in a.iter_mut() {
+                    if let Some(y) = b.get(k) {
+                        add(x, y, n);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    fn zero(v: &Value) -> Value {
+        match v {
+            Value::Number(x) if x.is_f64() => json!(0.0),
+            Value::Bool(_) => json!(false),
+            Value::Array(a) => Value::Array(a.iter().map(zero).collect()),
+            Value::Object(o) => {
+                Value::Object(o.iter().map(|(k, x)| (k.clone(), zero(x))).collect())
+            }
+            other => other.clone(),
+        }
+    }
+    let Some(first) = values.first() else {
+        return Value::Null;
+    };
+    let mut acc = zero(first);
+    for v in values {
+        add(&mut acc, v, values.len() as f64);
+    }
+    acc
 }
 
 impl NonlinearPlant {
@@ -533,5 +622,55 @@ impl Plant for NonlinearPlant {
             airspeed_m_s: (rb.vel_body - env.wind_body(&rb)).norm(),
             rotor_speed_rad_s: x[self.layout.drivetrain + 1],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_of_reports_averages_numbers_or_s_flags_and_keeps_counts() {
+        let mut a = Report {
+            airspeed_m_s: 10.0,
+            ..Default::default()
+        };
+        a.gear.legs_in_contact = 3;
+        a.rotors.push(RotorReport {
+            name: "main".into(),
+            thrust_n: 100.0,
+            ..Default::default()
+        });
+        let mut b = a.clone();
+        b.airspeed_m_s = 20.0;
+        b.rotors[0].thrust_n = 300.0;
+        b.drivetrain.power_limited = true;
+        let m = Report::mean(&[a, b]);
+        assert_eq!(m.airspeed_m_s, 15.0);
+        assert_eq!(m.rotors[0].thrust_n, 200.0);
+        assert_eq!(m.rotors[0].name, "main");
+        assert_eq!(m.gear.legs_in_contact, 3);
+        assert!(m.drivetrain.power_limited);
+    }
+
+    #[test]
+    fn lift_shares_split_the_vertical_force() {
+        let mut r = Report::default();
+        r.rotors.push(RotorReport {
+            aero: LoadsReport {
+                force_body_n: [0.0, 0.0, -750.0],
+                ..Default::default()
+            },
+            ..Default::default()
+        });
+        r.surfaces.push(SurfaceReport {
+            loads: LoadsReport {
+                force_body_n: [0.0, 0.0, -250.0],
+                ..Default::default()
+            },
+            ..Default::default()
+        });
+        let s = r.lift_shares();
+        assert_eq!((s.rotors, s.surfaces), (0.75, 0.25));
     }
 }
