@@ -19,8 +19,40 @@ pub enum Command {
     /// Forces, moments, rotor power and torque, propeller thrusts and the wing/rotor lift share
     /// for a frozen flight condition (rotor flap and inflow converged to their periodic state).
     Loads(LoadsArgs),
+    /// Trim one flight condition or sweep over speed (table, JSON, CSV with --out).
+    Trim(TrimArgs),
     /// Performance figures of the simulator.
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct TrimArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// Airspeed (m/s) of a single trim.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// A sweep over airspeed instead, FROM:TO:STEP in m/s (e.g. -10:68:2).
+    #[arg(long, allow_hyphen_values = true)]
+    pub sweep: Option<String>,
+    /// Rotor speed (rpm); default: the aircraft's schedule over airspeed.
+    #[arg(long)]
+    pub rotor_speed_rpm: Option<f64>,
+    /// Climb rate (m/s, positive up).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub climb_rate: f64,
+    /// Sideslip of the flight path (deg, positive: air from the right).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub sideslip_deg: f64,
+    /// Altitude (m).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub altitude: f64,
+    /// Directory for trim.csv (and the sweep's plots).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Which aircraft: a built-in name or a TOML file.

@@ -8,6 +8,9 @@ mod aircraft_arg;
 mod bench;
 mod cli;
 mod loads;
+mod progress;
+mod sweep_arg;
+mod trim;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -16,6 +19,7 @@ fn main() -> ExitCode {
     let cli = cli::Cli::parse();
     let result = match cli.command {
         cli::Command::Loads(args) => loads::run(&args),
+        cli::Command::Trim(args) => trim::run(&args),
         cli::Command::Bench(args) => bench::run(&args),
     };
     match result {

@@ -15,7 +15,7 @@
 //!   schedules on speed (Pd in hover, the rudder at speed).
 //!
 //! Unknowns: θ0, A1, B1, c, φ and either Pa (scheduled pitch) or θ. Newton iteration with a
-//! forward-difference Jacobian; every residual re-converges blade flap and inflow from the last
+//! forward-difference Jacobian and a backtracking line search; every residual re-converges blade flap and inflow from the last
 //! solution (warm start), and sweeps warm-start each speed from the previous trim. A condition
 //! that cannot be trimmed within the actuator, propeller-pitch or power limits is reported with
 //! the limiting quantity, never returned as a trim.
@@ -171,6 +171,23 @@ impl Trim {
             Some(&mut r),
         );
         r
+    }
+
+    /// Every component's contribution averaged over one revolution at the trimmed state.
+    pub fn mean_report(&self, plant: &NonlinearPlant) -> Report {
+        let opts = PeriodicOptions {
+            settle_revolutions: 0,
+            ..Default::default()
+        };
+        let sol = periodic::converge(
+            plant,
+            &self.state,
+            &self.controls,
+            &self.environment,
+            &opts,
+            true,
+        );
+        Report::mean(&sol.reports)
     }
 
     /// The unknowns of this trim, to warm-start a neighbouring one.
@@ -378,8 +395,19 @@ pub fn trim(
             iterations,
             residual: r.amax(),
         })?;
-        z += dz / (dz.amax() / MAX_STEP_RAD).max(1.0);
-        (r, x) = u.residual(&z, Some(&x), &env);
+        let dz = dz / (dz.amax() / MAX_STEP_RAD).max(1.0);
+        // Backtracking: halve the step until the residual falls (the loads are strongly
+        // nonlinear where the rotor wake sweeps over the tail in transition).
+        let mut alpha = 1.0;
+        loop {
+            let zt = z + dz * alpha;
+            let (rt, xt) = u.residual(&zt, Some(&x), &env);
+            if rt.norm() < r.norm() || alpha < 1.0 / 32.0 {
+                (z, r, x) = (zt, rt, xt);
+                break;
+            }
+            alpha *= 0.5;
+        }
         iterations += 1;
     }
     finish(&u, z, x, r, iterations, env)
@@ -448,13 +476,12 @@ fn finish(
 pub fn sweep(
     plant: &NonlinearPlant,
     conditions: &[TrimCondition],
-    mut progress: impl FnMut(usize),
+    progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<Trim, TrimError>> {
     let mut guess = None;
     conditions
         .iter()
-        .enumerate()
-        .map(|(i, c)| {
+        .map(|c| {
             let t = trim(plant, c, guess).or_else(|e| match (&e, guess) {
                 // A warm start can lead Newton astray after a large jump: retry cold.
                 (TrimError::NotConverged { .. }, Some(_)) => trim(plant, c, None),
@@ -463,8 +490,30 @@ pub fn sweep(
             if let Ok(t) = &t {
                 guess = Some(t.unknowns(plant));
             }
-            progress(i);
+            progress();
             t
         })
         .collect()
+}
+
+/// As [`sweep`], split into `threads` contiguous chunks trimmed in parallel (each chunk its own
+/// warm-start chain); results in the order of `conditions`.
+pub fn sweep_parallel(
+    plant: &NonlinearPlant,
+    conditions: &[TrimCondition],
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<Result<Trim, TrimError>> {
+    let threads = threads.clamp(1, conditions.len().max(1));
+    let chunk = conditions.len().div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = conditions
+            .chunks(chunk)
+            .map(|c| scope.spawn(move || sweep(plant, c, progress)))
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    })
 }
