@@ -13,6 +13,7 @@ pub mod controls;
 pub mod drivetrain;
 pub mod fastmath;
 pub mod fuselage;
+pub mod grid;
 pub mod ground;
 pub mod integrator;
 pub mod loads;
