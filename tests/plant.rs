@@ -190,3 +190,37 @@ fn lynx_and_bo105_trim_in_hover() {
         );
     }
 }
+
+/// Forward flight trims too, and shows the power bucket: less power at 40 m/s than in hover.
+#[test]
+fn lynx_and_bo105_trim_in_forward_flight_with_a_power_bucket() {
+    for name in ["lynx", "bo105"] {
+        let plant = NonlinearPlant::new(Aircraft::builtin(name).unwrap());
+        let hover = trim::trim(&plant, &HOVER, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let cruise = trim::trim(
+            &plant,
+            &TrimCondition::level(40.0),
+            Some(hover.unknowns(&plant)),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let p_hover = hover.report(&plant).shaft_power_w();
+        let p_cruise = cruise.report(&plant).shaft_power_w();
+        assert!(
+            p_cruise < 0.75 * p_hover,
+            "{name}: {p_cruise} W at 40 m/s vs {p_hover} W in hover"
+        );
+        // Forward cyclic and a nose-down tendency with speed.
+        assert!(
+            cruise.controls.b1_rad > hover.controls.b1_rad,
+            "{name}: B1 {} vs {}",
+            cruise.controls.b1_rad,
+            hover.controls.b1_rad
+        );
+        assert!(
+            cruise.pitch_rad < hover.pitch_rad,
+            "{name}: θ {} vs {}",
+            cruise.pitch_rad,
+            hover.pitch_rad
+        );
+    }
+}
