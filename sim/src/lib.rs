@@ -15,6 +15,7 @@ pub mod fastmath;
 pub mod fuselage;
 pub mod ground;
 pub mod integrator;
+pub mod linearize;
 pub mod loads;
 pub mod nonlinear;
 pub mod periodic;

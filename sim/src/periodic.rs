@@ -5,7 +5,9 @@
 //!
 //! At the start of every revolution the engine torque and governor state are reset to balance
 //! the current load at the held rotor speed, so that the airframe feels the engine's reaction
-//! of a rotor in steady rotation (no spurious spin-down torque).
+//! of a rotor in steady rotation (no spurious spin-down torque); with
+//! [`PeriodicOptions::balance_drivetrain`] off they are held instead, for callers (the full-order
+//! linearisation) that keep the rotor speed as a state of its own.
 
 use crate::controls::Controls;
 use crate::integrator::Rk4;
@@ -20,6 +22,10 @@ pub struct PeriodicOptions {
     pub dt_s: f64,
     /// Revolutions run before the averaging revolution.
     pub settle_revolutions: usize,
+    /// Reset engine torque and governor to balance the load at the start of every revolution
+    /// (see the module documentation). When false they keep the values of the initial state,
+    /// so that the mean rotor-speed derivative shows any torque imbalance.
+    pub balance_drivetrain: bool,
 }
 
 impl Default for PeriodicOptions {
@@ -27,6 +33,7 @@ impl Default for PeriodicOptions {
         Self {
             dt_s: 0.002,
             settle_revolutions: 12,
+            balance_drivetrain: true,
         }
     }
 }
@@ -64,15 +71,41 @@ pub fn converge(
     opts: &PeriodicOptions,
     with_reports: bool,
 ) -> PeriodicSolution {
+    converge_masked(
+        plant,
+        x,
+        controls,
+        env,
+        opts,
+        &frozen_mask(plant),
+        with_reports,
+    )
+}
+
+/// As [`converge`] with the caller's frozen states: `frozen` (one entry per state) should hold
+/// at least those of [`frozen_mask`], and may add e.g. the inflow states, which then keep the
+/// values of `x` while the others settle.
+pub fn converge_masked(
+    plant: &NonlinearPlant,
+    x: &[f64],
+    controls: &Controls,
+    env: &Environment,
+    opts: &PeriodicOptions,
+    frozen: &[bool],
+    with_reports: bool,
+) -> PeriodicSolution {
     let mut x = x.to_vec();
     plant.set_actuator_positions(&mut x, controls);
-    let mask = frozen_mask(plant);
+    let mask = frozen;
     let mut rk = Rk4::new(x.len());
     let omega = plant.drivetrain_state(&x).rotor_speed_rad_s.max(1.0);
     let steps_per_rev = ((2.0 * PI / omega) / opts.dt_s).round().max(8.0) as usize;
     // Make one revolution an integer number of steps.
     let dt = 2.0 * PI / omega / steps_per_rev as f64;
     let balance_drivetrain = |x: &mut Vec<f64>| {
+        if !opts.balance_drivetrain {
+            return;
+        }
         let mut dx = vec![0.0; x.len()];
         let mut r = Report::default();
         plant.evaluate(x, controls, env, &mut dx, Some(&mut r));
@@ -86,7 +119,7 @@ pub fn converge(
     for _ in 0..opts.settle_revolutions {
         balance_drivetrain(&mut x);
         for _ in 0..steps_per_rev {
-            rk.step_masked(plant, &mut x, controls, env, dt, Some(&mask));
+            rk.step_masked(plant, &mut x, controls, env, dt, Some(mask));
         }
     }
     balance_drivetrain(&mut x);
@@ -105,7 +138,7 @@ pub fn converge(
     let mut dx = vec![0.0; x.len()];
     let mut reports = Vec::new();
     for _ in 0..steps_per_rev {
-        rk.step_masked(plant, &mut x, controls, env, dt, Some(&mask));
+        rk.step_masked(plant, &mut x, controls, env, dt, Some(mask));
         if with_reports {
             let mut r = Report::default();
             plant.evaluate(&x, controls, env, &mut dx, Some(&mut r));

@@ -1,0 +1,832 @@
+//! Linear point models ẋ = A x + B u of the nonlinear plant about a trim, by central
+//! differences: the paper's 9-state model (Nie et al., ICMCE 2024, Eqs. 7–8) with
+//! x = [u, v, w, p, q, r, φ, θ, ψ] and u = [A1, B1, Pd, θ0, Pa, δr], y = x.
+//!
+//! # Rotor reduction
+//! The perturbation method and the quasi-static treatment of the rotor follow Padfield,
+//! *Helicopter Flight Dynamics*, ch. 4 (§4.2: derivatives by perturbing each state and control
+//! in turn about trim, rotor states eliminated as fast modes). For every perturbed (x, u):
+//!
+//! - the actuators are bypassed: their positions are set to the perturbed controls;
+//! - the body velocity, rates and attitude are set (the attitude quaternion is rebuilt from the
+//!   perturbed Euler angles) and frozen, with rotor speed and engine held at trim and the
+//!   governor balanced every revolution exactly as [`periodic::converge`] does;
+//! - blade flap, rotor inflow and propeller inflow are run to their periodic state, warm-started
+//!   from the trim state, for [`LinearizeOptions::settle_revolutions`] revolutions before the
+//!   averaging one. Default 6: the slowest rotor transient of the default aircraft in hover,
+//!   the coupled flap–inflow response to a body rate, decays by about 0.3 per revolution, so 6
+//!   revolutions leave about 0.5 % of it in the worst (pitch-due-to-roll-rate) entry and far less
+//!   in the principal ones; [`step_check`] measures the residual by doubling them;
+//! - u̇ … ṙ are the body accelerations averaged over the following revolution (state indices
+//!   3..6 and 10..13 of the plant), φ̇ θ̇ ψ̇ follow from p, q, r and (φ, θ) through the 3-2-1
+//!   Euler kinematics (Etkin & Reid, *Dynamics of Flight*, ch. 4):
+//!   φ̇ = p + (q sin φ + r cos φ) tan θ, θ̇ = q cos φ − r sin φ, ψ̇ = (q sin φ + r cos φ) / cos θ.
+//!
+//! [`ModelOrder::Full`] keeps the main-rotor inflow λ0, λ1s, λ1c and the drivetrain — rotor
+//! speed Ω with the engine torque and governor integral that govern it — as states (15 in all):
+//! they are perturbed directly and held while only blade flap (and propeller inflow) settle,
+//! with no drivetrain rebalancing; their rows are the plant's own averaged derivatives. (With
+//! the engine torque held instead, the Ω row would be that of an ungoverned rotor, a 1.5 s
+//! mode that the governed aircraft does not have, and the heave and yaw modes would move far
+//! from the quasi-static model's.) Blade flap stays quasi-static. The inflow is not slow
+//! against the roll subsidence (τ ≈ 0.05–0.07 s against 0.1 s in hover), so the two models'
+//! roll damping differs; the slower body modes agree.
+//!
+//! # Steps
+//! Central differences, f'(x) ≈ (f(x + h) − f(x − h)) / 2h, truncation error O(h²). The default
+//! steps ([`LinearizeOptions::default`]) are small against the trim (0.05 m/s, 0.005 rad/s,
+//! 0.002 rad for attitudes and controls) but give difference signals far above the periodic
+//! solution's settling residual; [`step_check`] verifies both by halving every step and by
+//! doubling the settle revolutions, against [`STEP_CHECK_TOLERANCE`].
+
+use crate::controls::Controls;
+use crate::nonlinear::NonlinearPlant;
+use crate::periodic::{self, PeriodicOptions};
+use crate::plant::{Environment, Plant};
+use crate::rigid_body::{RIGID_BODY_STATES, ned_from_body_euler};
+use crate::trim::Trim;
+use nalgebra::{Complex, DMatrix, Schur};
+use serde::Serialize;
+use thiserror::Error;
+
+/// The states of the 9-state rigid-body model, with units, in the order of the model.
+pub const RIGID_BODY_STATE_NAMES: [&str; 9] = [
+    "u_m_s",
+    "v_m_s",
+    "w_m_s",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+    "phi_rad",
+    "theta_rad",
+    "psi_rad",
+];
+
+/// The extra states of [`ModelOrder::Full`] (inflow non-dimensional by ΩR), in the plant's
+/// order of the drivetrain states.
+pub const FULL_EXTRA_STATE_NAMES: [&str; 6] = [
+    "lambda0",
+    "lambda1s",
+    "lambda1c",
+    "rotor_speed_rad_s",
+    "engine_torque_n_m",
+    "governor_integral_rad",
+];
+
+/// Largest change of any derivative (in the measure of [`step_check`]) accepted when the steps
+/// are halved or the settle revolutions doubled.
+pub const STEP_CHECK_TOLERANCE: f64 = 0.01;
+
+/// Which states the model keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ModelOrder {
+    /// The 9-state quasi-static model of the paper.
+    RigidBody,
+    /// The 9 states plus main-rotor inflow λ0, λ1s, λ1c, rotor speed Ω and the governed
+    /// engine (torque, governor integral); blade flap quasi-static.
+    Full,
+}
+
+impl ModelOrder {
+    /// Number of states of the model.
+    pub fn state_count(self) -> usize {
+        match self {
+            Self::RigidBody => 9,
+            Self::Full => 15,
+        }
+    }
+
+    /// State names with units.
+    pub fn state_names(self) -> Vec<String> {
+        let extra: &[&str] = match self {
+            Self::RigidBody => &[],
+            Self::Full => &FULL_EXTRA_STATE_NAMES,
+        };
+        RIGID_BODY_STATE_NAMES
+            .iter()
+            .chain(extra)
+            .map(|s| s.to_string())
+            .collect()
+    }
+}
+
+/// Step sizes and settling of a linearisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearizeOptions {
+    /// Steps of u, v, w (m/s), p, q, r (rad/s), φ, θ, ψ (rad).
+    pub state_step: [f64; 9],
+    /// Step of every control (rad).
+    pub input_step_rad: f64,
+    /// Revolutions run before the averaging revolution of every perturbed point.
+    pub settle_revolutions: usize,
+    pub order: ModelOrder,
+    /// Step of λ0, λ1s, λ1c ([`ModelOrder::Full`] only).
+    pub inflow_step: f64,
+    /// Step of the rotor speed (rad/s, [`ModelOrder::Full`] only).
+    pub rotor_speed_step_rad_s: f64,
+    /// Step of the engine torque (N m, [`ModelOrder::Full`] only).
+    pub engine_torque_step_n_m: f64,
+    /// Step of the governor integral (rad, [`ModelOrder::Full`] only).
+    pub governor_integral_step_rad: f64,
+}
+
+impl Default for LinearizeOptions {
+    fn default() -> Self {
+        Self {
+            state_step: [0.05, 0.05, 0.05, 0.005, 0.005, 0.005, 0.002, 0.002, 0.002],
+            input_step_rad: 0.002,
+            settle_revolutions: 6,
+            order: ModelOrder::RigidBody,
+            inflow_step: 1e-4,
+            rotor_speed_step_rad_s: 0.05,
+            engine_torque_step_n_m: 50.0,
+            governor_integral_step_rad: 1e-3,
+        }
+    }
+}
+
+impl LinearizeOptions {
+    /// The same options with every step halved.
+    pub fn halved(&self) -> Self {
+        Self {
+            state_step: self.state_step.map(|h| 0.5 * h),
+            input_step_rad: 0.5 * self.input_step_rad,
+            inflow_step: 0.5 * self.inflow_step,
+            rotor_speed_step_rad_s: 0.5 * self.rotor_speed_step_rad_s,
+            engine_torque_step_n_m: 0.5 * self.engine_torque_step_n_m,
+            governor_integral_step_rad: 0.5 * self.governor_integral_step_rad,
+            ..*self
+        }
+    }
+
+    /// The state steps in model order.
+    fn state_steps(&self) -> Vec<f64> {
+        let mut s = self.state_step.to_vec();
+        if self.order == ModelOrder::Full {
+            s.extend([
+                self.inflow_step,
+                self.inflow_step,
+                self.inflow_step,
+                self.rotor_speed_step_rad_s,
+                self.engine_torque_step_n_m,
+                self.governor_integral_step_rad,
+            ]);
+        }
+        s
+    }
+}
+
+/// A linear model with the names of its states and inputs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LinearModel {
+    /// ∂ẋ/∂x (state_names × state_names).
+    pub a: DMatrix<f64>,
+    /// ∂ẋ/∂u (state_names × input_names).
+    pub b: DMatrix<f64>,
+    pub state_names: Vec<String>,
+    pub input_names: Vec<String>,
+    /// The trim point, in the order of `state_names`.
+    pub x0: Vec<f64>,
+    /// The trim controls.
+    pub u0: Controls,
+    pub order: ModelOrder,
+}
+
+impl LinearModel {
+    fn index(names: &[String], name: &str) -> Option<usize> {
+        names.iter().position(|n| n == name)
+    }
+
+    /// The A entry ∂(d row/dt)/∂col by state names (`"w_m_s"`, `"theta_rad"`).
+    pub fn a_entry(&self, row: &str, col: &str) -> Option<f64> {
+        let i = Self::index(&self.state_names, row)?;
+        let j = Self::index(&self.state_names, col)?;
+        Some(self.a[(i, j)])
+    }
+
+    /// The B entry ∂(d row/dt)/∂input by names (`"w_m_s"`, `"theta0_rad"`).
+    pub fn b_entry(&self, row: &str, input: &str) -> Option<f64> {
+        let i = Self::index(&self.state_names, row)?;
+        let j = Self::index(&self.input_names, input)?;
+        Some(self.b[(i, j)])
+    }
+
+    /// Eigenvalues of A (real Schur form); `None` if the decomposition does not converge.
+    pub fn eigenvalues(&self) -> Option<Vec<Complex<f64>>> {
+        let schur = Schur::try_new(self.a.clone(), f64::EPSILON, 10_000)?;
+        Some(schur.complex_eigenvalues().iter().copied().collect())
+    }
+
+    /// [A B] as CSV: a header `state,<state names>,<input names>`, then one row per state
+    /// derivative, named by its state.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("state");
+        for n in self.state_names.iter().chain(&self.input_names) {
+            s.push(',');
+            s.push_str(n);
+        }
+        s.push('\n');
+        for (i, name) in self.state_names.iter().enumerate() {
+            s.push_str(name);
+            for v in self.a.row(i).iter().chain(self.b.row(i).iter()) {
+                s.push_str(&format!(",{v}"));
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// How much the derivatives change when every step is halved, and when the settle revolutions
+/// are doubled.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepCheck {
+    /// Largest change of an [A B] entry between the default and halved steps, in the measure
+    /// described at [`step_check`].
+    pub max_relative_change: f64,
+    /// (state derivative, perturbed state or input) of that entry.
+    pub worst: (String, String),
+    /// The same measure between the given and doubled settle revolutions: the periodic
+    /// solution's residual relative to the difference signal.
+    pub max_settle_change: f64,
+    pub worst_settle: (String, String),
+}
+
+impl StepCheck {
+    /// Whether both changes are within [`STEP_CHECK_TOLERANCE`].
+    pub fn passes(&self) -> bool {
+        self.max_relative_change <= STEP_CHECK_TOLERANCE
+            && self.max_settle_change <= STEP_CHECK_TOLERANCE
+    }
+}
+
+/// Why a linearisation failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LinearizeError {
+    #[error("linearisation option `{name}` = {value} must be finite and positive")]
+    BadOption { name: &'static str, value: f64 },
+    #[error("the trim state has {found} entries, the plant {expected}")]
+    StateLength { expected: usize, found: usize },
+    #[error("the trim pitch attitude {pitch_rad} rad is at the Euler-angle singularity")]
+    EulerSingularity { pitch_rad: f64 },
+    #[error("the derivative is not finite when `{perturbed}` is perturbed")]
+    NonFinite { perturbed: String },
+    #[error("the derivative function returned {found} values for {expected} states")]
+    OutputLength { expected: usize, found: usize },
+}
+
+/// Central-difference Jacobians A = ∂f/∂x, B = ∂f/∂u of `f(x, u) -> ẋ` about (x0, u0), with one
+/// step per state and per input. `f` must return `x0.len()` values. A non-finite derivative is
+/// reported with the perturbed variable as `x[j]` or `u[j]`.
+pub fn central_differences<F>(
+    mut f: F,
+    x0: &[f64],
+    u0: &[f64],
+    x_step: &[f64],
+    u_step: &[f64],
+) -> Result<(DMatrix<f64>, DMatrix<f64>), LinearizeError>
+where
+    F: FnMut(&[f64], &[f64]) -> Vec<f64>,
+{
+    let n = x0.len();
+    let m = u0.len();
+    let mut a = DMatrix::zeros(n, n);
+    let mut b = DMatrix::zeros(n, m);
+    let column = |f: &mut F, x: &[f64], u: &[f64], j: usize, is_x: bool| {
+        let h = if is_x { x_step[j] } else { u_step[j] };
+        let perturbed = if is_x {
+            format!("x[{j}]")
+        } else {
+            format!("u[{j}]")
+        };
+        let mut eval = |sign: f64| -> Result<Vec<f64>, LinearizeError> {
+            let mut xp = x.to_vec();
+            let mut up = u.to_vec();
+            if is_x {
+                xp[j] += sign * h;
+            } else {
+                up[j] += sign * h;
+            }
+            let d = f(&xp, &up);
+            if d.len() != n {
+                return Err(LinearizeError::OutputLength {
+                    expected: n,
+                    found: d.len(),
+                });
+            }
+            if d.iter().all(|v| v.is_finite()) {
+                Ok(d)
+            } else {
+                Err(LinearizeError::NonFinite {
+                    perturbed: perturbed.clone(),
+                })
+            }
+        };
+        let plus = eval(1.0)?;
+        let minus = eval(-1.0)?;
+        Ok::<Vec<f64>, LinearizeError>(
+            plus.iter()
+                .zip(&minus)
+                .map(|(p, q)| (p - q) / (2.0 * h))
+                .collect(),
+        )
+    };
+    for j in 0..n {
+        let c = column(&mut f, x0, u0, j, true)?;
+        a.column_mut(j).copy_from_slice(&c);
+    }
+    for j in 0..m {
+        let c = column(&mut f, x0, u0, j, false)?;
+        b.column_mut(j).copy_from_slice(&c);
+    }
+    Ok((a, b))
+}
+
+/// 3-2-1 Euler-angle rates (φ̇, θ̇, ψ̇) from body rates and (φ, θ).
+pub fn euler_rates(p: f64, q: f64, r: f64, phi: f64, theta: f64) -> [f64; 3] {
+    let (s, c) = phi.sin_cos();
+    let a = q * s + r * c;
+    [p + a * theta.tan(), q * c - r * s, a / theta.cos()]
+}
+
+/// What the perturbation closure needs of the plant.
+struct Problem<'a> {
+    plant: &'a NonlinearPlant,
+    base: Vec<f64>,
+    env: Environment,
+    periodic: PeriodicOptions,
+    frozen: Vec<bool>,
+    order: ModelOrder,
+    /// Index of λ0 of the main rotor.
+    inflow: usize,
+    /// Index of the rotor speed (engine torque and governor integral follow).
+    rotor_speed: usize,
+}
+
+impl<'a> Problem<'a> {
+    fn new(plant: &'a NonlinearPlant, trim: &Trim, opts: &LinearizeOptions) -> Self {
+        let lay = &plant.layout;
+        let inflow = lay.rotors[0] + 2 * plant.aircraft.rotors[0].blades;
+        let rotor_speed = lay.drivetrain + 1;
+        let mut frozen = periodic::frozen_mask(plant);
+        if opts.order == ModelOrder::Full {
+            frozen[inflow..inflow + 3].fill(true);
+            frozen[rotor_speed..rotor_speed + 3].fill(true);
+        }
+        Self {
+            plant,
+            base: trim.state.clone(),
+            env: trim.environment,
+            periodic: PeriodicOptions {
+                settle_revolutions: opts.settle_revolutions,
+                balance_drivetrain: opts.order == ModelOrder::RigidBody,
+                ..PeriodicOptions::default()
+            },
+            frozen,
+            order: opts.order,
+            inflow,
+            rotor_speed,
+        }
+    }
+
+    /// The model's state vector at the base state.
+    fn x0(&self) -> Vec<f64> {
+        let rb = self.plant.rigid_body(&self.base);
+        let (phi, theta, psi) = rb.euler_rad();
+        let v = rb.vel_body;
+        let w = rb.omega_body;
+        let mut x = vec![v.x, v.y, v.z, w.x, w.y, w.z, phi, theta, psi];
+        if self.order == ModelOrder::Full {
+            x.extend_from_slice(&self.base[self.inflow..self.inflow + 3]);
+            x.extend_from_slice(&self.base[self.rotor_speed..self.rotor_speed + 3]);
+        }
+        x
+    }
+
+    /// The model's ẋ at model state `z` and controls `u`.
+    fn derivative(&self, z: &[f64], u: &[f64]) -> Vec<f64> {
+        let plant = self.plant;
+        let mut x = self.base.clone();
+        let mut rb = plant.rigid_body(&x);
+        rb.vel_body = nalgebra::Vector3::new(z[0], z[1], z[2]);
+        rb.omega_body = nalgebra::Vector3::new(z[3], z[4], z[5]);
+        rb.ned_from_body = ned_from_body_euler(z[6], z[7], z[8]);
+        plant.set_rigid_body(&mut x, &rb);
+        if self.order == ModelOrder::Full {
+            x[self.inflow..self.inflow + 3].copy_from_slice(&z[9..12]);
+            x[self.rotor_speed..self.rotor_speed + 3].copy_from_slice(&z[12..15]);
+        }
+        let mut arr = [0.0; Controls::COUNT];
+        arr.copy_from_slice(&u[..Controls::COUNT]);
+        let controls = Controls::from_array(arr);
+        let sol = periodic::converge_masked(
+            plant,
+            &x,
+            &controls,
+            &self.env,
+            &self.periodic,
+            &self.frozen,
+            false,
+        );
+        let md = &sol.mean_derivative;
+        let mut out = Vec::with_capacity(self.order.state_count());
+        out.extend_from_slice(&md[3..6]);
+        out.extend_from_slice(&md[10..RIGID_BODY_STATES]);
+        out.extend(euler_rates(z[3], z[4], z[5], z[6], z[7]));
+        if self.order == ModelOrder::Full {
+            out.extend_from_slice(&md[self.inflow..self.inflow + 3]);
+            out.extend_from_slice(&md[self.rotor_speed..self.rotor_speed + 3]);
+        }
+        out
+    }
+}
+
+fn check_options(
+    plant: &NonlinearPlant,
+    trim: &Trim,
+    opts: &LinearizeOptions,
+) -> Result<(), LinearizeError> {
+    let positive = |name, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(LinearizeError::BadOption { name, value: v })
+        }
+    };
+    for h in opts.state_step {
+        positive("state_step", h)?;
+    }
+    positive("input_step_rad", opts.input_step_rad)?;
+    positive("settle_revolutions", opts.settle_revolutions as f64)?;
+    if opts.order == ModelOrder::Full {
+        positive("inflow_step", opts.inflow_step)?;
+        positive("rotor_speed_step_rad_s", opts.rotor_speed_step_rad_s)?;
+        positive("engine_torque_step_n_m", opts.engine_torque_step_n_m)?;
+        positive(
+            "governor_integral_step_rad",
+            opts.governor_integral_step_rad,
+        )?;
+    }
+    if trim.state.len() != plant.layout.len {
+        return Err(LinearizeError::StateLength {
+            expected: plant.layout.len,
+            found: trim.state.len(),
+        });
+    }
+    let (_, theta, _) = plant.rigid_body(&trim.state).euler_rad();
+    // Keep θ ± step away from ±90° (cos θ > 1e-3).
+    if theta.cos() - opts.state_step[7] < 1e-3 {
+        return Err(LinearizeError::EulerSingularity { pitch_rad: theta });
+    }
+    Ok(())
+}
+
+/// The linear model of `plant` about `trim` (see the module documentation).
+pub fn linearize(
+    plant: &NonlinearPlant,
+    trim: &Trim,
+    opts: &LinearizeOptions,
+) -> Result<LinearModel, LinearizeError> {
+    check_options(plant, trim, opts)?;
+    let problem = Problem::new(plant, trim, opts);
+    let x0 = problem.x0();
+    let u0 = trim.controls;
+    let state_names = opts.order.state_names();
+    let input_names: Vec<String> = Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect();
+    let (a, b) = central_differences(
+        |z, u| problem.derivative(z, u),
+        &x0,
+        &u0.to_array(),
+        &opts.state_steps(),
+        &[opts.input_step_rad; Controls::COUNT],
+    )
+    .map_err(|e| match e {
+        LinearizeError::NonFinite { perturbed } => LinearizeError::NonFinite {
+            perturbed: rename(&perturbed, &state_names, &input_names),
+        },
+        e => e,
+    })?;
+    Ok(LinearModel {
+        a,
+        b,
+        state_names,
+        input_names,
+        x0,
+        u0,
+        order: opts.order,
+    })
+}
+
+/// `x[j]` / `u[j]` → the model's name of that variable.
+fn rename(generic: &str, states: &[String], inputs: &[String]) -> String {
+    let lookup = |prefix: &str, names: &[String]| {
+        generic
+            .strip_prefix(prefix)
+            .and_then(|s| s.strip_suffix(']'))
+            .and_then(|s| s.parse::<usize>().ok())
+            .and_then(|j| names.get(j).cloned())
+    };
+    lookup("x[", states)
+        .or_else(|| lookup("u[", inputs))
+        .unwrap_or_else(|| generic.to_string())
+}
+
+/// Largest change between the [A B] of two models in a row-scaled relative measure: an entry's
+/// change times its step h_j (the change of the difference signal) over the larger of the
+/// entry's own signal |M_ij| h_j and 1 % of the row's largest signal max_k |M_ik| h_k. Entries
+/// carrying at least 1 % of their row are thus compared relatively; smaller ones against 1 % of
+/// the row, so that derivatives that are zero by symmetry do not count as noise.
+fn compare(reference: &LinearModel, other: &LinearModel, steps: &[f64]) -> (f64, (usize, usize)) {
+    let n = reference.a.nrows();
+    let cols = reference.a.ncols() + reference.b.ncols();
+    let entry = |m: &LinearModel, i: usize, j: usize| {
+        if j < m.a.ncols() {
+            m.a[(i, j)]
+        } else {
+            m.b[(i, j - m.a.ncols())]
+        }
+    };
+    let mut worst = (0.0, (0, 0));
+    for i in 0..n {
+        let row_scale = (0..cols)
+            .map(|j| (entry(reference, i, j) * steps[j]).abs())
+            .fold(0.0, f64::max);
+        if row_scale == 0.0 {
+            continue;
+        }
+        for (j, &h) in steps.iter().enumerate().take(cols) {
+            let own = (entry(reference, i, j) * h).abs();
+            let change = ((entry(reference, i, j) - entry(other, i, j)) * h).abs()
+                / own.max(0.01 * row_scale);
+            if change > worst.0 {
+                worst = (change, (i, j));
+            }
+        }
+    }
+    worst
+}
+
+/// Linearises with `opts`, with every step halved and with the settle revolutions doubled, and
+/// reports the largest changes (measure: see [`StepCheck`]; pass: [`StepCheck::passes`]).
+pub fn step_check(
+    plant: &NonlinearPlant,
+    trim: &Trim,
+    opts: &LinearizeOptions,
+) -> Result<StepCheck, LinearizeError> {
+    let reference = linearize(plant, trim, opts)?;
+    let halved = linearize(plant, trim, &opts.halved())?;
+    let settled = linearize(
+        plant,
+        trim,
+        &LinearizeOptions {
+            settle_revolutions: 2 * opts.settle_revolutions,
+            ..*opts
+        },
+    )?;
+    let mut steps = opts.state_steps();
+    steps.extend([opts.input_step_rad; Controls::COUNT]);
+    let name = |(i, j): (usize, usize)| {
+        let col = reference
+            .state_names
+            .iter()
+            .chain(&reference.input_names)
+            .nth(j)
+            .cloned()
+            .unwrap_or_default();
+        (reference.state_names[i].clone(), col)
+    };
+    let (max_relative_change, w) = compare(&reference, &halved, &steps);
+    let (max_settle_change, ws) = compare(&reference, &settled, &steps);
+    Ok(StepCheck {
+        max_relative_change,
+        worst: name(w),
+        max_settle_change,
+        worst_settle: name(ws),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aircraft::Aircraft;
+    use crate::rigid_body::STANDARD_GRAVITY_M_S2;
+    use crate::trim::{self, TrimCondition};
+    use std::sync::OnceLock;
+
+    /// A damped pendulum on a cart-like system with product, trigonometric and exponential
+    /// terms, and its exact Jacobians.
+    fn analytic(x: &[f64], u: &[f64]) -> Vec<f64> {
+        vec![
+            x[1],
+            -x[0].sin() - 0.3 * x[1] + x[0].cos() * u[0],
+            x[0] * x[2] + u[1].exp() - x[1] * x[1],
+        ]
+    }
+
+    fn analytic_jacobians(x: &[f64], u: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+        let a = DMatrix::from_row_slice(
+            3,
+            3,
+            &[
+                0.0,
+                1.0,
+                0.0,
+                -x[0].cos() - x[0].sin() * u[0],
+                -0.3,
+                0.0,
+                x[2],
+                -2.0 * x[1],
+                x[0],
+            ],
+        );
+        let b = DMatrix::from_row_slice(3, 2, &[0.0, 0.0, x[0].cos(), 0.0, 0.0, u[1].exp()]);
+        (a, b)
+    }
+
+    #[test]
+    fn central_differences_reproduce_an_analytic_jacobian() {
+        let x0 = [0.7, -0.4, 1.3];
+        let u0 = [0.25, -0.6];
+        let (a, b) =
+            central_differences(analytic, &x0, &u0, &[1e-4; 3], &[1e-4; 2]).expect("finite");
+        let (ae, be) = analytic_jacobians(&x0, &u0);
+        let scale = ae.amax().max(be.amax());
+        assert!((&a - &ae).amax() < 1e-8 * scale, "A {a} vs {ae}");
+        assert!((&b - &be).amax() < 1e-8 * scale, "B {b} vs {be}");
+    }
+
+    #[test]
+    fn central_differences_report_bad_functions() {
+        let nan = |_: &[f64], u: &[f64]| vec![0.0, (u[0] - 1.0).ln()];
+        let e = central_differences(nan, &[0.0, 0.0], &[1.0005], &[1e-3; 2], &[1e-3]).unwrap_err();
+        assert_eq!(
+            e,
+            LinearizeError::NonFinite {
+                perturbed: "u[0]".into()
+            }
+        );
+        let short = |_: &[f64], _: &[f64]| vec![0.0];
+        let e = central_differences(short, &[0.0, 0.0], &[], &[1e-3; 2], &[]).unwrap_err();
+        assert_eq!(
+            e,
+            LinearizeError::OutputLength {
+                expected: 2,
+                found: 1
+            }
+        );
+    }
+
+    #[test]
+    fn euler_rates_match_the_quaternion_kinematics() {
+        // Differentiate the Euler angles of a quaternion advanced by the body rates.
+        let (phi, theta, psi) = (0.3, -0.4, 1.1);
+        let (p, q, r) = (0.2, -0.1, 0.35);
+        let att = ned_from_body_euler(phi, theta, psi);
+        let dt = 1e-6;
+        let step = nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(p, q, r) * dt);
+        let (phi2, theta2, psi2) = (att * step).euler_angles();
+        let e = euler_rates(p, q, r, phi, theta);
+        for (got, want) in
+            e.iter()
+                .zip([(phi2 - phi) / dt, (theta2 - theta) / dt, (psi2 - psi) / dt])
+        {
+            assert!((got - want).abs() < 1e-5, "{e:?}");
+        }
+    }
+
+    /// The default aircraft trimmed in hover, shared by the tests below.
+    fn hover() -> &'static (NonlinearPlant, Trim) {
+        static HOVER: OnceLock<(NonlinearPlant, Trim)> = OnceLock::new();
+        HOVER.get_or_init(|| {
+            let plant = NonlinearPlant::new(Aircraft::default_aircraft());
+            let cond = TrimCondition {
+                airspeed_m_s: 0.0,
+                climb_rate_m_s: 0.0,
+                altitude_m: 0.0,
+                rotor_speed_rad_s: None,
+                pa_rad: 0.0,
+                delta_r_rad: 0.0,
+            };
+            let t = trim::trim(&plant, &cond, None).expect("hover trims");
+            (plant, t)
+        })
+    }
+
+    #[test]
+    fn bad_options_are_refused() {
+        let (plant, t) = hover();
+        let mut opts = LinearizeOptions::default();
+        opts.state_step[2] = 0.0;
+        assert!(matches!(
+            linearize(plant, t, &opts),
+            Err(LinearizeError::BadOption {
+                name: "state_step",
+                ..
+            })
+        ));
+        let opts = LinearizeOptions {
+            input_step_rad: f64::NAN,
+            ..Default::default()
+        };
+        assert!(matches!(
+            linearize(plant, t, &opts),
+            Err(LinearizeError::BadOption {
+                name: "input_step_rad",
+                ..
+            })
+        ));
+        let mut short = t.clone();
+        short.state.pop();
+        assert!(matches!(
+            linearize(plant, &short, &LinearizeOptions::default()),
+            Err(LinearizeError::StateLength { .. })
+        ));
+    }
+
+    #[test]
+    fn hover_model_of_the_default_aircraft_has_the_known_structure() {
+        let (plant, t) = hover();
+        let opts = LinearizeOptions::default();
+        let m = linearize(plant, t, &opts).expect("linearises");
+        assert_eq!(m.a.shape(), (9, 9));
+        assert_eq!(m.b.shape(), (9, 6));
+        let a = |r, c| m.a_entry(r, c).expect("state names");
+        let b = |r, c| m.b_entry(r, c).expect("names");
+        let g = STANDARD_GRAVITY_M_S2;
+        let (phi0, theta0) = (m.x0[6], m.x0[7]);
+        assert!((phi0 - t.roll_rad).abs() < 1e-9 && (theta0 - t.pitch_rad).abs() < 1e-9);
+        // Gravity: ∂u̇/∂θ = −g cos θ0, ∂v̇/∂φ = g cos θ0 cos φ0 (≈ g cos θ0).
+        let xt = a("u_m_s", "theta_rad");
+        assert!((xt / (-g * theta0.cos()) - 1.0).abs() < 0.03, "∂u̇/∂θ {xt}");
+        let yp = a("v_m_s", "phi_rad");
+        assert!((yp / (g * theta0.cos()) - 1.0).abs() < 0.03, "∂v̇/∂φ {yp}");
+        // Kinematics.
+        assert!((a("phi_rad", "p_rad_s") - 1.0).abs() < 1e-9);
+        let want = phi0.cos() / theta0.cos();
+        assert!((a("psi_rad", "r_rad_s") - want).abs() < 1e-9);
+        // Heave: damping Zw < 0; more collective accelerates the aircraft up (ẇ < 0).
+        let zw = a("w_m_s", "w_m_s");
+        assert!(zw < -0.1, "Zw {zw}");
+        let z_theta0 = b("w_m_s", "theta0_rad");
+        assert!(z_theta0 < -50.0, "∂ẇ/∂θ0 {z_theta0}");
+        // Pd > 0 yaws the nose left.
+        let n_pd = b("r_rad_s", "pd_rad");
+        assert!(n_pd < 0.0, "∂ṙ/∂Pd {n_pd}");
+        // Yaw angle enters nothing.
+        assert!(m.a.column(8).amax() < 1e-6, "{}", m.a.column(8));
+        let check = step_check(plant, t, &opts).expect("linearises");
+        assert!(check.passes(), "{check:?}");
+        let csv = m.to_csv();
+        assert!(csv.starts_with("state,u_m_s,"), "{csv}");
+        assert_eq!(csv.lines().count(), 10);
+    }
+
+    #[test]
+    fn full_model_has_fast_stable_inflow_and_the_body_modes() {
+        let (plant, t) = hover();
+        let quasi = linearize(plant, t, &LinearizeOptions::default()).expect("linearises");
+        let full = linearize(
+            plant,
+            t,
+            &LinearizeOptions {
+                order: ModelOrder::Full,
+                ..Default::default()
+            },
+        )
+        .expect("linearises");
+        assert_eq!(full.a.shape(), (15, 15));
+        assert_eq!(full.state_names[9], "lambda0");
+        assert_eq!(full.state_names[12], "rotor_speed_rad_s");
+        // Uniform inflow: τ ≈ 0.1 s in hover; the harmonics faster still.
+        let l0 = full.a_entry("lambda0", "lambda0").expect("names");
+        assert!((-20.0..-5.0).contains(&l0), "∂λ̇0/∂λ0 {l0}");
+        for s in ["lambda1s", "lambda1c"] {
+            let d = full.a_entry(s, s).expect("names");
+            assert!(d < -5.0, "∂{s}/∂{s} {d}");
+        }
+        // The engine lag of the aircraft file (0.1 s).
+        let q = full
+            .a_entry("engine_torque_n_m", "engine_torque_n_m")
+            .expect("names");
+        assert!((-20.0..-1.0).contains(&q), "∂Q̇e/∂Qe {q}");
+        // With the inflow a state, heave damping is the frozen-wake value, larger than the
+        // quasi-static one.
+        let zw_full = full.a_entry("w_m_s", "w_m_s").expect("names");
+        let zw_quasi = quasi.a_entry("w_m_s", "w_m_s").expect("names");
+        assert!(zw_full < 1.5 * zw_quasi, "Zw {zw_full} vs {zw_quasi}");
+        // Each slow quasi-static eigenvalue (well below the inflow's ~15/s) has a full-model
+        // eigenvalue near it.
+        let eq = quasi.eigenvalues().expect("Schur converges");
+        let ef = full.eigenvalues().expect("Schur converges");
+        let mut slow = 0;
+        for e in eq.iter().filter(|e| e.norm() < 5.0) {
+            slow += 1;
+            let nearest = ef.iter().map(|f| (f - e).norm()).fold(f64::MAX, f64::min);
+            assert!(
+                nearest < 0.02 + 0.05 * e.norm(),
+                "quasi-static {e} has no full-model counterpart: {ef:?}"
+            );
+        }
+        assert_eq!(slow, 8, "{eq:?}");
+    }
+}
