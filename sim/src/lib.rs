@@ -16,6 +16,7 @@ pub mod fuselage;
 pub mod grid;
 pub mod ground;
 pub mod integrator;
+pub mod linearize;
 pub mod loads;
 pub mod nonlinear;
 pub mod periodic;
