@@ -699,15 +699,7 @@ mod tests {
         static HOVER: OnceLock<(NonlinearPlant, Trim)> = OnceLock::new();
         HOVER.get_or_init(|| {
             let plant = NonlinearPlant::new(Aircraft::default_aircraft());
-            let cond = TrimCondition {
-                airspeed_m_s: 0.0,
-                climb_rate_m_s: 0.0,
-                altitude_m: 0.0,
-                rotor_speed_rad_s: None,
-                pa_rad: 0.0,
-                delta_r_rad: 0.0,
-            };
-            let t = trim::trim(&plant, &cond, None).expect("hover trims");
+            let t = trim::trim(&plant, &TrimCondition::level(0.0), None).expect("hover trims");
             (plant, t)
         })
     }
