@@ -21,8 +21,37 @@ pub enum Command {
     Loads(LoadsArgs),
     /// Trim one flight condition or sweep over speed (table, JSON, CSV with --out).
     Trim(TrimArgs),
+    /// The point models (A, B with names and units) at a trimmed condition or over the grid.
+    Linearize(LinearizeArgs),
     /// Performance figures of the simulator.
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct LinearizeArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// Airspeed (m/s) of a single point model.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Rotor speed (rpm) of a single point model; default: the aircraft's schedule.
+    #[arg(long)]
+    pub rotor_speed_rpm: Option<f64>,
+    /// Every point of the default scheduling grid (8 airspeeds × 2 rotor speeds).
+    #[arg(long)]
+    pub grid: bool,
+    /// Every point of a grid file (`airspeed_m_s = [...]`, `rotor_speed_rpm = [...]`).
+    #[arg(long)]
+    pub grid_file: Option<std::path::PathBuf>,
+    /// Full order: keep rotor inflow, rotor speed, engine and governor as states.
+    #[arg(long)]
+    pub full: bool,
+    /// Directory for one CSV per model and linear_models.json.
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

@@ -7,6 +7,7 @@
 mod aircraft_arg;
 mod bench;
 mod cli;
+mod linearize;
 mod loads;
 mod progress;
 mod sweep_arg;
@@ -20,6 +21,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         cli::Command::Loads(args) => loads::run(&args),
         cli::Command::Trim(args) => trim::run(&args),
+        cli::Command::Linearize(args) => linearize::run(&args),
         cli::Command::Bench(args) => bench::run(&args),
     };
     match result {

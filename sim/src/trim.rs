@@ -504,16 +504,5 @@ pub fn sweep_parallel(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<Trim, TrimError>> {
-    let threads = threads.clamp(1, conditions.len().max(1));
-    let chunk = conditions.len().div_ceil(threads).max(1);
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = conditions
-            .chunks(chunk)
-            .map(|c| scope.spawn(move || sweep(plant, c, progress)))
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect()
-    })
+    crate::parallel::chunked(conditions, threads, |chunk| sweep(plant, chunk, progress))
 }
