@@ -3,9 +3,14 @@
 //! `nonlinear_real_time_factor`: simulated seconds per wall-clock second of the nonlinear plant
 //! on one core at the given step, every blade flapping, from a hovering start with the controls
 //! held (the aircraft drifts, which does not change the cost of a step).
+//!
+//! With `--plot DIR` every step is also timed on its own (two clock reads per step, small next
+//! to a step) and `DIR/bench_step_time.png` / `.svg` show the wall time of each step against
+//! simulated time and its histogram, which makes start-up costs and scheduling jitter visible.
 
 use crate::aircraft_arg;
 use crate::cli::BenchArgs;
+use crate::plot::{self, Panel, PanelKind, Series};
 use anyhow::{Result, bail};
 use serde_json::json;
 use sim::controls::Controls;
@@ -13,7 +18,14 @@ use sim::integrator::Rk4;
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::RigidBodyState;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Number of histogram bins of the step-time figure.
+const HISTOGRAM_BINS: usize = 60;
+/// The histogram spans the fastest step to this quantile; slower steps are counted in its
+/// title.
+const HISTOGRAM_TOP_QUANTILE: f64 = 0.995;
 
 pub fn run(args: &BenchArgs) -> Result<()> {
     if !(args.dt.is_finite() && (1e-4..=0.01).contains(&args.dt)) {
@@ -36,14 +48,27 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let mut x = plant.initial_state(&RigidBodyState::default(), &controls, &env);
     let mut rk = Rk4::new(plant.state_len());
     let steps = (args.seconds / args.dt).round() as usize;
+    let mut step_wall_s = Vec::with_capacity(if args.plot.is_some() { steps } else { 0 });
     let start = Instant::now();
-    for _ in 0..steps {
-        rk.step(&plant, &mut x, &controls, &env, args.dt);
+    if args.plot.is_some() {
+        for _ in 0..steps {
+            let t0 = Instant::now();
+            rk.step(&plant, &mut x, &controls, &env, args.dt);
+            step_wall_s.push(t0.elapsed().as_secs_f64());
+        }
+    } else {
+        for _ in 0..steps {
+            rk.step(&plant, &mut x, &controls, &env, args.dt);
+        }
     }
     let wall = start.elapsed().as_secs_f64();
+    let figures = match &args.plot {
+        Some(dir) => step_time_figure(dir, &plant.aircraft.name, args.dt, &step_wall_s)?,
+        None => Vec::new(),
+    };
     let rtf = steps as f64 * args.dt / wall;
     let blades: usize = plant.aircraft.rotors.iter().map(|r| r.blades).sum();
-    let out = json!({
+    let mut out = json!({
         "aircraft": plant.aircraft.name,
         "step_s": args.dt,
         "blades_flapping": blades,
@@ -52,6 +77,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "nonlinear_step_us": wall / steps as f64 * 1e6,
         "final_state_finite": x.iter().all(|v| v.is_finite()),
     });
+    if !figures.is_empty() {
+        out["figures"] = json!(figures);
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
@@ -60,4 +88,107 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Counts of `values` in `bins` equal bins over [lo, hi]; values outside are not counted.
+/// Returns the bin edges (`bins + 1`) and the counts.
+fn histogram(values: &[f64], lo: f64, hi: f64, bins: usize) -> (Vec<f64>, Vec<usize>) {
+    let width = (hi - lo) / bins as f64;
+    let edges = (0..=bins).map(|i| lo + width * i as f64).collect();
+    let mut counts = vec![0; bins];
+    for &v in values {
+        if v >= lo && v <= hi && width > 0.0 {
+            let i = (((v - lo) / width) as usize).min(bins - 1);
+            counts[i] += 1;
+        }
+    }
+    (edges, counts)
+}
+
+/// The step-time figure: wall time of each step against simulated time, and its histogram.
+fn step_time_figure(
+    dir: &Path,
+    aircraft: &str,
+    dt_s: f64,
+    step_wall_s: &[f64],
+) -> Result<Vec<PathBuf>> {
+    if step_wall_s.is_empty() {
+        bail!("no steps were timed");
+    }
+    let step_us: Vec<f64> = step_wall_s.iter().map(|s| s * 1e6).collect();
+    let mut sorted = step_us.clone();
+    sorted.sort_by(f64::total_cmp);
+    let lo = sorted[0];
+    let top_index = ((sorted.len() - 1) as f64 * HISTOGRAM_TOP_QUANTILE).round() as usize;
+    let mut hi = sorted[top_index.min(sorted.len() - 1)];
+    if hi <= lo {
+        hi = lo + 1.0;
+    }
+    let above = sorted.iter().filter(|&&v| v > hi).count();
+    let (edges, counts) = histogram(&step_us, lo, hi, HISTOGRAM_BINS);
+    // Outline of the bars: up and down at every edge.
+    let (mut hx, mut hy) = (vec![edges[0]], vec![0.0]);
+    for (i, &c) in counts.iter().enumerate() {
+        hx.extend([edges[i], edges[i + 1]]);
+        hy.extend([c as f64, c as f64]);
+    }
+    hx.push(edges[HISTOGRAM_BINS]);
+    hy.push(0.0);
+    let median = sorted[sorted.len() / 2];
+    let panels = [
+        Panel {
+            title: "Wall time of each step".to_string(),
+            x_label: "simulated time (s)".to_string(),
+            y_label: "wall time per step (µs)".to_string(),
+            series: vec![Series {
+                label: format!("RK4 step, dt = {} ms", dt_s * 1e3),
+                x: (0..step_us.len()).map(|i| (i + 1) as f64 * dt_s).collect(),
+                y: step_us,
+            }],
+            kind: PanelKind::Points,
+        },
+        Panel {
+            title: format!("Histogram ({above} slower steps above {hi:.1} µs not shown)"),
+            x_label: "wall time per step (µs)".to_string(),
+            y_label: "steps per bin".to_string(),
+            series: vec![Series {
+                label: format!("median {median:.1} µs"),
+                x: hx,
+                y: hy,
+            }],
+            kind: PanelKind::Lines,
+        },
+    ];
+    plot::write_figure(
+        &dir.join("bench_step_time"),
+        &format!("Nonlinear plant step time: {aircraft}"),
+        &panels,
+        2,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_counts_into_equal_bins() {
+        let (edges, counts) = histogram(&[0.0, 0.1, 0.5, 0.99, 1.0, 1.5, -0.1], 0.0, 1.0, 4);
+        assert_eq!(edges, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(counts, vec![2, 0, 1, 2]);
+    }
+
+    #[test]
+    fn step_time_figure_is_written() {
+        let dir =
+            std::env::temp_dir().join(format!("compound-sitl-bench-test-{}", std::process::id()));
+        let times: Vec<f64> = (0..500)
+            .map(|i| 20e-6 + 1e-6 * ((i * 37 % 11) as f64))
+            .collect();
+        let written = step_time_figure(&dir, "test", 0.002, &times).unwrap();
+        assert_eq!(written.len(), 2);
+        assert!(written.iter().all(|p| p.exists()));
+        assert!(step_time_figure(&dir, "test", 0.002, &[]).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

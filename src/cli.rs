@@ -2,6 +2,7 @@
 //! validates them before use.
 
 use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -93,6 +94,10 @@ pub struct BenchArgs {
     /// Simulated seconds per measurement.
     #[arg(long, default_value_t = 20.0)]
     pub seconds: f64,
+    /// Also time every step and write a figure of the step times (`bench_step_time.png` and
+    /// `.svg`) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

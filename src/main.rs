@@ -8,6 +8,7 @@ mod aircraft_arg;
 mod bench;
 mod cli;
 mod loads;
+mod plot;
 
 use clap::Parser;
 use std::process::ExitCode;

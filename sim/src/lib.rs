@@ -16,6 +16,7 @@ pub mod fuselage;
 pub mod ground;
 pub mod integrator;
 pub mod loads;
+pub mod modes;
 pub mod nonlinear;
 pub mod periodic;
 pub mod plant;
