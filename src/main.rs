@@ -9,6 +9,7 @@ mod bench;
 mod cli;
 mod linearize;
 mod loads;
+mod plot;
 mod progress;
 mod sweep_arg;
 mod trim;

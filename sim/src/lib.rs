@@ -18,6 +18,7 @@ pub mod ground;
 pub mod integrator;
 pub mod linearize;
 pub mod loads;
+pub mod modes;
 pub mod nonlinear;
 pub mod parallel;
 pub mod periodic;
