@@ -3,12 +3,13 @@
 //! power against speed) written as PNG and SVG for sweeps.
 
 use crate::cli::TrimArgs;
+use crate::plot::{Panel, PanelKind, Series};
 use crate::{aircraft_arg, progress, sweep_arg};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use sim::nonlinear::NonlinearPlant;
 use sim::trim::{self, Trim, TrimCondition};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
@@ -152,6 +153,11 @@ pub fn run(args: &TrimArgs) -> Result<()> {
         let csv_path = dir.join("trim.csv");
         write_csv(&csv_path, &plant, &rows)?;
         eprintln!("wrote {}", csv_path.display());
+        if rows.len() > 1 {
+            for p in write_figure(&dir.join("trim_sweep"), &plant, &rows)? {
+                eprintln!("wrote {}", p.display());
+            }
+        }
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
@@ -304,4 +310,75 @@ fn print_table(plant: &NonlinearPlant, rows: &[Row]) {
             r.shaft_power_kw
         );
     }
+}
+
+/// The paper's Fig. 3 and more: attitudes and rotor controls, propeller controls, lift shares
+/// and power against airspeed.
+pub fn write_figure(stem: &Path, plant: &NonlinearPlant, rows: &[Row]) -> Result<Vec<PathBuf>> {
+    let v: Vec<f64> = rows.iter().map(|r| r.airspeed_m_s).collect();
+    let series = |label: &str, f: &dyn Fn(&Row) -> f64| Series {
+        label: label.to_string(),
+        x: v.clone(),
+        y: rows.iter().map(f).collect(),
+    };
+    let panel = |title: &str, y_label: &str, series: Vec<Series>| Panel {
+        title: title.to_string(),
+        x_label: "airspeed (m/s)".to_string(),
+        y_label: y_label.to_string(),
+        series,
+        kind: PanelKind::Lines,
+    };
+    let mut props = vec![
+        series("Pa", &|r| r.pa_deg),
+        series("Pd", &|r| r.pd_deg),
+        series("rudder", &|r| r.delta_r_deg),
+    ];
+    for (i, p) in plant.aircraft.propellers.iter().enumerate() {
+        props.push(series(
+            &format!("{} propeller pitch", p.name),
+            &|r: &Row| r.propeller_pitch_deg.get(i).copied().unwrap_or(f64::NAN),
+        ));
+    }
+    let panels = [
+        panel(
+            "pitch attitude, collective and cyclic",
+            "angle (deg)",
+            vec![
+                series("pitch θ", &|r| r.pitch_deg),
+                series("roll φ", &|r| r.roll_deg),
+                series("collective θ0", &|r| r.theta0_deg),
+                series("lateral cyclic A1", &|r| r.a1_deg),
+                series("longitudinal cyclic B1", &|r| r.b1_deg),
+            ],
+        ),
+        panel("propellers and rudder", "angle (deg)", props),
+        panel(
+            "share of the lift",
+            "fraction of the vertical force",
+            vec![
+                series("rotor", &|r| r.rotor_lift_share),
+                series("lifting surfaces", &|r| r.surface_lift_share),
+            ],
+        ),
+        panel(
+            "power",
+            "shaft power (kW)",
+            vec![
+                series("main rotor", &|r| r.rotor_power_kw),
+                series("propellers", &|r| r.propeller_power_kw),
+                series("total", &|r| r.shaft_power_kw),
+            ],
+        ),
+        panel(
+            "rotor speed",
+            "rotor speed (rpm)",
+            vec![series("rotor speed", &|r| r.rotor_speed_rpm)],
+        ),
+    ];
+    crate::plot::write_figure(
+        stem,
+        &format!("{} — trim over airspeed", plant.aircraft.name),
+        &panels,
+        2,
+    )
 }
