@@ -24,8 +24,31 @@ pub enum Command {
     Trim(TrimArgs),
     /// The point models (A, B with names and units) at a trimmed condition or over the grid.
     Linearize(LinearizeArgs),
+    /// Named modes (eigen-analysis of the point models) over a speed sweep, with plots.
+    Modes(ModesArgs),
     /// Performance figures of the simulator.
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ModesArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// Airspeeds FROM:TO:STEP (m/s); a single speed is V:V:1.
+    #[arg(long, default_value = "-10:68:1", allow_hyphen_values = true)]
+    pub sweep: String,
+    /// Rotor speed (rpm); default: the aircraft's schedule over airspeed.
+    #[arg(long)]
+    pub rotor_speed_rpm: Option<f64>,
+    /// Full-order models (rotor inflow, rotor speed, engine and governor as states).
+    #[arg(long)]
+    pub full: bool,
+    /// Directory for modes.csv and the figures.
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

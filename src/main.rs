@@ -9,6 +9,7 @@ mod bench;
 mod cli;
 mod linearize;
 mod loads;
+mod modes;
 mod plot;
 mod progress;
 mod sweep_arg;
@@ -23,6 +24,7 @@ fn main() -> ExitCode {
         cli::Command::Loads(args) => loads::run(&args),
         cli::Command::Trim(args) => trim::run(&args),
         cli::Command::Linearize(args) => linearize::run(&args),
+        cli::Command::Modes(args) => modes::run(&args),
         cli::Command::Bench(args) => bench::run(&args),
     };
     match result {

@@ -33,6 +33,14 @@
 //!    {r, ψ} → `YawSubsidence` if |λ| ≥ [`SLOW_REAL_ROOT_RAD_S`], else `Spiral` if the roll
 //!    group holds at least a tenth of the yaw group's energy, else `YawSubsidence`.
 //!
+//! Helicopters couple their axes strongly (heave and yaw through the rotor torque, pitch and
+//! roll through the rotor's gyroscopic and aerodynamic cross-coupling), so a coupled
+//! eigenvector's largest component can belong to the "wrong" axis. The rules are therefore
+//! applied to the modes of the decoupled longitudinal (u, w, q, θ) and lateral-directional
+//! (v, p, r, φ, ψ) subsystems of A, and each coupled eigenvalue takes the name of the nearest
+//! decoupled one (a greedy one-to-one matching by distance in the complex plane); rules 1–2
+//! are applied to the coupled eigenvector itself.
+//!
 //! `Other` is kept for eigenvectors with no rigid-body content at all in a 9-state model
 //! (cannot happen for a valid eigenvector) and for future rules. Names never depend on the
 //! sign of Re λ: hovering helicopters commonly have unstable phugoid and Dutch-roll pairs.
@@ -84,6 +92,11 @@ const R: usize = 5;
 const PHI: usize = 6;
 const THETA: usize = 7;
 const PSI: usize = 8;
+
+/// The longitudinal subsystem's states (u, w, q, θ).
+const LONGITUDINAL_STATES: [usize; 4] = [U, W, Q, THETA];
+/// The lateral-directional subsystem's states (v, p, r, φ, ψ).
+const LATERAL_STATES: [usize; 5] = [V, P, R, PHI, PSI];
 
 #[derive(Debug, Error, PartialEq)]
 pub enum ModesError {
@@ -204,19 +217,70 @@ pub fn eigen_pairs(a: &DMatrix<f64>) -> Result<Vec<EigenPair>, ModesError> {
 /// one per real eigenvalue and per complex pair, sorted by natural frequency.
 pub fn modes(a: &DMatrix<f64>) -> Result<Vec<Mode>, ModesError> {
     check_matrix(a)?;
-    let mut out: Vec<Mode> = eigen_pairs(a)?
+    let upper = |e: &&EigenPair| e.eigenvalue.im >= -REAL_TOLERANCE * e.eigenvalue.norm().max(1.0);
+    let mut out: Vec<Mode> = eigen_pairs(a)?.iter().filter(upper).map(mode_of).collect();
+    // Names from the decoupled subsystems, matched to the coupled eigenvalues (module doc).
+    let candidates: Vec<(Complex<f64>, ModeName)> = decoupled_modes(a)?
         .iter()
-        .filter(|e| {
-            let tol = REAL_TOLERANCE * e.eigenvalue.norm().max(1.0);
-            e.eigenvalue.im >= -tol
-        })
-        .map(mode_of)
+        .map(|m| (Complex::new(m.eigenvalue_re, m.eigenvalue_im), m.name))
         .collect();
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, m) in out.iter().enumerate() {
+        if matches!(m.name, ModeName::RotorInflow | ModeName::Heading) {
+            continue;
+        }
+        let lambda = Complex::new(m.eigenvalue_re, m.eigenvalue_im);
+        for (j, (c, _)) in candidates.iter().enumerate() {
+            pairs.push(((lambda - c).norm(), i, j));
+        }
+    }
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let (mut mode_done, mut cand_done) = (vec![false; out.len()], vec![false; candidates.len()]);
+    for (_, i, j) in pairs {
+        if !mode_done[i] && !cand_done[j] {
+            out[i].name = candidates[j].1;
+            mode_done[i] = true;
+            cand_done[j] = true;
+        }
+    }
     out.sort_by(|x, y| {
         x.natural_frequency_rad_s
             .total_cmp(&y.natural_frequency_rad_s)
             .then(x.eigenvalue_re.total_cmp(&y.eigenvalue_re))
     });
+    Ok(out)
+}
+
+/// The modes of the decoupled longitudinal (u, w, q, θ) and lateral-directional (v, p, r, φ, ψ)
+/// subsystems of `a` — the presentation of the paper's Fig. 4 — longitudinal first, each group
+/// sorted by natural frequency. Participation refers to the nine point-model states, with zeros
+/// for the other group.
+pub fn decoupled_modes(a: &DMatrix<f64>) -> Result<Vec<Mode>, ModesError> {
+    check_matrix(a)?;
+    let upper = |e: &&EigenPair| e.eigenvalue.im >= -REAL_TOLERANCE * e.eigenvalue.norm().max(1.0);
+    let mut out = Vec::new();
+    for group in [&LONGITUDINAL_STATES[..], &LATERAL_STATES[..]] {
+        let sub = DMatrix::from_fn(group.len(), group.len(), |i, j| a[(group[i], group[j])]);
+        let mut modes: Vec<Mode> = eigen_pairs(&sub)?
+            .iter()
+            .filter(upper)
+            .map(|e| {
+                let mut full = DVector::zeros(POINT_STATES);
+                for (k, &i) in group.iter().enumerate() {
+                    full[i] = e.eigenvector[k];
+                }
+                mode_of(&EigenPair {
+                    eigenvalue: e.eigenvalue,
+                    eigenvector: full,
+                })
+            })
+            .collect();
+        modes.sort_by(|x, y| {
+            x.natural_frequency_rad_s
+                .total_cmp(&y.natural_frequency_rad_s)
+        });
+        out.extend(modes);
+    }
     Ok(out)
 }
 
