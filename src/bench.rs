@@ -14,10 +14,14 @@ use crate::plot::{self, Panel, PanelKind, Series};
 use anyhow::{Result, bail};
 use serde_json::json;
 use sim::controls::Controls;
+use sim::grid::Grid;
 use sim::integrator::Rk4;
+use sim::linearize::{LinearizeOptions, ModelOrder};
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};
+use sim::point_model;
 use sim::rigid_body::RigidBodyState;
+use sim::trim::TrimCondition;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -79,6 +83,40 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     });
     if !figures.is_empty() {
         out["figures"] = json!(figures);
+    }
+    if !args.skip_analysis {
+        let threads = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        let grid = Grid::default_for(&plant.aircraft.drivetrain);
+        let conditions: Vec<TrimCondition> = grid
+            .points()
+            .iter()
+            .map(|&(v, w)| TrimCondition {
+                rotor_speed_rad_s: Some(w),
+                ..TrimCondition::level(v)
+            })
+            .collect();
+        let t0 = Instant::now();
+        let models = point_model::point_models(
+            &plant,
+            &conditions,
+            &LinearizeOptions::default(),
+            threads,
+            &|| {},
+        );
+        out["grid_points"] = json!(conditions.len());
+        out["grid_points_failed"] = json!(models.iter().filter(|m| m.is_err()).count());
+        out["grid_trim_linearize_s"] = json!(t0.elapsed().as_secs_f64());
+        let speeds: Vec<TrimCondition> = (0..79)
+            .map(|i| TrimCondition::level(-10.0 + i as f64))
+            .collect();
+        let t0 = Instant::now();
+        let sweep = crate::modes::sweep(&plant, &speeds, ModelOrder::RigidBody);
+        out["modal_sweep_speeds"] = json!(speeds.len());
+        out["modal_sweep_failed"] = json!(sweep.iter().filter(|m| m.error.is_some()).count());
+        out["modal_sweep_s"] = json!(t0.elapsed().as_secs_f64());
+        out["threads"] = json!(threads);
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);

@@ -182,6 +182,9 @@ pub struct BenchArgs {
     /// `.svg`) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// Skip the analysis figures (16-point trim and linearisation, 79-speed modal sweep).
+    #[arg(long)]
+    pub skip_analysis: bool,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
