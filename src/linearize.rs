@@ -5,13 +5,12 @@ use crate::cli::LinearizeArgs;
 use crate::{aircraft_arg, progress};
 use anyhow::{Context, Result, bail};
 use serde_json::json;
+use sim::drivetrain::RAD_S_PER_RPM;
 use sim::grid::Grid;
 use sim::linearize::{LinearModel, LinearizeOptions, ModelOrder};
 use sim::nonlinear::NonlinearPlant;
 use sim::point_model::{self, PointModel};
 use sim::trim::TrimCondition;
-
-const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
 pub fn run(args: &LinearizeArgs) -> Result<()> {
     let plant = NonlinearPlant::new(aircraft_arg::load(&args.aircraft.aircraft)?);
@@ -25,13 +24,7 @@ pub fn run(args: &LinearizeArgs) -> Result<()> {
             .map(|(v, w)| (v, Some(w)))
             .collect()
     } else {
-        let omega = match args.rotor_speed_rpm {
-            Some(rpm) if rpm.is_finite() && (10.0..=2000.0).contains(&rpm) => {
-                Some(rpm * RAD_S_PER_RPM)
-            }
-            Some(rpm) => bail!("--rotor-speed-rpm = {rpm} is out of range: allowed 10 to 2000"),
-            None => None,
-        };
+        let omega = crate::rotor_speed_arg::parse(args.rotor_speed_rpm)?;
         vec![(args.speed, omega)]
     };
     let conditions: Vec<TrimCondition> = points

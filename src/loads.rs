@@ -7,14 +7,12 @@ use anyhow::{Context, Result, bail};
 use nalgebra::Vector3;
 use serde_json::{Map, Value, json};
 use sim::controls::Controls;
+use sim::drivetrain::RAD_S_PER_RPM;
 use sim::nonlinear::{NonlinearPlant, Report};
 use sim::periodic::{self, PeriodicOptions};
 use sim::plant::Environment;
 use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
 use sim::trim::{self, TrimCondition};
-
-/// Radians per revolution-per-minute.
-const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
 fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
     if !(v.is_finite() && (lo..=hi).contains(&v)) {
@@ -41,10 +39,8 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
         delta_r_rad: deg("delta-r-deg", args.delta_r_deg)?,
     };
     let controls = aircraft.actuators.clamp_command(&controls);
-    let omega = match args.rotor_speed_rpm {
-        Some(rpm) => check("rotor-speed-rpm", rpm, 10.0, 2000.0)? * RAD_S_PER_RPM,
-        None => aircraft.drivetrain.reference_rad_s(speed.abs()),
-    };
+    let omega = crate::rotor_speed_arg::parse(args.rotor_speed_rpm)?
+        .unwrap_or_else(|| aircraft.drivetrain.reference_rad_s(speed.abs()));
     let plant = NonlinearPlant::new(aircraft);
     let (controls, pitch, roll) = if args.trim {
         let cond = TrimCondition {

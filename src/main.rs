@@ -12,6 +12,7 @@ mod loads;
 mod modes;
 mod plot;
 mod progress;
+mod rotor_speed_arg;
 mod sweep_arg;
 mod trim;
 

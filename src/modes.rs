@@ -8,14 +8,13 @@ use crate::plot::{Panel, PanelKind, Series};
 use crate::{aircraft_arg, progress, sweep_arg};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
+use sim::drivetrain::RAD_S_PER_RPM;
 use sim::linearize::{LinearizeOptions, ModelOrder};
 use sim::modes::{self, Mode, ModeName};
 use sim::nonlinear::NonlinearPlant;
 use sim::point_model;
 use sim::trim::TrimCondition;
 use std::path::{Path, PathBuf};
-
-const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
 /// The modes at one airspeed, or why there are none.
 #[derive(Debug, Clone, Serialize)]
@@ -79,11 +78,7 @@ pub fn sweep(
 pub fn run(args: &ModesArgs) -> Result<()> {
     let plant = NonlinearPlant::new(aircraft_arg::load(&args.aircraft.aircraft)?);
     let speeds = sweep_arg::parse("sweep", &args.sweep, -30.0, 120.0)?;
-    let omega = match args.rotor_speed_rpm {
-        Some(rpm) if rpm.is_finite() && (10.0..=2000.0).contains(&rpm) => Some(rpm * RAD_S_PER_RPM),
-        Some(rpm) => bail!("--rotor-speed-rpm = {rpm} is out of range: allowed 10 to 2000"),
-        None => None,
-    };
+    let omega = crate::rotor_speed_arg::parse(args.rotor_speed_rpm)?;
     let conditions: Vec<TrimCondition> = speeds
         .iter()
         .map(|&v| TrimCondition {

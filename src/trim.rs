@@ -7,11 +7,10 @@ use crate::plot::{Panel, PanelKind, Series};
 use crate::{aircraft_arg, progress, sweep_arg};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
+use sim::drivetrain::RAD_S_PER_RPM;
 use sim::nonlinear::NonlinearPlant;
 use sim::trim::{self, Trim, TrimCondition};
 use std::path::{Path, PathBuf};
-
-const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
 /// One row of the output: a trimmed condition or the reason it did not trim.
 #[derive(Debug, Clone, Serialize)]
@@ -132,11 +131,7 @@ pub fn run(args: &TrimArgs) -> Result<()> {
         Some(s) => sweep_arg::parse("sweep", s, -30.0, 120.0)?,
         None => vec![args.speed],
     };
-    let omega = match args.rotor_speed_rpm {
-        Some(rpm) if rpm.is_finite() && (10.0..=2000.0).contains(&rpm) => Some(rpm * RAD_S_PER_RPM),
-        Some(rpm) => bail!("--rotor-speed-rpm = {rpm} is out of range: allowed 10 to 2000"),
-        None => None,
-    };
+    let omega = crate::rotor_speed_arg::parse(args.rotor_speed_rpm)?;
     let conditions: Vec<TrimCondition> = speeds
         .iter()
         .map(|&v| TrimCondition {

@@ -29,7 +29,8 @@ use serde::Deserialize;
 /// give an infinite torque limit (rad/s).
 pub const POWER_LIMIT_SPEED_MIN_RAD_S: f64 = 1.0;
 
-const RPM_TO_RAD_S: f64 = std::f64::consts::PI / 30.0;
+/// Radians per second in one revolution per minute.
+pub const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
 /// The `[drivetrain]` section of the aircraft file.
 #[derive(Debug, Clone, Deserialize)]
@@ -167,7 +168,7 @@ impl Drivetrain {
             raw.schedule_airspeed_m_s.clone(),
             raw.schedule_rotor_speed_rpm
                 .iter()
-                .map(|r| r * RPM_TO_RAD_S)
+                .map(|r| r * RAD_S_PER_RPM)
                 .collect(),
         );
         if x.len() == 1 {
@@ -433,7 +434,7 @@ mod tests {
     #[test]
     fn rotor_speed_schedule() {
         let d = dt(&raw());
-        let nominal = 318.0 * RPM_TO_RAD_S;
+        let nominal = 318.0 * RAD_S_PER_RPM;
         assert_relative_eq!(nominal, OMEGA, max_relative = 2e-3);
         assert_relative_eq!(d.reference_rad_s(10.0), nominal, max_relative = 1e-12);
         assert_relative_eq!(d.reference_rad_s(30.0), nominal, max_relative = 1e-12);

@@ -8,12 +8,10 @@
 //! rotor_speed_rpm = [270.3, 318.0]
 //! ```
 
-use crate::drivetrain::Drivetrain;
+use crate::drivetrain::{Drivetrain, RAD_S_PER_RPM};
 use crate::validate::{self, ConfigError};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
-const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
 /// A grid file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
