@@ -168,78 +168,52 @@ pub fn run(args: &TrimArgs) -> Result<()> {
 
 /// Writes the rows as CSV, one column per quantity with its unit.
 pub fn write_csv(path: &Path, plant: &NonlinearPlant, rows: &[Row]) -> Result<()> {
+    type Column = (&'static str, fn(&Row) -> f64);
+    const BEFORE: [Column; 10] = [
+        ("airspeed_m_s", |r| r.airspeed_m_s),
+        ("rotor_speed_rpm", |r| r.rotor_speed_rpm),
+        ("theta0_deg", |r| r.theta0_deg),
+        ("a1_deg", |r| r.a1_deg),
+        ("b1_deg", |r| r.b1_deg),
+        ("pd_deg", |r| r.pd_deg),
+        ("pa_deg", |r| r.pa_deg),
+        ("delta_r_deg", |r| r.delta_r_deg),
+        ("pitch_deg", |r| r.pitch_deg),
+        ("roll_deg", |r| r.roll_deg),
+    ];
+    const AFTER: [Column; 8] = [
+        ("rotor_thrust_n", |r| r.rotor_thrust_n),
+        ("rotor_lift_share", |r| r.rotor_lift_share),
+        ("surface_lift_share", |r| r.surface_lift_share),
+        ("rotor_power_kw", |r| r.rotor_power_kw),
+        ("propeller_power_kw", |r| r.propeller_power_kw),
+        ("shaft_power_kw", |r| r.shaft_power_kw),
+        ("residual_max", |r| r.residual_max),
+        ("iterations", |r| r.iterations as f64),
+    ];
     let mut w =
         csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
-    let mut header: Vec<String> = [
-        "airspeed_m_s",
-        "rotor_speed_rpm",
-        "theta0_deg",
-        "a1_deg",
-        "b1_deg",
-        "pd_deg",
-        "pa_deg",
-        "delta_r_deg",
-        "pitch_deg",
-        "roll_deg",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    header.extend(
-        plant
-            .aircraft
-            .propellers
-            .iter()
-            .map(|p| format!("propeller_{}_pitch_deg", p.name)),
-    );
-    header.extend(
-        [
-            "rotor_thrust_n",
-            "rotor_lift_share",
-            "surface_lift_share",
-            "rotor_power_kw",
-            "propeller_power_kw",
-            "shaft_power_kw",
-            "residual_max",
-            "iterations",
-            "error",
-        ]
+    let props = plant
+        .aircraft
+        .propellers
         .iter()
-        .map(|s| s.to_string()),
-    );
+        .map(|p| format!("propeller_{}_pitch_deg", p.name));
+    let header: Vec<String> = BEFORE
+        .iter()
+        .map(|c| c.0.to_string())
+        .chain(props)
+        .chain(AFTER.iter().map(|c| c.0.to_string()))
+        .chain(["error".to_string()])
+        .collect();
     w.write_record(&header)?;
     for r in rows {
-        let mut rec: Vec<String> = [
-            r.airspeed_m_s,
-            r.rotor_speed_rpm,
-            r.theta0_deg,
-            r.a1_deg,
-            r.b1_deg,
-            r.pd_deg,
-            r.pa_deg,
-            r.delta_r_deg,
-            r.pitch_deg,
-            r.roll_deg,
-        ]
-        .iter()
-        .map(|v| v.to_string())
-        .collect();
-        rec.extend(r.propeller_pitch_deg.iter().map(|v| v.to_string()));
-        rec.extend(
-            [
-                r.rotor_thrust_n,
-                r.rotor_lift_share,
-                r.surface_lift_share,
-                r.rotor_power_kw,
-                r.propeller_power_kw,
-                r.shaft_power_kw,
-                r.residual_max,
-            ]
+        let rec: Vec<String> = BEFORE
             .iter()
-            .map(|v| v.to_string()),
-        );
-        rec.push(r.iterations.to_string());
-        rec.push(r.error.clone().unwrap_or_default());
+            .map(|c| c.1(r).to_string())
+            .chain(r.propeller_pitch_deg.iter().map(|v| v.to_string()))
+            .chain(AFTER.iter().map(|c| c.1(r).to_string()))
+            .chain([r.error.clone().unwrap_or_default()])
+            .collect();
         w.write_record(&rec)?;
     }
     w.flush()?;
