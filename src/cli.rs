@@ -141,6 +141,15 @@ pub struct LoadsArgs {
     /// Rotor speed (rpm); default: the aircraft's schedule at this airspeed.
     #[arg(long)]
     pub rotor_speed_rpm: Option<f64>,
+    /// Body roll rate p (deg/s), held.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub roll_rate_deg_s: f64,
+    /// Body pitch rate q (deg/s), held.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub pitch_rate_deg_s: f64,
+    /// Body yaw rate r (deg/s), held.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub yaw_rate_deg_s: f64,
     /// Main-rotor collective θ0 at the shaft centre (deg).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub theta0_deg: f64,

@@ -62,9 +62,15 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
     };
     let att = ned_from_body_euler(roll, pitch, 0.0);
     let vel_ned = Vector3::new(speed * beta.cos(), speed * beta.sin(), -climb);
+    let rate = |name: &str, v: f64| check(name, v, -200.0, 200.0).map(f64::to_radians);
     let rb = RigidBodyState {
         ned_from_body: att,
         vel_body: att.inverse_transform_vector(&vel_ned),
+        omega_body: Vector3::new(
+            rate("roll-rate-deg-s", args.roll_rate_deg_s)?,
+            rate("pitch-rate-deg-s", args.pitch_rate_deg_s)?,
+            rate("yaw-rate-deg-s", args.yaw_rate_deg_s)?,
+        ),
         ..Default::default()
     };
     let x0 = plant.initial_state(&rb, &controls, &env);
@@ -88,7 +94,7 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
         "aircraft": plant.aircraft.name,
         "condition": {
             "speed_m_s": speed, "climb_rate_m_s": climb, "sideslip_deg": args.sideslip_deg,
-            "altitude_m": altitude, "pitch_deg": pitch.to_degrees(), "roll_deg": roll.to_degrees(), "trimmed": args.trim,
+            "altitude_m": altitude, "body_rates_deg_s": [args.roll_rate_deg_s, args.pitch_rate_deg_s, args.yaw_rate_deg_s], "pitch_deg": pitch.to_degrees(), "roll_deg": roll.to_degrees(), "trimmed": args.trim,
             "rotor_speed_rpm": omega / RAD_S_PER_RPM,
             "controls_deg": Controls::NAMES.iter().zip(controls.to_array()).map(|(n, v)| (n.to_string(), json!(v.to_degrees()))).collect::<Map<_, _>>(),
         },
