@@ -302,9 +302,10 @@ impl NonlinearPlant {
         x[a..a + Controls::COUNT].copy_from_slice(&c.to_array());
     }
 
-    /// A state at rest on the ground level with the rotor at its scheduled speed, flat pitch
-    /// and the governor settled (engine torque balancing the rotor at flat pitch is found by the
-    /// caller's first steps).
+    /// A state with the rigid body `rb`, the rotor at the environment's reference speed (or the
+    /// schedule's hover value) with zero engine torque, blades unflapped, a small uniform inflow
+    /// and the actuators at `controls`. Trim and the periodic solver balance the engine; a
+    /// simulation started from here spins the governor up in its first seconds.
     pub fn initial_state(
         &self,
         rb: &RigidBodyState,
