@@ -71,8 +71,9 @@ pub const TYPICAL_EXTRA_STATE_MAGNITUDE: f64 = 0.1;
 /// Below this modulus (1/s) an eigenvalue counts as zero (an integrator pole).
 pub const ZERO_EIGENVALUE: f64 = 1e-6;
 
-/// Longitudinal oscillations slower than this (rad/s) and dominated by u and θ are phugoids.
-pub const PHUGOID_MAX_FREQUENCY_RAD_S: f64 = 0.6;
+/// Longitudinal oscillations slower than this (rad/s) and dominated by u and θ are phugoids
+/// (hovering helicopters have phugoids of 0.3–0.8 rad/s; short periods at speed are faster).
+pub const PHUGOID_MAX_FREQUENCY_RAD_S: f64 = 1.0;
 
 /// Lateral real roots slower than this (1/s) are spiral candidates; faster ones subsidences.
 pub const SLOW_REAL_ROOT_RAD_S: f64 = 0.2;
