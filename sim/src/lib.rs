@@ -18,6 +18,8 @@ pub mod ground;
 pub mod integrator;
 pub mod linearize;
 pub mod loads;
+pub mod lpv;
+pub mod lpv_plant;
 pub mod modes;
 pub mod nonlinear;
 pub mod parallel;

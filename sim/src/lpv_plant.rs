@@ -1,0 +1,513 @@
+//! The quasi-LPV plant: the tabulated LPV model ([`LpvModel`]) flown as a [`Plant`] with the
+//! same rigid-body state, actuators and ground contact as the nonlinear plant, so that every
+//! user of a plant (integrator, runner, bench) can fly either.
+//!
+//! # State vector
+//! `[ rigid body (13): NED position, body velocity, quaternion, rates | actuator positions (6) ]`.
+//! Ω is not a state: it is a scheduling parameter, the environment's rotor-speed reference when
+//! set, else the aircraft's governor schedule at the current airspeed.
+//!
+//! # Stitching form
+//! The body accelerations are those of the point models, ẋ = A(ρ)(x − X0(ρ)) + B(ρ)(u − U0(ρ)),
+//! but with the gravity and kinematic terms taken out of the tables and computed exactly, as in
+//! the model-stitching architecture of Tobias & Tischler (“A Model Stitching Architecture for
+//! Continuous Full Flight-Envelope Simulation of Fixed-Wing Aircraft and Rotorcraft from
+//! Discrete Point Linear Models”, US Army AMRDEC SR-16-001, 2016). For the translational rows
+//! g(x) = [−g sin θ − (qw − rv), g cos θ sin φ − (ru − pw), g cos θ cos φ − (pv − qu)]; at build
+//! time its Jacobian G(X0) is subtracted from every node's A, and at run time
+//!
+//! - u̇, v̇, ẇ = (A − G)(x − X0) + B(u − U0) + g(x) − g(X0), with g(x) from the quaternion
+//!   (exact at any attitude) and the earth-relative velocity,
+//! - ṗ, q̇, ṙ = A(x − X0) + B(u − U0),
+//!
+//! which is zero at (X0, U0): the trim's force balance (aerodynamic forces = −m g(X0)) is
+//! implied, not tabulated noise. In x − X0 the velocities are air-relative (wind and gust
+//! enter there); the heading is not perturbed (flat earth, free air: nothing depends on ψ), so
+//! any heading flies the same. Position and quaternion kinematics are exact
+//! ([`rigid_body::kinematics`]); gear loads ([`ground::gear_loads`]) are added divided by mass
+//! and inertia; actuators are those of the aircraft. Outside the grid the tables are clamped
+//! ([`LpvPlant::outside`] says when).
+//!
+//! ρ = [V, Ω] with V the air-relative speed, signed by the forward component (the grid's
+//! negative airspeeds fly backwards).
+
+use crate::aircraft::Aircraft;
+use crate::controls::Controls;
+use crate::ground;
+use crate::lpv::{EdgePolicy, INPUTS, InputMatrix, LpvModel, STATES, StateMatrix};
+use crate::plant::{Environment, Plant, Schedule};
+use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
+use nalgebra::{SVector, Vector3};
+
+/// Index of the first actuator position in the state.
+pub const ACTUATORS: usize = RIGID_BODY_STATES;
+/// Length of the LPV plant's state.
+pub const STATE_LEN: usize = RIGID_BODY_STATES + Controls::COUNT;
+
+/// One node with the gravity/kinematic Jacobian removed from its A.
+#[derive(Debug, Clone)]
+struct PlantNode {
+    x0: SVector<f64, STATES>,
+    u0: SVector<f64, INPUTS>,
+    a_residual: StateMatrix,
+    b: InputMatrix,
+}
+
+/// The qLPV plant.
+#[derive(Debug, Clone)]
+pub struct LpvPlant {
+    pub model: LpvModel,
+    pub aircraft: Aircraft,
+    nodes: Vec<PlantNode>,
+}
+
+/// The translational gravity and kinematic terms g(z) of the point states
+/// z = [u, v, w, p, q, r, φ, θ, ψ].
+pub fn gravity_kinematic(z: &SVector<f64, STATES>) -> Vector3<f64> {
+    let g = STANDARD_GRAVITY_M_S2;
+    let (u, v, w, p, q, r, phi, theta) = (z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]);
+    Vector3::new(
+        -g * theta.sin() - (q * w - r * v),
+        g * theta.cos() * phi.sin() - (r * u - p * w),
+        g * theta.cos() * phi.cos() - (p * v - q * u),
+    )
+}
+
+/// ∂g/∂z (3×9) of [`gravity_kinematic`], in the translational rows of a 9×9 matrix.
+pub fn gravity_kinematic_jacobian(z: &SVector<f64, STATES>) -> StateMatrix {
+    let g = STANDARD_GRAVITY_M_S2;
+    let (u, v, w, p, q, r, phi, theta) = (z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]);
+    let (sp, cp) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let mut j = StateMatrix::zeros();
+    // Row u̇.
+    j[(0, 1)] = r;
+    j[(0, 2)] = -q;
+    j[(0, 4)] = -w;
+    j[(0, 5)] = v;
+    j[(0, 7)] = -g * ct;
+    // Row v̇.
+    j[(1, 0)] = -r;
+    j[(1, 2)] = p;
+    j[(1, 3)] = w;
+    j[(1, 5)] = -u;
+    j[(1, 6)] = g * ct * cp;
+    j[(1, 7)] = -g * st * sp;
+    // Row ẇ.
+    j[(2, 0)] = q;
+    j[(2, 1)] = -p;
+    j[(2, 3)] = -v;
+    j[(2, 4)] = u;
+    j[(2, 6)] = -g * ct * sp;
+    j[(2, 7)] = -g * st * cp;
+    j
+}
+
+impl LpvPlant {
+    /// The plant of a model for an aircraft (its mass, gear, actuators and governor schedule).
+    pub fn new(model: LpvModel, aircraft: Aircraft) -> Self {
+        let nodes = model
+            .nodes
+            .iter()
+            .map(|n| {
+                let x0 = SVector::<f64, STATES>::from_iterator(n.x0.iter().copied());
+                let a = StateMatrix::from_fn(|r, c| n.a[r][c]);
+                PlantNode {
+                    x0,
+                    u0: SVector::from_iterator(n.u0.iter().copied()),
+                    a_residual: a - gravity_kinematic_jacobian(&x0),
+                    b: InputMatrix::from_fn(|r, c| n.b[r][c]),
+                }
+            })
+            .collect();
+        Self {
+            model,
+            aircraft,
+            nodes,
+        }
+    }
+
+    /// The scheduling parameters of a state (see the module documentation for the sign of V).
+    pub fn schedule_of(&self, x: &[f64], env: &Environment) -> Schedule {
+        let rb = RigidBodyState::from_slice(x);
+        let vel_air = rb.vel_body - env.wind_body(&rb);
+        let speed = vel_air.norm();
+        let airspeed_m_s = if vel_air.x < 0.0 { -speed } else { speed };
+        Schedule {
+            airspeed_m_s,
+            rotor_speed_rad_s: env
+                .rotor_speed_reference_rad_s
+                .unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(speed)),
+        }
+    }
+
+    /// Whether the state's ρ lies outside the grid (the tables are then clamped).
+    pub fn outside(&self, x: &[f64], env: &Environment) -> bool {
+        let s = self.schedule_of(x, env);
+        self.model
+            .weights(s.airspeed_m_s, s.rotor_speed_rad_s, EdgePolicy::Clamp)
+            .map(|w| w.outside)
+            .unwrap_or(true)
+    }
+
+    /// The derivative at a given ρ (instead of the state's own): the plant's equations with
+    /// the scheduling frozen, for linearisation about a node.
+    pub fn derivative_at(
+        &self,
+        x: &[f64],
+        u: &Controls,
+        env: &Environment,
+        rho: &Schedule,
+        dx: &mut [f64],
+    ) {
+        let rb = RigidBodyState::from_slice(x);
+        let vel_air = rb.vel_body - env.wind_body(&rb);
+        let (phi, theta, _) = rb.euler_rad();
+        let act = self.actuator_positions(x);
+
+        // Interpolated node data; a non-finite ρ (a diverged state) gives NaN derivatives.
+        let mut x0 = SVector::<f64, STATES>::zeros();
+        let mut u0 = SVector::<f64, INPUTS>::zeros();
+        let mut a = StateMatrix::zeros();
+        let mut b = InputMatrix::zeros();
+        match self
+            .model
+            .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
+        {
+            Ok(w) => {
+                for &(k, wk) in &w.nodes {
+                    if wk != 0.0 {
+                        let n = &self.nodes[k];
+                        x0 += n.x0 * wk;
+                        u0 += n.u0 * wk;
+                        a += n.a_residual * wk;
+                        b += n.b * wk;
+                    }
+                }
+            }
+            Err(_) => {
+                dx.fill(f64::NAN);
+                return;
+            }
+        }
+
+        let w = rb.omega_body;
+        let mut dz = SVector::<f64, STATES>::from_column_slice(&[
+            vel_air.x, vel_air.y, vel_air.z, w.x, w.y, w.z, phi, theta, 0.0,
+        ]) - x0;
+        dz[8] = 0.0;
+        let du = SVector::<f64, INPUTS>::from_column_slice(&act.to_array()) - u0;
+        let acc = a * dz + b * du;
+
+        let mass = &self.aircraft.mass;
+        let exact = rb.gravity_body(STANDARD_GRAVITY_M_S2) - w.cross(&rb.vel_body);
+        let (gear, _) = ground::gear_loads(
+            &self.aircraft.gear,
+            &rb.pos_ned,
+            &rb.ned_from_body,
+            &rb.vel_body,
+            &w,
+            env.ground_down_m,
+        );
+        let v_dot = Vector3::new(acc[0], acc[1], acc[2]) + exact - gravity_kinematic(&x0)
+            + gear.force_body / mass.mass_kg;
+        let w_dot = Vector3::new(acc[3], acc[4], acc[5])
+            + mass
+                .inertia_body
+                .lu()
+                .solve(&gear.moment_body)
+                .unwrap_or_else(Vector3::zeros);
+
+        rigid_body::kinematics(x, &rb, dx);
+        dx[3..6].copy_from_slice(v_dot.as_slice());
+        dx[10..13].copy_from_slice(w_dot.as_slice());
+        let act_dot = self.aircraft.actuators.derivative(&act, u);
+        dx[ACTUATORS..STATE_LEN].copy_from_slice(&act_dot.to_array());
+    }
+}
+
+impl Plant for LpvPlant {
+    fn state_len(&self) -> usize {
+        STATE_LEN
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let mut n: Vec<String> = [
+            "north_m", "east_m", "down_m", "u_m_s", "v_m_s", "w_m_s", "q_w", "q_x", "q_y", "q_z",
+            "p_rad_s", "q_rad_s", "r_rad_s",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        n.extend(Controls::NAMES.iter().map(|c| format!("{c}_position_rad")));
+        n
+    }
+
+    fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]) {
+        let rho = self.schedule_of(x, env);
+        self.derivative_at(x, u, env, &rho, dx);
+    }
+
+    fn rigid_body(&self, x: &[f64]) -> RigidBodyState {
+        RigidBodyState::from_slice(x)
+    }
+
+    fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState) {
+        rb.write(x);
+    }
+
+    fn actuator_positions(&self, x: &[f64]) -> Controls {
+        let mut arr = [0.0; Controls::COUNT];
+        arr.copy_from_slice(&x[ACTUATORS..STATE_LEN]);
+        Controls::from_array(arr)
+    }
+
+    fn schedule(&self, x: &[f64], env: &Environment) -> Schedule {
+        self.schedule_of(x, env)
+    }
+}
+
+/// The state of an LPV plant flying point state `z` = [u, v, w, p, q, r, φ, θ, ψ] (air-relative
+/// velocity in still air) with actuators at `controls`, at the NED origin.
+pub fn state_from_point(z: &[f64; STATES], controls: &Controls) -> Vec<f64> {
+    let mut x = vec![0.0; STATE_LEN];
+    let rb = RigidBodyState {
+        vel_body: Vector3::new(z[0], z[1], z[2]),
+        omega_body: Vector3::new(z[3], z[4], z[5]),
+        ned_from_body: rigid_body::ned_from_body_euler(z[6], z[7], z[8]),
+        ..Default::default()
+    };
+    rb.write(&mut x);
+    x[ACTUATORS..STATE_LEN].copy_from_slice(&controls.to_array());
+    x
+}
+
+/// The nine point-state derivatives [u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇, ψ̇] of the LPV plant at point
+/// state `z` and controls `u` (actuators at the controls), at ρ when given, else the state's
+/// own: the function whose Jacobian is the plant's point model.
+pub fn point_derivative(
+    plant: &LpvPlant,
+    z: &[f64],
+    u: &[f64],
+    env: &Environment,
+    rho: Option<&Schedule>,
+) -> Vec<f64> {
+    let mut zz = [0.0; STATES];
+    zz.copy_from_slice(&z[..STATES]);
+    let mut uu = [0.0; INPUTS];
+    uu.copy_from_slice(&u[..INPUTS]);
+    let controls = Controls::from_array(uu);
+    let x = state_from_point(&zz, &controls);
+    let mut dx = vec![0.0; STATE_LEN];
+    match rho {
+        Some(r) => plant.derivative_at(&x, &controls, env, r, &mut dx),
+        None => plant.derivative(&x, &controls, env, &mut dx),
+    }
+    let mut out = Vec::with_capacity(STATES);
+    out.extend_from_slice(&dx[3..6]);
+    out.extend_from_slice(&dx[10..13]);
+    out.extend(crate::linearize::euler_rates(z[3], z[4], z[5], z[6], z[7]));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+    use crate::integrator::Rk4;
+    use crate::linearize::central_differences;
+    use crate::lpv::Provenance;
+    use crate::nonlinear::NonlinearPlant;
+    use std::sync::OnceLock;
+
+    /// A small real model: the default aircraft at 20 and 40 m/s, two rotor speeds.
+    fn model() -> &'static LpvPlant {
+        static M: OnceLock<LpvPlant> = OnceLock::new();
+        M.get_or_init(|| {
+            let plant = NonlinearPlant::new(Aircraft::default_aircraft());
+            let full = Grid::default_for(&plant.aircraft.drivetrain);
+            let grid = Grid {
+                airspeed_m_s: vec![20.0, 40.0],
+                rotor_speed_rad_s: full.rotor_speed_rad_s.clone(),
+            };
+            let m = LpvModel::build(
+                &plant,
+                &grid,
+                Provenance::new("x3", "", "2024-01-01"),
+                2,
+                &|| {},
+            )
+            .expect("the default aircraft trims at 20 and 40 m/s");
+            LpvPlant::new(m, plant.aircraft)
+        })
+    }
+
+    fn env_at(omega: f64) -> Environment {
+        Environment {
+            rotor_speed_reference_rad_s: Some(omega),
+            ..Environment::free_air()
+        }
+    }
+
+    const STEPS: [f64; STATES] = [1e-5; STATES];
+
+    /// Largest entry difference of [A B] relative to the row's largest entry (at least 1).
+    fn row_relative(
+        a: &StateMatrix,
+        b: &InputMatrix,
+        a2: &nalgebra::DMatrix<f64>,
+        b2: &nalgebra::DMatrix<f64>,
+    ) -> f64 {
+        let mut worst: f64 = 0.0;
+        for r in 0..STATES {
+            let scale = (0..STATES)
+                .map(|c| a[(r, c)].abs())
+                .chain((0..INPUTS).map(|c| b[(r, c)].abs()))
+                .fold(1.0, f64::max);
+            for c in 0..STATES {
+                worst = worst.max((a[(r, c)] - a2[(r, c)]).abs() / scale);
+            }
+            for c in 0..INPUTS {
+                worst = worst.max((b[(r, c)] - b2[(r, c)]).abs() / scale);
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn every_node_is_an_equilibrium_whose_jacobian_is_the_point_model() {
+        let p = model();
+        for n in &p.model.nodes {
+            let env = env_at(n.rotor_speed_rad_s);
+            let rho = Schedule {
+                airspeed_m_s: n.airspeed_m_s,
+                rotor_speed_rad_s: n.rotor_speed_rad_s,
+            };
+            let own = point_derivative(p, &n.x0, &n.u0, &env, None);
+            assert!(
+                own[..6].iter().all(|d| d.abs() < 1e-6),
+                "V {}: {own:?}",
+                n.airspeed_m_s
+            );
+            let (a, b) = central_differences(
+                |z, u| point_derivative(p, z, u, &env, Some(&rho)),
+                &n.x0,
+                &n.u0,
+                &STEPS,
+                &[1e-5; INPUTS],
+            )
+            .unwrap();
+            let ta = StateMatrix::from_fn(|r, c| n.a[r][c]);
+            let tb = InputMatrix::from_fn(|r, c| n.b[r][c]);
+            let err = row_relative(&ta, &tb, &a, &b);
+            assert!(err < 1e-6, "V {}: [A B] differs by {err}", n.airspeed_m_s);
+        }
+    }
+
+    #[test]
+    fn heading_and_wind_leave_the_trim_alone() {
+        let p = model();
+        let n = &p.model.nodes[0];
+        let mut env = env_at(n.rotor_speed_rad_s);
+        env.wind_ned = Vector3::new(6.0, -4.0, 0.0);
+        let controls = Controls::from_array([n.u0[0], n.u0[1], n.u0[2], n.u0[3], n.u0[4], n.u0[5]]);
+        let heading = 2.5;
+        let mut rb = RigidBodyState {
+            ned_from_body: rigid_body::ned_from_body_euler(n.x0[6], n.x0[7], heading),
+            ..Default::default()
+        };
+        // Earth-relative velocity = air-relative trim velocity + the wind in body axes.
+        rb.vel_body = Vector3::new(n.x0[0], n.x0[1], n.x0[2]) + env.wind_body(&rb);
+        let mut x = vec![0.0; STATE_LEN];
+        rb.write(&mut x);
+        x[ACTUATORS..].copy_from_slice(&controls.to_array());
+        let mut rk4 = Rk4::new(STATE_LEN);
+        for _ in 0..5000 {
+            rk4.step(p, &mut x, &controls, &env, 0.002);
+        }
+        let s = p.schedule(&x, &env);
+        assert!((s.airspeed_m_s - n.airspeed_m_s).abs() < 1e-6, "{s:?}");
+        let (phi, theta, psi) = p.rigid_body(&x).euler_rad();
+        assert!((psi - heading).abs() < 1e-9 && (phi - n.x0[6]).abs() < 1e-9);
+        assert!((theta - n.x0[7]).abs() < 1e-9);
+        // Ten seconds flown over the ground: air velocity plus wind.
+        let pos = p.rigid_body(&x).pos_ned;
+        let vel_ned = p.rigid_body(&x).vel_ned();
+        assert!((pos - vel_ned * 10.0).norm() < 1e-6, "{pos:?}");
+    }
+
+    #[test]
+    fn a_bank_change_is_exact_gravity_not_its_linearisation() {
+        let p = model();
+        let n = &p.model.nodes[1];
+        let env = env_at(n.rotor_speed_rad_s);
+        let bank = 1.2;
+        let mut z = n.x0.clone();
+        z[6] += bank;
+        let d = point_derivative(p, &z, &n.u0, &env, None);
+        let node_a = &n.a;
+        // The tabulated aerodynamic part of the φ column, then exact gravity.
+        let g = STANDARD_GRAVITY_M_S2;
+        let x0 = SVector::<f64, STATES>::from_column_slice(&n.x0);
+        let res = |r: usize| (node_a[r][6] - gravity_kinematic_jacobian(&x0)[(r, 6)]) * bank;
+        let (ct, phi0) = (n.x0[7].cos(), n.x0[6]);
+        let v_dot = res(1) + g * ct * ((phi0 + bank).sin() - phi0.sin());
+        let w_dot = res(2) + g * ct * ((phi0 + bank).cos() - phi0.cos());
+        assert!(
+            (d[1] - v_dot).abs() < 1e-9 && (d[2] - w_dot).abs() < 1e-9,
+            "{d:?}"
+        );
+        // The linearised gravity would have been far off at 1.2 rad.
+        assert!((g * ct * phi0.cos() * bank - (v_dot - res(1))).abs() > 1.0);
+    }
+
+    #[test]
+    fn an_off_grid_point_interpolates_between_its_neighbours() {
+        let p = model();
+        let m = &p.model;
+        let omega =
+            0.5 * (m.rotor_speed_rad_s[0] + m.rotor_speed_rad_s[m.rotor_speed_rad_s.len() - 1]);
+        let v = 30.0;
+        let i = m.interpolate(v, omega, EdgePolicy::Refuse).unwrap();
+        assert!(!i.outside);
+        let env = env_at(omega);
+        let rho = Schedule {
+            airspeed_m_s: v,
+            rotor_speed_rad_s: omega,
+        };
+        let (x0, u0): (Vec<f64>, Vec<f64>) = (
+            i.x0.iter().copied().collect(),
+            i.u0.iter().copied().collect(),
+        );
+        // At the interpolated trim and its ρ the derivative is zero; with ρ from the state it
+        // is nearly so (the interpolated velocity components need not have norm V exactly).
+        let d = point_derivative(p, &x0, &u0, &env, Some(&rho));
+        assert!(d[..6].iter().all(|v| v.abs() < 1e-9), "{d:?}");
+        let d = point_derivative(p, &x0, &u0, &env, None);
+        assert!(d[..6].iter().all(|v| v.abs() < 1e-3), "{d:?}");
+        let (a, b) = central_differences(
+            |z, u| point_derivative(p, z, u, &env, Some(&rho)),
+            &x0,
+            &u0,
+            &STEPS,
+            &[1e-5; INPUTS],
+        )
+        .unwrap();
+        // The mean of the four corner nodes (the centre of the cell).
+        let mean_a =
+            StateMatrix::from_fn(|r, c| m.nodes.iter().map(|n| n.a[r][c]).sum::<f64>() / 4.0);
+        let mean_b =
+            InputMatrix::from_fn(|r, c| m.nodes.iter().map(|n| n.b[r][c]).sum::<f64>() / 4.0);
+        // The gravity terms are exact at the interpolated attitude, not the mean of the
+        // corners': compare the rows that carry no gravity exactly, the rest loosely.
+        let err = row_relative(&mean_a, &mean_b, &a, &b);
+        assert!(err < 1e-3, "{err}");
+        for r in 3..STATES {
+            for c in 0..INPUTS {
+                assert!((mean_b[(r, c)] - b[(r, c)]).abs() < 1e-6 * mean_b[(r, c)].abs().max(1.0));
+            }
+        }
+        // Off the node, the answer differs from both neighbours.
+        assert!((a[(2, 0)] - m.nodes[0].a[2][0]).abs() > 1e-6);
+    }
+}
