@@ -1,5 +1,8 @@
 //! `compound-sitl bench`: performance figures, printed as a table or JSON.
 //!
+//! `lpv_real_time_factor` (with the analysis figures): the same for the LPV plant on the
+//! default grid, from its trim at the first node.
+//!
 //! `nonlinear_real_time_factor`: simulated seconds per wall-clock second of the nonlinear plant
 //! on one core at the given step, every blade flapping, from a hovering start with the controls
 //! held (the aircraft drifts, which does not change the cost of a step).
@@ -117,6 +120,11 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         out["modal_sweep_failed"] = json!(sweep.iter().filter(|m| m.error.is_some()).count());
         out["modal_sweep_s"] = json!(t0.elapsed().as_secs_f64());
         out["threads"] = json!(threads);
+        let t0 = Instant::now();
+        let lpv = crate::lpv::default_plant(&args.aircraft.aircraft)?;
+        out["lpv_build_s"] = json!(t0.elapsed().as_secs_f64());
+        out["lpv_real_time_factor"] =
+            json!(crate::lpv::real_time_factor(&lpv, args.dt, args.seconds));
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);

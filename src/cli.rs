@@ -26,8 +26,51 @@ pub enum Command {
     Linearize(LinearizeArgs),
     /// Named modes (eigen-analysis of the point models) over a speed sweep, with plots.
     Modes(ModesArgs),
+    /// The LPV model of the paper's section 4: build its tables, check them against the
+    /// nonlinear plant.
+    #[command(subcommand)]
+    Lpv(LpvCommand),
     /// Performance figures of the simulator.
     Bench(BenchArgs),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum LpvCommand {
+    /// Trim and linearise over the scheduling grid; write the LPV model as JSON.
+    Build(LpvBuildArgs),
+    /// Compare the LPV model with the nonlinear plant on and off the grid (exit 1 on failure).
+    Check(LpvCheckArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct LpvBuildArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// Grid file (`airspeed_m_s = [...]`, `rotor_speed_rpm = [...]`); default: the aircraft's
+    /// default grid.
+    #[arg(long)]
+    pub grid: Option<PathBuf>,
+    /// Output JSON file.
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct LpvCheckArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// LPV model JSON; default: build one on the default grid first.
+    #[arg(long)]
+    pub lpv: Option<PathBuf>,
+    /// Directory for lpv_check.csv and the figure.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Largest accepted off-grid trim error of any control or attitude (deg).
+    #[arg(long, default_value_t = 0.5)]
+    pub trim_tolerance_deg: f64,
+    /// Largest accepted eigenvalue error, relative to |λ|.
+    #[arg(long, default_value_t = 0.1)]
+    pub eigen_tolerance: f64,
 }
 
 #[derive(Debug, Args)]

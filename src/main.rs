@@ -9,6 +9,7 @@ mod bench;
 mod cli;
 mod linearize;
 mod loads;
+mod lpv;
 mod modes;
 mod plot;
 mod progress;
@@ -25,6 +26,8 @@ fn main() -> ExitCode {
         cli::Command::Trim(args) => trim::run(&args),
         cli::Command::Linearize(args) => linearize::run(&args),
         cli::Command::Modes(args) => modes::run(&args),
+        cli::Command::Lpv(cli::LpvCommand::Build(args)) => lpv::build(&args),
+        cli::Command::Lpv(cli::LpvCommand::Check(args)) => lpv::check(&args),
         cli::Command::Bench(args) => bench::run(&args),
     };
     match result {

@@ -1,0 +1,459 @@
+//! `compound-sitl lpv`: the paper's LPV model (section 4). `build` trims and linearises over
+//! the scheduling grid and writes the tables as JSON with provenance; `check` measures the
+//! model: at the grid nodes the qLPV plant's own Jacobian against the tabulated point models,
+//! and every 1 m/s from −10 to 68 m/s the interpolated trim (X0, U0) against fresh nonlinear
+//! trims and the eigenvalues of the interpolated A against fresh point models. It prints the
+//! numbers, writes `lpv_check.csv` and a figure, and fails when a threshold is exceeded.
+
+use crate::cli::{LpvBuildArgs, LpvCheckArgs};
+use crate::plot::{self, Panel, PanelKind, Series};
+use crate::{aircraft_arg, progress};
+use anyhow::{Context, Result, bail};
+use nalgebra::{Complex, DMatrix, Schur};
+use sim::aircraft::{Aircraft, BUILTIN};
+use sim::controls::Controls;
+use sim::grid::Grid;
+use sim::linearize::{LinearizeOptions, central_differences};
+use sim::lpv::{EdgePolicy, INPUTS, LpvModel, Provenance, STATES};
+use sim::lpv_plant::{LpvPlant, point_derivative};
+use sim::nonlinear::NonlinearPlant;
+use sim::plant::{Environment, Schedule};
+use sim::point_model;
+use sim::trim::TrimCondition;
+use std::fmt::Write as _;
+
+/// Eigenvalue errors are relative to |λ| but never to less than this (1/s), so that the
+/// heading mode's λ = 0 is compared absolutely.
+const EIGEN_SCALE_FLOOR_PER_S: f64 = 0.1;
+/// Step of every state and input of the Jacobian of the LPV plant.
+const JACOBIAN_STEP: f64 = 1e-5;
+
+fn threads() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// The aircraft and its file text (for the provenance hash).
+fn aircraft_and_text(name_or_path: &str) -> Result<(Aircraft, String)> {
+    let aircraft = aircraft_arg::load(name_or_path)?;
+    let text = match BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+        Some((_, t)) => t.to_string(),
+        None => std::fs::read_to_string(name_or_path)
+            .with_context(|| format!("reading {name_or_path}"))?,
+    };
+    Ok((aircraft, text))
+}
+
+/// Today's UTC date (ISO 8601) from the system clock.
+fn today_utc() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// Proleptic Gregorian date of a day count since 1970-01-01 (H. Hinnant's algorithm).
+fn civil_from_days(days: i64) -> (i64, u32, u32) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+fn build_model(aircraft_name: &str, grid_file: Option<&std::path::Path>) -> Result<LpvPlant> {
+    let (aircraft, text) = aircraft_and_text(aircraft_name)?;
+    let plant = NonlinearPlant::new(aircraft);
+    let grid = match grid_file {
+        Some(f) => Grid::from_file(f).with_context(|| format!("grid file {}", f.display()))?,
+        None => Grid::default_for(&plant.aircraft.drivetrain),
+    };
+    let pb = progress::bar(grid.points().len(), "lpv build");
+    let model = LpvModel::build(
+        &plant,
+        &grid,
+        Provenance::new(&plant.aircraft.name, &text, &today_utc()),
+        threads(),
+        &|| pb.inc(1),
+    )?;
+    pb.finish_and_clear();
+    Ok(LpvPlant::new(model, plant.aircraft))
+}
+
+pub fn build(args: &LpvBuildArgs) -> Result<()> {
+    let lpv = build_model(&args.aircraft.aircraft, args.grid.as_deref())?;
+    std::fs::write(&args.output, lpv.model.to_json())
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    eprintln!(
+        "wrote the LPV model ({} nodes) to {}",
+        lpv.model.nodes.len(),
+        args.output.display()
+    );
+    Ok(())
+}
+
+/// Largest [A B] entry difference relative to the row's largest entry (at least 1).
+fn row_relative_error(a: &DMatrix<f64>, b: &DMatrix<f64>, ta: &[Vec<f64>], tb: &[Vec<f64>]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for r in 0..STATES {
+        let scale = ta[r]
+            .iter()
+            .chain(&tb[r])
+            .fold(1.0_f64, |m, v| m.max(v.abs()));
+        for c in 0..STATES {
+            worst = worst.max((a[(r, c)] - ta[r][c]).abs() / scale);
+        }
+        for c in 0..INPUTS {
+            worst = worst.max((b[(r, c)] - tb[r][c]).abs() / scale);
+        }
+    }
+    worst
+}
+
+fn eigenvalues(a: DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    Schur::try_new(a, f64::EPSILON, 10_000)
+        .map(|s| s.complex_eigenvalues().iter().copied().collect())
+}
+
+/// One-to-one nearest matching (greedy over all pairs by distance); the largest error of a
+/// reference eigenvalue, relative to max(|λ|, [`EIGEN_SCALE_FLOOR_PER_S`]), and that λ.
+fn eigen_error(reference: &[Complex<f64>], other: &[Complex<f64>]) -> (f64, Complex<f64>) {
+    let mut pairs: Vec<(f64, usize, usize)> = reference
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| {
+            other
+                .iter()
+                .enumerate()
+                .map(move |(j, o)| ((r - o).norm(), i, j))
+        })
+        .collect();
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let (mut used_r, mut used_o) = (vec![false; reference.len()], vec![false; other.len()]);
+    let mut worst = (0.0, Complex::new(0.0, 0.0));
+    for (d, i, j) in pairs {
+        if used_r[i] || used_o[j] {
+            continue;
+        }
+        used_r[i] = true;
+        used_o[j] = true;
+        let e = d / reference[i].norm().max(EIGEN_SCALE_FLOOR_PER_S);
+        if e > worst.0 {
+            worst = (e, reference[i]);
+        }
+    }
+    worst
+}
+
+/// One off-grid comparison.
+struct OffGrid {
+    airspeed_m_s: f64,
+    rotor_speed_rad_s: f64,
+    /// LPV and nonlinear: φ, θ, then the six controls (rad).
+    lpv: [f64; 8],
+    nonlinear: [f64; 8],
+    eigen_error: f64,
+    eigen_worst: Complex<f64>,
+}
+
+const TRIM_NAMES: [&str; 8] = ["phi", "theta", "a1", "b1", "pd", "theta0", "pa", "delta_r"];
+
+pub fn check(args: &LpvCheckArgs) -> Result<()> {
+    let lpv = match &args.lpv {
+        Some(f) => {
+            let text =
+                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+            let model = LpvModel::from_json(&text).with_context(|| format!("{}", f.display()))?;
+            LpvPlant::new(model, aircraft_arg::load(&args.aircraft.aircraft)?)
+        }
+        None => build_model(&args.aircraft.aircraft, None)?,
+    };
+    let m = &lpv.model;
+    let mut report = String::new();
+
+    // Grid nodes: the plant's own Jacobian at frozen and at free scheduling.
+    let (mut grid_frozen, mut grid_free) = ((0.0, 0.0), (0.0, 0.0));
+    for n in &m.nodes {
+        let env = Environment {
+            rotor_speed_reference_rad_s: Some(n.rotor_speed_rad_s),
+            ..Environment::free_air()
+        };
+        let rho = Schedule {
+            airspeed_m_s: n.airspeed_m_s,
+            rotor_speed_rad_s: n.rotor_speed_rad_s,
+        };
+        for (frozen, worst) in [(true, &mut grid_frozen), (false, &mut grid_free)] {
+            let (a, b) = central_differences(
+                |z, u| point_derivative(&lpv, z, u, &env, frozen.then_some(&rho)),
+                &n.x0,
+                &n.u0,
+                &[JACOBIAN_STEP; STATES],
+                &[JACOBIAN_STEP; INPUTS],
+            )?;
+            let e = row_relative_error(&a, &b, &n.a, &n.b);
+            if e > worst.0 {
+                *worst = (e, n.airspeed_m_s);
+            }
+        }
+    }
+    writeln!(
+        report,
+        "grid nodes: [A B] of the LPV plant vs tabulated, row-relative: {:.2e} (ρ frozen, worst at \
+         {} m/s); {:.2e} with ρ following the state (trim-table consistency, worst at {} m/s)",
+        grid_frozen.0, grid_frozen.1, grid_free.0, grid_free.1
+    )?;
+
+    // Off grid: fresh nonlinear trims and point models on the rotor-speed schedule.
+    let plant = NonlinearPlant::new(lpv.aircraft.clone());
+    let conditions: Vec<TrimCondition> = (0..=78)
+        .map(|i| TrimCondition::level(-10.0 + i as f64))
+        .collect();
+    let pb = progress::bar(conditions.len(), "lpv check");
+    let fresh = point_model::point_models(
+        &plant,
+        &conditions,
+        &LinearizeOptions::default(),
+        threads(),
+        &|| pb.inc(1),
+    );
+    pb.finish_and_clear();
+    let mut rows = Vec::new();
+    for (c, r) in conditions.iter().zip(fresh) {
+        let v = c.airspeed_m_s;
+        let pm = match r {
+            Ok(pm) => pm,
+            Err(e) => {
+                writeln!(report, "V = {v} m/s: no nonlinear trim: {e}")?;
+                continue;
+            }
+        };
+        let omega = pm
+            .trim
+            .environment
+            .rotor_speed_reference_rad_s
+            .unwrap_or_else(|| plant.aircraft.drivetrain.reference_rad_s(v.abs()));
+        let i = m.interpolate(v, omega, EdgePolicy::Refuse)?;
+        let mut l = [i.x0[6], i.x0[7], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        l[2..].copy_from_slice(i.u0.as_slice());
+        let mut nl = [
+            pm.trim.roll_rad,
+            pm.trim.pitch_rad,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        nl[2..].copy_from_slice(&pm.trim.controls.to_array());
+        let ev_lpv = eigenvalues(DMatrix::from_fn(STATES, STATES, |r, c| i.a[(r, c)]));
+        let ev_nl = pm.model.eigenvalues();
+        let (eigen_error, eigen_worst) = match (ev_nl, ev_lpv) {
+            (Some(a), Some(b)) => eigen_error(&a, &b),
+            _ => (f64::INFINITY, Complex::new(f64::NAN, f64::NAN)),
+        };
+        rows.push(OffGrid {
+            airspeed_m_s: v,
+            rotor_speed_rad_s: omega,
+            lpv: l,
+            nonlinear: nl,
+            eigen_error,
+            eigen_worst,
+        });
+    }
+    let mut worst_trim = (0.0, 0.0, "");
+    let mut worst_eigen = (0.0, 0.0, Complex::new(0.0, 0.0));
+    for r in &rows {
+        for ((name, l), n) in TRIM_NAMES.iter().zip(&r.lpv).zip(&r.nonlinear) {
+            let e = (l - n).abs().to_degrees();
+            if e > worst_trim.0 {
+                worst_trim = (e, r.airspeed_m_s, name);
+            }
+        }
+        if r.eigen_error > worst_eigen.0 {
+            worst_eigen = (r.eigen_error, r.airspeed_m_s, r.eigen_worst);
+        }
+    }
+    writeln!(
+        report,
+        "off grid ({} speeds): worst trim error {:.3}° ({} at {} m/s); worst eigenvalue error \
+         {:.1} % (λ = {:.3} at {} m/s)",
+        rows.len(),
+        worst_trim.0,
+        worst_trim.2,
+        worst_trim.1,
+        100.0 * worst_eigen.0,
+        worst_eigen.2,
+        worst_eigen.1
+    )?;
+    print!("{report}");
+
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let path = dir.join("lpv_check.csv");
+        let mut w =
+            csv::Writer::from_path(&path).with_context(|| format!("writing {}", path.display()))?;
+        let mut header = vec!["airspeed_m_s".to_string(), "rotor_speed_rad_s".to_string()];
+        for n in TRIM_NAMES {
+            header.push(format!("{n}_lpv_deg"));
+            header.push(format!("{n}_nonlinear_deg"));
+        }
+        header.push("eigenvalue_error".into());
+        w.write_record(&header)?;
+        for r in &rows {
+            let mut rec = vec![r.airspeed_m_s.to_string(), r.rotor_speed_rad_s.to_string()];
+            for k in 0..8 {
+                rec.push(r.lpv[k].to_degrees().to_string());
+                rec.push(r.nonlinear[k].to_degrees().to_string());
+            }
+            rec.push(r.eigen_error.to_string());
+            w.write_record(&rec)?;
+        }
+        w.flush()?;
+        let speeds: Vec<f64> = rows.iter().map(|r| r.airspeed_m_s).collect();
+        let mut panels: Vec<Panel> = [1usize, 5, 3, 2, 4, 6]
+            .iter()
+            .map(|&k| Panel {
+                title: format!("{} trim", TRIM_NAMES[k]),
+                x_label: "airspeed (m/s)".into(),
+                y_label: format!("{} (deg)", TRIM_NAMES[k]),
+                series: vec![
+                    Series {
+                        label: "LPV (interpolated)".into(),
+                        x: speeds.clone(),
+                        y: rows.iter().map(|r| r.lpv[k].to_degrees()).collect(),
+                    },
+                    Series {
+                        label: "nonlinear trim".into(),
+                        x: speeds.clone(),
+                        y: rows.iter().map(|r| r.nonlinear[k].to_degrees()).collect(),
+                    },
+                ],
+                kind: PanelKind::Lines,
+            })
+            .collect();
+        panels.push(Panel {
+            title: "Worst eigenvalue error".into(),
+            x_label: "airspeed (m/s)".into(),
+            y_label: "|Δλ| / max(|λ|, 0.1 1/s) (%)".into(),
+            series: vec![Series {
+                label: "LPV vs fresh point model".into(),
+                x: speeds.clone(),
+                y: rows.iter().map(|r| 100.0 * r.eigen_error).collect(),
+            }],
+            kind: PanelKind::Lines,
+        });
+        let figures = plot::write_figure(
+            &dir.join("lpv_check"),
+            &format!(
+                "LPV model against the nonlinear plant: {}",
+                m.provenance.aircraft_name
+            ),
+            &panels,
+            2,
+        )?;
+        eprintln!("wrote {} and {} figures", path.display(), figures.len());
+    }
+
+    let mut failures = Vec::new();
+    if grid_frozen.0 > 1e-6 {
+        failures.push(format!(
+            "grid reproduction error {:.2e} > 1e-6",
+            grid_frozen.0
+        ));
+    }
+    if worst_trim.0 > args.trim_tolerance_deg {
+        failures.push(format!(
+            "trim error {:.3}° > {}°",
+            worst_trim.0, args.trim_tolerance_deg
+        ));
+    }
+    if worst_eigen.0 > args.eigen_tolerance {
+        failures.push(format!(
+            "eigenvalue error {:.1} % > {} %",
+            100.0 * worst_eigen.0,
+            100.0 * args.eigen_tolerance
+        ));
+    }
+    if rows.len() != conditions.len() {
+        failures.push(format!(
+            "{} of {} speeds did not trim",
+            conditions.len() - rows.len(),
+            conditions.len()
+        ));
+    }
+    if !failures.is_empty() {
+        bail!("LPV check failed: {}", failures.join("; "));
+    }
+    Ok(())
+}
+
+/// Simulated seconds per wall second of the LPV plant with RK4 at `dt_s`, from its trim at the
+/// first grid node with the trim controls held, over `seconds` simulated.
+pub fn real_time_factor(lpv: &LpvPlant, dt_s: f64, seconds: f64) -> f64 {
+    use sim::plant::Plant;
+    let n = &lpv.model.nodes[0];
+    let mut z = [0.0; STATES];
+    z.copy_from_slice(&n.x0);
+    let mut u = [0.0; INPUTS];
+    u.copy_from_slice(&n.u0);
+    let controls = Controls::from_array(u);
+    let mut x = sim::lpv_plant::state_from_point(&z, &controls);
+    let env = Environment {
+        rotor_speed_reference_rad_s: Some(n.rotor_speed_rad_s),
+        ..Environment::free_air()
+    };
+    let mut rk = sim::integrator::Rk4::new(lpv.state_len());
+    let steps = (seconds / dt_s).round() as usize;
+    let start = std::time::Instant::now();
+    for _ in 0..steps {
+        rk.step(lpv, &mut x, &controls, &env, dt_s);
+    }
+    steps as f64 * dt_s / start.elapsed().as_secs_f64()
+}
+
+/// The LPV plant of an aircraft on its default grid (for the bench).
+pub fn default_plant(aircraft_name: &str) -> Result<LpvPlant> {
+    build_model(aircraft_name, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn civil_dates_from_day_counts() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(19_723), (2024, 1, 1));
+        assert_eq!(civil_from_days(19_782), (2024, 2, 29));
+        assert_eq!(civil_from_days(-1), (1969, 12, 31));
+    }
+
+    #[test]
+    fn eigenvalues_are_matched_one_to_one() {
+        let r = [
+            Complex::new(-1.0, 2.0),
+            Complex::new(-1.0, -2.0),
+            Complex::new(0.0, 0.0),
+        ];
+        let o = [
+            Complex::new(-1.0, -2.2),
+            Complex::new(0.01, 0.0),
+            Complex::new(-1.0, 2.2),
+        ];
+        let (e, at) = eigen_error(&r, &o);
+        assert!((e - 0.1).abs() < 1e-12, "{e} at {at}");
+        // Two reference values near one other value: the second must take the far one.
+        let r = [Complex::new(-1.0, 0.0), Complex::new(-1.01, 0.0)];
+        let o = [Complex::new(-1.0, 0.0), Complex::new(-3.0, 0.0)];
+        assert!(eigen_error(&r, &o).0 > 1.9);
+    }
+}
