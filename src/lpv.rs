@@ -240,7 +240,8 @@ pub fn check(args: &LpvCheckArgs) -> Result<()> {
             .environment
             .rotor_speed_reference_rad_s
             .unwrap_or_else(|| plant.aircraft.drivetrain.reference_rad_s(v.abs()));
-        let i = m.interpolate(v, omega, EdgePolicy::Refuse)?;
+        // The grid's rotor speeds are the schedule's ends: clamp the last-bit excursions there.
+        let i = m.interpolate(v, omega, EdgePolicy::Clamp)?;
         let mut l = [i.x0[6], i.x0[7], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         l[2..].copy_from_slice(i.u0.as_slice());
         let mut nl = [
