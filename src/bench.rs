@@ -88,9 +88,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         out["figures"] = json!(figures);
     }
     if !args.skip_analysis {
-        let threads = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1);
+        let threads = sim::parallel::available_threads();
         let grid = Grid::default_for(&plant.aircraft.drivetrain);
         let conditions: Vec<TrimCondition> = grid
             .points()

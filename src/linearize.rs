@@ -43,9 +43,7 @@ pub fn run(args: &LinearizeArgs) -> Result<()> {
         ..Default::default()
     };
     let pb = progress::bar(conditions.len(), "linearize");
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let threads = sim::parallel::available_threads();
     let results = point_model::point_models(&plant, &conditions, &opts, threads, &|| pb.inc(1));
     pb.finish_and_clear();
 

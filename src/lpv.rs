@@ -9,7 +9,7 @@ use crate::cli::{LpvBuildArgs, LpvCheckArgs};
 use crate::plot::{self, Panel, PanelKind, Series};
 use crate::{aircraft_arg, progress};
 use anyhow::{Context, Result, bail};
-use nalgebra::{Complex, DMatrix, Schur};
+use nalgebra::{Complex, DMatrix};
 use sim::aircraft::{Aircraft, BUILTIN};
 use sim::controls::Controls;
 use sim::grid::Grid;
@@ -27,12 +27,6 @@ use std::fmt::Write as _;
 const EIGEN_SCALE_FLOOR_PER_S: f64 = 0.1;
 /// Step of every state and input of the Jacobian of the LPV plant.
 const JACOBIAN_STEP: f64 = 1e-5;
-
-fn threads() -> usize {
-    std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-}
 
 /// The aircraft and its file text (for the provenance hash).
 fn aircraft_and_text(name_or_path: &str) -> Result<(Aircraft, String)> {
@@ -81,7 +75,7 @@ fn build_model(aircraft_name: &str, grid_file: Option<&std::path::Path>) -> Resu
         &plant,
         &grid,
         Provenance::new(&plant.aircraft.name, &text, &today_utc()),
-        threads(),
+        sim::parallel::available_threads(),
         &|| pb.inc(1),
     )?;
     pb.finish_and_clear();
@@ -118,34 +112,12 @@ fn row_relative_error(a: &DMatrix<f64>, b: &DMatrix<f64>, ta: &[Vec<f64>], tb: &
     worst
 }
 
-fn eigenvalues(a: DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
-    Schur::try_new(a, f64::EPSILON, 10_000)
-        .map(|s| s.complex_eigenvalues().iter().copied().collect())
-}
-
 /// One-to-one nearest matching (greedy over all pairs by distance); the largest error of a
 /// reference eigenvalue, relative to max(|λ|, [`EIGEN_SCALE_FLOOR_PER_S`]), and that λ.
 fn eigen_error(reference: &[Complex<f64>], other: &[Complex<f64>]) -> (f64, Complex<f64>) {
-    let mut pairs: Vec<(f64, usize, usize)> = reference
-        .iter()
-        .enumerate()
-        .flat_map(|(i, r)| {
-            other
-                .iter()
-                .enumerate()
-                .map(move |(j, o)| ((r - o).norm(), i, j))
-        })
-        .collect();
-    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let (mut used_r, mut used_o) = (vec![false; reference.len()], vec![false; other.len()]);
     let mut worst = (0.0, Complex::new(0.0, 0.0));
-    for (d, i, j) in pairs {
-        if used_r[i] || used_o[j] {
-            continue;
-        }
-        used_r[i] = true;
-        used_o[j] = true;
-        let e = d / reference[i].norm().max(EIGEN_SCALE_FLOOR_PER_S);
+    for (i, j) in sim::modes::match_nearest(reference, other) {
+        let e = (reference[i] - other[j]).norm() / reference[i].norm().max(EIGEN_SCALE_FLOOR_PER_S);
         if e > worst.0 {
             worst = (e, reference[i]);
         }
@@ -221,7 +193,7 @@ pub fn check(args: &LpvCheckArgs) -> Result<()> {
         &plant,
         &conditions,
         &LinearizeOptions::default(),
-        threads(),
+        sim::parallel::available_threads(),
         &|| pb.inc(1),
     );
     pb.finish_and_clear();
@@ -255,7 +227,8 @@ pub fn check(args: &LpvCheckArgs) -> Result<()> {
             0.0,
         ];
         nl[2..].copy_from_slice(&pm.trim.controls.to_array());
-        let ev_lpv = eigenvalues(DMatrix::from_fn(STATES, STATES, |r, c| i.a[(r, c)]));
+        let ev_lpv =
+            sim::linearize::eigenvalues(&DMatrix::from_fn(STATES, STATES, |r, c| i.a[(r, c)]));
         let ev_nl = pm.model.eigenvalues();
         let (eigen_error, eigen_worst) = match (ev_nl, ev_lpv) {
             (Some(a), Some(b)) => eigen_error(&a, &b),

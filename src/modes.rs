@@ -40,9 +40,7 @@ pub fn sweep(
         ..Default::default()
     };
     let pb = progress::bar(conditions.len(), "modes");
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let threads = sim::parallel::available_threads();
     let models = point_model::point_models(plant, conditions, &opts, threads, &|| pb.inc(1));
     pb.finish_and_clear();
     conditions

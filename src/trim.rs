@@ -110,9 +110,7 @@ impl Row {
 /// Trims every speed of `speeds` (in parallel on the machine's cores), with a progress bar.
 pub fn rows(plant: &NonlinearPlant, conditions: &[TrimCondition]) -> Vec<Row> {
     let pb = progress::bar(conditions.len(), "trim");
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let threads = sim::parallel::available_threads();
     let results = trim::sweep_parallel(plant, conditions, threads, &|| pb.inc(1));
     pb.finish_and_clear();
     results

@@ -110,6 +110,13 @@ impl ModelOrder {
     }
 }
 
+/// Eigenvalues of a square matrix from its real Schur form (`None` if the iteration does not
+/// converge).
+pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    let schur = Schur::try_new(a.clone(), f64::EPSILON, 10_000)?;
+    Some(schur.complex_eigenvalues().iter().copied().collect())
+}
+
 /// Step sizes and settling of a linearisation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearizeOptions {
@@ -213,8 +220,7 @@ impl LinearModel {
 
     /// Eigenvalues of A (real Schur form); `None` if the decomposition does not converge.
     pub fn eigenvalues(&self) -> Option<Vec<Complex<f64>>> {
-        let schur = Schur::try_new(self.a.clone(), f64::EPSILON, 10_000)?;
-        Some(schur.complex_eigenvalues().iter().copied().collect())
+        eigenvalues(&self.a)
     }
 
     /// [A B] as CSV: a header `state,<state names>,<input names>`, then one row per state

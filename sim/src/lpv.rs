@@ -19,6 +19,7 @@ use crate::grid::Grid;
 use crate::linearize::{LinearizeOptions, ModelOrder, RIGID_BODY_STATE_NAMES};
 use crate::nonlinear::NonlinearPlant;
 use crate::point_model::{self, PointModelError};
+use crate::table;
 use crate::trim::TrimCondition;
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -152,25 +153,6 @@ pub struct Interpolated {
 pub struct Weights {
     pub nodes: [(usize, f64); 4],
     pub outside: bool,
-}
-
-/// Lower index and fraction of `x` on `axis`, clamped; and whether it was clamped.
-fn locate(axis: &[f64], x: f64) -> (usize, f64, bool) {
-    let n = axis.len();
-    if n == 1 {
-        return (0, 0.0, x != axis[0]);
-    }
-    if x <= axis[0] {
-        return (0, 0.0, x < axis[0]);
-    }
-    if x >= axis[n - 1] {
-        return (n - 2, 1.0, x > axis[n - 1]);
-    }
-    let i = axis
-        .partition_point(|&b| b <= x)
-        .saturating_sub(1)
-        .min(n - 2);
-    (i, (x - axis[i]) / (axis[i + 1] - axis[i]), false)
 }
 
 impl LpvModel {
@@ -318,13 +300,13 @@ impl LpvModel {
                 rotor_speed_rad_s,
             });
         }
-        let (i, fv, out_v) = locate(&self.airspeed_m_s, airspeed_m_s);
+        let (i, fv, out_v) = table::locate(&self.airspeed_m_s, airspeed_m_s);
         let nw = self.rotor_speed_rad_s.len();
         // With one rotor speed the model is a function of V alone: Ω is not checked.
         let (j, fw, out_w) = if nw == 1 {
             (0, 0.0, false)
         } else {
-            locate(&self.rotor_speed_rad_s, rotor_speed_rad_s)
+            table::locate(&self.rotor_speed_rad_s, rotor_speed_rad_s)
         };
         let outside = out_v || out_w;
         if outside && policy == EdgePolicy::Refuse {

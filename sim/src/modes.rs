@@ -225,24 +225,16 @@ pub fn modes(a: &DMatrix<f64>) -> Result<Vec<Mode>, ModesError> {
         .iter()
         .map(|m| (Complex::new(m.eigenvalue_re, m.eigenvalue_im), m.name))
         .collect();
-    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
-    for (i, m) in out.iter().enumerate() {
-        if matches!(m.name, ModeName::RotorInflow | ModeName::Heading) {
-            continue;
-        }
-        let lambda = Complex::new(m.eigenvalue_re, m.eigenvalue_im);
-        for (j, (c, _)) in candidates.iter().enumerate() {
-            pairs.push(((lambda - c).norm(), i, j));
-        }
-    }
-    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let (mut mode_done, mut cand_done) = (vec![false; out.len()], vec![false; candidates.len()]);
-    for (_, i, j) in pairs {
-        if !mode_done[i] && !cand_done[j] {
-            out[i].name = candidates[j].1;
-            mode_done[i] = true;
-            cand_done[j] = true;
-        }
+    let named: Vec<usize> = (0..out.len())
+        .filter(|&i| !matches!(out[i].name, ModeName::RotorInflow | ModeName::Heading))
+        .collect();
+    let coupled: Vec<Complex<f64>> = named
+        .iter()
+        .map(|&i| Complex::new(out[i].eigenvalue_re, out[i].eigenvalue_im))
+        .collect();
+    let targets: Vec<Complex<f64>> = candidates.iter().map(|c| c.0).collect();
+    for (k, j) in match_nearest(&coupled, &targets) {
+        out[named[k]].name = candidates[j].1;
     }
     out.sort_by(|x, y| {
         x.natural_frequency_rad_s
@@ -250,6 +242,31 @@ pub fn modes(a: &DMatrix<f64>) -> Result<Vec<Mode>, ModesError> {
             .then(x.eigenvalue_re.total_cmp(&y.eigenvalue_re))
     });
     Ok(out)
+}
+
+/// A one-to-one matching of `a` to `b` by distance in the complex plane, greedy over all pairs
+/// (closest pair first): the (index in `a`, index in `b`) pairs, as many as the shorter list.
+pub fn match_nearest(a: &[Complex<f64>], b: &[Complex<f64>]) -> Vec<(usize, usize)> {
+    let mut pairs: Vec<(f64, usize, usize)> = a
+        .iter()
+        .enumerate()
+        .flat_map(|(i, x)| {
+            b.iter()
+                .enumerate()
+                .map(move |(j, y)| ((x - y).norm(), i, j))
+        })
+        .collect();
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let (mut used_a, mut used_b) = (vec![false; a.len()], vec![false; b.len()]);
+    let mut out = Vec::with_capacity(a.len().min(b.len()));
+    for (_, i, j) in pairs {
+        if !used_a[i] && !used_b[j] {
+            used_a[i] = true;
+            used_b[j] = true;
+            out.push((i, j));
+        }
+    }
+    out
 }
 
 /// The modes of the decoupled longitudinal (u, w, q, θ) and lateral-directional (v, p, r, φ, ψ)

@@ -2,6 +2,13 @@
 //! warm-started chains (trim sweeps) stay chains within a chunk. Deterministic: the chunking
 //! depends only on the item count and the thread count.
 
+/// The number of threads worth running: the machine's available parallelism (1 if unknown).
+pub fn available_threads() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
 /// Applies `f` to `threads` contiguous chunks of `items` in parallel and concatenates the
 /// results in order.
 pub fn chunked<T: Sync, R: Send>(

@@ -34,24 +34,36 @@ impl Axis {
 
     #[inline]
     fn locate(&self, x: f64) -> (usize, f64, bool) {
-        let p = &self.points;
-        let n = p.len();
-        if x.is_nan() {
-            return (0, 0.0, true);
-        }
-        if x <= p[0] {
-            return (0, 0.0, x < p[0]);
-        }
-        if x >= p[n - 1] {
-            return (n - 2, 1.0, x > p[n - 1]);
-        }
-        let i = match self.inv_step {
-            Some(inv) => (((x - p[0]) * inv) as usize).min(n - 2),
-            None => p.partition_point(|&b| b <= x).saturating_sub(1).min(n - 2),
-        };
-        let f = (x - p[i]) / (p[i + 1] - p[i]);
-        (i, f, false)
+        locate_in(&self.points, x, self.inv_step)
     }
+}
+
+/// Locates `x` among strictly increasing `points` (at least two): the lower index of its
+/// interval, the fraction across it, and whether `x` was outside (then clamped to the nearest
+/// end; NaN counts as outside the first point).
+#[inline]
+pub fn locate(points: &[f64], x: f64) -> (usize, f64, bool) {
+    locate_in(points, x, None)
+}
+
+/// As [`locate`], indexing in O(1) when the points are uniform with `1/step = inv_step`.
+#[inline]
+fn locate_in(p: &[f64], x: f64, inv_step: Option<f64>) -> (usize, f64, bool) {
+    let n = p.len();
+    if x.is_nan() {
+        return (0, 0.0, true);
+    }
+    if x <= p[0] {
+        return (0, 0.0, x < p[0]);
+    }
+    if x >= p[n - 1] {
+        return (n - 2, 1.0, x > p[n - 1]);
+    }
+    let i = match inv_step {
+        Some(inv) => (((x - p[0]) * inv) as usize).min(n - 2),
+        None => p.partition_point(|&b| b <= x).saturating_sub(1).min(n - 2),
+    };
+    (i, (x - p[i]) / (p[i + 1] - p[i]), false)
 }
 
 /// The result of a lookup: the interpolated value and whether an input was clamped.
