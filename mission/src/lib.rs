@@ -1,4 +1,6 @@
 //! Missions and the MAVLink vehicle protocol.
-//!
-//! Empty until the MAVLink vehicle issue: this crate exists so that the dependency direction
-//! `sim` ← `autopilot` ← `mission` ← binary is fixed from the start.
+
+pub mod flight;
+pub mod geo;
+pub mod link;
+pub mod persist;
