@@ -1,0 +1,388 @@
+//! The vehicle's parameters: one table holding the vehicle's own settings (speed limits,
+//! take-off height, simulation settings) and the flight's tunables
+//! ([`FlightSystem::tunables`]), served over the MAVLink parameter protocol and persisted in the
+//! state directory.
+//!
+//! Every parameter is a 32-bit float on the wire (`MAV_PARAM_TYPE_REAL32`, ArduPilot's "cast"
+//! encoding: the value is sent as the float it is). A `PARAM_SET` outside a parameter's range,
+//! or of an unknown name, changes nothing and is answered with a `PARAM_VALUE` carrying the
+//! current value (nothing is sent for an unknown name, as ArduPilot does). Accepted values are
+//! written at once to `params.json` in the state directory with [`write_atomic`], so a restart
+//! keeps them.
+
+use crate::flight::{FlightSystem, Tunable};
+use crate::link::{Address, Destination, Outgoing};
+use crate::persist::write_atomic;
+use mavlink::dialects::common::{
+    MavMessage, MavParamType, PARAM_REQUEST_READ_DATA, PARAM_SET_DATA, PARAM_VALUE_DATA,
+};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// File of the persisted values inside the state directory.
+pub const PARAMS_FILE: &str = "params.json";
+
+/// Names of the vehicle's own parameters (the flight adds its tunables to the table).
+pub mod names {
+    /// Default cruise speed of go-to goals, missions and RTL (m/s).
+    pub const CRUISE_SPEED: &str = "CRUISE_SPEED";
+    /// Largest speed a setpoint, DO_CHANGE_SPEED or DO_REPOSITION may ask for (m/s).
+    pub const SPEED_MAX: &str = "SPEED_MAX";
+    /// Take-off height when NAV_TAKEOFF leaves it open (m above the ground).
+    pub const TKOFF_HEIGHT: &str = "TKOFF_HEIGHT";
+    /// Height above home at which RTL flies back (m); never below the current height.
+    pub const RTL_HEIGHT: &str = "RTL_HEIGHT";
+    /// Link time after the last velocity setpoint at which the vehicle holds position (s).
+    pub const SETPT_TIMEOUT: &str = "SETPT_TIMEOUT";
+    /// Simulation speed over wall time (1), the pacing of the SITL loop.
+    pub const SIM_SPEEDUP: &str = "SIM_SPEEDUP";
+    /// Steady wind speed (m/s).
+    pub const SIM_WIND_SPD: &str = "SIM_WIND_SPD";
+    /// Direction the steady wind blows from (deg, clockwise from north).
+    pub const SIM_WIND_DIR: &str = "SIM_WIND_DIR";
+    /// System id of the vehicle; takes effect at the next start.
+    pub const SYSID_THISMAV: &str = "SYSID_THISMAV";
+}
+
+/// The flight envelope's top speed (m/s): the X3-class compound's 68 m/s cruise.
+pub const ENVELOPE_SPEED_M_S: f64 = 68.0;
+
+/// One parameter of the vehicle itself, with its default and range.
+#[derive(Debug, Clone, Copy)]
+struct VehicleParam {
+    name: &'static str,
+    default: f64,
+    min: f64,
+    max: f64,
+}
+
+const VEHICLE_PARAMS: [VehicleParam; 9] = [
+    VehicleParam {
+        name: names::CRUISE_SPEED,
+        default: 20.0,
+        min: 1.0,
+        max: ENVELOPE_SPEED_M_S,
+    },
+    VehicleParam {
+        name: names::SPEED_MAX,
+        default: ENVELOPE_SPEED_M_S,
+        min: 1.0,
+        max: ENVELOPE_SPEED_M_S,
+    },
+    VehicleParam {
+        name: names::TKOFF_HEIGHT,
+        default: 10.0,
+        min: 1.0,
+        max: 1000.0,
+    },
+    VehicleParam {
+        name: names::RTL_HEIGHT,
+        default: 30.0,
+        min: 5.0,
+        max: 1000.0,
+    },
+    VehicleParam {
+        name: names::SETPT_TIMEOUT,
+        default: 3.0,
+        min: 0.1,
+        max: 60.0,
+    },
+    VehicleParam {
+        name: names::SIM_SPEEDUP,
+        default: 1.0,
+        min: 0.1,
+        max: 1000.0,
+    },
+    VehicleParam {
+        name: names::SIM_WIND_SPD,
+        default: 0.0,
+        min: 0.0,
+        max: 30.0,
+    },
+    VehicleParam {
+        name: names::SIM_WIND_DIR,
+        default: 0.0,
+        min: 0.0,
+        max: 360.0,
+    },
+    VehicleParam {
+        name: names::SYSID_THISMAV,
+        default: 1.0,
+        min: 1.0,
+        max: 250.0,
+    },
+];
+
+/// Who applies a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Owner {
+    /// Read by the vehicle protocol or the SITL loop.
+    Vehicle,
+    /// A tunable of the flight, applied with [`FlightSystem::set_tunable`].
+    Flight,
+}
+
+#[derive(Debug, Clone)]
+struct Param {
+    name: String,
+    value: f64,
+    min: f64,
+    max: f64,
+    owner: Owner,
+}
+
+/// Why a value was not taken.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    #[error("unknown parameter {0:?}")]
+    Unknown(String),
+    #[error("parameter {name} = {value} is outside {min}..={max}")]
+    OutOfRange {
+        name: String,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+    #[error("the flight refused {name} = {value}: {reason}")]
+    Refused {
+        name: String,
+        value: f64,
+        reason: String,
+    },
+    #[error("cannot write the parameters to {path}: {reason}")]
+    Write { path: String, reason: String },
+}
+
+/// The parameter table.
+#[derive(Debug, Clone)]
+pub struct Params {
+    params: Vec<Param>,
+    /// Where accepted values are saved; `None` keeps them in memory only.
+    file: Option<PathBuf>,
+}
+
+impl Params {
+    /// The vehicle's parameters at their defaults followed by the flight's tunables at their
+    /// current values; `state_dir` is where values are persisted (`None`: not persisted).
+    pub fn new(tunables: Vec<Tunable>, state_dir: Option<&Path>) -> Self {
+        let mut params: Vec<Param> = VEHICLE_PARAMS
+            .iter()
+            .map(|p| Param {
+                name: p.name.to_string(),
+                value: p.default,
+                min: p.min,
+                max: p.max,
+                owner: Owner::Vehicle,
+            })
+            .collect();
+        for t in tunables {
+            if params.iter().any(|p| p.name == t.name) {
+                continue;
+            }
+            params.push(Param {
+                name: t.name,
+                value: t.value,
+                min: t.min,
+                max: t.max,
+                owner: Owner::Flight,
+            });
+        }
+        Self {
+            params,
+            file: state_dir.map(|d| d.join(PARAMS_FILE)),
+        }
+    }
+
+    /// Reads the persisted values (if the file exists) and applies them, the flight's through
+    /// `flight`. Returns one warning per value that was not taken (unknown, out of range,
+    /// unreadable file); those parameters keep their defaults.
+    pub fn load(&mut self, flight: &mut dyn FlightSystem) -> Vec<String> {
+        let Some(path) = self.file.clone() else {
+            return Vec::new();
+        };
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Vec::new(),
+            Err(e) => return vec![format!("cannot read {}: {e}", path.display())],
+        };
+        let stored: BTreeMap<String, f64> = match serde_json::from_str(&text) {
+            Ok(m) => m,
+            Err(e) => return vec![format!("{} is not a parameter file: {e}", path.display())],
+        };
+        let mut warnings = Vec::new();
+        for (name, value) in stored {
+            if let Err(e) = self.apply(&name, value, flight) {
+                warnings.push(format!("{}: {e}", path.display()));
+            }
+        }
+        warnings
+    }
+
+    /// Number of parameters.
+    pub fn len(&self) -> usize {
+        self.params.len()
+    }
+
+    /// Whether the table is empty (never, in practice: the vehicle has its own parameters).
+    pub fn is_empty(&self) -> bool {
+        self.params.is_empty()
+    }
+
+    /// The current value of a parameter.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.index(name).map(|i| self.params[i].value)
+    }
+
+    /// The value of one of the vehicle's own parameters ([`names`]).
+    ///
+    /// # Panics
+    /// If `name` is not one of them (a programming error, not input).
+    pub fn vehicle(&self, name: &str) -> f64 {
+        match self.index(name) {
+            Some(i) if self.params[i].owner == Owner::Vehicle => self.params[i].value,
+            _ => panic!("{name} is not a vehicle parameter"),
+        }
+    }
+
+    /// Sets a parameter (through `flight` for its tunables) and persists the table.
+    pub fn set(
+        &mut self,
+        name: &str,
+        value: f64,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), ParamError> {
+        self.apply(name, value, flight)?;
+        self.save()
+    }
+
+    /// Sets a parameter without persisting it (command-line overrides).
+    pub fn set_transient(
+        &mut self,
+        name: &str,
+        value: f64,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), ParamError> {
+        self.apply(name, value, flight)
+    }
+
+    fn apply(
+        &mut self,
+        name: &str,
+        value: f64,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), ParamError> {
+        let i = self
+            .index(name)
+            .ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        let p = &mut self.params[i];
+        if !(value.is_finite() && value >= p.min && value <= p.max) {
+            return Err(ParamError::OutOfRange {
+                name: p.name.clone(),
+                value,
+                min: p.min,
+                max: p.max,
+            });
+        }
+        if p.owner == Owner::Flight {
+            flight
+                .set_tunable(&p.name, value)
+                .map_err(|reason| ParamError::Refused {
+                    name: p.name.clone(),
+                    value,
+                    reason,
+                })?;
+        }
+        p.value = value;
+        Ok(())
+    }
+
+    fn save(&self) -> Result<(), ParamError> {
+        let Some(path) = &self.file else {
+            return Ok(());
+        };
+        let map: BTreeMap<&str, f64> = self
+            .params
+            .iter()
+            .map(|p| (p.name.as_str(), p.value))
+            .collect();
+        let mut text = serde_json::to_string_pretty(&map).expect("a map of numbers serialises");
+        text.push('\n');
+        write_atomic(path, text.as_bytes()).map_err(|e| ParamError::Write {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })
+    }
+
+    fn index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// The PARAM_VALUE of parameter `index`.
+    fn value_message(&self, index: usize) -> MavMessage {
+        let p = &self.params[index];
+        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value: p.value as f32,
+            param_count: self.params.len() as u16,
+            param_index: index as u16,
+            param_id: p.name.as_str().into(),
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        })
+    }
+
+    /// PARAM_REQUEST_LIST: every parameter, to the requester.
+    pub fn handle_request_list(&self, from: Address, out: &mut Vec<Outgoing>) {
+        for i in 0..self.params.len() {
+            out.push(Outgoing {
+                destination: Destination::To(from),
+                message: self.value_message(i),
+            });
+        }
+    }
+
+    /// PARAM_REQUEST_READ: one parameter by index (≥ 0) or by name (index −1), to the
+    /// requester; nothing for an unknown one.
+    pub fn handle_request_read(
+        &self,
+        from: Address,
+        req: &PARAM_REQUEST_READ_DATA,
+        out: &mut Vec<Outgoing>,
+    ) {
+        let index = if req.param_index >= 0 {
+            Some(req.param_index as usize).filter(|&i| i < self.params.len())
+        } else {
+            self.index(param_name(&req.param_id[..]).as_str())
+        };
+        if let Some(i) = index {
+            out.push(Outgoing {
+                destination: Destination::To(from),
+                message: self.value_message(i),
+            });
+        }
+    }
+
+    /// PARAM_SET: the PARAM_VALUE (new value, or the old one when refused) goes to every
+    /// peer, as other ground stations track parameters too. Returns the name of a parameter
+    /// that changed, or the error why it did not.
+    pub fn handle_set(
+        &mut self,
+        req: &PARAM_SET_DATA,
+        flight: &mut dyn FlightSystem,
+        out: &mut Vec<Outgoing>,
+    ) -> Result<String, ParamError> {
+        let name = param_name(&req.param_id[..]);
+        let result = self.set(&name, f64::from(req.param_value), flight);
+        if let Some(i) = self.index(&name) {
+            out.push(Outgoing {
+                destination: Destination::Broadcast,
+                message: self.value_message(i),
+            });
+        }
+        result.map(|()| name)
+    }
+}
+
+/// A param_id as text: up to 16 bytes, NUL-terminated when shorter.
+fn param_name(id: &[u8]) -> String {
+    let end = id.iter().position(|&b| b == 0).unwrap_or(id.len());
+    String::from_utf8_lossy(&id[..end]).into_owned()
+}

@@ -1,0 +1,808 @@
+//! Telemetry: the messages the vehicle streams, built from one [`Snapshot`] of the vehicle, and
+//! the per-message interval scheduler that SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM change.
+//!
+//! Conversions from SI to MAVLink wire units live here (degE7, mm, cm/s, cdeg, µs). Sensors are
+//! perfect: every number is the plant's own state (GPS_RAW_INT reports a 3-D fix with unit
+//! dilution of precision and zero uncertainty).
+//!
+//! Streams are paced on the **link clock** (wall time since start), so that a ground station
+//! gets the rate it asked for whatever the speed-up; the values carry simulation time
+//! (`time_boot_ms` is simulation time). Intervals are shared by all peers.
+
+use crate::geo::{GeoOrigin, Geodetic};
+use autopilot::goal::{Goal, GuidanceStatus};
+use autopilot::state::VehicleState;
+use mavlink::MessageData;
+use mavlink::dialects::common::*;
+use nalgebra::Vector3;
+use sim::actuators::Actuators;
+
+/// ArduCopter custom-mode numbers of the modes the vehicle flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FlightMode {
+    Stabilize,
+    AltHold,
+    Auto,
+    Guided,
+    Loiter,
+    Rtl,
+    Land,
+    PosHold,
+    Brake,
+}
+
+impl FlightMode {
+    /// Every mode, for documentation and tests.
+    pub const ALL: [FlightMode; 9] = [
+        FlightMode::Stabilize,
+        FlightMode::AltHold,
+        FlightMode::Auto,
+        FlightMode::Guided,
+        FlightMode::Loiter,
+        FlightMode::Rtl,
+        FlightMode::Land,
+        FlightMode::PosHold,
+        FlightMode::Brake,
+    ];
+
+    /// The ArduCopter custom-mode number.
+    pub fn custom_mode(self) -> u32 {
+        match self {
+            FlightMode::Stabilize => 0,
+            FlightMode::AltHold => 2,
+            FlightMode::Auto => 3,
+            FlightMode::Guided => 4,
+            FlightMode::Loiter => 5,
+            FlightMode::Rtl => 6,
+            FlightMode::Land => 9,
+            FlightMode::PosHold => 16,
+            FlightMode::Brake => 17,
+        }
+    }
+
+    /// The mode of an ArduCopter custom-mode number, if the vehicle flies it.
+    pub fn from_custom_mode(n: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.custom_mode() == n)
+    }
+
+    /// ArduCopter's name of the mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            FlightMode::Stabilize => "STABILIZE",
+            FlightMode::AltHold => "ALT_HOLD",
+            FlightMode::Auto => "AUTO",
+            FlightMode::Guided => "GUIDED",
+            FlightMode::Loiter => "LOITER",
+            FlightMode::Rtl => "RTL",
+            FlightMode::Land => "LAND",
+            FlightMode::PosHold => "POSHOLD",
+            FlightMode::Brake => "BRAKE",
+        }
+    }
+}
+
+/// The home position: where RTL returns, reported by HOME_POSITION.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Home {
+    pub position: Geodetic,
+    /// The same point, NED from the run's origin (m).
+    pub pos_ned_m: Vector3<f64>,
+}
+
+/// What the mission side reports for MISSION_CURRENT.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionProgress {
+    /// Current item (0 when there is no mission).
+    pub current_seq: u16,
+    /// Items stored, home (item 0) included.
+    pub count: u16,
+    /// Whether the executor runs the mission (AUTO).
+    pub active: bool,
+    /// Whether the last item has completed.
+    pub finished: bool,
+}
+
+/// Everything the telemetry messages are built from, at one instant.
+pub struct Snapshot<'a> {
+    pub state: &'a VehicleState,
+    pub status: &'a GuidanceStatus,
+    pub goal: &'a Goal,
+    pub origin: &'a GeoOrigin,
+    pub home: &'a Home,
+    pub actuators: &'a Actuators,
+    pub mode: FlightMode,
+    pub armed: bool,
+    /// Arming would be accepted now (the PREARM_CHECK health bit).
+    pub armable: bool,
+    /// The flight has stopped on a plant fault.
+    pub faulted: bool,
+    pub mission: MissionProgress,
+    /// Wall-clock UNIX time of the start of the run (µs); SYSTEM_TIME adds simulation time.
+    pub start_unix_us: u64,
+}
+
+/// Pulse width (µs) of a control position over its actuator range: 1000 µs at the lower
+/// position limit, 2000 µs at the upper, linear in between.
+pub fn pwm_us(position_rad: f64, min_rad: f64, max_rad: f64) -> u16 {
+    let f = ((position_rad - min_rad) / (max_rad - min_rad)).clamp(0.0, 1.0);
+    (1000.0 + 1000.0 * f).round() as u16
+}
+
+/// Heading (rad, any range) in [0, 360) degrees.
+fn heading_deg(yaw_rad: f64) -> f64 {
+    yaw_rad.to_degrees().rem_euclid(360.0)
+}
+
+fn deg_e7(deg: f64) -> i32 {
+    (deg * 1e7).round() as i32
+}
+
+fn mm(m: f64) -> i32 {
+    (m * 1000.0).round() as i32
+}
+
+/// m/s as cm/s in an i16, saturated.
+fn cm_s(v: f64) -> i16 {
+    (v * 100.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16
+}
+
+impl Snapshot<'_> {
+    fn time_boot_ms(&self) -> u32 {
+        (self.state.time_s * 1000.0).round() as u32
+    }
+
+    fn position(&self) -> Geodetic {
+        self.origin.to_geodetic(&self.state.pos_ned_m)
+    }
+
+    /// The HEARTBEAT.
+    pub fn heartbeat(&self) -> MavMessage {
+        let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+        if self.armed {
+            base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+        }
+        if self.mode == FlightMode::Auto {
+            base |= MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED;
+        }
+        base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
+            | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
+        let system_status = if self.faulted {
+            MavState::MAV_STATE_CRITICAL
+        } else if self.armed {
+            MavState::MAV_STATE_ACTIVE
+        } else {
+            MavState::MAV_STATE_STANDBY
+        };
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: self.mode.custom_mode(),
+            mavtype: MavType::MAV_TYPE_HELICOPTER,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: base,
+            system_status,
+            mavlink_version: 3,
+        })
+    }
+
+    /// SYS_STATUS: perfect sensors and controllers present, enabled and healthy (unhealthy
+    /// after a plant fault); PREARM_CHECK healthy when arming would be accepted.
+    pub fn sys_status(&self) -> MavMessage {
+        let sensors = MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_GYRO
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_ACCEL
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_MAG
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_GPS
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_YAW_POSITION
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+            | MavSysStatusSensor::MAV_SYS_STATUS_AHRS;
+        let present = sensors | MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
+        let mut health = if self.faulted {
+            MavSysStatusSensor::empty()
+        } else {
+            sensors
+        };
+        if self.armable {
+            health |= MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
+        }
+        MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+            onboard_control_sensors_present: present,
+            onboard_control_sensors_enabled: present,
+            onboard_control_sensors_health: health,
+            load: 0,
+            voltage_battery: u16::MAX,
+            current_battery: -1,
+            battery_remaining: -1,
+            drop_rate_comm: 0,
+            errors_comm: 0,
+            errors_count1: 0,
+            errors_count2: 0,
+            errors_count3: 0,
+            errors_count4: 0,
+            onboard_control_sensors_present_extended: MavSysStatusSensorExtended::empty(),
+            onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
+            onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
+        })
+    }
+
+    /// SYSTEM_TIME: the run's start in wall time plus simulation time.
+    pub fn system_time(&self) -> MavMessage {
+        MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+            time_unix_usec: self.start_unix_us + (self.state.time_s * 1e6).round() as u64,
+            time_boot_ms: self.time_boot_ms(),
+        })
+    }
+
+    /// ATTITUDE: Euler angles 3-2-1 (rad) and body rates (rad/s).
+    pub fn attitude(&self) -> MavMessage {
+        let (roll, pitch, yaw) = self.state.euler_rad();
+        let w = self.state.omega_body_rad_s;
+        MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: self.time_boot_ms(),
+            roll: roll as f32,
+            pitch: pitch as f32,
+            yaw: yaw as f32,
+            rollspeed: w.x as f32,
+            pitchspeed: w.y as f32,
+            yawspeed: w.z as f32,
+        })
+    }
+
+    /// ATTITUDE_QUATERNION: the body-to-NED rotation (w, x, y, z).
+    pub fn attitude_quaternion(&self) -> MavMessage {
+        let q = self.state.ned_from_body.quaternion();
+        let w = self.state.omega_body_rad_s;
+        MavMessage::ATTITUDE_QUATERNION(ATTITUDE_QUATERNION_DATA {
+            time_boot_ms: self.time_boot_ms(),
+            q1: q.w as f32,
+            q2: q.i as f32,
+            q3: q.j as f32,
+            q4: q.k as f32,
+            rollspeed: w.x as f32,
+            pitchspeed: w.y as f32,
+            yawspeed: w.z as f32,
+            repr_offset_q: [0.0; 4],
+        })
+    }
+
+    /// LOCAL_POSITION_NED: position (m) and velocity (m/s) from the origin.
+    pub fn local_position_ned(&self) -> MavMessage {
+        let p = self.state.pos_ned_m;
+        let v = self.state.vel_ned_m_s;
+        MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: self.time_boot_ms(),
+            x: p.x as f32,
+            y: p.y as f32,
+            z: p.z as f32,
+            vx: v.x as f32,
+            vy: v.y as f32,
+            vz: v.z as f32,
+        })
+    }
+
+    /// GLOBAL_POSITION_INT: position over the origin's tangent plane, altitude above mean sea
+    /// level and above home.
+    pub fn global_position_int(&self) -> MavMessage {
+        let g = self.position();
+        let v = self.state.vel_ned_m_s;
+        let (_, _, yaw) = self.state.euler_rad();
+        MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            time_boot_ms: self.time_boot_ms(),
+            lat: deg_e7(g.lat_deg),
+            lon: deg_e7(g.lon_deg),
+            alt: mm(g.alt_m),
+            relative_alt: mm(g.alt_m - self.home.position.alt_m),
+            vx: cm_s(v.x),
+            vy: cm_s(v.y),
+            vz: cm_s(v.z),
+            hdg: ((heading_deg(yaw) * 100.0).round() as u16) % 36000,
+        })
+    }
+
+    /// GPS_RAW_INT: a perfect 3-D fix.
+    pub fn gps_raw_int(&self) -> MavMessage {
+        let g = self.position();
+        let v = self.state.vel_ned_m_s;
+        let ground_speed = v.xy().norm();
+        let cog = if ground_speed > 0.1 {
+            ((heading_deg(v.y.atan2(v.x)) * 100.0).round() as u16) % 36000
+        } else {
+            u16::MAX
+        };
+        MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+            time_usec: (self.state.time_s * 1e6).round() as u64,
+            fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
+            lat: deg_e7(g.lat_deg),
+            lon: deg_e7(g.lon_deg),
+            alt: mm(g.alt_m),
+            eph: 100,
+            epv: 100,
+            vel: (ground_speed * 100.0).round().min(f64::from(u16::MAX - 1)) as u16,
+            cog,
+            satellites_visible: 12,
+            alt_ellipsoid: mm(g.alt_m),
+            h_acc: 0,
+            v_acc: 0,
+            vel_acc: 0,
+            hdg_acc: 0,
+            yaw: 0,
+        })
+    }
+
+    /// VFR_HUD: true airspeed, ground speed, heading, power as throttle, altitude, climb.
+    pub fn vfr_hud(&self) -> MavMessage {
+        let (_, _, yaw) = self.state.euler_rad();
+        MavMessage::VFR_HUD(VFR_HUD_DATA {
+            airspeed: self.state.airspeed_m_s() as f32,
+            groundspeed: self.state.ground_speed_m_s() as f32,
+            alt: self.position().alt_m as f32,
+            climb: (-self.state.vel_ned_m_s.z) as f32,
+            heading: heading_deg(yaw).round() as i16 % 360,
+            throttle: (self.state.power_fraction.clamp(0.0, 1.0) * 100.0).round() as u16,
+        })
+    }
+
+    /// The landed state the ground station shows.
+    pub fn landed_state(&self) -> MavLandedState {
+        if self.state.on_ground {
+            if self.armed && matches!(self.goal, Goal::Takeoff { .. }) {
+                MavLandedState::MAV_LANDED_STATE_TAKEOFF
+            } else {
+                MavLandedState::MAV_LANDED_STATE_ON_GROUND
+            }
+        } else if matches!(self.goal, Goal::Land) {
+            MavLandedState::MAV_LANDED_STATE_LANDING
+        } else if matches!(self.goal, Goal::Takeoff { .. }) && !self.status.reached {
+            MavLandedState::MAV_LANDED_STATE_TAKEOFF
+        } else {
+            MavLandedState::MAV_LANDED_STATE_IN_AIR
+        }
+    }
+
+    /// EXTENDED_SYS_STATE: the landed state (no VTOL state).
+    pub fn extended_sys_state(&self) -> MavMessage {
+        MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+            vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+            landed_state: self.landed_state(),
+        })
+    }
+
+    /// HOME_POSITION.
+    pub fn home_position(&self) -> MavMessage {
+        let h = self.home;
+        MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+            latitude: deg_e7(h.position.lat_deg),
+            longitude: deg_e7(h.position.lon_deg),
+            altitude: mm(h.position.alt_m),
+            x: h.pos_ned_m.x as f32,
+            y: h.pos_ned_m.y as f32,
+            z: h.pos_ned_m.z as f32,
+            q: [1.0, 0.0, 0.0, 0.0],
+            approach_x: 0.0,
+            approach_y: 0.0,
+            approach_z: 0.0,
+            time_usec: (self.state.time_s * 1e6).round() as u64,
+        })
+    }
+
+    /// MISSION_CURRENT: the current item, the number of items after home, the state.
+    pub fn mission_current(&self) -> MavMessage {
+        let m = self.mission;
+        let mission_state = if m.count <= 1 {
+            MissionState::MISSION_STATE_NO_MISSION
+        } else if m.finished {
+            MissionState::MISSION_STATE_COMPLETE
+        } else if m.active {
+            MissionState::MISSION_STATE_ACTIVE
+        } else if m.current_seq <= 1 {
+            MissionState::MISSION_STATE_NOT_STARTED
+        } else {
+            MissionState::MISSION_STATE_PAUSED
+        };
+        MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+            seq: m.current_seq,
+            total: if m.count == 0 { u16::MAX } else { m.count - 1 },
+            mission_state,
+            mission_mode: if m.active { 1 } else { 2 },
+            mission_id: 0,
+            fence_id: 0,
+            rally_points_id: 0,
+        })
+    }
+
+    /// NAV_CONTROLLER_OUTPUT: bearing and distance to the goal's target, its altitude error and
+    /// the speed error of the speed reference; the SCAS has no roll/pitch references, so the
+    /// attitude fields carry the current attitude.
+    pub fn nav_controller_output(&self) -> MavMessage {
+        let (roll, pitch, yaw) = self.state.euler_rad();
+        let target_down = match *self.goal {
+            Goal::Hold { position_ned_m, .. } | Goal::GoTo { position_ned_m, .. } => {
+                Some(position_ned_m.z)
+            }
+            Goal::Takeoff { height_m } => {
+                Some(self.state.pos_ned_m.z + self.state.height_agl_m - height_m)
+            }
+            _ => None,
+        };
+        let alt_error = target_down.map_or(0.0, |d| self.state.pos_ned_m.z - d);
+        let bearing = heading_deg(self.status.target_bearing_rad).round() as i16;
+        MavMessage::NAV_CONTROLLER_OUTPUT(NAV_CONTROLLER_OUTPUT_DATA {
+            nav_roll: roll.to_degrees() as f32,
+            nav_pitch: pitch.to_degrees() as f32,
+            alt_error: alt_error as f32,
+            aspd_error: (self.status.speed_reference_m_s - self.state.ground_speed_m_s()) as f32,
+            xtrack_error: 0.0,
+            nav_bearing: heading_deg(yaw).round() as i16,
+            target_bearing: bearing,
+            wp_dist: self.status.distance_to_target_m.round().clamp(0.0, 65535.0) as u16,
+        })
+    }
+
+    /// SERVO_OUTPUT_RAW: servos 1–6 are A1, B1, Pd, θ0, Pa, δr, each mapped by [`pwm_us`] over
+    /// its actuator's position range; 7–16 unused (0).
+    pub fn servo_output_raw(&self) -> MavMessage {
+        let c = self.state.controls.to_array();
+        let ch = |i: usize| {
+            let p = &self.actuators.channels[i];
+            pwm_us(c[i], p.min_rad, p.max_rad)
+        };
+        MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
+            time_usec: (self.state.time_s * 1e6).round() as u32,
+            port: 0,
+            servo1_raw: ch(0),
+            servo2_raw: ch(1),
+            servo3_raw: ch(2),
+            servo4_raw: ch(3),
+            servo5_raw: ch(4),
+            servo6_raw: ch(5),
+            servo7_raw: 0,
+            servo8_raw: 0,
+            servo9_raw: 0,
+            servo10_raw: 0,
+            servo11_raw: 0,
+            servo12_raw: 0,
+            servo13_raw: 0,
+            servo14_raw: 0,
+            servo15_raw: 0,
+            servo16_raw: 0,
+        })
+    }
+
+    /// NAMED_VALUE_FLOAT `ROTOR_RPM`: the main-rotor speed (rpm).
+    pub fn rotor_rpm(&self) -> MavMessage {
+        MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
+            time_boot_ms: self.time_boot_ms(),
+            value: (self.state.rotor_speed_rad_s * 60.0 / std::f64::consts::TAU) as f32,
+            name: ROTOR_RPM_NAME.into(),
+        })
+    }
+
+    /// The message of a stream id, if it is one the vehicle streams.
+    pub fn build(&self, id: u32) -> Option<MavMessage> {
+        Some(match id {
+            HEARTBEAT_DATA::ID => self.heartbeat(),
+            SYS_STATUS_DATA::ID => self.sys_status(),
+            SYSTEM_TIME_DATA::ID => self.system_time(),
+            ATTITUDE_DATA::ID => self.attitude(),
+            ATTITUDE_QUATERNION_DATA::ID => self.attitude_quaternion(),
+            LOCAL_POSITION_NED_DATA::ID => self.local_position_ned(),
+            GLOBAL_POSITION_INT_DATA::ID => self.global_position_int(),
+            GPS_RAW_INT_DATA::ID => self.gps_raw_int(),
+            VFR_HUD_DATA::ID => self.vfr_hud(),
+            EXTENDED_SYS_STATE_DATA::ID => self.extended_sys_state(),
+            HOME_POSITION_DATA::ID => self.home_position(),
+            MISSION_CURRENT_DATA::ID => self.mission_current(),
+            NAV_CONTROLLER_OUTPUT_DATA::ID => self.nav_controller_output(),
+            SERVO_OUTPUT_RAW_DATA::ID => self.servo_output_raw(),
+            NAMED_VALUE_FLOAT_DATA::ID => self.rotor_rpm(),
+            _ => return None,
+        })
+    }
+}
+
+/// Name of the rotor-speed NAMED_VALUE_FLOAT.
+pub const ROTOR_RPM_NAME: &str = "ROTOR_RPM";
+
+/// Software version reported in AUTOPILOT_VERSION: this crate's version as
+/// major << 24 | minor << 16 | patch << 8 | type (0xFF: release).
+fn software_version() -> u32 {
+    let part = |s: &str| s.parse::<u32>().unwrap_or(0);
+    let major = part(env!("CARGO_PKG_VERSION_MAJOR"));
+    let minor = part(env!("CARGO_PKG_VERSION_MINOR"));
+    let patch = part(env!("CARGO_PKG_VERSION_PATCH"));
+    (major << 24) | (minor << 16) | (patch << 8) | 0xFF
+}
+
+/// Text in `flight_custom_version` of AUTOPILOT_VERSION (8 bytes): this is not ArduPilot.
+pub const CUSTOM_VERSION_TAG: &[u8; 8] = b"cmpdsitl";
+
+/// AUTOPILOT_VERSION: the capabilities that work (MAVLink 2, MISSION_INT, COMMAND_INT,
+/// SET_POSITION_TARGET_LOCAL_NED / _GLOBAL_INT, C-cast float parameters) and the tag
+/// [`CUSTOM_VERSION_TAG`] naming compound-sitl.
+pub fn autopilot_version(system_id: u8) -> MavMessage {
+    let capabilities = MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST;
+    MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+        capabilities,
+        uid: 0x636f_6d70_6f75_6e00 | u64::from(system_id),
+        flight_sw_version: software_version(),
+        middleware_sw_version: 0,
+        os_sw_version: 0,
+        board_version: 0,
+        vendor_id: 0,
+        product_id: 0,
+        flight_custom_version: *CUSTOM_VERSION_TAG,
+        middleware_custom_version: [0; 8],
+        os_custom_version: [0; 8],
+        uid2: [0; 18],
+    })
+}
+
+/// A STATUSTEXT of up to 50 characters (longer text is cut at a character boundary).
+pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
+    let mut end = text.len().min(50);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+        severity,
+        text: text[..end].into(),
+        id: 0,
+        chunk_seq: 0,
+    })
+}
+
+/// One streamed message and its schedule on the link clock.
+#[derive(Debug, Clone)]
+struct Stream {
+    id: u32,
+    default_interval_s: Option<f64>,
+    interval_s: Option<f64>,
+    next_due_s: f64,
+}
+
+/// Why an interval was not changed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IntervalError {
+    #[error("message {0} is not streamed by this vehicle")]
+    NotStreamed(u32),
+    #[error("interval {0} µs is outside 1000..=100000000 (or −1 to stop, 0 for the default)")]
+    OutOfRange(f32),
+}
+
+/// Default streams: (message id, default rate in Hz; 0 = on request only).
+const DEFAULT_RATES_HZ: [(u32, f64); 15] = [
+    (HEARTBEAT_DATA::ID, 1.0),
+    (SYS_STATUS_DATA::ID, 2.0),
+    (SYSTEM_TIME_DATA::ID, 1.0),
+    (ATTITUDE_DATA::ID, 10.0),
+    (ATTITUDE_QUATERNION_DATA::ID, 10.0),
+    (LOCAL_POSITION_NED_DATA::ID, 10.0),
+    (GLOBAL_POSITION_INT_DATA::ID, 10.0),
+    (GPS_RAW_INT_DATA::ID, 5.0),
+    (VFR_HUD_DATA::ID, 4.0),
+    (EXTENDED_SYS_STATE_DATA::ID, 1.0),
+    (HOME_POSITION_DATA::ID, 0.0),
+    (MISSION_CURRENT_DATA::ID, 1.0),
+    (NAV_CONTROLLER_OUTPUT_DATA::ID, 2.0),
+    (SERVO_OUTPUT_RAW_DATA::ID, 2.0),
+    (NAMED_VALUE_FLOAT_DATA::ID, 2.0),
+];
+
+/// The per-message interval scheduler.
+#[derive(Debug, Clone)]
+pub struct Scheduler {
+    streams: Vec<Stream>,
+}
+
+impl Default for Scheduler {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Scheduler {
+    /// Every stream at its default rate, all due at link time 0.
+    pub fn new() -> Self {
+        Self {
+            streams: DEFAULT_RATES_HZ
+                .iter()
+                .map(|&(id, hz)| {
+                    let interval = (hz > 0.0).then(|| 1.0 / hz);
+                    Stream {
+                        id,
+                        default_interval_s: interval,
+                        interval_s: interval,
+                        next_due_s: 0.0,
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    fn stream_mut(&mut self, id: u32) -> Option<&mut Stream> {
+        self.streams.iter_mut().find(|s| s.id == id)
+    }
+
+    /// Whether the vehicle streams message `id`.
+    pub fn streams(&self, id: u32) -> bool {
+        self.streams.iter().any(|s| s.id == id)
+    }
+
+    /// The current interval of a stream (s); `None` when stopped or not streamed.
+    pub fn interval_s(&self, id: u32) -> Option<f64> {
+        self.streams
+            .iter()
+            .find(|s| s.id == id)
+            .and_then(|s| s.interval_s)
+    }
+
+    /// SET_MESSAGE_INTERVAL semantics: −1 stops the stream, 0 restores its default, a
+    /// positive value is the interval in µs (1 ms to 100 s). The next message is due now.
+    pub fn set_interval_us(
+        &mut self,
+        id: u32,
+        interval_us: f32,
+        now_s: f64,
+    ) -> Result<(), IntervalError> {
+        let stream = self.stream_mut(id).ok_or(IntervalError::NotStreamed(id))?;
+        stream.interval_s = if interval_us == -1.0 {
+            None
+        } else if interval_us == 0.0 {
+            stream.default_interval_s
+        } else if (1000.0..=1e8).contains(&interval_us) {
+            Some(f64::from(interval_us) * 1e-6)
+        } else {
+            return Err(IntervalError::OutOfRange(interval_us));
+        };
+        stream.next_due_s = now_s;
+        Ok(())
+    }
+
+    /// REQUEST_DATA_STREAM: a legacy stream group at `rate_hz` (0 or `start` false stops it).
+    /// Groups as ArduPilot: 0 all, 1 raw sensors (nothing here), 2 extended status (SYS_STATUS,
+    /// MISSION_CURRENT, GPS_RAW_INT, NAV_CONTROLLER_OUTPUT), 3 RC channels (SERVO_OUTPUT_RAW),
+    /// 6 position (GLOBAL_POSITION_INT, LOCAL_POSITION_NED), 10 extra 1 (ATTITUDE,
+    /// ATTITUDE_QUATERNION), 11 extra 2 (VFR_HUD), 12 extra 3 (SYSTEM_TIME,
+    /// EXTENDED_SYS_STATE, NAMED_VALUE_FLOAT). HEARTBEAT is never stopped. Returns whether
+    /// the group is known.
+    pub fn request_data_stream(
+        &mut self,
+        group: u8,
+        rate_hz: u16,
+        start: bool,
+        now_s: f64,
+    ) -> bool {
+        let ids: Vec<u32> = match group {
+            0 => self
+                .streams
+                .iter()
+                .map(|s| s.id)
+                .filter(|&id| id != HEARTBEAT_DATA::ID && id != HOME_POSITION_DATA::ID)
+                .collect(),
+            1 => Vec::new(),
+            2 => vec![
+                SYS_STATUS_DATA::ID,
+                MISSION_CURRENT_DATA::ID,
+                GPS_RAW_INT_DATA::ID,
+                NAV_CONTROLLER_OUTPUT_DATA::ID,
+            ],
+            3 => vec![SERVO_OUTPUT_RAW_DATA::ID],
+            6 => vec![GLOBAL_POSITION_INT_DATA::ID, LOCAL_POSITION_NED_DATA::ID],
+            10 => vec![ATTITUDE_DATA::ID, ATTITUDE_QUATERNION_DATA::ID],
+            11 => vec![VFR_HUD_DATA::ID],
+            12 => vec![
+                SYSTEM_TIME_DATA::ID,
+                EXTENDED_SYS_STATE_DATA::ID,
+                NAMED_VALUE_FLOAT_DATA::ID,
+            ],
+            _ => return false,
+        };
+        let interval = (start && rate_hz > 0).then(|| 1.0 / f64::from(rate_hz));
+        for id in ids {
+            if let Some(s) = self.stream_mut(id) {
+                s.interval_s = interval;
+                s.next_due_s = now_s;
+            }
+        }
+        true
+    }
+
+    /// The streams due at link time `now_s`, each rescheduled one interval on (or one interval
+    /// from now when the link fell behind by more than an interval).
+    pub fn due(&mut self, now_s: f64) -> Vec<u32> {
+        let mut ids = Vec::new();
+        for s in &mut self.streams {
+            let Some(interval) = s.interval_s else {
+                continue;
+            };
+            if s.next_due_s <= now_s {
+                ids.push(s.id);
+                s.next_due_s += interval;
+                if s.next_due_s <= now_s {
+                    s.next_due_s = now_s + interval;
+                }
+            }
+        }
+        ids
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pwm_spans_1000_to_2000_over_the_actuator_range() {
+        assert_eq!(pwm_us(-0.2, -0.2, 0.3), 1000);
+        assert_eq!(pwm_us(0.3, -0.2, 0.3), 2000);
+        assert_eq!(pwm_us(0.05, -0.2, 0.3), 1500);
+        // beyond the limits: clamped
+        assert_eq!(pwm_us(1.0, -0.2, 0.3), 2000);
+        assert_eq!(pwm_us(-1.0, -0.2, 0.3), 1000);
+    }
+
+    #[test]
+    fn custom_modes_round_trip_and_others_are_unknown() {
+        for m in FlightMode::ALL {
+            assert_eq!(FlightMode::from_custom_mode(m.custom_mode()), Some(m));
+        }
+        assert_eq!(FlightMode::from_custom_mode(1), None); // ACRO
+        assert_eq!(FlightMode::from_custom_mode(13), None); // SPORT
+    }
+
+    #[test]
+    fn scheduler_follows_the_rates_and_interval_changes() {
+        let mut s = Scheduler::new();
+        let count = |s: &mut Scheduler, id: u32, from: f64, to: f64| {
+            let mut n = 0;
+            let mut t = from;
+            while t < to - 1e-9 {
+                n += s.due(t).iter().filter(|&&i| i == id).count();
+                t += 0.001;
+            }
+            n
+        };
+        // defaults over 2 s: 10 Hz attitude, 1 Hz heartbeat
+        assert_eq!(count(&mut s, ATTITUDE_DATA::ID, 0.0, 2.0), 20);
+        let mut s2 = Scheduler::new();
+        assert_eq!(count(&mut s2, HEARTBEAT_DATA::ID, 0.0, 2.0), 2);
+        // 50 Hz from t = 2 s
+        s.set_interval_us(ATTITUDE_DATA::ID, 20_000.0, 2.0).unwrap();
+        assert_eq!(count(&mut s, ATTITUDE_DATA::ID, 2.0, 3.0), 50);
+        // stop, then default again
+        s.set_interval_us(ATTITUDE_DATA::ID, -1.0, 3.0).unwrap();
+        assert_eq!(count(&mut s, ATTITUDE_DATA::ID, 3.0, 4.0), 0);
+        s.set_interval_us(ATTITUDE_DATA::ID, 0.0, 4.0).unwrap();
+        assert_eq!(count(&mut s, ATTITUDE_DATA::ID, 4.0, 5.0), 10);
+        assert_eq!(
+            s.set_interval_us(ATTITUDE_DATA::ID, 10.0, 5.0),
+            Err(IntervalError::OutOfRange(10.0))
+        );
+        assert_eq!(
+            s.set_interval_us(BATTERY_STATUS_DATA::ID, 1e5, 5.0),
+            Err(IntervalError::NotStreamed(BATTERY_STATUS_DATA::ID))
+        );
+        // HOME_POSITION is on request only until asked for
+        assert_eq!(s.interval_s(HOME_POSITION_DATA::ID), None);
+    }
+
+    #[test]
+    fn data_stream_groups_set_their_messages() {
+        let mut s = Scheduler::new();
+        assert!(s.request_data_stream(6, 4, true, 0.0));
+        assert_eq!(s.interval_s(GLOBAL_POSITION_INT_DATA::ID), Some(0.25));
+        assert_eq!(s.interval_s(LOCAL_POSITION_NED_DATA::ID), Some(0.25));
+        assert_eq!(s.interval_s(ATTITUDE_DATA::ID), Some(0.1));
+        assert!(s.request_data_stream(0, 0, false, 0.0));
+        assert_eq!(s.interval_s(ATTITUDE_DATA::ID), None);
+        assert_eq!(s.interval_s(HEARTBEAT_DATA::ID), Some(1.0));
+        assert!(!s.request_data_stream(99, 4, true, 0.0));
+    }
+}

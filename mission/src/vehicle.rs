@@ -1,0 +1,1858 @@
+//! The MAVLink vehicle, sans-IO: decoded messages in (with the link time, the sender's address
+//! and the flight to act on), messages out and guidance goals set on the [`FlightSystem`].
+//!
+//! It holds the vehicle's state that is not the aircraft's: armed or not, the flight mode
+//! (ArduCopter numbers, see [`FlightMode`]), home, the cruise speed, the velocity-setpoint
+//! watchdog, the RTL sequence. Modes become goals:
+//!
+//! - disarmed: [`Goal::Idle`]; armed on the ground: `Idle` until a take-off (NAV_TAKEOFF in
+//!   GUIDED) or a mission (AUTO);
+//! - GUIDED: take-off, go-to (DO_REPOSITION, position setpoints, MISSION_ITEM_INT with
+//!   current = 2), velocity setpoints, otherwise hold;
+//! - STABILIZE, ALT_HOLD, LOITER, POSHOLD, BRAKE: there are no sticks, so each holds the
+//!   position and heading it had on entry;
+//! - LAND: descend where it is; RTL: climb to RTL_HEIGHT above home (or stay higher), fly home
+//!   at the cruise speed, land;
+//! - AUTO: the mission executor's goals;
+//! - touch-down in LAND, RTL or at a mission's landing disarms.
+//!
+//! Two clocks come in: simulation time (in the flight's state; everything the flight does) and
+//! link time (wall seconds since start; used only for what concerns the ground station: the
+//! velocity-setpoint timeout, stream rates and the mission-transfer timeouts).
+
+// Clients still send the superseded frames (GLOBAL_INT, BODY_NED, ...), SET_MODE,
+// REQUEST_DATA_STREAM, GET_HOME_POSITION and REQUEST_AUTOPILOT_CAPABILITIES: they are served.
+#![allow(deprecated)]
+
+use crate::flight::FlightSystem;
+use crate::geo::{GeoOrigin, Geodetic};
+use crate::link::{Address, Destination, Outgoing};
+use crate::params::{Params, names};
+use crate::telemetry::{self, FlightMode, Home, MissionProgress, Scheduler, Snapshot};
+use autopilot::goal::Goal;
+use mavlink::MessageData;
+use mavlink::dialects::common::*;
+use nalgebra::Vector3;
+use sim::actuators::Actuators;
+
+/// Our component id (the autopilot).
+pub const COMPONENT_ID: u8 = 1;
+
+/// COMPONENT_ARM_DISARM param 2 that forces arming or disarming (ArduPilot's magic numbers).
+const FORCE_ARM_MAGIC: f32 = 2989.0;
+const FORCE_DISARM_MAGIC: f32 = 21196.0;
+
+/// Modes in which the vehicle may be armed (as ArduCopter: not in RTL, LAND or BRAKE).
+const ARMABLE_MODES: [FlightMode; 6] = [
+    FlightMode::Stabilize,
+    FlightMode::AltHold,
+    FlightMode::Guided,
+    FlightMode::Loiter,
+    FlightMode::PosHold,
+    FlightMode::Auto,
+];
+
+/// Fixed settings of one vehicle.
+#[derive(Debug, Clone)]
+pub struct VehicleConfig {
+    /// Our system id.
+    pub system_id: u8,
+    /// The NED origin of the flight (initial home): the `--home` position.
+    pub origin: GeoOrigin,
+    /// The actuators' position ranges, for the PWM mapping of SERVO_OUTPUT_RAW.
+    pub actuators: Actuators,
+    /// Wall-clock UNIX time at the start (µs), for SYSTEM_TIME.
+    pub start_unix_us: u64,
+}
+
+/// The RTL sequence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Rtl {
+    /// Flying home at the return height.
+    Return,
+    /// Descending at home.
+    Landing,
+}
+
+/// The vehicle protocol state.
+pub struct Vehicle {
+    config: VehicleConfig,
+    params: Params,
+    scheduler: Scheduler,
+    mode: FlightMode,
+    armed: bool,
+    home: Home,
+    /// Speed of go-to goals (m/s): CRUISE_SPEED until DO_CHANGE_SPEED.
+    cruise_speed_m_s: f64,
+    /// Link time until which the last velocity setpoint holds (s).
+    velocity_until_link_s: Option<f64>,
+    rtl: Option<Rtl>,
+    fault_reported: bool,
+    /// Link time of the last refusal of SET_ATTITUDE_TARGET (its STATUSTEXT is rate-limited).
+    attitude_refused_link_s: Option<f64>,
+}
+
+/// A COMMAND_LONG or COMMAND_INT, with COMMAND_INT's coordinates as degrees (global frames)
+/// or metres (local frames).
+#[derive(Debug, Clone, Copy)]
+struct Command {
+    command: MavCmd,
+    params: [f32; 4],
+    /// param 5/6: latitude/longitude (deg) in a global frame.
+    x: f64,
+    y: f64,
+    /// param 7.
+    z: f32,
+    /// The COMMAND_INT's frame; `None` for COMMAND_LONG (global, altitude above sea level).
+    frame: Option<MavFrame>,
+}
+
+/// How a command was answered, and why when not accepted.
+type Reply = (MavResult, Option<String>);
+
+fn accepted() -> Reply {
+    (MavResult::MAV_RESULT_ACCEPTED, None)
+}
+
+fn denied(why: impl Into<String>) -> Reply {
+    (MavResult::MAV_RESULT_DENIED, Some(why.into()))
+}
+
+/// A float parameter left open: NaN (the MAVLink convention), or −1 where a command uses it.
+fn open(v: f32) -> bool {
+    v.is_nan()
+}
+
+impl Vehicle {
+    /// A disarmed vehicle in STABILIZE with home at the origin. `params` is the loaded
+    /// parameter table ([`Params::load`] has been applied).
+    pub fn new(config: VehicleConfig, params: Params) -> Self {
+        let origin = config.origin.origin();
+        let cruise = params.vehicle(names::CRUISE_SPEED);
+        Self {
+            home: Home {
+                position: origin,
+                pos_ned_m: Vector3::zeros(),
+            },
+            config,
+            params,
+            scheduler: Scheduler::new(),
+            mode: FlightMode::Stabilize,
+            armed: false,
+            cruise_speed_m_s: cruise,
+            velocity_until_link_s: None,
+            rtl: None,
+            fault_reported: false,
+            attitude_refused_link_s: None,
+        }
+    }
+
+    /// Our system id.
+    pub fn system_id(&self) -> u8 {
+        self.config.system_id
+    }
+
+    /// The current flight mode.
+    pub fn mode(&self) -> FlightMode {
+        self.mode
+    }
+
+    /// Whether the vehicle is armed.
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+
+    /// The parameter table.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The SITL loop's speed-up (SIM_SPEEDUP).
+    pub fn speedup(&self) -> f64 {
+        self.params.vehicle(names::SIM_SPEEDUP)
+    }
+
+    /// The cruise speed of go-to goals (m/s).
+    pub fn cruise_speed_m_s(&self) -> f64 {
+        self.cruise_speed_m_s
+    }
+
+    /// Applies the wind parameters to the flight and announces the vehicle: a STATUSTEXT that
+    /// names compound-sitl, and HOME_POSITION.
+    pub fn start(&mut self, flight: &mut dyn FlightSystem) -> Vec<Outgoing> {
+        self.apply_wind(flight);
+        let mut out = vec![broadcast(telemetry::statustext(
+            MavSeverity::MAV_SEVERITY_INFO,
+            &format!(
+                "compound-sitl {} (not ArduPilot): compound helicopter",
+                env!("CARGO_PKG_VERSION")
+            ),
+        ))];
+        out.push(broadcast(
+            self.snapshot_message(flight, HOME_POSITION_DATA::ID),
+        ));
+        out
+    }
+
+    fn apply_wind(&self, flight: &mut dyn FlightSystem) {
+        let speed = self.params.vehicle(names::SIM_WIND_SPD);
+        // The wind blows *from* SIM_WIND_DIR: the air moves the opposite way.
+        let from = self.params.vehicle(names::SIM_WIND_DIR).to_radians();
+        flight.set_wind(Vector3::new(-speed * from.cos(), -speed * from.sin(), 0.0));
+    }
+
+    fn snapshot_message(&self, flight: &dyn FlightSystem, id: u32) -> MavMessage {
+        let state = flight.state();
+        let status = flight.status();
+        let goal = flight.goal();
+        self.snapshot(flight, &state, &status, &goal)
+            .build(id)
+            .expect("a streamed message id")
+    }
+
+    fn snapshot<'a>(
+        &'a self,
+        flight: &dyn FlightSystem,
+        state: &'a autopilot::state::VehicleState,
+        status: &'a autopilot::goal::GuidanceStatus,
+        goal: &'a Goal,
+    ) -> Snapshot<'a> {
+        let faulted = flight.fault().is_some();
+        Snapshot {
+            state,
+            status,
+            goal,
+            origin: &self.config.origin,
+            home: &self.home,
+            actuators: &self.config.actuators,
+            mode: self.mode,
+            armed: self.armed,
+            armable: !self.armed
+                && !faulted
+                && state.on_ground
+                && ARMABLE_MODES.contains(&self.mode),
+            faulted,
+            mission: MissionProgress {
+                current_seq: 0,
+                count: 0,
+                active: false,
+                finished: false,
+            },
+            start_unix_us: self.config.start_unix_us,
+        }
+    }
+
+    /// Whether a message addressed to (`system`, `component`) is for us: 0 or ours.
+    fn for_us(&self, system: u8, component: u8) -> bool {
+        (system == 0 || system == self.config.system_id)
+            && (component == 0 || component == COMPONENT_ID)
+    }
+
+    /// One received message from `from` at link time `link_s`.
+    pub fn handle(
+        &mut self,
+        link_s: f64,
+        from: Address,
+        msg: &MavMessage,
+        flight: &mut dyn FlightSystem,
+    ) -> Vec<Outgoing> {
+        let mut out = Vec::new();
+        match msg {
+            MavMessage::COMMAND_LONG(c) if self.for_us(c.target_system, c.target_component) => {
+                let cmd = Command {
+                    command: c.command,
+                    params: [c.param1, c.param2, c.param3, c.param4],
+                    x: f64::from(c.param5),
+                    y: f64::from(c.param6),
+                    z: c.param7,
+                    frame: None,
+                };
+                self.command(link_s, from, &cmd, flight, &mut out);
+            }
+            MavMessage::COMMAND_INT(c) if self.for_us(c.target_system, c.target_component) => {
+                let global = is_global(c.frame);
+                let scale = if global { 1e-7 } else { 1e-4 };
+                let coord = |v: i32| {
+                    if v == i32::MAX {
+                        f64::NAN
+                    } else {
+                        f64::from(v) * scale
+                    }
+                };
+                let cmd = Command {
+                    command: c.command,
+                    params: [c.param1, c.param2, c.param3, c.param4],
+                    x: coord(c.x),
+                    y: coord(c.y),
+                    z: c.z,
+                    frame: Some(c.frame),
+                };
+                self.command(link_s, from, &cmd, flight, &mut out);
+            }
+            MavMessage::SET_MODE(m)
+                if self.for_us(m.target_system, 0)
+                    && m.base_mode
+                        .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) =>
+            {
+                let (_, why) = self.set_mode_number(f64::from(m.custom_mode), flight);
+                if let Some(why) = why {
+                    out.push(self.warning(&why));
+                }
+            }
+            MavMessage::PARAM_REQUEST_LIST(p)
+                if self.for_us(p.target_system, p.target_component) =>
+            {
+                self.params.handle_request_list(from, &mut out);
+            }
+            MavMessage::PARAM_REQUEST_READ(p)
+                if self.for_us(p.target_system, p.target_component) =>
+            {
+                self.params.handle_request_read(from, p, &mut out);
+            }
+            MavMessage::PARAM_SET(p) if self.for_us(p.target_system, p.target_component) => {
+                match self.params.handle_set(p, flight, &mut out) {
+                    Ok(name) => self.param_changed(&name, flight),
+                    Err(e) => out.push(self.warning(&e.to_string())),
+                }
+            }
+            MavMessage::REQUEST_DATA_STREAM(r)
+                if self.for_us(r.target_system, r.target_component) =>
+            {
+                self.scheduler.request_data_stream(
+                    r.req_stream_id as u8,
+                    r.req_message_rate,
+                    r.start_stop == 1,
+                    link_s,
+                );
+            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(s)
+                if self.for_us(s.target_system, s.target_component) =>
+            {
+                let r = self.local_setpoint(link_s, s, flight);
+                if let Err(why) = r {
+                    out.push(self.warning(&why));
+                }
+            }
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s)
+                if self.for_us(s.target_system, s.target_component) =>
+            {
+                let r = self.global_setpoint(link_s, s, flight);
+                if let Err(why) = r {
+                    out.push(self.warning(&why));
+                }
+            }
+            // The SCAS tracks velocities and heading, not attitudes: refused, said at most once
+            // every 5 s of link time.
+            MavMessage::SET_ATTITUDE_TARGET(s)
+                if self.for_us(s.target_system, s.target_component)
+                    && self
+                        .attitude_refused_link_s
+                        .is_none_or(|t| link_s - t >= 5.0) =>
+            {
+                self.attitude_refused_link_s = Some(link_s);
+                out.push(self.warning("SET_ATTITUDE_TARGET unsupported: use velocity setpoints"));
+            }
+            MavMessage::MISSION_ITEM_INT(m)
+                if m.current == 2 && self.for_us(m.target_system, m.target_component) =>
+            {
+                let result = match self.guided_goto_item(m, flight) {
+                    Ok(()) => MavMissionResult::MAV_MISSION_ACCEPTED,
+                    Err(why) => {
+                        out.push(self.warning(&why));
+                        MavMissionResult::MAV_MISSION_DENIED
+                    }
+                };
+                out.push(Outgoing {
+                    destination: Destination::To(from),
+                    message: MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+                        target_system: from.system_id,
+                        target_component: from.component_id,
+                        mavtype: result,
+                        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                        opaque_id: 0,
+                    }),
+                });
+            }
+            _ => {}
+        }
+        out
+    }
+
+    fn warning(&self, text: &str) -> Outgoing {
+        broadcast(telemetry::statustext(
+            MavSeverity::MAV_SEVERITY_WARNING,
+            text,
+        ))
+    }
+
+    fn param_changed(&mut self, name: &str, flight: &mut dyn FlightSystem) {
+        match name {
+            names::SIM_WIND_SPD | names::SIM_WIND_DIR => self.apply_wind(flight),
+            names::CRUISE_SPEED => {
+                self.cruise_speed_m_s = self.params.vehicle(names::CRUISE_SPEED);
+            }
+            names::SPEED_MAX => {
+                self.cruise_speed_m_s = self
+                    .cruise_speed_m_s
+                    .min(self.params.vehicle(names::SPEED_MAX));
+            }
+            _ => {}
+        }
+    }
+
+    fn command(
+        &mut self,
+        link_s: f64,
+        from: Address,
+        cmd: &Command,
+        flight: &mut dyn FlightSystem,
+        out: &mut Vec<Outgoing>,
+    ) {
+        let mut follow_up = None;
+        let (result, why) = match cmd.command {
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => self.arm_disarm(cmd, flight),
+            MavCmd::MAV_CMD_NAV_TAKEOFF => self.takeoff(cmd, flight),
+            MavCmd::MAV_CMD_NAV_LAND => self.land(flight),
+            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => self.set_mode(FlightMode::Rtl, flight),
+            MavCmd::MAV_CMD_DO_SET_MODE => {
+                let base = cmd.params[0];
+                if open(base) || (base as u32) & 1 == 0 {
+                    denied("DO_SET_MODE: param1 lacks MAV_MODE_FLAG_CUSTOM_MODE_ENABLED")
+                } else {
+                    self.set_mode_number(f64::from(cmd.params[1]), flight)
+                }
+            }
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED => self.change_speed(cmd, flight),
+            MavCmd::MAV_CMD_DO_REPOSITION => self.reposition(cmd, flight),
+            MavCmd::MAV_CMD_DO_SET_HOME => {
+                let r = self.set_home(cmd, flight);
+                if r.0 == MavResult::MAV_RESULT_ACCEPTED {
+                    follow_up = Some((Destination::Broadcast, HOME_POSITION_DATA::ID));
+                }
+                r
+            }
+            MavCmd::MAV_CMD_MISSION_START | MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
+                denied("no mission: mission upload is not available in this build")
+            }
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
+                let id = cmd.params[0];
+                if open(id) || id < 0.0 || id.fract() != 0.0 {
+                    denied(format!(
+                        "SET_MESSAGE_INTERVAL: message id {id} is not an id"
+                    ))
+                } else {
+                    match self
+                        .scheduler
+                        .set_interval_us(id as u32, cmd.params[1], link_s)
+                    {
+                        Ok(()) => accepted(),
+                        Err(e @ telemetry::IntervalError::NotStreamed(_)) => {
+                            (MavResult::MAV_RESULT_UNSUPPORTED, Some(e.to_string()))
+                        }
+                        Err(e) => denied(e.to_string()),
+                    }
+                }
+            }
+            MavCmd::MAV_CMD_REQUEST_MESSAGE => {
+                let id = cmd.params[0];
+                let known = !open(id)
+                    && id >= 0.0
+                    && id.fract() == 0.0
+                    && (id as u32 == AUTOPILOT_VERSION_DATA::ID
+                        || self.scheduler.streams(id as u32));
+                if known {
+                    follow_up = Some((Destination::To(from), id as u32));
+                    accepted()
+                } else {
+                    (
+                        MavResult::MAV_RESULT_UNSUPPORTED,
+                        Some(format!("REQUEST_MESSAGE: message {id} is not available")),
+                    )
+                }
+            }
+            MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
+                follow_up = Some((Destination::To(from), AUTOPILOT_VERSION_DATA::ID));
+                accepted()
+            }
+            MavCmd::MAV_CMD_GET_HOME_POSITION => {
+                follow_up = Some((Destination::To(from), HOME_POSITION_DATA::ID));
+                accepted()
+            }
+            _ => (MavResult::MAV_RESULT_UNSUPPORTED, None),
+        };
+        out.push(Outgoing {
+            destination: Destination::To(from),
+            message: MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+                command: cmd.command,
+                result,
+                progress: 0,
+                result_param2: 0,
+                target_system: from.system_id,
+                target_component: from.component_id,
+            }),
+        });
+        if let Some(why) = why {
+            out.push(self.warning(&why));
+        }
+        if let Some((destination, id)) = follow_up {
+            let message = if id == AUTOPILOT_VERSION_DATA::ID {
+                telemetry::autopilot_version(self.config.system_id)
+            } else {
+                self.snapshot_message(flight, id)
+            };
+            out.push(Outgoing {
+                destination,
+                message,
+            });
+        }
+    }
+
+    fn arm_disarm(&mut self, cmd: &Command, flight: &mut dyn FlightSystem) -> Reply {
+        let [p1, p2, ..] = cmd.params;
+        let force = p2 == FORCE_ARM_MAGIC || p2 == FORCE_DISARM_MAGIC;
+        let state = flight.state();
+        if p1 == 1.0 {
+            if self.armed {
+                return accepted();
+            }
+            if let Some(fault) = flight.fault() {
+                return (
+                    MavResult::MAV_RESULT_FAILED,
+                    Some(format!("arming refused: plant fault {fault}")),
+                );
+            }
+            if !force && !state.on_ground {
+                return denied("arming refused: not on the ground");
+            }
+            if !force && !ARMABLE_MODES.contains(&self.mode) {
+                return denied(format!("arming refused in {}", self.mode.name()));
+            }
+            self.armed = true;
+            self.set_goal(flight, Goal::Idle);
+            accepted()
+        } else if p1 == 0.0 {
+            if !self.armed {
+                return accepted();
+            }
+            if !force && !state.on_ground {
+                return denied("disarming refused in flight (force with 21196)");
+            }
+            self.disarm(flight);
+            accepted()
+        } else {
+            denied(format!("COMPONENT_ARM_DISARM: param1 {p1} is not 0 or 1"))
+        }
+    }
+
+    fn disarm(&mut self, flight: &mut dyn FlightSystem) {
+        self.armed = false;
+        self.rtl = None;
+        self.velocity_until_link_s = None;
+        self.set_goal(flight, Goal::Idle);
+    }
+
+    fn takeoff(&mut self, cmd: &Command, flight: &mut dyn FlightSystem) -> Reply {
+        if !self.armed {
+            return denied("takeoff refused: disarmed");
+        }
+        if self.mode != FlightMode::Guided {
+            return denied(format!("takeoff needs GUIDED, not {}", self.mode.name()));
+        }
+        let height = if open(cmd.z) {
+            self.params.vehicle(names::TKOFF_HEIGHT)
+        } else {
+            f64::from(cmd.z)
+        };
+        if !(1.0..=1000.0).contains(&height) {
+            return denied(format!("takeoff height {height} m outside 1..=1000"));
+        }
+        match flight.goal() {
+            Goal::Idle => {}
+            Goal::Takeoff { .. } => {}
+            _ => return denied("takeoff refused: already flying"),
+        }
+        self.set_goal(flight, Goal::Takeoff { height_m: height });
+        accepted()
+    }
+
+    fn land(&mut self, flight: &mut dyn FlightSystem) -> Reply {
+        if !self.armed {
+            return denied("land refused: disarmed");
+        }
+        self.enter_mode(FlightMode::Land, flight);
+        accepted()
+    }
+
+    /// DO_SET_MODE / SET_MODE with an ArduCopter custom-mode number.
+    fn set_mode_number(&mut self, number: f64, flight: &mut dyn FlightSystem) -> Reply {
+        let mode = (number.fract() == 0.0 && (0.0..=255.0).contains(&number))
+            .then(|| FlightMode::from_custom_mode(number as u32))
+            .flatten();
+        match mode {
+            Some(m) => self.set_mode(m, flight),
+            None => (
+                MavResult::MAV_RESULT_UNSUPPORTED,
+                Some(format!("mode {number} is not flown by this vehicle")),
+            ),
+        }
+    }
+
+    fn set_mode(&mut self, mode: FlightMode, flight: &mut dyn FlightSystem) -> Reply {
+        if mode == self.mode {
+            return accepted();
+        }
+        match mode {
+            FlightMode::Rtl if !self.armed || flight.state().on_ground => {
+                denied("RTL refused: not flying")
+            }
+            FlightMode::Auto => denied("AUTO refused: no mission"),
+            _ => {
+                self.enter_mode(mode, flight);
+                accepted()
+            }
+        }
+    }
+
+    /// Switches mode and sets the goal the new mode starts with.
+    fn enter_mode(&mut self, mode: FlightMode, flight: &mut dyn FlightSystem) {
+        self.mode = mode;
+        self.rtl = None;
+        self.velocity_until_link_s = None;
+        let state = flight.state();
+        let flying = self.armed && !matches!(flight.goal(), Goal::Idle);
+        match mode {
+            FlightMode::Land if self.armed && state.on_ground && !flying => self.disarm(flight),
+            FlightMode::Land if flying => self.set_goal(flight, Goal::Land),
+            FlightMode::Rtl => {
+                self.rtl = Some(Rtl::Return);
+                let goal = self.rtl_goal(flight);
+                self.set_goal(flight, goal);
+            }
+            _ if flying => self.hold_here(flight),
+            _ => {}
+        }
+    }
+
+    /// Hold the current position and heading.
+    fn hold_here(&mut self, flight: &mut dyn FlightSystem) {
+        let state = flight.state();
+        let (_, _, yaw) = state.euler_rad();
+        self.set_goal(
+            flight,
+            Goal::Hold {
+                position_ned_m: state.pos_ned_m,
+                heading_rad: Some(yaw),
+            },
+        );
+    }
+
+    /// The go-to home at the return height: RTL_HEIGHT above home or the current height,
+    /// whichever is higher.
+    fn rtl_goal(&self, flight: &dyn FlightSystem) -> Goal {
+        let state = flight.state();
+        let down =
+            (self.home.pos_ned_m.z - self.params.vehicle(names::RTL_HEIGHT)).min(state.pos_ned_m.z);
+        Goal::GoTo {
+            position_ned_m: Vector3::new(self.home.pos_ned_m.x, self.home.pos_ned_m.y, down),
+            cruise_speed_m_s: self.cruise_speed_m_s,
+            exit_speed_m_s: 0.0,
+            heading_rad: None,
+        }
+    }
+
+    fn set_goal(&self, flight: &mut dyn FlightSystem, goal: Goal) {
+        if flight.goal() != goal {
+            flight.set_goal(goal);
+        }
+    }
+
+    fn change_speed(&mut self, cmd: &Command, flight: &mut dyn FlightSystem) -> Reply {
+        let [kind, speed, ..] = cmd.params;
+        if !(open(kind) || kind == 0.0 || kind == 1.0) {
+            return (
+                MavResult::MAV_RESULT_UNSUPPORTED,
+                Some(format!(
+                    "DO_CHANGE_SPEED type {kind}: only air (0) and ground (1) speed"
+                )),
+            );
+        }
+        if open(speed) || speed == -1.0 || speed == -2.0 {
+            return accepted();
+        }
+        let max = self.params.vehicle(names::SPEED_MAX);
+        let speed = f64::from(speed);
+        if !(speed > 0.0 && speed <= max) {
+            return denied(format!("speed {speed} m/s outside 0..={max}"));
+        }
+        self.cruise_speed_m_s = speed;
+        if let Goal::GoTo {
+            position_ned_m,
+            exit_speed_m_s,
+            heading_rad,
+            ..
+        } = flight.goal()
+        {
+            self.set_goal(
+                flight,
+                Goal::GoTo {
+                    position_ned_m,
+                    cruise_speed_m_s: speed,
+                    exit_speed_m_s,
+                    heading_rad,
+                },
+            );
+        }
+        accepted()
+    }
+
+    /// Whether the aircraft is armed and off the ground (or taking off), so that it can be
+    /// sent somewhere.
+    fn flying(&self, flight: &dyn FlightSystem) -> Result<(), String> {
+        if !self.armed {
+            Err("refused: disarmed".into())
+        } else if matches!(flight.goal(), Goal::Idle) {
+            Err("refused: on the ground (take off first)".into())
+        } else {
+            Ok(())
+        }
+    }
+
+    fn reposition(&mut self, cmd: &Command, flight: &mut dyn FlightSystem) -> Reply {
+        if let Err(why) = self.flying(flight) {
+            return denied(format!("DO_REPOSITION {why}"));
+        }
+        let [speed, _flags, _, yaw_deg] = cmd.params;
+        let max = self.params.vehicle(names::SPEED_MAX);
+        let speed = if open(speed) || speed <= 0.0 {
+            self.cruise_speed_m_s
+        } else {
+            f64::from(speed)
+        };
+        if speed > max {
+            return denied(format!("DO_REPOSITION speed {speed} m/s above {max}"));
+        }
+        let state = flight.state();
+        let here = self.config.origin.to_geodetic(&state.pos_ned_m);
+        let target = Geodetic {
+            lat_deg: if cmd.x.is_nan() { here.lat_deg } else { cmd.x },
+            lon_deg: if cmd.y.is_nan() { here.lon_deg } else { cmd.y },
+            alt_m: if open(cmd.z) {
+                here.alt_m
+            } else {
+                match self.altitude_amsl(cmd.frame.unwrap_or(MavFrame::MAV_FRAME_GLOBAL), cmd.z) {
+                    Ok(a) => a,
+                    Err(why) => return (MavResult::MAV_RESULT_UNSUPPORTED, Some(why)),
+                }
+            },
+        };
+        let position = match self.target_ned(&target) {
+            Ok(p) => p,
+            Err(why) => return denied(why),
+        };
+        let heading = (!open(yaw_deg)).then(|| f64::from(yaw_deg).to_radians());
+        self.enter_guided();
+        self.set_goal(
+            flight,
+            Goal::GoTo {
+                position_ned_m: position,
+                cruise_speed_m_s: speed,
+                exit_speed_m_s: 0.0,
+                heading_rad: heading,
+            },
+        );
+        accepted()
+    }
+
+    /// Switch to GUIDED (keeping the current goal, which the caller replaces).
+    fn enter_guided(&mut self) {
+        self.mode = FlightMode::Guided;
+        self.rtl = None;
+        self.velocity_until_link_s = None;
+    }
+
+    /// Altitude above mean sea level of an altitude given in a global frame.
+    fn altitude_amsl(&self, frame: MavFrame, alt_m: f32) -> Result<f64, String> {
+        let alt = f64::from(alt_m);
+        match frame {
+            MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT => Ok(alt),
+            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => Ok(self.home.position.alt_m + alt),
+            // The ground is flat at the origin's altitude.
+            MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT | MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT => {
+                Ok(self.config.origin.origin().alt_m + alt)
+            }
+            other => Err(format!("frame {other:?} is not a global frame")),
+        }
+    }
+
+    /// The NED position of a geodetic target, refused when not finite, outside the latitude
+    /// and longitude ranges or below the ground.
+    fn target_ned(&self, target: &Geodetic) -> Result<Vector3<f64>, String> {
+        if !(target.lat_deg.is_finite()
+            && target.lon_deg.is_finite()
+            && target.alt_m.is_finite()
+            && target.lat_deg.abs() <= 90.0
+            && target.lon_deg.abs() <= 180.0)
+        {
+            return Err(format!(
+                "target {:.7}, {:.7}, {} m is not a position",
+                target.lat_deg, target.lon_deg, target.alt_m
+            ));
+        }
+        let ned = self.config.origin.to_ned(target);
+        self.check_height(&ned)?;
+        Ok(ned)
+    }
+
+    fn check_height(&self, ned: &Vector3<f64>) -> Result<(), String> {
+        if ned.z > 0.0 {
+            Err(format!("target {:.1} m below the ground", ned.z))
+        } else {
+            Ok(())
+        }
+    }
+
+    fn set_home(&mut self, cmd: &Command, flight: &mut dyn FlightSystem) -> Reply {
+        let state = flight.state();
+        let position = if cmd.params[0] == 1.0 {
+            self.config.origin.to_geodetic(&state.pos_ned_m)
+        } else {
+            let alt = if open(cmd.z) {
+                f64::NAN
+            } else {
+                match self.altitude_amsl(cmd.frame.unwrap_or(MavFrame::MAV_FRAME_GLOBAL), cmd.z) {
+                    Ok(a) => a,
+                    Err(why) => return (MavResult::MAV_RESULT_UNSUPPORTED, Some(why)),
+                }
+            };
+            let p = Geodetic {
+                lat_deg: cmd.x,
+                lon_deg: cmd.y,
+                alt_m: alt,
+            };
+            if !(p.lat_deg.is_finite()
+                && p.lon_deg.is_finite()
+                && p.alt_m.is_finite()
+                && p.lat_deg.abs() <= 90.0
+                && p.lon_deg.abs() <= 180.0)
+            {
+                return denied("DO_SET_HOME: latitude, longitude and altitude needed");
+            }
+            p
+        };
+        self.home = Home {
+            position,
+            pos_ned_m: self.config.origin.to_ned(&position),
+        };
+        accepted()
+    }
+
+    /// SET_POSITION_TARGET_LOCAL_NED.
+    fn local_setpoint(
+        &mut self,
+        link_s: f64,
+        s: &SET_POSITION_TARGET_LOCAL_NED_DATA,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), String> {
+        let state = flight.state();
+        let (_, _, yaw) = state.euler_rad();
+        // Body frames: offsets and velocities along the heading (x forward, y right).
+        let (s_yaw, c_yaw) = yaw.sin_cos();
+        let rotate = |v: Vector3<f64>| {
+            Vector3::new(c_yaw * v.x - s_yaw * v.y, s_yaw * v.x + c_yaw * v.y, v.z)
+        };
+        let p = Vector3::new(f64::from(s.x), f64::from(s.y), f64::from(s.z));
+        let v = Vector3::new(f64::from(s.vx), f64::from(s.vy), f64::from(s.vz));
+        let (position, velocity) = match s.coordinate_frame {
+            MavFrame::MAV_FRAME_LOCAL_NED => (p, v),
+            MavFrame::MAV_FRAME_LOCAL_OFFSET_NED => (state.pos_ned_m + p, v),
+            MavFrame::MAV_FRAME_BODY_NED | MavFrame::MAV_FRAME_BODY_OFFSET_NED => {
+                (state.pos_ned_m + rotate(p), rotate(v))
+            }
+            other => {
+                return Err(format!(
+                    "SET_POSITION_TARGET_LOCAL_NED: frame {other:?} unsupported"
+                ));
+            }
+        };
+        self.setpoint(
+            link_s,
+            s.type_mask.bits(),
+            position,
+            velocity,
+            s.yaw,
+            flight,
+        )
+    }
+
+    /// SET_POSITION_TARGET_GLOBAL_INT.
+    fn global_setpoint(
+        &mut self,
+        link_s: f64,
+        s: &SET_POSITION_TARGET_GLOBAL_INT_DATA,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), String> {
+        let mask = s.type_mask.bits();
+        let position = if mask & POSITION_IGNORED == POSITION_IGNORED {
+            Vector3::zeros()
+        } else {
+            let alt = self
+                .altitude_amsl(s.coordinate_frame, s.alt)
+                .map_err(|e| format!("SET_POSITION_TARGET_GLOBAL_INT: {e}"))?;
+            self.config.origin.to_ned(&Geodetic {
+                lat_deg: f64::from(s.lat_int) * 1e-7,
+                lon_deg: f64::from(s.lon_int) * 1e-7,
+                alt_m: alt,
+            })
+        };
+        let v = Vector3::new(f64::from(s.vx), f64::from(s.vy), f64::from(s.vz));
+        self.setpoint(link_s, mask, position, v, s.yaw, flight)
+    }
+
+    /// A position, velocity or yaw setpoint in GUIDED, per POSITION_TARGET_TYPEMASK: all three
+    /// position components → go-to; else all three velocity components → velocity; else a yaw
+    /// alone → hold here with that heading. Yaw rate and accelerations are not flown (a
+    /// setpoint that asks only for them is refused).
+    fn setpoint(
+        &mut self,
+        link_s: f64,
+        mask: u16,
+        position: Vector3<f64>,
+        velocity: Vector3<f64>,
+        yaw_rad: f32,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), String> {
+        if self.mode != FlightMode::Guided {
+            return Err(format!("setpoint ignored in {}", self.mode.name()));
+        }
+        self.flying(flight).map_err(|e| format!("setpoint {e}"))?;
+        let heading = if mask & YAW_IGNORED == 0 {
+            if !yaw_rad.is_finite() {
+                return Err("setpoint refused: yaw not finite".into());
+            }
+            Some(f64::from(yaw_rad))
+        } else {
+            None
+        };
+        let max = self.params.vehicle(names::SPEED_MAX);
+        let goal = if mask & POSITION_IGNORED == 0 {
+            if !position.iter().all(|c| c.is_finite()) {
+                return Err("setpoint refused: position not finite".into());
+            }
+            self.check_height(&position)
+                .map_err(|e| format!("setpoint refused: {e}"))?;
+            Goal::GoTo {
+                position_ned_m: position,
+                cruise_speed_m_s: self.cruise_speed_m_s,
+                exit_speed_m_s: 0.0,
+                heading_rad: heading,
+            }
+        } else if mask & VELOCITY_IGNORED == 0 {
+            if !velocity.iter().all(|c| c.is_finite()) {
+                return Err("setpoint refused: velocity not finite".into());
+            }
+            if velocity.norm() > max {
+                return Err(format!(
+                    "setpoint refused: {:.1} m/s above {max}",
+                    velocity.norm()
+                ));
+            }
+            self.velocity_until_link_s = Some(link_s + self.params.vehicle(names::SETPT_TIMEOUT));
+            flight.set_goal(Goal::Velocity {
+                velocity_ned_m_s: velocity,
+                heading_rad: heading,
+            });
+            return Ok(());
+        } else if mask & POSITION_IGNORED == POSITION_IGNORED
+            && mask & VELOCITY_IGNORED == VELOCITY_IGNORED
+            && heading.is_some()
+        {
+            Goal::Hold {
+                position_ned_m: flight.state().pos_ned_m,
+                heading_rad: heading,
+            }
+        } else {
+            return Err(format!(
+                "setpoint refused: type_mask {mask:#06x} needs x, y, z or vx, vy, vz together"
+            ));
+        };
+        self.velocity_until_link_s = None;
+        self.set_goal(flight, goal);
+        Ok(())
+    }
+
+    /// MISSION_ITEM_INT with current = 2: a go-to in GUIDED (MAVProxy's `guided`).
+    fn guided_goto_item(
+        &mut self,
+        m: &MISSION_ITEM_INT_DATA,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), String> {
+        if self.mode != FlightMode::Guided {
+            return Err(format!("guided go-to ignored in {}", self.mode.name()));
+        }
+        self.flying(flight)
+            .map_err(|e| format!("guided go-to {e}"))?;
+        let alt = self.altitude_amsl(m.frame, m.z)?;
+        let position = self.target_ned(&Geodetic {
+            lat_deg: f64::from(m.x) * 1e-7,
+            lon_deg: f64::from(m.y) * 1e-7,
+            alt_m: alt,
+        })?;
+        self.velocity_until_link_s = None;
+        self.set_goal(
+            flight,
+            Goal::GoTo {
+                position_ned_m: position,
+                cruise_speed_m_s: self.cruise_speed_m_s,
+                exit_speed_m_s: 0.0,
+                heading_rad: None,
+            },
+        );
+        Ok(())
+    }
+
+    /// After each step of the flight (simulation time): take-off complete → hold, RTL's
+    /// sequence, touch-down → disarm, a plant fault reported once.
+    pub fn after_step(&mut self, flight: &mut dyn FlightSystem) -> Vec<Outgoing> {
+        let mut out = Vec::new();
+        if let Some(fault) = flight.fault()
+            && !self.fault_reported
+        {
+            self.fault_reported = true;
+            out.push(broadcast(telemetry::statustext(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                &format!("plant fault: {fault}"),
+            )));
+        }
+        if !self.armed {
+            return out;
+        }
+        let status = flight.status();
+        match flight.goal() {
+            Goal::Takeoff { .. } if status.reached => {
+                self.hold_here(flight);
+                out.push(info("Takeoff complete"));
+            }
+            Goal::GoTo { .. } if self.rtl == Some(Rtl::Return) && status.reached => {
+                self.rtl = Some(Rtl::Landing);
+                self.set_goal(flight, Goal::Land);
+            }
+            Goal::Land if status.landed => {
+                self.disarm(flight);
+                out.push(info("Landed: disarmed"));
+            }
+            _ => {}
+        }
+        out
+    }
+
+    /// Link-time work: the velocity-setpoint watchdog and the telemetry due at `link_s`.
+    pub fn poll(&mut self, link_s: f64, flight: &mut dyn FlightSystem) -> Vec<Outgoing> {
+        let mut out = Vec::new();
+        if let Some(until) = self.velocity_until_link_s
+            && link_s > until
+        {
+            self.velocity_until_link_s = None;
+            if matches!(flight.goal(), Goal::Velocity { .. }) {
+                self.hold_here(flight);
+                out.push(self.warning("velocity setpoints stopped: holding position"));
+            }
+        }
+        let ids = self.scheduler.due(link_s);
+        if !ids.is_empty() {
+            let state = flight.state();
+            let status = flight.status();
+            let goal = flight.goal();
+            let snap = self.snapshot(flight, &state, &status, &goal);
+            out.extend(
+                ids.into_iter()
+                    .filter_map(|id| snap.build(id))
+                    .map(broadcast),
+            );
+        }
+        out
+    }
+}
+
+/// type_mask bits of POSITION_TARGET_TYPEMASK.
+const POSITION_IGNORED: u16 = 0b111;
+const VELOCITY_IGNORED: u16 = 0b111 << 3;
+const YAW_IGNORED: u16 = 1 << 10;
+
+fn is_global(frame: MavFrame) -> bool {
+    matches!(
+        frame,
+        MavFrame::MAV_FRAME_GLOBAL
+            | MavFrame::MAV_FRAME_GLOBAL_INT
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+            | MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT
+            | MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
+    )
+}
+
+fn broadcast(message: MavMessage) -> Outgoing {
+    Outgoing {
+        destination: Destination::Broadcast,
+        message,
+    }
+}
+
+fn info(text: &str) -> Outgoing {
+    broadcast(telemetry::statustext(MavSeverity::MAV_SEVERITY_INFO, text))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::PointMass;
+
+    const GCS: Address = Address {
+        system_id: 255,
+        component_id: 190,
+    };
+
+    fn origin() -> GeoOrigin {
+        GeoOrigin::new(Geodetic {
+            lat_deg: 43.6,
+            lon_deg: 1.45,
+            alt_m: 150.0,
+        })
+    }
+
+    fn vehicle(flight: &PointMass, state_dir: Option<&std::path::Path>) -> Vehicle {
+        let config = VehicleConfig {
+            system_id: 1,
+            origin: origin(),
+            actuators: sim::aircraft::Aircraft::default_aircraft().actuators,
+            start_unix_us: 1_700_000_000_000_000,
+        };
+        Vehicle::new(config, Params::new(flight.tunables(), state_dir))
+    }
+
+    fn long(command: MavCmd, p: [f32; 7]) -> MavMessage {
+        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            target_system: 1,
+            target_component: 1,
+            command,
+            confirmation: 0,
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+        })
+    }
+
+    const NAN: f32 = f32::NAN;
+
+    /// The result of the one COMMAND_ACK in `out`, checking it is addressed to the GCS.
+    fn ack(out: &[Outgoing], command: MavCmd) -> MavResult {
+        let acks: Vec<_> = out
+            .iter()
+            .filter_map(|o| match &o.message {
+                MavMessage::COMMAND_ACK(a) => Some((o.destination, a)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(acks.len(), 1, "one ACK expected in {out:?}");
+        let (dest, a) = acks[0];
+        assert_eq!(dest, Destination::To(GCS));
+        assert_eq!(a.command, command);
+        assert_eq!((a.target_system, a.target_component), (255, 190));
+        a.result
+    }
+
+    fn send(v: &mut Vehicle, f: &mut PointMass, cmd: MavCmd, p: [f32; 7]) -> MavResult {
+        let out = v.handle(0.0, GCS, &long(cmd, p), f);
+        ack(&out, cmd)
+    }
+
+    /// Steps the flight for `seconds` of simulation time; returns the STATUSTEXTs.
+    fn fly(v: &mut Vehicle, f: &mut PointMass, seconds: f64) -> Vec<String> {
+        let mut texts = Vec::new();
+        for _ in 0..(seconds / f.period_s()).round() as usize {
+            f.step();
+            for o in v.after_step(f) {
+                if let MavMessage::STATUSTEXT(s) = o.message {
+                    texts.push(s.text.to_str().unwrap_or("").to_string());
+                }
+            }
+        }
+        texts
+    }
+
+    fn set_mode(v: &mut Vehicle, f: &mut PointMass, mode: FlightMode) -> MavResult {
+        send(
+            v,
+            f,
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            [1.0, mode.custom_mode() as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
+    }
+
+    fn arm(v: &mut Vehicle, f: &mut PointMass) -> MavResult {
+        send(
+            v,
+            f,
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
+    }
+
+    fn takeoff(v: &mut Vehicle, f: &mut PointMass, height: f32) -> MavResult {
+        send(
+            v,
+            f,
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, NAN, NAN, NAN, height],
+        )
+    }
+
+    /// Armed in GUIDED, hovering at 10 m.
+    fn airborne() -> (Vehicle, PointMass) {
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, None);
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Guided),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(arm(&mut v, &mut f), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(
+            takeoff(&mut v, &mut f, 10.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        fly(&mut v, &mut f, 6.0);
+        assert!(matches!(f.goal, Goal::Hold { .. }), "{:?}", f.goal);
+        (v, f)
+    }
+
+    fn heartbeat(v: &mut Vehicle, f: &mut PointMass, link_s: f64) -> HEARTBEAT_DATA {
+        v.poll(link_s, f)
+            .into_iter()
+            .find_map(|o| match o.message {
+                MavMessage::HEARTBEAT(h) => Some(h),
+                _ => None,
+            })
+            .expect("a heartbeat is due")
+    }
+
+    #[test]
+    fn heartbeat_says_arducopter_heli_and_follows_arming() {
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, None);
+        let h = heartbeat(&mut v, &mut f, 0.0);
+        assert_eq!(h.mavtype, MavType::MAV_TYPE_HELICOPTER);
+        assert_eq!(h.autopilot, MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA);
+        assert_eq!(h.custom_mode, 0);
+        assert!(
+            h.base_mode
+                .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+        );
+        assert!(
+            !h.base_mode
+                .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED)
+        );
+        assert_eq!(h.system_status, MavState::MAV_STATE_STANDBY);
+        set_mode(&mut v, &mut f, FlightMode::Guided);
+        arm(&mut v, &mut f);
+        let h = heartbeat(&mut v, &mut f, 1.0);
+        assert_eq!(h.custom_mode, 4);
+        assert!(
+            h.base_mode
+                .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED)
+        );
+        assert_eq!(h.system_status, MavState::MAV_STATE_ACTIVE);
+        // the start-up text names the simulator
+        let start = v.start(&mut f);
+        assert!(start.iter().any(|o| matches!(&o.message,
+            MavMessage::STATUSTEXT(s) if s.text.to_str().unwrap().contains("compound-sitl"))));
+    }
+
+    #[test]
+    fn arm_takeoff_land_and_auto_disarm() {
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, None);
+        // take-off while disarmed is denied and changes nothing
+        assert_eq!(takeoff(&mut v, &mut f, 10.0), MavResult::MAV_RESULT_DENIED);
+        assert!(f.goals_set.is_empty());
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Guided),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(arm(&mut v, &mut f), MavResult::MAV_RESULT_ACCEPTED);
+        // a retried arm is accepted and idempotent
+        assert_eq!(arm(&mut v, &mut f), MavResult::MAV_RESULT_ACCEPTED);
+        assert!(v.armed());
+        assert_eq!(
+            takeoff(&mut v, &mut f, 10.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        fly(&mut v, &mut f, 1.0);
+        let goals = f.goals_set.len();
+        assert_eq!(
+            takeoff(&mut v, &mut f, 10.0),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(
+            f.goals_set.len(),
+            goals,
+            "a retried take-off sets nothing new"
+        );
+        let texts = fly(&mut v, &mut f, 5.0);
+        assert!(texts.iter().any(|t| t == "Takeoff complete"), "{texts:?}");
+        assert!(
+            (f.pos_ned_m.z + 10.0).abs() < 0.6,
+            "height {}",
+            -f.pos_ned_m.z
+        );
+        assert!(matches!(f.goal, Goal::Hold { .. }));
+        // disarming in flight is refused without the force magic
+        assert_eq!(
+            send(
+                &mut v,
+                &mut f,
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                [0.0; 7]
+            ),
+            MavResult::MAV_RESULT_DENIED
+        );
+        // a second take-off while flying is refused
+        assert_eq!(takeoff(&mut v, &mut f, 20.0), MavResult::MAV_RESULT_DENIED);
+        assert_eq!(
+            send(
+                &mut v,
+                &mut f,
+                MavCmd::MAV_CMD_NAV_LAND,
+                [0.0, 0.0, 0.0, NAN, NAN, NAN, NAN]
+            ),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(v.mode(), FlightMode::Land);
+        let texts = fly(&mut v, &mut f, 6.0);
+        assert!(texts.iter().any(|t| t == "Landed: disarmed"), "{texts:?}");
+        assert!(!v.armed());
+        assert_eq!(f.goal, Goal::Idle);
+    }
+
+    #[test]
+    fn arming_is_refused_in_the_air_and_in_rtl_land_brake() {
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, None);
+        for mode in [FlightMode::Land, FlightMode::Brake] {
+            assert_eq!(
+                set_mode(&mut v, &mut f, mode),
+                MavResult::MAV_RESULT_ACCEPTED
+            );
+            assert_eq!(arm(&mut v, &mut f), MavResult::MAV_RESULT_DENIED);
+        }
+        // forced arming skips the mode check
+        assert_eq!(
+            send(
+                &mut v,
+                &mut f,
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                [1.0, 2989.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            ),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert!(v.armed());
+        // RTL on the ground is refused
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, None);
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Rtl),
+            MavResult::MAV_RESULT_DENIED
+        );
+        f.pos_ned_m.z = -5.0;
+        assert_eq!(arm(&mut v, &mut f), MavResult::MAV_RESULT_DENIED);
+    }
+
+    #[test]
+    fn every_command_gets_an_honest_ack() {
+        let (mut v, mut f) = airborne();
+        use MavCmd::*;
+        use MavResult::*;
+        let cases: [(MavCmd, [f32; 7], MavResult); 17] = [
+            (
+                MAV_CMD_DO_SET_MODE,
+                [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_UNSUPPORTED,
+            ),
+            (
+                MAV_CMD_DO_SET_MODE,
+                [0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_DENIED,
+            ),
+            (
+                MAV_CMD_DO_SET_MODE,
+                [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_ACCEPTED,
+            ),
+            (
+                MAV_CMD_DO_CHANGE_SPEED,
+                [1.0, 80.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_DENIED,
+            ),
+            (
+                MAV_CMD_DO_CHANGE_SPEED,
+                [1.0, 30.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_ACCEPTED,
+            ),
+            (
+                MAV_CMD_DO_CHANGE_SPEED,
+                [1.0, NAN, -1.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_ACCEPTED,
+            ),
+            (
+                MAV_CMD_DO_CHANGE_SPEED,
+                [2.0, 3.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_UNSUPPORTED,
+            ),
+            (
+                MAV_CMD_SET_MESSAGE_INTERVAL,
+                [30.0, 20000.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_ACCEPTED,
+            ),
+            (
+                MAV_CMD_SET_MESSAGE_INTERVAL,
+                [147.0, 20000.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_UNSUPPORTED,
+            ),
+            (
+                MAV_CMD_SET_MESSAGE_INTERVAL,
+                [30.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_DENIED,
+            ),
+            (
+                MAV_CMD_REQUEST_MESSAGE,
+                [148.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_ACCEPTED,
+            ),
+            (
+                MAV_CMD_REQUEST_MESSAGE,
+                [9999.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_UNSUPPORTED,
+            ),
+            (
+                MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_ACCEPTED,
+            ),
+            (MAV_CMD_GET_HOME_POSITION, [0.0; 7], MAV_RESULT_ACCEPTED),
+            (
+                MAV_CMD_DO_SET_HOME,
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_ACCEPTED,
+            ),
+            (
+                MAV_CMD_DO_SET_HOME,
+                [0.0, 0.0, 0.0, 0.0, NAN, NAN, NAN],
+                MAV_RESULT_DENIED,
+            ),
+            (
+                MAV_CMD_DO_FLIGHTTERMINATION,
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                MAV_RESULT_UNSUPPORTED,
+            ),
+        ];
+        for (cmd, p, expected) in cases {
+            assert_eq!(send(&mut v, &mut f, cmd, p), expected, "{cmd:?} {p:?}");
+        }
+        assert_eq!(v.cruise_speed_m_s(), 30.0, "NaN speed kept the last one");
+        // REQUEST_MESSAGE answers with the message, to the requester, after the ACK
+        let out = v.handle(
+            0.0,
+            GCS,
+            &long(
+                MAV_CMD_REQUEST_MESSAGE,
+                [148.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            &mut f,
+        );
+        let version = out.iter().find_map(|o| match &o.message {
+            MavMessage::AUTOPILOT_VERSION(a) => Some((o.destination, a.clone())),
+            _ => None,
+        });
+        let (dest, version) = version.expect("AUTOPILOT_VERSION");
+        assert_eq!(dest, Destination::To(GCS));
+        assert!(
+            version
+                .capabilities
+                .contains(MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_INT)
+        );
+        assert!(
+            !version
+                .capabilities
+                .contains(MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET)
+        );
+        assert_eq!(
+            &version.flight_custom_version,
+            telemetry::CUSTOM_VERSION_TAG
+        );
+        // commands for another system are ignored
+        let mut other = long(MAV_CMD_NAV_LAND, [0.0; 7]);
+        if let MavMessage::COMMAND_LONG(c) = &mut other {
+            c.target_system = 7;
+        }
+        assert!(v.handle(0.0, GCS, &other, &mut f).is_empty());
+        // RTL flies home and lands
+        assert_eq!(
+            send(&mut v, &mut f, MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 7]),
+            MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(v.mode(), FlightMode::Rtl);
+        let texts = fly(&mut v, &mut f, 40.0);
+        assert!(!v.armed(), "{texts:?} {:?}", f.goal);
+    }
+
+    #[test]
+    fn reposition_is_a_guided_goto_and_holds_switch_to_hold() {
+        let (mut v, mut f) = airborne();
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Loiter),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        let here = f.pos_ned_m;
+        match f.goal {
+            Goal::Hold { position_ned_m, .. } => assert!((position_ned_m - here).norm() < 1e-9),
+            g => panic!("LOITER holds, not {g:?}"),
+        }
+        let target = origin().to_geodetic(&Vector3::new(100.0, 50.0, -20.0));
+        let mut cmd = long(
+            MavCmd::MAV_CMD_DO_REPOSITION,
+            [15.0, 1.0, 0.0, NAN, 0.0, 0.0, target.alt_m as f32],
+        );
+        if let MavMessage::COMMAND_LONG(c) = &mut cmd {
+            c.param5 = target.lat_deg as f32;
+            c.param6 = target.lon_deg as f32;
+        }
+        let out = v.handle(0.0, GCS, &cmd, &mut f);
+        assert_eq!(
+            ack(&out, MavCmd::MAV_CMD_DO_REPOSITION),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(v.mode(), FlightMode::Guided);
+        match f.goal {
+            Goal::GoTo {
+                position_ned_m,
+                cruise_speed_m_s,
+                ..
+            } => {
+                // f32 degrees: about a metre of resolution
+                assert!((position_ned_m - Vector3::new(100.0, 50.0, -20.0)).norm() < 2.0);
+                assert_eq!(cruise_speed_m_s, 15.0);
+            }
+            g => panic!("DO_REPOSITION flies a go-to, not {g:?}"),
+        }
+        // above the envelope: denied, goal unchanged
+        let before = f.goal;
+        let out = v.handle(
+            0.0,
+            GCS,
+            &long(
+                MavCmd::MAV_CMD_DO_REPOSITION,
+                [80.0, 1.0, 0.0, NAN, NAN, NAN, NAN],
+            ),
+            &mut f,
+        );
+        assert_eq!(
+            ack(&out, MavCmd::MAV_CMD_DO_REPOSITION),
+            MavResult::MAV_RESULT_DENIED
+        );
+        assert_eq!(f.goal, before);
+    }
+
+    fn velocity_setpoint(v: [f32; 3], mask: u16) -> MavMessage {
+        MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
+            time_boot_ms: 0,
+            target_system: 1,
+            target_component: 1,
+            coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+            type_mask: PositionTargetTypemask::from_bits_truncate(mask),
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            vx: v[0],
+            vy: v[1],
+            vz: v[2],
+            afx: 0.0,
+            afy: 0.0,
+            afz: 0.0,
+            yaw: 0.0,
+            yaw_rate: 0.0,
+        })
+    }
+
+    /// type_mask of a velocity-only setpoint: position, acceleration, yaw and yaw rate ignored.
+    const VELOCITY_ONLY: u16 = 0b111 | (0b111 << 6) | (1 << 10) | (1 << 11);
+
+    #[test]
+    fn setpoints_in_guided_are_checked_and_time_out_to_a_hold() {
+        let (mut v, mut f) = airborne();
+        let before = f.goal;
+        for bad in [
+            [f32::NAN, 0.0, 0.0],
+            [f32::INFINITY, 0.0, 0.0],
+            [80.0, 0.0, 0.0],
+        ] {
+            let out = v.handle(0.0, GCS, &velocity_setpoint(bad, VELOCITY_ONLY), &mut f);
+            assert!(
+                out.iter()
+                    .any(|o| matches!(o.message, MavMessage::STATUSTEXT(_))),
+                "a refusal is said"
+            );
+            assert_eq!(f.goal, before, "refused setpoint {bad:?} changed the goal");
+        }
+        v.handle(
+            10.0,
+            GCS,
+            &velocity_setpoint([5.0, 0.0, 0.0], VELOCITY_ONLY),
+            &mut f,
+        );
+        assert_eq!(
+            f.goal,
+            Goal::Velocity {
+                velocity_ned_m_s: Vector3::new(5.0, 0.0, 0.0),
+                heading_rad: None
+            }
+        );
+        // still fresh 2.9 s later (link time), holding after the 3 s timeout
+        v.poll(12.9, &mut f);
+        assert!(matches!(f.goal, Goal::Velocity { .. }));
+        let out = v.poll(13.1, &mut f);
+        assert!(matches!(f.goal, Goal::Hold { .. }), "{:?}", f.goal);
+        assert!(
+            out.iter()
+                .any(|o| matches!(o.message, MavMessage::STATUSTEXT(_)))
+        );
+        // outside GUIDED setpoints are ignored
+        set_mode(&mut v, &mut f, FlightMode::PosHold);
+        let before = f.goal;
+        v.handle(
+            20.0,
+            GCS,
+            &velocity_setpoint([5.0, 0.0, 0.0], VELOCITY_ONLY),
+            &mut f,
+        );
+        assert_eq!(f.goal, before);
+        // attitude targets are refused
+        let out = v.handle(
+            21.0,
+            GCS,
+            &MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
+                target_system: 1,
+                target_component: 1,
+                q: [1.0, 0.0, 0.0, 0.0],
+                thrust: 0.5,
+                ..SET_ATTITUDE_TARGET_DATA::DEFAULT
+            }),
+            &mut f,
+        );
+        assert_eq!(f.goal, before);
+        assert_eq!(out.len(), 1);
+    }
+
+    #[test]
+    fn position_setpoints_and_guided_items_are_go_tos() {
+        let (mut v, mut f) = airborne();
+        let mut sp = velocity_setpoint([0.0; 3], 0);
+        if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) = &mut sp {
+            s.type_mask =
+                PositionTargetTypemask::from_bits_truncate(0b111 << 3 | 0b111 << 6 | 1 << 11);
+            s.x = 30.0;
+            s.y = -10.0;
+            s.z = -15.0;
+            s.yaw = 1.0;
+        }
+        v.handle(0.0, GCS, &sp, &mut f);
+        match f.goal {
+            Goal::GoTo {
+                position_ned_m,
+                heading_rad,
+                ..
+            } => {
+                assert_eq!(position_ned_m, Vector3::new(30.0, -10.0, -15.0));
+                assert_eq!(heading_rad, Some(1.0));
+            }
+            g => panic!("{g:?}"),
+        }
+        // below the ground: refused
+        if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) = &mut sp {
+            s.z = 5.0;
+        }
+        let before = f.goal;
+        v.handle(0.0, GCS, &sp, &mut f);
+        assert_eq!(f.goal, before);
+        // MISSION_ITEM_INT current = 2
+        let target = origin().to_geodetic(&Vector3::new(-40.0, 20.0, 0.0));
+        let item = MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            target_system: 1,
+            target_component: 1,
+            seq: 0,
+            frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            current: 2,
+            autocontinue: 0,
+            x: (target.lat_deg * 1e7).round() as i32,
+            y: (target.lon_deg * 1e7).round() as i32,
+            z: 25.0,
+            ..MISSION_ITEM_INT_DATA::DEFAULT
+        });
+        let out = v.handle(0.0, GCS, &item, &mut f);
+        assert!(out.iter().any(|o| matches!(&o.message,
+            MavMessage::MISSION_ACK(a) if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)));
+        match f.goal {
+            Goal::GoTo { position_ned_m, .. } => {
+                assert!((position_ned_m - Vector3::new(-40.0, 20.0, -25.0)).norm() < 0.05)
+            }
+            g => panic!("{g:?}"),
+        }
+    }
+
+    fn param_set(name: &str, value: f32) -> MavMessage {
+        MavMessage::PARAM_SET(PARAM_SET_DATA {
+            target_system: 1,
+            target_component: 1,
+            param_id: name.into(),
+            param_value: value,
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        })
+    }
+
+    fn param_values(out: &[Outgoing]) -> Vec<(String, f32)> {
+        out.iter()
+            .filter_map(|o| match &o.message {
+                MavMessage::PARAM_VALUE(p) => {
+                    Some((p.param_id.to_str().unwrap().to_string(), p.param_value))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn params_refuse_out_of_range_and_persist() {
+        let dir = std::env::temp_dir().join(format!("vehicle-params-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, Some(&dir));
+        // out of range: the old value is echoed, nothing changes
+        let out = v.handle(0.0, GCS, &param_set("CRUISE_SPEED", 90.0), &mut f);
+        assert_eq!(param_values(&out), vec![("CRUISE_SPEED".to_string(), 20.0)]);
+        assert!(!dir.join(crate::params::PARAMS_FILE).exists());
+        let out = v.handle(0.0, GCS, &param_set("CRUISE_SPEED", 45.0), &mut f);
+        assert_eq!(param_values(&out), vec![("CRUISE_SPEED".to_string(), 45.0)]);
+        assert_eq!(v.cruise_speed_m_s(), 45.0);
+        // a tunable of the flight goes to the flight
+        v.handle(0.0, GCS, &param_set("TEST_GAIN", 2.5), &mut f);
+        assert_eq!(f.gain, 2.5);
+        // wind
+        v.handle(0.0, GCS, &param_set("SIM_WIND_SPD", 10.0), &mut f);
+        v.handle(0.0, GCS, &param_set("SIM_WIND_DIR", 90.0), &mut f);
+        assert!((f.wind_ned_m_s - Vector3::new(0.0, -10.0, 0.0)).norm() < 1e-9);
+        // the list: every parameter, indexed, counted
+        let out = v.handle(
+            0.0,
+            GCS,
+            &MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+                target_system: 1,
+                target_component: 1,
+            }),
+            &mut f,
+        );
+        let values = param_values(&out);
+        assert_eq!(values.len(), v.params().len());
+        assert!(values.contains(&("TEST_GAIN".to_string(), 2.5)));
+        // a restart reads them back
+        let mut f2 = PointMass::new();
+        let mut params = Params::new(f2.tunables(), Some(&dir));
+        assert!(params.load(&mut f2).is_empty());
+        assert_eq!(params.get("CRUISE_SPEED"), Some(45.0));
+        assert_eq!(f2.gain, 2.5);
+        // read by name
+        let v2 = Vehicle::new(v.config.clone(), params);
+        let mut out = Vec::new();
+        v2.params().handle_request_read(
+            GCS,
+            &PARAM_REQUEST_READ_DATA {
+                target_system: 1,
+                target_component: 1,
+                param_id: "SIM_WIND_DIR".into(),
+                param_index: -1,
+            },
+            &mut out,
+        );
+        assert_eq!(param_values(&out), vec![("SIM_WIND_DIR".to_string(), 90.0)]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn message_interval_changes_the_stream_rate() {
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, None);
+        let count = |v: &mut Vehicle, f: &mut PointMass, from: f64| {
+            (0..1000)
+                .map(|i| {
+                    v.poll(from + i as f64 * 1e-3, f)
+                        .iter()
+                        .filter(|o| matches!(o.message, MavMessage::ATTITUDE(_)))
+                        .count()
+                })
+                .sum::<usize>()
+        };
+        assert_eq!(count(&mut v, &mut f, 0.0), 10);
+        let out = v.handle(
+            1.0,
+            GCS,
+            &long(
+                MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+                [30.0, 20_000.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            &mut f,
+        );
+        assert_eq!(
+            ack(&out, MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(count(&mut v, &mut f, 1.0), 50);
+    }
+
+    #[test]
+    fn servo_outputs_map_the_actuator_range_to_pwm() {
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, None);
+        let act = v.config.actuators;
+        let theta0 = &act.channels[3];
+        let mid = 0.5 * (theta0.min_rad + theta0.max_rad);
+        f.pos_ned_m.z = 0.0;
+        let servo = |v: &mut Vehicle, f: &mut PointMass| {
+            v.handle(
+                0.0,
+                GCS,
+                &long(
+                    MavCmd::MAV_CMD_REQUEST_MESSAGE,
+                    [36.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                ),
+                f,
+            )
+            .into_iter()
+            .find_map(|o| match o.message {
+                MavMessage::SERVO_OUTPUT_RAW(s) => Some(s),
+                _ => None,
+            })
+            .unwrap()
+        };
+        // the double's θ0 is 0.1 rad
+        let s = servo(&mut v, &mut f);
+        assert_eq!(
+            s.servo4_raw,
+            telemetry::pwm_us(0.1, theta0.min_rad, theta0.max_rad)
+        );
+        assert!(s.servo4_raw > 1000 && s.servo4_raw < 2000);
+        assert_eq!(telemetry::pwm_us(mid, theta0.min_rad, theta0.max_rad), 1500);
+        assert_eq!(s.servo7_raw, 0);
+    }
+}
