@@ -1,0 +1,692 @@
+//! Guidance: turns the current [`Goal`] and the measured state into the SCAS's [`Reference`]
+//! (or, on the ground, into "no flight control"), with a smooth reference generator.
+//!
+//! # Horizontal
+//! Every goal yields a *target* horizontal ground velocity (NED): toward a go-to or hold point
+//! along a braking curve v = min(v_cruise, √(v_exit² + 2·a_brake·d), k_p·d) (the square-root
+//! profile of constant deceleration, with a linear end so that the approach converges), or the
+//! commanded velocity. The *reference* velocity follows the target through a jerk-limited,
+//! acceleration-limited second-order filter: the planned acceleration moves toward
+//! (v_target − v_ref)/τ clipped to `accel_m_s2`, at no more than `jerk_m_s3`. So a new
+//! cruise speed or a new waypoint never steps the speed reference (the kick of the mean
+//! propeller pitch Pa in the paper's Fig. 6), and the planned acceleration is handed to the
+//! SCAS as a feed-forward. The braking curve uses `brake_fraction` of the acceleration limit
+//! so that the filter's lag fits under it.
+//!
+//! # Heading
+//! Above `align_speed_m_s` the heading follows the direction of the reference velocity (no
+//! sideslip: a coordinated turn, with the turn rate ψ̇ = (v × a)/|v|² as feed-forward, capped
+//! at g·tan(φ_max)/V). Slower, the heading is the goal's (or held) and the helicopter moves in
+//! any direction, the NED velocity resolved into the heading frame. Between the two, a
+//! smooth blend. The heading reference is rate-limited (`yaw_rate_max_rad_s` in hover). A
+//! target behind the nose caps the target speed at `align_speed_m_s` until the nose has
+//! turned within 25° of it, so the aircraft never backs away at speed.
+//!
+//! # Vertical
+//! A climb-rate target from the height error (k_h·Δh, clipped to the climb and descent limits,
+//! with the same square-root shaping), rate-limited by `vertical_accel_m_s2`. Landing descends
+//! at the descent limit, slowing linearly to `touchdown_speed_m_s` over the last
+//! `flare_height_m`; touch-down is declared after `touchdown_time_s` on the gear.
+//!
+//! All the numbers are tuning values of the guidance, not aircraft data: their defaults
+//! ([`GuidanceLimits::default`]) are ordinary helicopter-autopilot choices (1.5 m/s²,
+//! ≈ 0.15 g, is a comfortable transport-category acceleration; 25° bank; 3 m/s climb,
+//! 2 m/s descent), checked in flight by the scenario runner.
+
+use crate::goal::{Goal, GuidanceStatus};
+use crate::reference::Reference;
+use crate::state::VehicleState;
+use nalgebra::{Vector2, Vector3};
+use sim::rigid_body::STANDARD_GRAVITY_M_S2;
+use std::f64::consts::PI;
+
+/// The guidance's tuning values and limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuidanceLimits {
+    /// Highest speed any goal may ask for (m/s); the design speed.
+    pub speed_max_m_s: f64,
+    /// Horizontal acceleration limit of the reference (m/s²).
+    pub accel_m_s2: f64,
+    /// Jerk limit of the reference (m/s³).
+    pub jerk_m_s3: f64,
+    /// Fraction of `accel_m_s2` the braking curve plans with (1).
+    pub brake_fraction: f64,
+    /// Time constant of the reference velocity's approach to its target (s).
+    pub velocity_time_constant_s: f64,
+    /// Position gain of the final approach, target speed per metre of distance (1/s).
+    pub position_gain_1_s: f64,
+    /// Climb-rate limit (m/s).
+    pub climb_rate_m_s: f64,
+    /// Descent-rate limit (m/s).
+    pub descent_rate_m_s: f64,
+    /// Vertical acceleration limit of the climb-rate reference (m/s²).
+    pub vertical_accel_m_s2: f64,
+    /// Height gain, climb rate per metre of height error (1/s).
+    pub height_gain_1_s: f64,
+    /// Descent rate at touch-down (m/s).
+    pub touchdown_speed_m_s: f64,
+    /// Height above the ground over which the landing descent slows down (m).
+    pub flare_height_m: f64,
+    /// Time on the gear after which the aircraft counts as landed (s).
+    pub touchdown_time_s: f64,
+    /// Speed above which the heading follows the track (m/s).
+    pub align_speed_m_s: f64,
+    /// Bank-angle limit of coordinated turns (deg).
+    pub bank_max_deg: f64,
+    /// Heading rate limit at low speed (rad/s).
+    pub yaw_rate_max_rad_s: f64,
+    /// Distance within which a hold or stopping go-to counts as reached (m).
+    pub acceptance_radius_m: f64,
+}
+
+impl Default for GuidanceLimits {
+    fn default() -> Self {
+        Self {
+            speed_max_m_s: 68.0,
+            accel_m_s2: 1.5,
+            jerk_m_s3: 0.75,
+            brake_fraction: 0.7,
+            velocity_time_constant_s: 2.0,
+            position_gain_1_s: 0.3,
+            climb_rate_m_s: 3.0,
+            descent_rate_m_s: 2.0,
+            vertical_accel_m_s2: 1.0,
+            height_gain_1_s: 0.5,
+            touchdown_speed_m_s: 0.5,
+            flare_height_m: 8.0,
+            touchdown_time_s: 1.0,
+            align_speed_m_s: 12.0,
+            bank_max_deg: 25.0,
+            yaw_rate_max_rad_s: 15f64.to_radians(),
+            acceptance_radius_m: 2.0,
+        }
+    }
+}
+
+/// The guidance values exposed as parameters (MAVLink param_id, ≤ 16 characters) with their
+/// allowed ranges.
+const KNOBS: [(&str, f64, f64); 7] = [
+    ("GD_SPEED_MAX", 1.0, 68.0),
+    ("GD_ACCEL", 0.2, 4.0),
+    ("GD_JERK", 0.1, 4.0),
+    ("GD_CLIMB_RATE", 0.5, 8.0),
+    ("GD_DESCENT_RATE", 0.5, 5.0),
+    ("GD_BANK_MAX", 5.0, 35.0),
+    ("GD_ACCEPT_RAD", 0.5, 50.0),
+];
+
+impl GuidanceLimits {
+    fn knob(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "GD_SPEED_MAX" => &mut self.speed_max_m_s,
+            "GD_ACCEL" => &mut self.accel_m_s2,
+            "GD_JERK" => &mut self.jerk_m_s3,
+            "GD_CLIMB_RATE" => &mut self.climb_rate_m_s,
+            "GD_DESCENT_RATE" => &mut self.descent_rate_m_s,
+            "GD_BANK_MAX" => &mut self.bank_max_deg,
+            "GD_ACCEPT_RAD" => &mut self.acceptance_radius_m,
+            _ => return None,
+        })
+    }
+
+    /// The tunable values as (name, value, min, max).
+    pub fn knobs(&self) -> Vec<(&'static str, f64, f64, f64)> {
+        let mut copy = *self;
+        KNOBS
+            .iter()
+            .map(|&(name, min, max)| (name, *copy.knob(name).expect("listed knob"), min, max))
+            .collect()
+    }
+
+    /// Sets one tunable value; refuses an unknown name or a value outside its range (the old
+    /// value is kept).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let &(_, min, max) = KNOBS
+            .iter()
+            .find(|k| k.0 == name)
+            .ok_or_else(|| format!("unknown guidance parameter {name}"))?;
+        if !(value >= min && value <= max) {
+            return Err(format!("{name} = {value} is outside {min}…{max}"));
+        }
+        *self.knob(name).expect("listed knob") = value;
+        Ok(())
+    }
+}
+
+/// What guidance asks of the flight controls.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Output {
+    /// Fly: the SCAS tracks this reference.
+    Fly(Reference),
+    /// On the ground: no flight control, the rotor at flat pitch.
+    Ground,
+}
+
+/// The guidance state: the goal, the smoothed references and the landing detector.
+#[derive(Debug, Clone)]
+pub struct Guidance {
+    limits: GuidanceLimits,
+    goal: Goal,
+    /// Horizontal reference velocity, NED (m/s).
+    vel_ref: Vector2<f64>,
+    /// Horizontal planned acceleration, NED (m/s²).
+    acc_ref: Vector2<f64>,
+    /// Climb-rate reference, positive up (m/s).
+    climb_ref: f64,
+    /// Heading reference (rad).
+    heading_ref: f64,
+    /// Where a take-off or landing holds its horizontal position, NED (m).
+    anchor: Vector3<f64>,
+    /// NED down coordinate of the take-off's target height (m).
+    takeoff_down_m: f64,
+    /// Time on the gear during a landing (s).
+    time_on_gear_s: f64,
+    landed: bool,
+    /// The goal asked for flight since the last ground phase.
+    flying: bool,
+}
+
+impl Guidance {
+    /// Guidance on the ground, idle.
+    pub fn new(limits: GuidanceLimits) -> Self {
+        Self {
+            limits,
+            goal: Goal::Idle,
+            vel_ref: Vector2::zeros(),
+            acc_ref: Vector2::zeros(),
+            climb_ref: 0.0,
+            heading_ref: 0.0,
+            anchor: Vector3::zeros(),
+            takeoff_down_m: 0.0,
+            time_on_gear_s: 0.0,
+            landed: true,
+            flying: false,
+        }
+    }
+
+    /// The limits in use.
+    pub fn limits(&self) -> &GuidanceLimits {
+        &self.limits
+    }
+
+    /// Mutable access to the limits (parameters).
+    pub fn limits_mut(&mut self) -> &mut GuidanceLimits {
+        &mut self.limits
+    }
+
+    /// The current goal.
+    pub fn goal(&self) -> Goal {
+        self.goal
+    }
+
+    /// Replaces the goal. The references continue from their current values (a goal change
+    /// never steps them); a take-off or landing anchors its horizontal position here.
+    pub fn set_goal(&mut self, goal: Goal, state: &VehicleState) {
+        let was_flying = self.flying;
+        match goal {
+            Goal::Takeoff { height_m } => {
+                self.anchor = state.pos_ned_m;
+                self.takeoff_down_m = state.pos_ned_m.z + state.height_agl_m - height_m;
+            }
+            Goal::Land => {
+                self.anchor = state.pos_ned_m;
+                self.time_on_gear_s = 0.0;
+            }
+            _ => {}
+        }
+        let stays_down = matches!(goal, Goal::Idle) || (self.landed && matches!(goal, Goal::Land));
+        self.flying = !stays_down;
+        if self.flying && !was_flying {
+            // Engaging from the ground: start every reference from the measured state.
+            let (_, _, psi) = state.euler_rad();
+            self.heading_ref = psi;
+            self.vel_ref = state.vel_ned_m_s.xy();
+            self.acc_ref = Vector2::zeros();
+            self.climb_ref = 0.0;
+            self.landed = false;
+            self.time_on_gear_s = 0.0;
+        }
+        self.goal = goal;
+    }
+
+    /// One guidance period of `dt_s`.
+    pub fn update(&mut self, dt_s: f64, state: &VehicleState) -> (Output, GuidanceStatus) {
+        let (_, _, psi) = state.euler_rad();
+        let pos = state.pos_ned_m;
+        if !self.flying || self.landed {
+            self.vel_ref = Vector2::zeros();
+            self.acc_ref = Vector2::zeros();
+            self.climb_ref = 0.0;
+            self.heading_ref = psi;
+            let status = GuidanceStatus {
+                reached: matches!(self.goal, Goal::Land | Goal::Idle) && state.on_ground,
+                landed: state.on_ground,
+                distance_to_target_m: 0.0,
+                target_bearing_rad: psi,
+                speed_reference_m_s: 0.0,
+            };
+            return (Output::Ground, status);
+        }
+
+        let l = self.limits;
+        // Horizontal target velocity, target point and the heading the goal asks for.
+        let (target_vel, target_point, exit_speed, goal_heading) = match self.goal {
+            Goal::Takeoff { .. } | Goal::Land => (
+                self.approach(&self.anchor.xy(), &pos.xy(), l.speed_max_m_s, 0.0),
+                Some(self.anchor),
+                0.0,
+                None,
+            ),
+            Goal::Hold {
+                position_ned_m,
+                heading_rad,
+            } => (
+                self.approach(&position_ned_m.xy(), &pos.xy(), l.speed_max_m_s, 0.0),
+                Some(position_ned_m),
+                0.0,
+                heading_rad,
+            ),
+            Goal::GoTo {
+                position_ned_m,
+                cruise_speed_m_s,
+                exit_speed_m_s,
+                heading_rad,
+            } => {
+                let cruise = cruise_speed_m_s.clamp(0.0, l.speed_max_m_s);
+                let exit = exit_speed_m_s.clamp(0.0, cruise);
+                (
+                    self.approach(&position_ned_m.xy(), &pos.xy(), cruise, exit),
+                    Some(position_ned_m),
+                    exit,
+                    heading_rad,
+                )
+            }
+            Goal::Velocity {
+                velocity_ned_m_s,
+                heading_rad,
+            } => {
+                let v = velocity_ned_m_s.xy();
+                let speed = v.norm();
+                let capped = if speed > l.speed_max_m_s {
+                    v * (l.speed_max_m_s / speed)
+                } else {
+                    v
+                };
+                (capped, None, 0.0, heading_rad)
+            }
+            Goal::Idle => unreachable!("idle is handled above"),
+        };
+
+        // Nose first: a target behind the nose waits at low speed until the heading follows.
+        let mut target_vel = target_vel;
+        let target_speed = target_vel.norm();
+        if target_speed > l.align_speed_m_s && goal_heading.is_none() {
+            let bearing = target_vel.y.atan2(target_vel.x);
+            if wrap_pi(bearing - self.heading_ref).abs() > 25f64.to_radians() {
+                target_vel *= l.align_speed_m_s / target_speed;
+            }
+        }
+
+        // Jerk- and acceleration-limited reference velocity.
+        let mut acc_des = (target_vel - self.vel_ref) / l.velocity_time_constant_s;
+        let a = acc_des.norm();
+        if a > l.accel_m_s2 {
+            acc_des *= l.accel_m_s2 / a;
+        }
+        let da = acc_des - self.acc_ref;
+        let da_max = l.jerk_m_s3 * dt_s;
+        self.acc_ref += if da.norm() > da_max {
+            da * (da_max / da.norm())
+        } else {
+            da
+        };
+        self.vel_ref += self.acc_ref * dt_s;
+
+        // Heading: the track at speed, the goal's (or held) heading slowly.
+        let speed_ref = self.vel_ref.norm();
+        let track = self.vel_ref.y.atan2(self.vel_ref.x);
+        let w = smoothstep(0.7 * l.align_speed_m_s, l.align_speed_m_s, speed_ref);
+        let slow_heading = goal_heading.unwrap_or(match self.goal {
+            Goal::GoTo { .. } if target_speed > 0.5 * l.align_speed_m_s => {
+                target_vel.y.atan2(target_vel.x)
+            }
+            _ => self.heading_ref,
+        });
+        let desired = if w > 0.0 { track } else { slow_heading };
+        let turn_ff = if speed_ref > 1.0 {
+            (self.vel_ref.x * self.acc_ref.y - self.vel_ref.y * self.acc_ref.x)
+                / (speed_ref * speed_ref)
+        } else {
+            0.0
+        };
+        let coordinated_max =
+            STANDARD_GRAVITY_M_S2 * l.bank_max_deg.to_radians().tan() / speed_ref.max(1.0);
+        let rate_max = if w > 0.0 {
+            coordinated_max.max(l.yaw_rate_max_rad_s * (1.0 - w))
+        } else {
+            l.yaw_rate_max_rad_s
+        };
+        let step = wrap_pi(desired - self.heading_ref).clamp(-rate_max * dt_s, rate_max * dt_s);
+        self.heading_ref = wrap_pi(self.heading_ref + step);
+        let turn_rate = if w > 0.0 {
+            (w * turn_ff).clamp(-rate_max, rate_max)
+        } else {
+            0.0
+        };
+
+        // Resolve the reference velocity in the heading frame of the measured heading.
+        let (s, c) = psi.sin_cos();
+        let hf = Vector2::new(
+            c * self.vel_ref.x + s * self.vel_ref.y,
+            -s * self.vel_ref.x + c * self.vel_ref.y,
+        );
+        let hf_acc = c * self.acc_ref.x + s * self.acc_ref.y;
+        let forward = (1.0 - w) * hf.x + w * speed_ref * wrap_pi(track - psi).cos();
+        let lateral = (1.0 - w) * hf.y;
+
+        // Vertical.
+        let height_agl = state.height_agl_m;
+        let climb_target = match self.goal {
+            Goal::Land => {
+                let flare = ((height_agl - 1.0) / l.flare_height_m).clamp(0.0, 1.0);
+                -(l.touchdown_speed_m_s + flare * (l.descent_rate_m_s - l.touchdown_speed_m_s))
+            }
+            Goal::Takeoff { .. } => self.climb_toward(self.takeoff_down_m, pos.z),
+            Goal::Velocity {
+                velocity_ned_m_s, ..
+            } => (-velocity_ned_m_s.z).clamp(-l.descent_rate_m_s, l.climb_rate_m_s),
+            _ => match target_point {
+                Some(p) => self.climb_toward(p.z, pos.z),
+                None => 0.0,
+            },
+        };
+        let dc_max = l.vertical_accel_m_s2 * dt_s;
+        self.climb_ref += (climb_target - self.climb_ref).clamp(-dc_max, dc_max);
+
+        // Landing detector.
+        if matches!(self.goal, Goal::Land) && state.on_ground {
+            self.time_on_gear_s += dt_s;
+            if self.time_on_gear_s >= l.touchdown_time_s {
+                self.landed = true;
+            }
+        } else {
+            self.time_on_gear_s = 0.0;
+        }
+
+        let distance = target_point.map_or(0.0, |p| (p.xy() - pos.xy()).norm());
+        let bearing = target_point.map_or(psi, |p| {
+            let d = p.xy() - pos.xy();
+            d.y.atan2(d.x)
+        });
+        let reached = match self.goal {
+            Goal::Takeoff { .. } => {
+                (pos.z - self.takeoff_down_m).abs() < 1.0 && state.vel_ned_m_s.z.abs() < 0.5
+            }
+            Goal::Land => self.landed,
+            Goal::Hold { .. } => distance < l.acceptance_radius_m && state.ground_speed_m_s() < 1.0,
+            Goal::GoTo { .. } if exit_speed > 0.0 => {
+                distance < l.acceptance_radius_m.max(3.0 * exit_speed)
+            }
+            Goal::GoTo { position_ned_m, .. } => {
+                distance < l.acceptance_radius_m
+                    && (pos.z - position_ned_m.z).abs() < 1.5
+                    && state.ground_speed_m_s() < 1.0
+            }
+            Goal::Velocity { .. } | Goal::Idle => false,
+        };
+        let reference = Reference {
+            forward_speed_m_s: forward,
+            forward_accel_m_s2: hf_acc,
+            lateral_speed_m_s: lateral,
+            climb_rate_m_s: self.climb_ref,
+            heading_rad: self.heading_ref,
+            turn_rate_rad_s: turn_rate,
+        };
+        let status = GuidanceStatus {
+            reached,
+            landed: self.landed,
+            distance_to_target_m: distance,
+            target_bearing_rad: bearing,
+            speed_reference_m_s: speed_ref,
+        };
+        if self.landed {
+            return (Output::Ground, status);
+        }
+        (Output::Fly(reference), status)
+    }
+
+    /// Target horizontal velocity toward `target` from `pos`: the braking curve to `exit`
+    /// speed, capped at `cruise`, with a linear end for a stop.
+    fn approach(
+        &self,
+        target: &Vector2<f64>,
+        pos: &Vector2<f64>,
+        cruise: f64,
+        exit: f64,
+    ) -> Vector2<f64> {
+        let l = &self.limits;
+        let d = target - pos;
+        let dist = d.norm();
+        if dist < 1e-9 {
+            return Vector2::zeros();
+        }
+        let brake = (exit * exit + 2.0 * l.brake_fraction * l.accel_m_s2 * dist).sqrt();
+        let mut speed = cruise.min(brake);
+        if exit == 0.0 {
+            speed = speed.min(l.position_gain_1_s * dist);
+        }
+        d * (speed / dist)
+    }
+
+    /// Climb-rate target toward a NED down coordinate: proportional, square-root shaped so that
+    /// the vertical acceleration limit can stop it, clipped to the climb and descent limits.
+    fn climb_toward(&self, target_down_m: f64, down_m: f64) -> f64 {
+        let l = &self.limits;
+        let e = down_m - target_down_m; // positive: below the target
+        let sqrt_limit = (2.0 * 0.5 * l.vertical_accel_m_s2 * e.abs()).sqrt();
+        (e.signum() * (l.height_gain_1_s * e.abs()).min(sqrt_limit))
+            .clamp(-l.descent_rate_m_s, l.climb_rate_m_s)
+    }
+}
+
+/// An angle wrapped into (−π, π].
+pub fn wrap_pi(a: f64) -> f64 {
+    let mut x = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if x <= -PI {
+        x += 2.0 * PI;
+    }
+    x
+}
+
+/// 0 below `lo`, 1 above `hi`, a C¹ cubic between.
+fn smoothstep(lo: f64, hi: f64, x: f64) -> f64 {
+    let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+    use sim::controls::Controls;
+    use sim::rigid_body::ned_from_body_euler;
+
+    fn state_at(
+        pos: Vector3<f64>,
+        vel: Vector3<f64>,
+        heading: f64,
+        on_ground: bool,
+    ) -> VehicleState {
+        VehicleState {
+            time_s: 0.0,
+            pos_ned_m: pos,
+            vel_ned_m_s: vel,
+            air_vel_body_m_s: Vector3::zeros(),
+            ned_from_body: ned_from_body_euler(0.0, 0.0, heading),
+            omega_body_rad_s: Vector3::zeros(),
+            rotor_speed_rad_s: 30.0,
+            power_fraction: 0.5,
+            height_agl_m: -pos.z,
+            on_ground,
+            controls: Controls::default(),
+        }
+    }
+
+    /// A point mass that follows the reference exactly (velocity = reference, heading =
+    /// reference): the guidance alone, no aircraft.
+    fn fly(g: &mut Guidance, s: &mut VehicleState, seconds: f64) -> Vec<Reference> {
+        let dt = 0.01;
+        let mut refs = Vec::new();
+        for _ in 0..(seconds / dt).round() as usize {
+            let (out, _) = g.update(dt, s);
+            let Output::Fly(r) = out else {
+                break;
+            };
+            let psi = r.heading_rad;
+            let (sn, c) = psi.sin_cos();
+            s.vel_ned_m_s = Vector3::new(
+                c * r.forward_speed_m_s - sn * r.lateral_speed_m_s,
+                sn * r.forward_speed_m_s + c * r.lateral_speed_m_s,
+                -r.climb_rate_m_s,
+            );
+            s.pos_ned_m += s.vel_ned_m_s * dt;
+            s.height_agl_m = -s.pos_ned_m.z;
+            s.ned_from_body = UnitQuaternion::from_euler_angles(0.0, 0.0, psi);
+            s.on_ground = s.height_agl_m <= 0.0;
+            s.time_s += dt;
+            refs.push(r);
+        }
+        refs
+    }
+
+    #[test]
+    fn wrap_keeps_angles_in_the_half_open_interval() {
+        assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_pi(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_pi(0.5) - 0.5).abs() < 1e-15);
+        assert!((wrap_pi(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn idle_on_the_ground_asks_for_no_flight_control() {
+        let mut g = Guidance::new(GuidanceLimits::default());
+        let s = state_at(Vector3::zeros(), Vector3::zeros(), 0.0, true);
+        let (out, status) = g.update(0.01, &s);
+        assert_eq!(out, Output::Ground);
+        assert!(status.landed);
+    }
+
+    #[test]
+    fn go_to_at_cruise_speed_has_a_smooth_bounded_speed_reference_and_stops_at_the_target() {
+        let l = GuidanceLimits::default();
+        let mut g = Guidance::new(l);
+        let mut s = state_at(Vector3::new(0.0, 0.0, -30.0), Vector3::zeros(), 0.0, false);
+        g.set_goal(
+            Goal::GoTo {
+                position_ned_m: Vector3::new(6000.0, 0.0, -30.0),
+                cruise_speed_m_s: 68.0,
+                exit_speed_m_s: 0.0,
+                heading_rad: None,
+            },
+            &s,
+        );
+        let refs = fly(&mut g, &mut s, 260.0);
+        let peak = refs.iter().map(|r| r.forward_speed_m_s).fold(0.0, f64::max);
+        assert!(peak > 67.0 && peak <= 68.0 + 1e-9, "peak speed {peak}");
+        // (Below walking pace the final approach may turn the heading; judge the profile.)
+        for w in refs.windows(2).filter(|w| w[0].forward_speed_m_s > 1.0) {
+            let accel = (w[1].forward_speed_m_s - w[0].forward_speed_m_s) / 0.01;
+            assert!(
+                accel.abs() <= 1.01 * l.accel_m_s2,
+                "acceleration {accel} at {:?} {:?}",
+                w[0],
+                w[1]
+            );
+            let jerk = (w[1].forward_accel_m_s2 - w[0].forward_accel_m_s2) / 0.01;
+            assert!(jerk.abs() <= 1.01 * l.jerk_m_s3, "jerk {jerk}");
+        }
+        let (_, status) = g.update(0.01, &s);
+        assert!(status.reached, "reached: {:?} at {:?}", status, s.pos_ned_m);
+        assert!(
+            (s.pos_ned_m.x - 6000.0).abs() < 2.0,
+            "stopped at {}",
+            s.pos_ned_m.x
+        );
+    }
+
+    #[test]
+    fn a_target_behind_turns_the_nose_before_speeding_up() {
+        let l = GuidanceLimits::default();
+        let mut g = Guidance::new(l);
+        let mut s = state_at(Vector3::new(0.0, 0.0, -30.0), Vector3::zeros(), 0.0, false);
+        g.set_goal(
+            Goal::GoTo {
+                position_ned_m: Vector3::new(-3000.0, 0.0, -30.0),
+                cruise_speed_m_s: 50.0,
+                exit_speed_m_s: 0.0,
+                heading_rad: None,
+            },
+            &s,
+        );
+        let refs = fly(&mut g, &mut s, 60.0);
+        // Never faster backwards than the alignment speed.
+        let worst_backwards = refs.iter().map(|r| r.forward_speed_m_s).fold(0.0, f64::min);
+        assert!(
+            worst_backwards > -l.align_speed_m_s,
+            "backwards {worst_backwards}"
+        );
+        let last = refs.last().unwrap();
+        assert!(
+            wrap_pi(last.heading_rad - PI).abs() < 0.05,
+            "heading {}",
+            last.heading_rad
+        );
+        assert!(
+            last.forward_speed_m_s > 40.0,
+            "speed {}",
+            last.forward_speed_m_s
+        );
+    }
+
+    #[test]
+    fn takeoff_climbs_to_the_height_and_land_touches_down_slowly() {
+        let l = GuidanceLimits::default();
+        let mut g = Guidance::new(l);
+        let mut s = state_at(Vector3::zeros(), Vector3::zeros(), 0.3, true);
+        g.set_goal(Goal::Takeoff { height_m: 20.0 }, &s);
+        let refs = fly(&mut g, &mut s, 40.0);
+        assert!(
+            refs.iter()
+                .all(|r| r.climb_rate_m_s <= l.climb_rate_m_s + 1e-9)
+        );
+        let (_, status) = g.update(0.01, &s);
+        assert!(status.reached, "{status:?} at {:?}", s.pos_ned_m);
+        assert!((s.height_agl_m - 20.0).abs() < 1.0);
+        assert!(s.pos_ned_m.xy().norm() < 1e-6, "drifted {:?}", s.pos_ned_m);
+        g.set_goal(Goal::Land, &s);
+        let refs = fly(&mut g, &mut s, 60.0);
+        let last_airborne = refs.iter().rev().find(|r| r.climb_rate_m_s < 0.0).unwrap();
+        assert!(
+            last_airborne.climb_rate_m_s > -l.touchdown_speed_m_s - 0.05,
+            "touch-down at {} m/s",
+            last_airborne.climb_rate_m_s
+        );
+        let (out, status) = g.update(0.01, &s);
+        assert_eq!(out, Output::Ground);
+        assert!(status.landed && status.reached);
+    }
+
+    #[test]
+    fn knobs_refuse_values_outside_their_range_and_keep_the_old_one() {
+        let mut l = GuidanceLimits::default();
+        assert!(l.set("GD_ACCEL", 99.0).is_err());
+        assert!(l.set("GD_ACCEL", f64::NAN).is_err());
+        assert!(l.set("NOPE", 1.0).is_err());
+        assert_eq!(l.accel_m_s2, 1.5);
+        l.set("GD_BANK_MAX", 20.0).unwrap();
+        assert_eq!(l.bank_max_deg, 20.0);
+        let knobs = l.knobs();
+        assert!(knobs.iter().any(|k| k.0 == "GD_BANK_MAX" && k.1 == 20.0));
+        assert!(knobs.iter().all(|k| k.0.len() <= 16));
+    }
+}
