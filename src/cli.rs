@@ -32,6 +32,11 @@ pub enum Command {
     Lpv(LpvCommand),
     /// Performance figures of the simulator.
     Bench(BenchArgs),
+    /// Design the SCAS gains (LQR per grid node of the LPV model); write the gains TOML.
+    DesignGains(DesignGainsArgs),
+    /// The SCAS: closed-loop checks of its gains.
+    #[command(subcommand)]
+    Scas(ScasCommand),
 }
 
 #[derive(Debug, Subcommand)]
@@ -240,4 +245,41 @@ pub struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct DesignGainsArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// LPV model JSON (from `lpv build`); default: build one on the default grid first.
+    #[arg(long)]
+    pub lpv: Option<PathBuf>,
+    /// Output gains TOML file.
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ScasCommand {
+    /// Closed-loop eigenvalues and broken-loop margins over −10…68 m/s on the LPV model and
+    /// on fresh nonlinear linearisations (exit 1 when a threshold fails).
+    Check(ScasCheckArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ScasCheckArgs {
+    #[command(flatten)]
+    pub aircraft: AircraftArg,
+    /// Gains TOML file; default: the aircraft's built-in gains.
+    #[arg(long)]
+    pub gains: Option<PathBuf>,
+    /// LPV model JSON; default: build one on the default grid first.
+    #[arg(long)]
+    pub lpv: Option<PathBuf>,
+    /// Directory for scas_check.csv and the figures.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Airspeed step of the nonlinear linearisations (m/s); 0 skips them.
+    #[arg(long, default_value_t = 1.0)]
+    pub nonlinear_step: f64,
 }

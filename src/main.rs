@@ -7,6 +7,7 @@
 mod aircraft_arg;
 mod bench;
 mod cli;
+mod design_gains;
 mod linearize;
 mod loads;
 mod lpv;
@@ -14,6 +15,7 @@ mod modes;
 mod plot;
 mod progress;
 mod rotor_speed_arg;
+mod scas_check;
 mod sweep_arg;
 mod trim;
 
@@ -30,6 +32,8 @@ fn main() -> ExitCode {
         cli::Command::Lpv(cli::LpvCommand::Build(args)) => lpv::build(&args),
         cli::Command::Lpv(cli::LpvCommand::Check(args)) => lpv::check(&args),
         cli::Command::Bench(args) => bench::run(&args),
+        cli::Command::DesignGains(args) => design_gains::run(&args),
+        cli::Command::Scas(cli::ScasCommand::Check(args)) => scas_check::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

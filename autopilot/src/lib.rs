@@ -1,5 +1,10 @@
 //! The stability and control augmentation system, guidance and flight modes (no I/O).
 
+pub mod care;
+pub mod closed_loop;
+pub mod design;
+pub mod gains;
 pub mod goal;
 pub mod reference;
+pub mod scas;
 pub mod state;

@@ -1,0 +1,324 @@
+//! Gain design from the LPV model's point models: one linear-quadratic regulator per grid node,
+//! with the SCAS's loop structure built into the design model.
+//!
+//! # Design model (per node, 19 states, 5 inputs)
+//! - the coupled 9-state point model δẋ = A δx + B δa (u v w p q r φ θ ψ; A1 B1 Pd θ0 Pa δr);
+//! - the six first-order actuators δȧ = (δa_cmd − δa)/τ of the aircraft file, so that the
+//!   design sees the lags the aircraft has and the loops break where the margins are checked;
+//! - the SCAS's five command channels ([`CHANNELS`](crate::gains::CHANNELS)): A1, B1, θ0, Pa directly and the yaw
+//!   command c split into Pd = k_pd(V)·c, δr = k_r(V)·c by the aircraft's `[trim]` factors
+//!   (the paper's allocation: Pd in hover, the rudder at speed);
+//! - four integrators of the tracked outputs ([`TRACKED`](crate::gains::TRACKED)): heading-frame forward and lateral
+//!   ground speed, climb rate and heading, linearised about the trim.
+//!
+//! # Why LQR on the coupled model
+//! The paper's Fig. 5 assigns the loops (θ and q through B1, speed through Pa, heave through
+//! θ0; p, φ and lateral speed onto A1; r and ψ onto the Pd/rudder yaw command) and so does this
+//! design: the channels, the pitch-attitude target θ_trim(V), the yaw split and the integrated
+//! outputs are those of the figure. Which gains close those loops is left to an LQR on the
+//! coupled model: in hover the rotor couples pitch and roll (a cyclic input tilts the disc on
+//! both axes, a body rate flaps it on both) and the propellers couple yaw and speed, so gains
+//! designed per decoupled subsystem carry no guarantee once the coupling is back. The LQR with
+//! a diagonal R does: at each design point the loop broken at any one channel's actuator input
+//! has at least 60° of phase margin and a gain margin from −6 dB to infinity (the Kalman
+//! return-difference inequality), and the closed loop is stable. `scas check` measures what is
+//! left of that between the nodes and on fresh nonlinear linearisations.
+//!
+//! Weights are by Bryson's rule: each state, integrated error and command is weighted by
+//! 1/(largest acceptable value)² (Bryson & Ho, *Applied Optimal Control*, 1975); actuator
+//! positions are not weighted (their commands are). The numbers are [`default_weights`] and
+//! are written into the file's provenance. The Riccati equation is solved by [`crate::care`].
+
+use crate::care::{self, CareError};
+use crate::gains::{
+    B1, CHANNEL_COUNT, DesignWeights, FEEDBACK, GainNode, GainSchedule, GainsError,
+    GainsProvenance, PA, THETA0, TRACKED_COUNT,
+};
+use nalgebra::{DMatrix, SMatrix, SVector};
+use sim::aircraft::Aircraft;
+use sim::lpv::{INPUTS, LpvModel, STATES};
+use sim::trim::TrimSchedule;
+use thiserror::Error;
+
+/// States of the design model: point states, actuator positions, integrators.
+pub const DESIGN_STATES: usize = FEEDBACK + TRACKED_COUNT;
+/// The method as written into the file.
+pub const METHOD: &str = "LQR per grid node on the coupled 9-state point model with first-order \
+    actuators, the Pd/rudder yaw split and integrators of forward, lateral and climb speed and \
+    heading; Bryson's-rule weights; CARE by matrix sign function with Newton-Kleinman refinement";
+
+/// Why a gain design failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DesignError {
+    #[error("design at V = {airspeed_m_s} m/s, Ω = {rotor_speed_rad_s} rad/s: {source}")]
+    Care {
+        airspeed_m_s: f64,
+        rotor_speed_rad_s: f64,
+        source: CareError,
+    },
+    #[error(transparent)]
+    Gains(#[from] GainsError),
+}
+
+/// The weights of the shipped design (Bryson's rule: the largest acceptable value of each
+/// quantity). Velocities to 1 m/s and angles to a few degrees keep the flight-path loops
+/// tight; body rates to 10–15°/s; integrated errors of 3–5 m (position drift) and
+/// 0.3 rad·s of heading; commands of 2–5° per channel (the cyclic the smallest: the rotor
+/// moments are the strongest, Pa and the yaw command larger).
+pub fn default_weights() -> DesignWeights {
+    let deg = f64::to_radians;
+    DesignWeights {
+        u_max_m_s: 1.0,
+        v_max_m_s: 1.0,
+        w_max_m_s: 1.0,
+        p_max_rad_s: deg(15.0),
+        q_max_rad_s: deg(10.0),
+        r_max_rad_s: deg(10.0),
+        phi_max_rad: deg(3.0),
+        theta_max_rad: deg(2.0),
+        psi_max_rad: deg(3.0),
+        forward_integral_max_m: 5.0,
+        lateral_integral_max_m: 5.0,
+        climb_integral_max_m: 3.0,
+        heading_integral_max_rad_s: 0.3,
+        a1_max_rad: deg(2.0),
+        b1_max_rad: deg(2.0),
+        yaw_max_rad: deg(5.0),
+        theta0_max_rad: deg(2.0),
+        pa_max_rad: deg(5.0),
+    }
+}
+
+/// The yaw split (k_pd, k_r) of an aircraft's `[trim]` schedule at airspeed V.
+pub fn yaw_split(trim: &TrimSchedule, airspeed_m_s: f64) -> (f64, f64) {
+    (
+        trim.yaw_pd_factor.at(airspeed_m_s),
+        trim.yaw_rudder_factor.at(airspeed_m_s),
+    )
+}
+
+/// Actuator commands [A1 B1 Pd θ0 Pa δr] per channel [A1 B1 c θ0 Pa] (6 × 5).
+pub fn command_mix(k_pd: f64, k_r: f64) -> SMatrix<f64, INPUTS, CHANNEL_COUNT> {
+    let mut m = SMatrix::zeros();
+    m[(0, 0)] = 1.0;
+    m[(1, 1)] = 1.0;
+    m[(2, 2)] = k_pd;
+    m[(3, 3)] = 1.0;
+    m[(4, 4)] = 1.0;
+    m[(5, 2)] = k_r;
+    m
+}
+
+/// Heading-frame ground velocity in still air (m/s: forward, right, climb) of the point states
+/// z = [u v w p q r φ θ ψ].
+pub fn heading_frame_velocity(z: &SVector<f64, STATES>) -> [f64; 3] {
+    let (u, v, w, phi, theta) = (z[0], z[1], z[2], z[6], z[7]);
+    let (sp, cp) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let vz = v * sp + w * cp;
+    [u * ct + vz * st, v * cp - w * sp, u * st - vz * ct]
+}
+
+/// ∂(tracked outputs)/∂(point states) at z: rows forward, lateral, climb speed and heading.
+pub fn tracked_jacobian(z: &SVector<f64, STATES>) -> SMatrix<f64, TRACKED_COUNT, STATES> {
+    let (u, v, w, phi, theta) = (z[0], z[1], z[2], z[6], z[7]);
+    let (sp, cp) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let vz = v * sp + w * cp;
+    let dvz_dphi = v * cp - w * sp;
+    let mut c = SMatrix::zeros();
+    // forward = u cθ + (v sφ + w cφ) sθ
+    c[(0, 0)] = ct;
+    c[(0, 1)] = sp * st;
+    c[(0, 2)] = cp * st;
+    c[(0, 6)] = dvz_dphi * st;
+    c[(0, 7)] = -u * st + vz * ct;
+    // lateral = v cφ − w sφ
+    c[(1, 1)] = cp;
+    c[(1, 2)] = -sp;
+    c[(1, 6)] = -v * sp - w * cp;
+    // climb = u sθ − (v sφ + w cφ) cθ
+    c[(2, 0)] = st;
+    c[(2, 1)] = -sp * ct;
+    c[(2, 2)] = -cp * ct;
+    c[(2, 6)] = -dvz_dphi * ct;
+    c[(2, 7)] = u * ct + vz * st;
+    // heading
+    c[(3, 8)] = 1.0;
+    c
+}
+
+/// The open-loop design model ẋ = A x + B v of one point (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignModel {
+    /// 19 × 19: [δx (9), δa (6), ξ (4)].
+    pub a: DMatrix<f64>,
+    /// 19 × 5: per channel.
+    pub b: DMatrix<f64>,
+}
+
+impl DesignModel {
+    /// The design model of a point model (A, B about the trim x0) of `aircraft` at airspeed V.
+    pub fn new(
+        a: &SMatrix<f64, STATES, STATES>,
+        b: &SMatrix<f64, STATES, INPUTS>,
+        x0: &SVector<f64, STATES>,
+        aircraft: &Aircraft,
+        airspeed_m_s: f64,
+    ) -> Self {
+        let (k_pd, k_r) = yaw_split(&aircraft.trim, airspeed_m_s);
+        let mix = command_mix(k_pd, k_r);
+        let c = tracked_jacobian(x0);
+        let mut am = DMatrix::zeros(DESIGN_STATES, DESIGN_STATES);
+        let mut bm = DMatrix::zeros(DESIGN_STATES, CHANNEL_COUNT);
+        am.view_mut((0, 0), (STATES, STATES)).copy_from(a);
+        am.view_mut((0, STATES), (STATES, INPUTS)).copy_from(b);
+        for (i, ch) in aircraft.actuators.channels.iter().enumerate() {
+            let inv_tau = 1.0 / ch.time_constant_s;
+            am[(STATES + i, STATES + i)] = -inv_tau;
+            for j in 0..CHANNEL_COUNT {
+                bm[(STATES + i, j)] = inv_tau * mix[(i, j)];
+            }
+        }
+        am.view_mut((FEEDBACK, 0), (TRACKED_COUNT, STATES))
+            .copy_from(&c);
+        Self { a: am, b: bm }
+    }
+
+    /// The closed-loop state matrix A + B G for the command law v = G x.
+    pub fn closed(&self, g: &DMatrix<f64>) -> DMatrix<f64> {
+        &self.a + &self.b * g
+    }
+}
+
+/// The law v = G x of a node's (or an interpolated point's) gains: G = [F H] (5 × 19).
+pub fn law_matrix(
+    feedback: &SMatrix<f64, CHANNEL_COUNT, FEEDBACK>,
+    integral: &SMatrix<f64, CHANNEL_COUNT, TRACKED_COUNT>,
+) -> DMatrix<f64> {
+    let mut g = DMatrix::zeros(CHANNEL_COUNT, DESIGN_STATES);
+    g.view_mut((0, 0), (CHANNEL_COUNT, FEEDBACK))
+        .copy_from(feedback);
+    g.view_mut((0, FEEDBACK), (CHANNEL_COUNT, TRACKED_COUNT))
+        .copy_from(integral);
+    g
+}
+
+/// The command increment per planned forward acceleration (rad per m/s²): the B1, θ0, Pa
+/// increments whose steady effect is that horizontal acceleration along the heading with no
+/// pitch or heave acceleration (u̇, ẇ, q̇ rows of B at the trim attitude); zero if the three
+/// longitudinal controls cannot produce it.
+fn forward_accel_gain(
+    b: &SMatrix<f64, STATES, INPUTS>,
+    x0: &SVector<f64, STATES>,
+) -> SVector<f64, CHANNEL_COUNT> {
+    let rows = [0, 2, 4];
+    let cols = [1, 3, 4];
+    let lon = nalgebra::Matrix3::from_fn(|i, j| b[(rows[i], cols[j])]);
+    let (st, ct) = x0[7].sin_cos();
+    // A horizontal acceleration a along the heading, in body axes: (a cθ, ·, a sθ).
+    let target = nalgebra::Vector3::new(ct, st, 0.0);
+    let mut out = SVector::zeros();
+    if let Some(sol) = lon.lu().solve(&target) {
+        out[B1] = sol[0];
+        out[THETA0] = sol[1];
+        out[PA] = sol[2];
+    }
+    out
+}
+
+fn bryson(max: &[f64]) -> Vec<f64> {
+    max.iter().map(|m| 1.0 / (m * m)).collect()
+}
+
+/// LQR gains at every node of an LPV model for `aircraft`, with the given weights.
+pub fn design(
+    lpv: &LpvModel,
+    aircraft: &Aircraft,
+    weights: &DesignWeights,
+) -> Result<GainSchedule, DesignError> {
+    weights.validate()?;
+    let mut q_diag = vec![0.0; DESIGN_STATES];
+    q_diag[..STATES].copy_from_slice(&bryson(&weights.state_max()));
+    q_diag[FEEDBACK..].copy_from_slice(&bryson(&weights.integral_max()));
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(q_diag));
+    let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(bryson(
+        &weights.command_max(),
+    )));
+    let mut nodes = Vec::with_capacity(lpv.nodes.len());
+    for n in &lpv.nodes {
+        let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| n.a[i][j]);
+        let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| n.b[i][j]);
+        let x0 = SVector::<f64, STATES>::from_column_slice(&n.x0);
+        let model = DesignModel::new(&a, &b, &x0, aircraft, n.airspeed_m_s);
+        let sol = care::solve(&model.a, &model.b, &q, &r).map_err(|source| DesignError::Care {
+            airspeed_m_s: n.airspeed_m_s,
+            rotor_speed_rad_s: n.rotor_speed_rad_s,
+            source,
+        })?;
+        let rows = |cols: std::ops::Range<usize>| -> Vec<Vec<f64>> {
+            (0..CHANNEL_COUNT)
+                .map(|c| cols.clone().map(|j| -sol.k[(c, j)]).collect())
+                .collect()
+        };
+        nodes.push(GainNode {
+            airspeed_m_s: n.airspeed_m_s,
+            rotor_speed_rad_s: n.rotor_speed_rad_s,
+            trim_state: n.x0.clone(),
+            trim_controls_rad: n.u0.clone(),
+            feedback_gain: rows(0..FEEDBACK),
+            integral_gain: rows(FEEDBACK..DESIGN_STATES),
+            forward_accel_gain: forward_accel_gain(&b, &x0).iter().copied().collect(),
+            care_residual: sol.residual,
+            closed_loop_abscissa_per_s: sol.closed_loop_abscissa,
+        });
+    }
+    Ok(GainSchedule::new(
+        GainsProvenance {
+            aircraft_name: lpv.provenance.aircraft_name.clone(),
+            aircraft_hash: lpv.provenance.aircraft_hash.clone(),
+            program_version: env!("CARGO_PKG_VERSION").to_string(),
+            method: METHOD.to_string(),
+        },
+        *weights,
+        lpv.airspeed_m_s.clone(),
+        lpv.rotor_speed_rad_s.clone(),
+        nodes,
+    )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tracked_jacobian_matches_finite_differences() {
+        let z = SVector::<f64, STATES>::from_column_slice(&[
+            40.0, 1.5, -3.0, 0.1, -0.05, 0.02, 0.08, -0.12, 0.3,
+        ]);
+        let c = tracked_jacobian(&z);
+        let h = 1e-6;
+        for j in 0..STATES {
+            let mut zp = z;
+            let mut zm = z;
+            zp[j] += h;
+            zm[j] -= h;
+            let (fp, fm) = (heading_frame_velocity(&zp), heading_frame_velocity(&zm));
+            for i in 0..3 {
+                let fd = (fp[i] - fm[i]) / (2.0 * h);
+                assert!((c[(i, j)] - fd).abs() < 1e-7, "({i}, {j}): {} vs {fd}", c[(i, j)]);
+            }
+        }
+        // Level flight along the body x axis: forward speed is u.
+        let level = SVector::<f64, STATES>::from_column_slice(&[30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(heading_frame_velocity(&level), [30.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn command_mix_splits_only_the_yaw_channel() {
+        let m = command_mix(0.7, 0.3);
+        let v = SVector::<f64, CHANNEL_COUNT>::from_column_slice(&[0.1, 0.2, 1.0, 0.3, 0.4]);
+        let u = m * v;
+        assert_eq!(u.as_slice(), &[0.1, 0.2, 0.7, 0.3, 0.4, 0.3]);
+    }
+}

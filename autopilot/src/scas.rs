@@ -1,0 +1,463 @@
+//! The stability and control augmentation system of the paper's Fig. 5: from a [`Reference`]
+//! (heading-frame ground speeds, climb rate, heading and their feed-forwards) and the measured
+//! [`VehicleState`] to the six actuator commands, once per control period.
+//!
+//! # Law
+//! With ρ = (V, Ω) the scheduling point (body-x airspeed, rotor speed) and the gains and trim
+//! interpolated there ([`GainSchedule::at`]):
+//!
+//! command = U0(ρ) + M(V)·(F(ρ)·[δx; δa] + a_ff(ρ)·a_ref) + z
+//!
+//! - δx, the point states' perturbations from their targets: body-axis ground velocity minus
+//!   the reference velocity resolved at the target attitude; p, q, r minus the rates of the
+//!   planned turn; φ minus the trim roll plus the coordinated-turn bank atan(V_ref ψ̇_ref / g);
+//!   θ minus θ_trim(V) (the paper's θ_ref); ψ minus the heading reference (wrapped);
+//! - δa, the actuator positions minus U0; M(V), the channel-to-actuator mix with the yaw
+//!   command split onto Pd and δr ([`command_mix`]);
+//! - z, six integrators in actuator-command space, ż = M·H(ρ)·e with e the tracking errors of
+//!   forward, lateral and climb speed and heading (measured in the heading frame).
+//!
+//! At a frozen point and a constant reference this is exactly the design's law v = G x
+//! ([`crate::design`]); keeping the integrators per actuator (an offset in the range of M) is
+//! what makes an engage bumpless on every actuator and lets anti-windup act per actuator.
+//!
+//! # Limits, anti-windup, ground
+//! Each command is clamped to its actuator's position limits and to the band the actuator can
+//! follow at its rate limit, position ± rate·τ (a command past that band moves the first-order
+//! actuator no faster). Conditional integration is the anti-windup: an integrator does not
+//! integrate further into a limit its command is held at. On the ground (weight on wheels) only
+//! the collective's climb-rate integrator runs (lift-off); the others hold.
+//!
+//! A state or reference with a non-finite value is refused: the previous command is held.
+
+use crate::design::{command_mix, yaw_split};
+use crate::gains::{
+    CHANNEL_COUNT, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT,
+};
+use crate::reference::Reference;
+use crate::state::VehicleState;
+use nalgebra::{Rotation3, SVector, Vector3};
+use sim::actuators::Actuators;
+use sim::aircraft::Aircraft;
+use sim::controls::Controls;
+use sim::lpv::{INPUTS, STATES};
+use sim::rigid_body::STANDARD_GRAVITY_M_S2;
+use sim::trim::TrimSchedule;
+use std::f64::consts::PI;
+use thiserror::Error;
+
+/// Column of the climb-rate error among the tracked outputs.
+const CLIMB: usize = 2;
+
+/// Why a SCAS could not be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ScasError {
+    #[error(
+        "the gain schedule was designed for aircraft `{gains}`, not for `{aircraft}`: run \
+         design-gains for this aircraft"
+    )]
+    AircraftMismatch { gains: String, aircraft: String },
+}
+
+/// The SCAS: gains, limits and its integrator state.
+#[derive(Debug, Clone)]
+pub struct Scas {
+    gains: GainSchedule,
+    actuators: Actuators,
+    trim: TrimSchedule,
+    /// Integrators in actuator-command space (rad), [A1 B1 Pd θ0 Pa δr].
+    integrator_rad: [f64; INPUTS],
+    /// The last command (held when an input is refused).
+    last_command: Controls,
+    /// Whether the integrators have been initialised from a state.
+    engaged: bool,
+}
+
+/// One evaluation of the law without its limits.
+struct LawOutput {
+    /// Commands before the limits: U0 + M·v + z.
+    command: [f64; INPUTS],
+    /// Per-channel integrator rates ζ̇ = H·e (masked on the ground).
+    channel_rates: SVector<f64, CHANNEL_COUNT>,
+    /// The channel-to-actuator mix at this speed.
+    mix: nalgebra::SMatrix<f64, INPUTS, CHANNEL_COUNT>,
+}
+
+/// An angle wrapped into (−π, π].
+fn wrap_pi(a: f64) -> f64 {
+    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if w == -PI { PI } else { w }
+}
+
+fn state_is_finite(s: &VehicleState) -> bool {
+    s.vel_ned_m_s.iter().all(|v| v.is_finite())
+        && s.air_vel_body_m_s.iter().all(|v| v.is_finite())
+        && s.omega_body_rad_s.iter().all(|v| v.is_finite())
+        && s.ned_from_body.coords.iter().all(|v| v.is_finite())
+        && s.rotor_speed_rad_s.is_finite()
+        && s.controls.is_finite()
+}
+
+impl Scas {
+    /// A SCAS for `aircraft` with `gains` (designed for an aircraft of the same name).
+    pub fn new(aircraft: &Aircraft, gains: GainSchedule) -> Result<Self, ScasError> {
+        if gains.provenance().aircraft_name != aircraft.name {
+            return Err(ScasError::AircraftMismatch {
+                gains: gains.provenance().aircraft_name.clone(),
+                aircraft: aircraft.name.clone(),
+            });
+        }
+        let hover = gains.at(0.0, gains.rotor_speed_rad_s()[0]);
+        let mut u0 = [0.0; INPUTS];
+        u0.copy_from_slice(hover.trim_controls_rad.as_slice());
+        let last_command = aircraft.actuators.clamp_command(&Controls::from_array(u0));
+        Ok(Self {
+            gains,
+            actuators: aircraft.actuators,
+            trim: aircraft.trim.clone(),
+            integrator_rad: [0.0; INPUTS],
+            last_command,
+            engaged: false,
+        })
+    }
+
+    /// The gain schedule in use.
+    pub fn gains(&self) -> &GainSchedule {
+        &self.gains
+    }
+
+    /// The integrators (rad, actuator-command space [A1 B1 Pd θ0 Pa δr]).
+    pub fn integrators_rad(&self) -> [f64; INPUTS] {
+        self.integrator_rad
+    }
+
+    /// Bumpless engage: integrators initialised so that the first command equals the current
+    /// actuator positions (for a reference equal to the current velocities and heading). A
+    /// state with non-finite values leaves the SCAS disengaged (the next update retries).
+    pub fn reset(&mut self, state: &VehicleState) {
+        self.engaged = false;
+        if !state_is_finite(state) {
+            return;
+        }
+        let v = state.heading_frame_velocity_m_s();
+        let (_, _, psi) = state.euler_rad();
+        let hold = Reference {
+            forward_speed_m_s: v.x,
+            forward_accel_m_s2: 0.0,
+            lateral_speed_m_s: v.y,
+            climb_rate_m_s: v.z,
+            heading_rad: psi,
+            turn_rate_rad_s: 0.0,
+        };
+        self.integrator_rad = [0.0; INPUTS];
+        let law = self.law(&hold, state);
+        let actual = state.controls.to_array();
+        for i in 0..INPUTS {
+            self.integrator_rad[i] = actual[i] - law.command[i];
+        }
+        self.last_command = state.controls;
+        self.engaged = true;
+    }
+
+    /// One control period: commands (rad) within the actuators' position limits, never NaN.
+    pub fn update(
+        &mut self,
+        dt_s: f64,
+        reference: &Reference,
+        state: &VehicleState,
+    ) -> Controls {
+        if !(dt_s.is_finite() && dt_s >= 0.0 && reference.is_finite() && state_is_finite(state))
+        {
+            return self.last_command;
+        }
+        if !self.engaged {
+            self.reset(state);
+        }
+        let law = self.law(reference, state);
+        let position = state.controls.to_array();
+        let mut command = [0.0; INPUTS];
+        let integrator_rates = law.mix * law.channel_rates;
+        for (i, ch) in self.actuators.channels.iter().enumerate() {
+            let band = ch.rate_limit_rad_s * ch.time_constant_s;
+            let lo = ch.min_rad.max(position[i] - band).min(ch.max_rad);
+            let hi = ch.max_rad.min(position[i] + band).max(lo);
+            let c = law.command[i];
+            command[i] = c.clamp(lo, hi);
+            let rate = integrator_rates[i];
+            let into_limit = (c > hi && rate > 0.0) || (c < lo && rate < 0.0);
+            if !into_limit {
+                self.integrator_rad[i] += rate * dt_s;
+            }
+        }
+        self.last_command = Controls::from_array(command);
+        self.last_command
+    }
+
+    /// The law at the current integrators (no limits).
+    fn law(&self, reference: &Reference, state: &VehicleState) -> LawOutput {
+        let airspeed = state.scheduling_airspeed_m_s();
+        let s: Scheduled = self.gains.at(airspeed, state.rotor_speed_rad_s);
+        let (k_pd, k_r) = yaw_split(&self.trim, airspeed);
+        let mix = command_mix(k_pd, k_r);
+        let (phi, theta, psi) = state.euler_rad();
+        let turn = reference.turn_rate_rad_s;
+        let phi_t = s.trim_state[6]
+            + (reference.forward_speed_m_s * turn / STANDARD_GRAVITY_M_S2).atan();
+        let theta_t = s.trim_state[7];
+        // Body rates of a steady turn at the current attitude.
+        let rates_t = Vector3::new(
+            -turn * theta.sin(),
+            turn * theta.cos() * phi.sin(),
+            turn * theta.cos() * phi.cos(),
+        );
+        // The reference velocity (heading frame, z down) resolved at the target attitude.
+        let body_from_heading = (Rotation3::from_axis_angle(&Vector3::y_axis(), theta_t)
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), phi_t))
+        .inverse();
+        let v_ref = body_from_heading
+            * Vector3::new(
+                reference.forward_speed_m_s,
+                reference.lateral_speed_m_s,
+                -reference.climb_rate_m_s,
+            );
+        let v_body = state.ned_from_body.inverse_transform_vector(&state.vel_ned_m_s);
+        let heading_error = wrap_pi(psi - reference.heading_rad);
+        let mut delta = SVector::<f64, FEEDBACK>::zeros();
+        for i in 0..3 {
+            delta[i] = v_body[i] - v_ref[i];
+            delta[3 + i] = state.omega_body_rad_s[i] - rates_t[i];
+        }
+        delta[6] = phi - phi_t;
+        delta[7] = theta - theta_t;
+        delta[8] = heading_error;
+        let position = state.controls.to_array();
+        for i in 0..INPUTS {
+            delta[STATES + i] = position[i] - s.trim_controls_rad[i];
+        }
+        let v = s.feedback_gain * delta + s.forward_accel_gain * reference.forward_accel_m_s2;
+        let increments = mix * v;
+        let mut command = [0.0; INPUTS];
+        for i in 0..INPUTS {
+            command[i] = s.trim_controls_rad[i] + increments[i] + self.integrator_rad[i];
+        }
+        let hv = state.heading_frame_velocity_m_s();
+        let errors = SVector::<f64, TRACKED_COUNT>::from_column_slice(&[
+            hv.x - reference.forward_speed_m_s,
+            hv.y - reference.lateral_speed_m_s,
+            hv.z - reference.climb_rate_m_s,
+            heading_error,
+        ]);
+        let mut channel_rates = s.integral_gain * errors;
+        if state.on_ground {
+            channel_rates = SVector::zeros();
+            channel_rates[THETA0] = s.integral_gain[(THETA0, CLIMB)] * errors[CLIMB];
+        }
+        LawOutput {
+            command,
+            channel_rates,
+            mix,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gains::PA;
+    use crate::gains::tests::synthetic_with;
+    use sim::rigid_body::ned_from_body_euler;
+
+    fn aircraft() -> Aircraft {
+        Aircraft::default_aircraft()
+    }
+
+    /// Mid-range actuator positions of the aircraft.
+    fn mid_controls(a: &Aircraft) -> Controls {
+        let mut c = [0.0; INPUTS];
+        for (v, ch) in c.iter_mut().zip(&a.actuators.channels) {
+            *v = 0.5 * (ch.min_rad + ch.max_rad);
+        }
+        Controls::from_array(c)
+    }
+
+    fn state(controls: Controls) -> VehicleState {
+        VehicleState {
+            time_s: 0.0,
+            pos_ned_m: Vector3::zeros(),
+            vel_ned_m_s: Vector3::new(12.0, 1.0, -0.5),
+            air_vel_body_m_s: Vector3::new(12.0, 1.0, 0.3),
+            ned_from_body: ned_from_body_euler(0.02, -0.03, 0.4),
+            omega_body_rad_s: Vector3::new(0.01, -0.02, 0.03),
+            rotor_speed_rad_s: 27.0,
+            power_fraction: 0.5,
+            height_agl_m: 20.0,
+            on_ground: false,
+            controls,
+        }
+    }
+
+    /// A deterministic sequence in [−1, 1).
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn engage_is_bumpless() {
+        let a = aircraft();
+        let mut scas = Scas::new(&a, synthetic_with(&a.name, |_| {})).unwrap();
+        let s = state(mid_controls(&a));
+        scas.reset(&s);
+        let v = s.heading_frame_velocity_m_s();
+        let hold = Reference {
+            forward_speed_m_s: v.x,
+            forward_accel_m_s2: 0.0,
+            lateral_speed_m_s: v.y,
+            climb_rate_m_s: v.z,
+            heading_rad: s.euler_rad().2,
+            turn_rate_rad_s: 0.0,
+        };
+        let c = scas.update(0.01, &hold, &s).to_array();
+        for (i, (c, p)) in c.iter().zip(s.controls.to_array()).enumerate() {
+            assert!((c - p).abs() < 1e-12, "actuator {i}: command {c} vs position {p}");
+        }
+    }
+
+    #[test]
+    fn anti_windup_holds_the_integrator_at_a_limit() {
+        // Only an integral path from the forward-speed error to Pa.
+        let a = aircraft();
+        let gains = synthetic_with(&a.name, |n| {
+            for row in n.feedback_gain.iter_mut().chain(n.integral_gain.iter_mut()) {
+                row.iter_mut().for_each(|g| *g = 0.0);
+            }
+            n.forward_accel_gain.iter_mut().for_each(|g| *g = 0.0);
+            n.integral_gain[PA][0] = 1.0;
+        });
+        let mut scas = Scas::new(&a, gains).unwrap();
+        let s = state(mid_controls(&a));
+        scas.reset(&s);
+        let z0 = scas.integrators_rad()[4];
+        // 10 m/s behind the reference: the Pa integrator runs down at 10 rad/s into its band.
+        let mut r = Reference::hover(s.euler_rad().2);
+        r.forward_speed_m_s = s.heading_frame_velocity_m_s().x + 10.0;
+        let ch = a.actuators.channels[4];
+        let lo = (s.controls.pa_rad - ch.rate_limit_rad_s * ch.time_constant_s).max(ch.min_rad);
+        let mut held = None;
+        for _ in 0..200 {
+            let c = scas.update(0.01, &r, &s);
+            assert!(c.pa_rad >= lo - 1e-15);
+            if c.pa_rad == lo {
+                let z = scas.integrators_rad()[4];
+                match held {
+                    None => held = Some(z),
+                    Some(h) => assert_eq!(z, h, "the integrator moved on at the limit"),
+                }
+            }
+        }
+        let h = held.expect("the command reached its limit");
+        assert!(h < z0 && h > z0 - 1.0, "held at {h} from {z0}");
+        // Error reversed: the command leaves the limit on the next step (no wound-up excess).
+        r.forward_speed_m_s -= 20.0;
+        scas.update(0.01, &r, &s);
+        let c = scas.update(0.01, &r, &s);
+        assert!(c.pa_rad > lo, "still at the limit: {}", c.pa_rad);
+    }
+
+    #[test]
+    fn commands_stay_within_the_position_limits() {
+        let a = aircraft();
+        // Large gains so that most commands saturate.
+        let gains = synthetic_with(&a.name, |n| {
+            for row in n.feedback_gain.iter_mut().chain(n.integral_gain.iter_mut()) {
+                row.iter_mut().for_each(|g| *g *= 1000.0);
+            }
+        });
+        let mut scas = Scas::new(&a, gains).unwrap();
+        let mut seed = 5;
+        for k in 0..500 {
+            let mut c = [0.0; INPUTS];
+            for (v, ch) in c.iter_mut().zip(&a.actuators.channels) {
+                let t = 0.5 * (lcg(&mut seed) + 1.0);
+                *v = ch.min_rad + t * (ch.max_rad - ch.min_rad);
+            }
+            let mut s = state(Controls::from_array(c));
+            s.vel_ned_m_s = Vector3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 80.0;
+            s.air_vel_body_m_s = s.vel_ned_m_s;
+            s.on_ground = k % 7 == 0;
+            let r = Reference {
+                forward_speed_m_s: 40.0 * lcg(&mut seed),
+                forward_accel_m_s2: 3.0 * lcg(&mut seed),
+                lateral_speed_m_s: 10.0 * lcg(&mut seed),
+                climb_rate_m_s: 5.0 * lcg(&mut seed),
+                heading_rad: 4.0 * lcg(&mut seed),
+                turn_rate_rad_s: 0.3 * lcg(&mut seed),
+            };
+            let out = scas.update(0.01, &r, &s).to_array();
+            for (i, (v, ch)) in out.iter().zip(&a.actuators.channels).enumerate() {
+                assert!(
+                    v.is_finite() && *v >= ch.min_rad && *v <= ch.max_rad,
+                    "case {k}, actuator {i}: {v}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_inputs_hold_the_last_command() {
+        let a = aircraft();
+        let mut scas = Scas::new(&a, synthetic_with(&a.name, |_| {})).unwrap();
+        let s = state(mid_controls(&a));
+        let r = Reference::hover(0.0);
+        let good = scas.update(0.01, &r, &s);
+        let mut bad = s;
+        bad.omega_body_rad_s.y = f64::NAN;
+        assert_eq!(scas.update(0.01, &r, &bad), good);
+        let mut bad_ref = r;
+        bad_ref.heading_rad = f64::INFINITY;
+        assert_eq!(scas.update(0.01, &bad_ref, &s), good);
+        assert_eq!(scas.update(f64::NAN, &r, &s), good);
+        // Never engaged on a NaN state: the first command is the trim, finite.
+        let mut fresh = Scas::new(&a, synthetic_with(&a.name, |_| {})).unwrap();
+        fresh.reset(&bad);
+        assert!(fresh.update(0.01, &r, &bad).is_finite());
+    }
+
+    #[test]
+    fn on_the_ground_only_the_collective_integrates() {
+        let a = aircraft();
+        let mut scas = Scas::new(&a, synthetic_with(&a.name, |_| {})).unwrap();
+        let mut s = state(mid_controls(&a));
+        s.on_ground = true;
+        scas.reset(&s);
+        let z0 = scas.integrators_rad();
+        let mut r = Reference::hover(1.0);
+        r.climb_rate_m_s = 2.0;
+        r.forward_speed_m_s = 5.0;
+        scas.update(0.01, &r, &s);
+        let z1 = scas.integrators_rad();
+        for i in 0..INPUTS {
+            if i == 3 {
+                assert_ne!(z1[i], z0[i], "θ0 integrator frozen on the ground");
+            } else {
+                assert_eq!(z1[i], z0[i], "integrator {i} ran on the ground");
+            }
+        }
+    }
+
+    #[test]
+    fn gains_of_another_aircraft_are_refused() {
+        let a = aircraft();
+        let e = Scas::new(&a, synthetic_with("other", |_| {})).unwrap_err();
+        assert!(e.to_string().contains("`other`"), "{e}");
+    }
+
+    #[test]
+    fn angles_wrap_into_minus_pi_pi() {
+        assert!((wrap_pi(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
+        assert_eq!(wrap_pi(-PI), PI);
+        assert!((wrap_pi(0.1 - 4.0 * PI) - 0.1).abs() < 1e-12);
+    }
+}
