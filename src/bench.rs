@@ -3,6 +3,9 @@
 //! `lpv_real_time_factor` (with the analysis figures): the same for the LPV plant on the
 //! default grid, from its trim at the first node.
 //!
+//! `envelope_<plant>_wall_s` (with the analysis figures): wall time of the built-in `envelope`
+//! scenario flown headless on each plant (target: under 1 s on the nonlinear plant).
+//!
 //! `nonlinear_real_time_factor`: simulated seconds per wall-clock second of the nonlinear plant
 //! on one core at the given step, every blade flapping, from a hovering start with the controls
 //! held (the aircraft drifts, which does not change the cost of a step).
@@ -123,6 +126,23 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         out["lpv_build_s"] = json!(t0.elapsed().as_secs_f64());
         out["lpv_real_time_factor"] =
             json!(crate::lpv::real_time_factor(&lpv, args.dt, args.seconds));
+        // The envelope scenario on each plant (the LPV model built above is reused).
+        let envelope = crate::scenario::load("envelope")?;
+        let gains = autopilot::gains::GainSchedule::builtin(&args.aircraft.aircraft)
+            .ok_or_else(|| anyhow::anyhow!("no built-in gains for {}", args.aircraft.aircraft))?;
+        for (name, model) in [("nonlinear", None), ("lpv", Some(lpv.model.clone()))] {
+            let setup = crate::scenario::RunSetup {
+                aircraft: plant.aircraft.clone(),
+                gains: gains.clone(),
+                lpv: model,
+                seed: envelope.seed,
+            };
+            let t0 = Instant::now();
+            let run = crate::scenario::run(&envelope, setup)?;
+            out[format!("envelope_{name}_wall_s")] = json!(t0.elapsed().as_secs_f64());
+            out[format!("envelope_{name}_passed")] = json!(run.verdict.passed);
+            out[format!("envelope_{name}_simulated_s")] = json!(run.verdict.figures.flight_time_s);
+        }
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);

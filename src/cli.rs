@@ -37,6 +37,66 @@ pub enum Command {
     /// The SCAS: closed-loop checks of its gains.
     #[command(subcommand)]
     Scas(ScasCommand),
+    /// Fly a scenario (file or built-in name, e.g. `envelope`) headless; CSV, summary JSON and
+    /// Fig. 6 plots; exit 1 when it fails.
+    Scenario(ScenarioArgs),
+    /// Fly many scenarios and turbulence seeds in parallel; one JSON line per run.
+    Batch(BatchArgs),
+}
+
+/// Aircraft, plant and gains of a flight.
+#[derive(Debug, Args)]
+pub struct PlantArgs {
+    /// Built-in aircraft name or aircraft file; default: the scenario's, else the default.
+    #[arg(long)]
+    pub aircraft: Option<String>,
+    /// Plant to fly; default: the scenario's.
+    #[arg(long, value_enum)]
+    pub plant: Option<crate::flight::PlantKind>,
+    /// LPV model file (from `lpv build`) for the LPV plant; default: built on the default grid.
+    #[arg(long)]
+    pub lpv: Option<PathBuf>,
+    /// Gains file (from `design-gains`); default: the aircraft's built-in gains.
+    #[arg(long)]
+    pub gains: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML) or built-in name (`envelope`).
+    pub scenario: String,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Turbulence seed; default: the scenario's.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Directory for the CSV, the summary JSON and the figures.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Fly on both plants and print the RMS differences of the LPV run from the nonlinear one.
+    #[arg(long, conflicts_with = "plant")]
+    pub compare_plants: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct BatchArgs {
+    /// Scenario files or built-in names.
+    #[arg(required = true)]
+    pub scenarios: Vec<String>,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Turbulence seeds per scenario (the scenario's seed, +1, …).
+    #[arg(long, default_value_t = 1)]
+    pub seeds: u64,
+    /// Run only shard I of N (`I/N`, 0-based): runs whose index is I modulo N.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Parallel runs; default: the available cores.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// JSON-lines output file; default: standard output.
+    #[arg(short = 'o', long)]
+    pub output: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -76,6 +136,9 @@ pub struct LpvCheckArgs {
     /// Largest accepted eigenvalue error, relative to |λ|.
     #[arg(long, default_value_t = 0.1)]
     pub eigen_tolerance: f64,
+    /// Largest accepted doublet response error, relative to the nonlinear peak.
+    #[arg(long, default_value_t = 0.1)]
+    pub doublet_tolerance: f64,
 }
 
 #[derive(Debug, Args)]

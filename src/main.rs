@@ -5,17 +5,21 @@
 //! it says, 1 on any error (printed with its cause chain), 2 on bad usage (clap's own).
 
 mod aircraft_arg;
+mod batch;
 mod bench;
 mod cli;
 mod design_gains;
+mod flight;
 mod linearize;
 mod loads;
 mod lpv;
+mod lpv_doublets;
 mod modes;
 mod plot;
 mod progress;
 mod rotor_speed_arg;
 mod scas_check;
+mod scenario;
 mod sweep_arg;
 mod trim;
 
@@ -34,6 +38,8 @@ fn main() -> ExitCode {
         cli::Command::Bench(args) => bench::run(&args),
         cli::Command::DesignGains(args) => design_gains::run(&args),
         cli::Command::Scas(cli::ScasCommand::Check(args)) => scas_check::run(&args),
+        cli::Command::Scenario(args) => scenario::command::run(&args),
+        cli::Command::Batch(args) => batch::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -102,7 +102,16 @@ fn nonlinear_points(aircraft: &Aircraft, gains: &GainSchedule, step: f64) -> Res
         let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| pm.model.a[(i, j)]);
         let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| pm.model.b[(i, j)]);
         let x0 = SVector::<f64, STATES>::from_column_slice(&pm.model.x0);
-        out.push(analyse("nonlinear", &a, &b, &x0, aircraft, gains, v, omega)?);
+        out.push(analyse(
+            "nonlinear",
+            &a,
+            &b,
+            &x0,
+            aircraft,
+            gains,
+            v,
+            omega,
+        )?);
     }
     Ok(out)
 }
@@ -268,13 +277,17 @@ fn write_figures(dir: &Path, points: &[Point], t: &Thresholds) -> Result<Vec<std
             .enumerate()
             .map(|(j, c)| {
                 speed_series(c.to_string(), s, &|p| {
-                    p.result.margins[j].gain_margin_db.min(PLOT_GAIN_MARGIN_CAP_DB)
+                    p.result.margins[j]
+                        .gain_margin_db
+                        .min(PLOT_GAIN_MARGIN_CAP_DB)
                 })
             })
             .collect();
         gm.push(threshold(t.min_gain_margin_db));
         panels.push(Panel {
-            title: format!("Gain margin per loop, {s} model (capped at {PLOT_GAIN_MARGIN_CAP_DB} dB)"),
+            title: format!(
+                "Gain margin per loop, {s} model (capped at {PLOT_GAIN_MARGIN_CAP_DB} dB)"
+            ),
             x_label: "airspeed (m/s)".into(),
             y_label: "gain margin (dB)".into(),
             series: gm,
@@ -285,7 +298,9 @@ fn write_figures(dir: &Path, points: &[Point], t: &Thresholds) -> Result<Vec<std
             .enumerate()
             .map(|(j, c)| {
                 speed_series(c.to_string(), s, &|p| {
-                    p.result.margins[j].phase_margin_deg.min(PLOT_PHASE_MARGIN_CAP_DEG)
+                    p.result.margins[j]
+                        .phase_margin_deg
+                        .min(PLOT_PHASE_MARGIN_CAP_DEG)
                 })
             })
             .collect();

@@ -75,6 +75,8 @@ pub struct GuidanceLimits {
     pub bank_max_deg: f64,
     /// Heading rate limit at low speed (rad/s).
     pub yaw_rate_max_rad_s: f64,
+    /// Heading acceleration limit of the reference (rad/s²).
+    pub yaw_accel_rad_s2: f64,
     /// Distance within which a hold or stopping go-to counts as reached (m).
     pub acceptance_radius_m: f64,
 }
@@ -98,10 +100,15 @@ impl Default for GuidanceLimits {
             align_speed_m_s: 12.0,
             bank_max_deg: 25.0,
             yaw_rate_max_rad_s: 15f64.to_radians(),
+            yaw_accel_rad_s2: 10f64.to_radians(),
             acceptance_radius_m: 2.0,
         }
     }
 }
+
+/// Gain of the heading reference's final approach, heading rate per radian of heading error
+/// (1/s).
+const HEADING_GAIN_1_S: f64 = 1.0;
 
 /// The guidance values exposed as parameters (MAVLink param_id, ≤ 16 characters) with their
 /// allowed ranges.
@@ -175,6 +182,8 @@ pub struct Guidance {
     climb_ref: f64,
     /// Heading reference (rad).
     heading_ref: f64,
+    /// Rate of the heading reference (rad/s).
+    heading_rate: f64,
     /// Where a take-off or landing holds its horizontal position, NED (m).
     anchor: Vector3<f64>,
     /// NED down coordinate of the take-off's target height (m).
@@ -196,6 +205,7 @@ impl Guidance {
             acc_ref: Vector2::zeros(),
             climb_ref: 0.0,
             heading_ref: 0.0,
+            heading_rate: 0.0,
             anchor: Vector3::zeros(),
             takeoff_down_m: 0.0,
             time_on_gear_s: 0.0,
@@ -240,6 +250,7 @@ impl Guidance {
             // Engaging from the ground: start every reference from the measured state.
             let (_, _, psi) = state.euler_rad();
             self.heading_ref = psi;
+            self.heading_rate = 0.0;
             self.vel_ref = state.vel_ned_m_s.xy();
             self.acc_ref = Vector2::zeros();
             self.climb_ref = 0.0;
@@ -258,6 +269,7 @@ impl Guidance {
             self.acc_ref = Vector2::zeros();
             self.climb_ref = 0.0;
             self.heading_ref = psi;
+            self.heading_rate = 0.0;
             let status = GuidanceStatus {
                 reached: matches!(self.goal, Goal::Land | Goal::Idle) && state.on_ground,
                 landed: state.on_ground,
@@ -366,13 +378,16 @@ impl Guidance {
         } else {
             l.yaw_rate_max_rad_s
         };
-        let step = wrap_pi(desired - self.heading_ref).clamp(-rate_max * dt_s, rate_max * dt_s);
-        self.heading_ref = wrap_pi(self.heading_ref + step);
-        let turn_rate = if w > 0.0 {
-            (w * turn_ff).clamp(-rate_max, rate_max)
-        } else {
-            0.0
-        };
+        // The heading rate follows the track's turn rate plus a square-root approach to the
+        // desired heading (so that it stops there), limited in rate and in yaw acceleration.
+        let err = wrap_pi(desired - self.heading_ref);
+        let approach = err.signum() * (2.0 * 0.5 * l.yaw_accel_rad_s2 * err.abs()).sqrt();
+        let target_rate = (w * turn_ff + approach.min(HEADING_GAIN_1_S * err.abs()).copysign(err))
+            .clamp(-rate_max, rate_max);
+        let dr_max = l.yaw_accel_rad_s2 * dt_s;
+        self.heading_rate += (target_rate - self.heading_rate).clamp(-dr_max, dr_max);
+        self.heading_ref = wrap_pi(self.heading_ref + self.heading_rate * dt_s);
+        let turn_rate = self.heading_rate;
 
         // Resolve the reference velocity in the heading frame of the measured heading.
         let (s, c) = psi.sin_cos();
@@ -388,7 +403,7 @@ impl Guidance {
         let height_agl = state.height_agl_m;
         let climb_target = match self.goal {
             Goal::Land => {
-                let flare = ((height_agl - 1.0) / l.flare_height_m).clamp(0.0, 1.0);
+                let flare = (height_agl / l.flare_height_m).clamp(0.0, 1.0);
                 -(l.touchdown_speed_m_s + flare * (l.descent_rate_m_s - l.touchdown_speed_m_s))
             }
             Goal::Takeoff { .. } => self.climb_toward(self.takeoff_down_m, pos.z),
@@ -423,7 +438,11 @@ impl Guidance {
                 (pos.z - self.takeoff_down_m).abs() < 1.0 && state.vel_ned_m_s.z.abs() < 0.5
             }
             Goal::Land => self.landed,
-            Goal::Hold { .. } => distance < l.acceptance_radius_m && state.ground_speed_m_s() < 1.0,
+            Goal::Hold { heading_rad, .. } => {
+                distance < l.acceptance_radius_m
+                    && state.ground_speed_m_s() < 1.0
+                    && heading_rad.is_none_or(|h| wrap_pi(h - psi).abs() < 5f64.to_radians())
+            }
             Goal::GoTo { .. } if exit_speed > 0.0 => {
                 distance < l.acceptance_radius_m.max(3.0 * exit_speed)
             }

@@ -21,9 +21,11 @@ pub struct VehicleState {
     pub omega_body_rad_s: Vector3<f64>,
     /// Main-rotor speed (rad/s).
     pub rotor_speed_rad_s: f64,
-    /// Engine shaft power as a fraction of the installed maximum (1).
+    /// Engine shaft power as a fraction of the installed maximum (1); 0 on a plant without an
+    /// engine model (the LPV model).
     pub power_fraction: f64,
-    /// Height of the CG above the ground plane (m).
+    /// Height of the lowest landing-gear contact point above the ground plane (m): 0 at rest,
+    /// negative while the gear is compressed.
     pub height_agl_m: f64,
     /// Whether any landing-gear leg carries load.
     pub on_ground: bool,

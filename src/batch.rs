@@ -1,0 +1,168 @@
+//! `compound-sitl batch FILES... [--seeds N] [--shard I/N] [--jobs J]`: a campaign of scenario
+//! runs (each scenario with N turbulence seeds), in parallel, one JSON line per run in a fixed
+//! order. `--shard I/N` keeps the runs whose index is I modulo N, so that any job scheduler (a
+//! CI matrix, Slurm or Kubernetes array jobs) splits a campaign with no coordinator: the
+//! shards' lines together are exactly the unsharded campaign's.
+
+use crate::cli::BatchArgs;
+use crate::progress;
+use crate::scenario::{self, Scenario, command};
+use anyhow::{Context, Result, bail};
+use std::io::Write;
+use std::time::Instant;
+
+/// A shard `I/N`: this job runs the items with index ≡ I (mod N).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `I/N` with 0 ≤ I < N.
+    pub fn parse(text: &str) -> Result<Self> {
+        let (i, n) = text
+            .split_once('/')
+            .with_context(|| format!("--shard {text}: expected I/N, e.g. 0/4"))?;
+        let index: usize = i
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard {text}: I"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .with_context(|| format!("--shard {text}: N"))?;
+        if count == 0 || index >= count {
+            bail!("--shard {text}: needs N ≥ 1 and 0 ≤ I < N");
+        }
+        Ok(Self { index, count })
+    }
+
+    /// Whether item `k` of the campaign belongs to this shard.
+    pub fn owns(&self, k: usize) -> bool {
+        k % self.count == self.index
+    }
+}
+
+/// One run of the campaign: a scenario (by its index in the file list) and a seed.
+#[derive(Debug, Clone)]
+struct Job {
+    index: usize,
+    scenario: Scenario,
+    seed: u64,
+}
+
+/// The campaign's runs in order: every scenario, each with seeds base, base+1, …
+fn campaign(scenarios: &[Scenario], seeds: u64) -> Vec<(Scenario, u64)> {
+    scenarios
+        .iter()
+        .flat_map(|s| (0..seeds).map(move |k| (s.clone(), s.seed.wrapping_add(k))))
+        .collect()
+}
+
+pub fn run(args: &BatchArgs) -> Result<()> {
+    if args.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard { index: 0, count: 1 },
+    };
+    let scenarios = args
+        .scenarios
+        .iter()
+        .map(|s| scenario::load(s))
+        .collect::<Result<Vec<_>>>()?;
+    let jobs: Vec<Job> = campaign(&scenarios, args.seeds)
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard.owns(*k))
+        .map(|(index, (scenario, seed))| Job {
+            index,
+            scenario,
+            seed,
+        })
+        .collect();
+    let threads = args.jobs.unwrap_or_else(sim::parallel::available_threads);
+    let pb = progress::bar(jobs.len(), "batch");
+    let results = sim::parallel::chunked(&jobs, threads, |chunk| {
+        chunk
+            .iter()
+            .map(|job| {
+                let line = run_one(args, job);
+                pb.inc(1);
+                line
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let mut out: Box<dyn Write> = match &args.output {
+        Some(p) => {
+            Box::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)
+        }
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut failed = 0;
+    for r in &results {
+        let (passed, line) = r;
+        failed += usize::from(!passed);
+        writeln!(out, "{line}")?;
+    }
+    eprintln!(
+        "{} runs, {} passed, {} failed",
+        results.len(),
+        results.len() - failed,
+        failed
+    );
+    if failed > 0 {
+        bail!("{failed} of {} runs failed", results.len());
+    }
+    Ok(())
+}
+
+/// Flies one job; returns whether it passed and its JSON line (an error is a failed line).
+fn run_one(args: &BatchArgs, job: &Job) -> (bool, String) {
+    let start = Instant::now();
+    let result = command::prepare(&args.plant, &job.scenario, job.seed)
+        .and_then(|setup| scenario::run(&job.scenario, setup));
+    let wall = start.elapsed().as_secs_f64();
+    let mut value = match &result {
+        Ok(run) => scenario::output::summary(run, wall),
+        Err(e) => serde_json::json!({
+            "scenario": job.scenario.name,
+            "seed": job.seed,
+            "passed": false,
+            "error": format!("{e:#}"),
+        }),
+    };
+    value["run"] = serde_json::json!(job.index);
+    let passed = result.as_ref().is_ok_and(|r| r.verdict.passed);
+    (passed, value.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_campaign() {
+        let n = 3;
+        let shards: Vec<Shard> = (0..n)
+            .map(|i| Shard::parse(&format!("{i}/{n}")).unwrap())
+            .collect();
+        for k in 0..20 {
+            assert_eq!(shards.iter().filter(|s| s.owns(k)).count(), 1, "item {k}");
+        }
+        assert!(Shard::parse("3/3").is_err());
+        assert!(Shard::parse("1/0").is_err());
+        assert!(Shard::parse("x").is_err());
+    }
+
+    #[test]
+    fn seeds_count_up_from_the_scenario_seed() {
+        let s = scenario::load("envelope").unwrap();
+        let c = campaign(&[s], 3);
+        let seeds: Vec<u64> = c.iter().map(|(_, k)| *k).collect();
+        assert_eq!(seeds, vec![0, 1, 2]);
+    }
+}

@@ -1,0 +1,480 @@
+//! The simulated aircraft flown by its autopilot: a plant (nonlinear or LPV) integrated by RK4
+//! in fixed steps, wind and seeded turbulence, and the autopilot (guidance, SCAS) run every
+//! control period on the measured state. Simulation time only; the same setup, seed and goal
+//! sequence give the same flight, bit for bit. The scenario runner and the MAVLink vehicle
+//! both fly this ([`mission::flight::FlightSystem`]).
+
+use anyhow::{Context, Result, bail};
+use autopilot::gains::GainSchedule;
+use autopilot::goal::{Goal, GuidanceStatus};
+use autopilot::guidance::{Guidance, GuidanceLimits, Output};
+use autopilot::reference::Reference;
+use autopilot::scas::Scas;
+use autopilot::state::VehicleState;
+use mission::flight::{FlightSystem, Tunable};
+use nalgebra::Vector3;
+use sim::aircraft::Aircraft;
+use sim::controls::Controls;
+use sim::integrator::Rk4;
+use sim::lpv::LpvModel;
+use sim::lpv_plant::LpvPlant;
+use sim::nonlinear::NonlinearPlant;
+use sim::plant::{Environment, Plant};
+use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
+use sim::wind::{Wind, WindConfig};
+
+/// Control period of the autopilot (s): 100 Hz.
+pub const CONTROL_PERIOD_S: f64 = 0.01;
+/// Integration step of the plant (s): five RK4 steps per control period.
+pub const PLANT_STEP_S: f64 = 0.002;
+/// Body rate beyond which the state counts as diverged (rad/s).
+const DIVERGED_RATE_RAD_S: f64 = 10.0;
+/// Speed beyond which the state counts as diverged (m/s).
+const DIVERGED_SPEED_M_S: f64 = 200.0;
+
+/// Which plant flies.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantKind {
+    /// The nonlinear model: individual blades, dynamic inflow, governor.
+    Nonlinear,
+    /// The qLPV model interpolated from the point models.
+    Lpv,
+}
+
+/// The plant with what is specific to each kind.
+#[derive(Debug, Clone)]
+enum PlantModel {
+    Nonlinear(NonlinearPlant),
+    Lpv(LpvPlant),
+}
+
+impl PlantModel {
+    fn plant(&self) -> &dyn Plant {
+        match self {
+            PlantModel::Nonlinear(p) => p,
+            PlantModel::Lpv(p) => p,
+        }
+    }
+}
+
+/// Where the flight starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// At rest on the gear at the origin, rotor turning at flat pitch.
+    OnGround { heading_rad: f64 },
+    /// In trimmed level flight at an airspeed and height above the ground, autopilot engaged
+    /// and continuing at the trimmed velocity.
+    Trimmed {
+        airspeed_m_s: f64,
+        height_m: f64,
+        heading_rad: f64,
+    },
+}
+
+/// Everything a flight is made of.
+#[derive(Debug, Clone)]
+pub struct FlightSetup {
+    pub aircraft: Aircraft,
+    /// The LPV model when the LPV plant flies; `None` flies the nonlinear plant.
+    pub lpv: Option<LpvModel>,
+    pub gains: GainSchedule,
+    pub guidance: GuidanceLimits,
+    pub wind: WindConfig,
+    /// Seed of the turbulence.
+    pub seed: u64,
+    pub start: Start,
+}
+
+/// A flight in progress.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    model: PlantModel,
+    aircraft: Aircraft,
+    x: Vec<f64>,
+    rk4: Rk4,
+    env: Environment,
+    wind: Wind,
+    scas: Scas,
+    guidance: Guidance,
+    /// The SCAS is flying (guidance asks for flight).
+    engaged: bool,
+    /// Actuator commands of the last period (rad).
+    commands: Controls,
+    /// Collective and other controls while on the ground: flat pitch (rad).
+    ground_controls: Controls,
+    reference: Option<Reference>,
+    status: GuidanceStatus,
+    state: VehicleState,
+    fault: Option<String>,
+    time_s: f64,
+}
+
+impl Flight {
+    /// Builds the plant, places the aircraft and engages nothing (or, for a trimmed start,
+    /// the SCAS in a hold).
+    pub fn new(setup: FlightSetup) -> Result<Self> {
+        setup.wind.validate()?;
+        let aircraft = setup.aircraft;
+        let model = match setup.lpv {
+            Some(m) => PlantModel::Lpv(LpvPlant::new(m, aircraft.clone())),
+            None => PlantModel::Nonlinear(NonlinearPlant::new(aircraft.clone())),
+        };
+        let ground_controls = flat_pitch(&aircraft);
+        let env = Environment::default();
+        let (x, commands) = match setup.start {
+            Start::OnGround { heading_rad } => {
+                let rb = RigidBodyState {
+                    pos_ned: Vector3::new(0.0, 0.0, -rest_height_m(&aircraft)),
+                    ned_from_body: ned_from_body_euler(0.0, 0.0, heading_rad),
+                    ..Default::default()
+                };
+                let x = match &model {
+                    PlantModel::Nonlinear(p) => p.initial_state(&rb, &ground_controls, &env),
+                    PlantModel::Lpv(p) => {
+                        let mut x = vec![0.0; p.state_len()];
+                        p.set_rigid_body(&mut x, &rb);
+                        x[sim::lpv_plant::ACTUATORS..].copy_from_slice(&ground_controls.to_array());
+                        x
+                    }
+                };
+                (x, ground_controls)
+            }
+            Start::Trimmed {
+                airspeed_m_s,
+                height_m,
+                heading_rad,
+            } => trimmed_start(&model, airspeed_m_s, height_m, heading_rad)?,
+        };
+        let scas = Scas::new(&aircraft, setup.gains).context("building the SCAS")?;
+        let mut flight = Self {
+            rk4: Rk4::new(x.len()),
+            x,
+            env,
+            wind: Wind::new(&setup.wind, setup.seed),
+            scas,
+            guidance: Guidance::new(setup.guidance),
+            engaged: false,
+            commands,
+            ground_controls,
+            reference: None,
+            status: GuidanceStatus {
+                reached: false,
+                landed: true,
+                distance_to_target_m: 0.0,
+                target_bearing_rad: 0.0,
+                speed_reference_m_s: 0.0,
+            },
+            state: VehicleState {
+                time_s: 0.0,
+                pos_ned_m: Vector3::zeros(),
+                vel_ned_m_s: Vector3::zeros(),
+                air_vel_body_m_s: Vector3::zeros(),
+                ned_from_body: Default::default(),
+                omega_body_rad_s: Vector3::zeros(),
+                rotor_speed_rad_s: 0.0,
+                power_fraction: 0.0,
+                height_agl_m: 0.0,
+                on_ground: true,
+                controls: Controls::default(),
+            },
+            fault: None,
+            time_s: 0.0,
+            model,
+            aircraft,
+        };
+        flight.env.wind_ned = flight.wind.steady_ned();
+        flight.state = flight.measure();
+        if let Start::Trimmed { .. } = setup.start {
+            // Engaged, continuing at the trimmed velocity.
+            let goal = Goal::Velocity {
+                velocity_ned_m_s: flight.state.vel_ned_m_s,
+                heading_rad: None,
+            };
+            flight.guidance.set_goal(goal, &flight.state);
+            flight.scas.reset(&flight.state);
+            flight.engaged = true;
+        }
+        Ok(flight)
+    }
+
+    /// The actuator commands of the last period (rad).
+    pub fn commands(&self) -> Controls {
+        self.commands
+    }
+
+    /// The SCAS reference of the last period (`None` on the ground).
+    pub fn reference(&self) -> Option<Reference> {
+        self.reference
+    }
+
+    /// The measured state from the plant state.
+    fn measure(&self) -> VehicleState {
+        let plant = self.model.plant();
+        let rb = plant.rigid_body(&self.x);
+        let schedule = plant.schedule(&self.x, &self.env);
+        let (height_agl_m, on_ground) = gear_height(&self.aircraft, &rb, self.env.ground_down_m);
+        let power_fraction = match &self.model {
+            PlantModel::Nonlinear(p) => {
+                let d = p.drivetrain_state(&self.x);
+                d.engine_torque_n_m * d.rotor_speed_rad_s / p.aircraft.drivetrain.power_max_w()
+            }
+            // The LPV model has no drivetrain states: it reports no power.
+            PlantModel::Lpv(_) => 0.0,
+        };
+        VehicleState {
+            time_s: self.time_s,
+            pos_ned_m: rb.pos_ned,
+            vel_ned_m_s: rb.vel_ned(),
+            air_vel_body_m_s: rb.vel_body - self.env.wind_body(&rb),
+            ned_from_body: rb.ned_from_body,
+            omega_body_rad_s: rb.omega_body,
+            rotor_speed_rad_s: schedule.rotor_speed_rad_s,
+            power_fraction,
+            height_agl_m,
+            on_ground,
+            controls: plant.actuator_positions(&self.x),
+        }
+    }
+
+    /// The first non-finite or diverged quantity of the state, if any.
+    fn check_health(&self) -> Option<String> {
+        let plant = self.model.plant();
+        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+            let name = plant
+                .state_names()
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("x[{i}]"));
+            return Some(format!("state {name} is {}", self.x[i]));
+        }
+        let s = &self.state;
+        let rate = s.omega_body_rad_s.norm();
+        if rate > DIVERGED_RATE_RAD_S {
+            return Some(format!(
+                "body rate {rate:.1} rad/s exceeds {DIVERGED_RATE_RAD_S} rad/s"
+            ));
+        }
+        let speed = s.vel_ned_m_s.norm();
+        if speed > DIVERGED_SPEED_M_S {
+            return Some(format!(
+                "speed {speed:.1} m/s exceeds {DIVERGED_SPEED_M_S} m/s"
+            ));
+        }
+        None
+    }
+}
+
+impl FlightSystem for Flight {
+    fn period_s(&self) -> f64 {
+        CONTROL_PERIOD_S
+    }
+
+    fn step(&mut self) {
+        if self.fault.is_some() {
+            return;
+        }
+        let state = self.state;
+        let (output, status) = self.guidance.update(CONTROL_PERIOD_S, &state);
+        self.status = status;
+        match output {
+            Output::Fly(reference) => {
+                if !self.engaged {
+                    self.scas.reset(&state);
+                    self.engaged = true;
+                }
+                self.commands = self.scas.update(CONTROL_PERIOD_S, &reference, &state);
+                self.reference = Some(reference);
+            }
+            Output::Ground => {
+                self.engaged = false;
+                self.commands = self.ground_controls;
+                self.reference = None;
+            }
+        }
+        let substeps = (CONTROL_PERIOD_S / PLANT_STEP_S).round() as usize;
+        for _ in 0..substeps {
+            self.wind.step(
+                PLANT_STEP_S,
+                state.height_agl_m.max(0.0),
+                state.airspeed_m_s(),
+            );
+            self.env.gust_body = self.wind.gust_body();
+            self.rk4.step(
+                self.model.plant(),
+                &mut self.x,
+                &self.commands,
+                &self.env,
+                PLANT_STEP_S,
+            );
+        }
+        self.time_s += CONTROL_PERIOD_S;
+        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+            // Keep the last good measurement; report the offending state.
+            self.fault = Some(format!(
+                "t = {:.2} s: {}",
+                self.time_s,
+                self.model.plant().state_names().get(i).map_or_else(
+                    || format!("x[{i}] is not finite"),
+                    |n| format!("state {n} is not finite")
+                ),
+            ));
+            return;
+        }
+        self.state = self.measure();
+        if let Some(what) = self.check_health() {
+            self.fault = Some(format!("t = {:.2} s: {what}", self.time_s));
+        }
+    }
+
+    fn state(&self) -> VehicleState {
+        self.state
+    }
+
+    fn set_goal(&mut self, goal: Goal) {
+        self.guidance.set_goal(goal, &self.state);
+        // The last status belongs to the previous goal.
+        self.status.reached = false;
+    }
+
+    fn goal(&self) -> Goal {
+        self.guidance.goal()
+    }
+
+    fn status(&self) -> GuidanceStatus {
+        self.status
+    }
+
+    fn set_wind(&mut self, wind_ned_m_s: Vector3<f64>) {
+        self.env.wind_ned = wind_ned_m_s;
+    }
+
+    fn fault(&self) -> Option<String> {
+        self.fault.clone()
+    }
+
+    fn tunables(&self) -> Vec<Tunable> {
+        self.guidance
+            .limits()
+            .knobs()
+            .into_iter()
+            .map(|(name, value, min, max)| Tunable {
+                name: name.to_string(),
+                value,
+                min,
+                max,
+            })
+            .collect()
+    }
+
+    fn set_tunable(&mut self, name: &str, value: f64) -> Result<(), String> {
+        self.guidance.limits_mut().set(name, value)
+    }
+}
+
+/// The controls on the ground: cyclic, propellers and rudder centred, collective at flat
+/// pitch — the collective that puts the blade at zero pitch at 75 % radius (the thrust-
+/// weighted station of a linearly twisted blade), θ0 = −0.75·θtw, inside the actuator range.
+pub fn flat_pitch(aircraft: &Aircraft) -> Controls {
+    let twist = aircraft.rotors.first().map_or(0.0, |r| r.twist_rad);
+    let range = &aircraft.actuators.channels[3];
+    Controls {
+        theta0_rad: (-0.75 * twist).clamp(range.min_rad, range.max_rad),
+        ..Controls::default()
+    }
+}
+
+/// CG height above the ground with the lowest gear contact point just touching, level (m).
+fn rest_height_m(aircraft: &Aircraft) -> f64 {
+    aircraft
+        .gear
+        .iter()
+        .map(|leg| leg.contact_body.z)
+        .fold(0.0, f64::max)
+}
+
+/// Height of the lowest gear contact point above the ground (m; negative when compressed) and
+/// whether any leg touches. Without gear, the CG's height.
+fn gear_height(aircraft: &Aircraft, rb: &RigidBodyState, ground_down_m: f64) -> (f64, bool) {
+    let lowest_down = aircraft
+        .gear
+        .iter()
+        .map(|leg| (rb.pos_ned + rb.ned_from_body * leg.contact_body).z)
+        .fold(rb.pos_ned.z, f64::max);
+    let height = ground_down_m - lowest_down;
+    (height, !aircraft.gear.is_empty() && height <= 0.0)
+}
+
+/// A trimmed level-flight state at `airspeed_m_s`, `height_m` above the ground, heading
+/// `heading_rad`, with its trim controls.
+fn trimmed_start(
+    model: &PlantModel,
+    airspeed_m_s: f64,
+    height_m: f64,
+    heading_rad: f64,
+) -> Result<(Vec<f64>, Controls)> {
+    let (mut x, controls) = match model {
+        PlantModel::Nonlinear(p) => {
+            let t = sim::trim::trim(p, &sim::trim::TrimCondition::level(airspeed_m_s), None)
+                .with_context(|| format!("trim at {airspeed_m_s} m/s for the start"))?;
+            (t.state.clone(), t.controls)
+        }
+        PlantModel::Lpv(p) => {
+            let omega = p.aircraft.drivetrain.reference_rad_s(airspeed_m_s);
+            let i = p
+                .model
+                .interpolate(airspeed_m_s, omega, sim::lpv::EdgePolicy::Refuse)
+                .with_context(|| format!("LPV trim at {airspeed_m_s} m/s for the start"))?;
+            let mut z = [0.0; sim::lpv::STATES];
+            z.copy_from_slice(i.x0.as_slice());
+            let mut u = [0.0; sim::lpv::INPUTS];
+            u.copy_from_slice(i.u0.as_slice());
+            let c = Controls::from_array(u);
+            (sim::lpv_plant::state_from_point(&z, &c), c)
+        }
+    };
+    if !(height_m > 0.0) {
+        bail!("start.height_m = {height_m} must be above the ground (> 0 m)");
+    }
+    let plant = model.plant();
+    let mut rb = plant.rigid_body(&x);
+    let (phi, theta, _) = rb.euler_rad();
+    rb.ned_from_body = ned_from_body_euler(phi, theta, heading_rad);
+    rb.pos_ned = Vector3::new(0.0, 0.0, -height_m);
+    plant.set_rigid_body(&mut x, &rb);
+    Ok((x, controls))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_pitch_zeroes_the_blade_pitch_at_three_quarter_radius() {
+        let a = Aircraft::default_aircraft();
+        let c = flat_pitch(&a);
+        let twist = a.rotors[0].twist_rad;
+        assert!((c.theta0_rad + 0.75 * twist).abs() < 1e-12);
+        assert_eq!(c.a1_rad, 0.0);
+        assert_eq!(c.pa_rad, 0.0);
+    }
+
+    #[test]
+    fn the_gear_touches_at_the_rest_height() {
+        let a = Aircraft::default_aircraft();
+        let rb = RigidBodyState {
+            pos_ned: Vector3::new(0.0, 0.0, -rest_height_m(&a)),
+            ..Default::default()
+        };
+        let (h, touching) = gear_height(&a, &rb, 0.0);
+        assert!(h.abs() < 1e-12 && touching, "{h} {touching}");
+        let up = RigidBodyState {
+            pos_ned: Vector3::new(0.0, 0.0, -rest_height_m(&a) - 2.0),
+            ..rb
+        };
+        let (h, touching) = gear_height(&a, &up, 0.0);
+        assert!((h - 2.0).abs() < 1e-12 && !touching);
+    }
+}

@@ -1,0 +1,189 @@
+//! Doublet time responses of the LPV plant against the nonlinear plant, for `lpv check`: from
+//! trim at several speeds on and off the grid, a doublet in each of the six controls, both
+//! plants flown open loop with their actuators, and the on-axis response compared over the
+//! first seconds.
+//!
+//! A doublet is +A for [`PULSE_S`] starting at [`DOUBLET_START_S`], then −A for as long,
+//! then zero. The compared quantity is the perturbation of the control's on-axis response
+//! (A1 → p, B1 → q, Pd → r, θ0 → w, Pa → u, δr → r) from the same plant flown undisturbed
+//! from the same trim, so that the nonlinear trim's residual drift (the airframe is
+//! unstable, the rotor periodic) cancels. The error is max|Δy_LPV − Δy_NL| / max|Δy_NL| over
+//! the window. The rate and heave responses are well damped (subsidences in the paper's
+//! Fig. 4); the speed response to Pa integrates into the lightly damped speed mode and is
+//! reported but not judged, as is a control without authority at that speed (the rudder in
+//! hover, an on-axis peak below [`AUTHORITY_FLOOR`]).
+
+use anyhow::{Context, Result};
+use sim::controls::Controls;
+use sim::integrator::Rk4;
+use sim::lpv::{EdgePolicy, INPUTS, STATES};
+use sim::lpv_plant::{LpvPlant, state_from_point};
+use sim::nonlinear::NonlinearPlant;
+use sim::plant::{Environment, Plant};
+use sim::trim::{self, TrimCondition};
+
+/// Speeds of the doublets (m/s): hover, cruise and the design speed, and two between nodes of
+/// the default grid.
+pub const DOUBLET_SPEEDS_M_S: [f64; 5] = [0.0, 15.0, 30.0, 50.0, 68.0];
+/// Doublet amplitude (rad): 1°.
+const AMPLITUDE_RAD: f64 = 0.017_453_292_519_943_295;
+/// Start of the doublet (s).
+const DOUBLET_START_S: f64 = 0.5;
+/// Length of each half of the doublet (s).
+const PULSE_S: f64 = 1.0;
+/// Compared window (s).
+pub const WINDOW_S: f64 = 5.0;
+/// On-axis peaks below this (m/s or rad/s) mean the control has no authority at that speed
+/// (the rudder in hover): such a doublet is reported but not judged.
+const AUTHORITY_FLOOR: f64 = 0.005;
+/// Integration step (s).
+const STEP_S: f64 = 0.002;
+
+/// The on-axis response of each control (index into the rigid-body state u v w p q r) and
+/// whether it is judged.
+const ON_AXIS: [(usize, &str, bool); 6] = [
+    (3, "p", true),  // A1
+    (4, "q", true),  // B1
+    (5, "r", true),  // Pd
+    (2, "w", true),  // θ0
+    (0, "u", false), // Pa
+    (5, "r", true),  // δr
+];
+
+/// One compared doublet.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Doublet {
+    pub airspeed_m_s: f64,
+    pub control: &'static str,
+    pub response: &'static str,
+    /// Peak of the nonlinear on-axis perturbation (m/s or rad/s).
+    pub peak: f64,
+    /// max|Δy_LPV − Δy_NL| / max|Δy_NL|.
+    pub error: f64,
+    /// Whether the error counts against the threshold.
+    pub judged: bool,
+}
+
+/// The doublet value at time `t` (rad).
+fn doublet(t: f64) -> f64 {
+    if (DOUBLET_START_S..DOUBLET_START_S + PULSE_S).contains(&t) {
+        AMPLITUDE_RAD
+    } else if (DOUBLET_START_S + PULSE_S..DOUBLET_START_S + 2.0 * PULSE_S).contains(&t) {
+        -AMPLITUDE_RAD
+    } else {
+        0.0
+    }
+}
+
+/// The body velocity and rates (u v w p q r) over the window, flown from `x0` with `trim`
+/// controls plus a doublet on `control` (`None`: undisturbed).
+fn fly<P: Plant + ?Sized>(
+    plant: &P,
+    x0: &[f64],
+    trim: &Controls,
+    env: &Environment,
+    control: Option<usize>,
+) -> Vec<[f64; 6]> {
+    let mut x = x0.to_vec();
+    let mut rk = Rk4::new(x.len());
+    let steps = (WINDOW_S / STEP_S).round() as usize;
+    let mut out = Vec::with_capacity(steps + 1);
+    let sample = |x: &[f64]| {
+        let rb = plant.rigid_body(x);
+        [
+            rb.vel_body.x,
+            rb.vel_body.y,
+            rb.vel_body.z,
+            rb.omega_body.x,
+            rb.omega_body.y,
+            rb.omega_body.z,
+        ]
+    };
+    out.push(sample(&x));
+    for k in 0..steps {
+        let mut u = trim.to_array();
+        if let Some(i) = control {
+            u[i] += doublet(k as f64 * STEP_S);
+        }
+        rk.step(plant, &mut x, &Controls::from_array(u), env, STEP_S);
+        out.push(sample(&x));
+    }
+    out
+}
+
+/// The doublets at one speed.
+fn at_speed(plant: &NonlinearPlant, lpv: &LpvPlant, v: f64) -> Result<Vec<Doublet>> {
+    let t = trim::trim(plant, &TrimCondition::level(v), None)
+        .with_context(|| format!("nonlinear trim at {v} m/s for the doublets"))?;
+    let env = t.environment;
+    let omega = env
+        .rotor_speed_reference_rad_s
+        .unwrap_or_else(|| plant.aircraft.drivetrain.reference_rad_s(v.abs()));
+    let i = lpv.model.interpolate(v, omega, EdgePolicy::Clamp)?;
+    let mut z = [0.0; STATES];
+    z.copy_from_slice(i.x0.as_slice());
+    let mut u0 = [0.0; INPUTS];
+    u0.copy_from_slice(i.u0.as_slice());
+    let lpv_trim = Controls::from_array(u0);
+    let lpv_x0 = state_from_point(&z, &lpv_trim);
+    let lpv_env = Environment {
+        rotor_speed_reference_rad_s: Some(omega),
+        ..env
+    };
+    let nl_base = fly(plant, &t.state, &t.controls, &env, None);
+    let lpv_base = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, None);
+    let mut out = Vec::new();
+    for (c, &(axis, response, judged)) in ON_AXIS.iter().enumerate() {
+        let nl = fly(plant, &t.state, &t.controls, &env, Some(c));
+        let lp = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, Some(c));
+        let mut peak = 0.0f64;
+        let mut diff = 0.0f64;
+        for k in 0..nl.len() {
+            let d_nl = nl[k][axis] - nl_base[k][axis];
+            let d_lp = lp[k][axis] - lpv_base[k][axis];
+            peak = peak.max(d_nl.abs());
+            diff = diff.max((d_lp - d_nl).abs());
+        }
+        out.push(Doublet {
+            airspeed_m_s: v,
+            control: Controls::NAMES[c],
+            response,
+            peak,
+            error: if peak > 0.0 {
+                diff / peak
+            } else {
+                f64::INFINITY
+            },
+            judged: judged && peak >= AUTHORITY_FLOOR,
+        });
+    }
+    Ok(out)
+}
+
+/// The doublets at every speed of `speeds`, in parallel over speeds.
+pub fn compare(plant: &NonlinearPlant, lpv: &LpvPlant, speeds: &[f64]) -> Result<Vec<Doublet>> {
+    let per_speed = sim::parallel::chunked(speeds, sim::parallel::available_threads(), |chunk| {
+        chunk.iter().map(|&v| at_speed(plant, lpv, v)).collect()
+    });
+    let mut out = Vec::new();
+    for r in per_speed {
+        out.extend(r?);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_doublet_has_zero_mean_and_ends() {
+        let dt = 1e-3;
+        let n = (WINDOW_S / dt) as usize;
+        let mean: f64 = (0..n).map(|k| doublet(k as f64 * dt)).sum::<f64>() * dt;
+        assert!(mean.abs() < 1e-9, "{mean}");
+        assert_eq!(doublet(DOUBLET_START_S + 0.5 * PULSE_S), AMPLITUDE_RAD);
+        assert_eq!(doublet(DOUBLET_START_S + 1.5 * PULSE_S), -AMPLITUDE_RAD);
+        assert_eq!(doublet(DOUBLET_START_S + 2.5 * PULSE_S), 0.0);
+    }
+}

@@ -1,0 +1,242 @@
+//! Judging a flown scenario: every criterion of the file as a named check with its measured
+//! value and limit, plus the figures every run reports (peak speed, touch-down, RMS errors).
+
+use super::Sample;
+use super::file::Criteria;
+use autopilot::guidance::wrap_pi;
+use nalgebra::Vector3;
+use serde::Serialize;
+use sim::drivetrain::RAD_S_PER_RPM;
+
+/// Gear height above which the aircraft counts as airborne for the judging (m).
+const AIRBORNE_HEIGHT_M: f64 = 0.5;
+/// Gear height above which the pitch band is judged (m): lift-off and touch-down attitudes
+/// follow the gear, not the schedule.
+const PITCH_BAND_HEIGHT_M: f64 = 5.0;
+
+/// One judged criterion.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    pub name: String,
+    /// The measured value (the worst case over the flight).
+    pub value: f64,
+    /// The limit it is compared with.
+    pub limit: f64,
+    pub passed: bool,
+}
+
+/// Figures of a run, judged or not.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figures {
+    pub peak_ground_speed_m_s: f64,
+    pub max_height_m: f64,
+    pub rms_speed_error_m_s: f64,
+    pub rms_climb_rate_error_m_s: f64,
+    pub rms_heading_error_deg: f64,
+    pub max_abs_roll_deg: f64,
+    pub max_pitch_deviation_deg: f64,
+    pub propeller_pitch_range_deg: [f64; 2],
+    pub rotor_speed_range_rpm: [f64; 2],
+    /// Descent rate at the last touch-down (m/s); NaN if the flight never landed.
+    pub touchdown_speed_m_s: f64,
+    /// Horizontal distance of the last touch-down from the start (m); NaN without one.
+    pub landing_distance_m: f64,
+    pub ended_landed: bool,
+    pub flight_time_s: f64,
+}
+
+/// The verdict of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    pub passed: bool,
+    pub checks: Vec<Check>,
+    pub figures: Figures,
+    pub aborted: Option<String>,
+}
+
+fn deg(rad: f64) -> f64 {
+    rad.to_degrees()
+}
+
+/// Judges the samples of a run against the criteria; `home` is the start position (NED, m).
+pub fn judge(
+    c: &Criteria,
+    samples: &[Sample],
+    home: &Vector3<f64>,
+    aborted: Option<&str>,
+) -> Verdict {
+    let airborne: Vec<&Sample> = samples
+        .iter()
+        .filter(|s| !s.state.on_ground && s.state.height_agl_m > AIRBORNE_HEIGHT_M)
+        .collect();
+    let max_of = |f: &dyn Fn(&Sample) -> Option<f64>| {
+        airborne
+            .iter()
+            .filter_map(|s| f(s))
+            .fold(0.0f64, |m, v| m.max(v))
+    };
+    let rms_of = |f: &dyn Fn(&Sample) -> Option<f64>| {
+        let v: Vec<f64> = airborne.iter().filter_map(|s| f(s)).collect();
+        if v.is_empty() {
+            0.0
+        } else {
+            (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
+        }
+    };
+    let speed_err = |s: &Sample| {
+        s.reference
+            .map(|r| s.state.heading_frame_velocity_m_s().x - r.forward_speed_m_s)
+    };
+    let climb_err = |s: &Sample| {
+        s.reference
+            .map(|r| s.state.heading_frame_velocity_m_s().z - r.climb_rate_m_s)
+    };
+    let heading_err = |s: &Sample| {
+        s.reference
+            .map(|r| deg(wrap_pi(s.state.euler_rad().2 - r.heading_rad)))
+    };
+    let pitch_dev = |s: &Sample| {
+        if s.state.height_agl_m < PITCH_BAND_HEIGHT_M {
+            return None;
+        }
+        s.pitch_trim_rad.map(|t| deg(s.state.euler_rad().1 - t))
+    };
+    let roll = |s: &Sample| Some(deg(s.state.euler_rad().0));
+
+    let prop_pitches = samples.iter().flat_map(|s| s.propeller_pitch_rad.map(deg));
+    let prop_range = prop_pitches.fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], p| {
+        [lo.min(p), hi.max(p)]
+    });
+    let rotor_range = airborne
+        .iter()
+        .map(|s| s.state.rotor_speed_rad_s / RAD_S_PER_RPM)
+        .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], w| {
+            [lo.min(w), hi.max(w)]
+        });
+
+    // The last touch-down: the first on-ground sample after the last airborne one.
+    let mut touchdown_speed = f64::NAN;
+    let mut landing_distance = f64::NAN;
+    if let Some(last_air) = samples
+        .iter()
+        .rposition(|s| !s.state.on_ground && s.state.height_agl_m > AIRBORNE_HEIGHT_M)
+        && let Some(td) = samples[last_air..].iter().find(|s| s.state.on_ground)
+    {
+        // The fastest descent between the last airborne sample and the touch-down.
+        touchdown_speed = samples[last_air..]
+            .iter()
+            .take_while(|s| s.time_s <= td.time_s)
+            .map(|s| s.state.vel_ned_m_s.z)
+            .fold(0.0, f64::max);
+        landing_distance = (td.state.pos_ned_m.xy() - home.xy()).norm();
+    }
+    let last = samples.last();
+    let ended_landed = last.is_some_and(|s| s.state.on_ground) && !airborne.is_empty();
+    let figures = Figures {
+        peak_ground_speed_m_s: samples
+            .iter()
+            .map(|s| s.state.ground_speed_m_s())
+            .fold(0.0, f64::max),
+        max_height_m: samples
+            .iter()
+            .map(|s| s.state.height_agl_m)
+            .fold(0.0, f64::max),
+        rms_speed_error_m_s: rms_of(&speed_err),
+        rms_climb_rate_error_m_s: rms_of(&climb_err),
+        rms_heading_error_deg: rms_of(&heading_err),
+        max_abs_roll_deg: max_of(&|s| roll(s).map(f64::abs)),
+        max_pitch_deviation_deg: max_of(&|s| pitch_dev(s).map(f64::abs)),
+        propeller_pitch_range_deg: prop_range,
+        rotor_speed_range_rpm: rotor_range,
+        touchdown_speed_m_s: touchdown_speed,
+        landing_distance_m: landing_distance,
+        ended_landed,
+        flight_time_s: last.map_or(0.0, |s| s.time_s),
+    };
+
+    let mut checks = Vec::new();
+    let mut at_most = |name: &str, value: f64, limit: Option<f64>| {
+        if let Some(limit) = limit {
+            checks.push(Check {
+                name: name.to_string(),
+                value,
+                limit,
+                passed: value <= limit,
+            });
+        }
+    };
+    at_most(
+        "speed_error_max_m_s",
+        max_of(&|s| speed_err(s).map(f64::abs)),
+        c.speed_error_max_m_s,
+    );
+    at_most(
+        "climb_rate_error_max_m_s",
+        max_of(&|s| climb_err(s).map(f64::abs)),
+        c.climb_rate_error_max_m_s,
+    );
+    at_most(
+        "pitch_band_deg",
+        figures.max_pitch_deviation_deg,
+        c.pitch_band_deg,
+    );
+    at_most("roll_max_deg", figures.max_abs_roll_deg, c.roll_max_deg);
+    at_most(
+        "heading_error_max_deg",
+        max_of(&|s| heading_err(s).map(f64::abs)),
+        c.heading_error_max_deg,
+    );
+    at_most(
+        "propeller_pitch_max_deg",
+        prop_range[1],
+        c.propeller_pitch_max_deg,
+    );
+    at_most("rotor_speed_max_rpm", rotor_range[1], c.rotor_speed_max_rpm);
+    // NaN (never landed) fails a touch-down criterion: `NaN <= limit` is false.
+    at_most(
+        "touchdown_speed_max_m_s",
+        touchdown_speed,
+        c.touchdown_speed_max_m_s,
+    );
+    at_most(
+        "landing_distance_max_m",
+        landing_distance,
+        c.landing_distance_max_m,
+    );
+    let mut at_least = |name: &str, value: f64, limit: Option<f64>| {
+        if let Some(limit) = limit {
+            checks.push(Check {
+                name: name.to_string(),
+                value,
+                limit,
+                passed: value >= limit,
+            });
+        }
+    };
+    at_least(
+        "peak_speed_min_m_s",
+        figures.peak_ground_speed_m_s,
+        c.peak_speed_min_m_s,
+    );
+    at_least(
+        "propeller_pitch_min_deg",
+        prop_range[0],
+        c.propeller_pitch_min_deg,
+    );
+    at_least("rotor_speed_min_rpm", rotor_range[0], c.rotor_speed_min_rpm);
+    if c.must_land {
+        checks.push(Check {
+            name: "must_land".into(),
+            value: f64::from(u8::from(ended_landed)),
+            limit: 1.0,
+            passed: ended_landed,
+        });
+    }
+    let passed = aborted.is_none() && checks.iter().all(|k| k.passed);
+    Verdict {
+        passed,
+        checks,
+        figures,
+        aborted: aborted.map(str::to_string),
+    }
+}

@@ -1,0 +1,246 @@
+//! Scripted flight tests: a scenario file (TOML) holds the start, plant, wind and seed, a
+//! timeline of guidance goals and the pass/fail criteria; [`run`] flies it headless as fast as
+//! the plant integrates and returns the time history and the verdict; the `scenario` command
+//! writes the CSV, the summary JSON and the paper's Fig. 6 figures.
+//!
+//! Built-in scenarios live in `src/scenario/*.toml`; `envelope` is the paper's profile.
+
+pub mod command;
+mod criteria;
+mod file;
+pub mod output;
+
+pub use criteria::Verdict;
+pub use file::{Scenario, Step, StepGoal};
+pub use output::write_outputs;
+
+use crate::flight::{Flight, FlightSetup, PlantKind, Start};
+use anyhow::{Context, Result, bail};
+use autopilot::gains::GainSchedule;
+use autopilot::goal::Goal;
+use autopilot::guidance::GuidanceLimits;
+use mission::flight::FlightSystem;
+use nalgebra::Vector3;
+use sim::aircraft::Aircraft;
+use sim::lpv::LpvModel;
+
+/// Built-in scenarios: name and file text.
+pub const BUILTIN: [(&str, &str); 1] = [("envelope", include_str!("envelope.toml"))];
+
+/// Every how many control periods a row is logged (10 Hz at the 100 Hz control rate).
+const LOG_DECIMATION: usize = 10;
+
+/// One logged instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub time_s: f64,
+    pub state: autopilot::state::VehicleState,
+    pub reference: Option<autopilot::reference::Reference>,
+    pub commands: sim::controls::Controls,
+    /// Index of the timeline step being flown.
+    pub step: usize,
+    /// Trim pitch attitude of the schedule at the current airspeed (rad), if scheduled.
+    pub pitch_trim_rad: Option<f64>,
+    /// Propeller blade pitches at 0.75 R from the applied Pa, Pd (rad), in file order.
+    pub propeller_pitch_rad: [f64; 2],
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub scenario: Scenario,
+    pub plant: PlantKind,
+    pub seed: u64,
+    pub samples: Vec<Sample>,
+    pub verdict: Verdict,
+    /// The flight ended early: a plant fault, a step timeout, or the time limit.
+    pub aborted: Option<String>,
+}
+
+/// Reads a scenario by built-in name or file path.
+pub fn load(name_or_path: &str) -> Result<Scenario> {
+    if let Some((_, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+        return Scenario::from_toml_str(text).with_context(|| format!("built-in {name_or_path}"));
+    }
+    let text = std::fs::read_to_string(name_or_path).with_context(|| {
+        format!(
+            "{name_or_path} is neither a built-in scenario ({}) nor a readable file",
+            BUILTIN.map(|b| b.0).join(", ")
+        )
+    })?;
+    Scenario::from_toml_str(&text).with_context(|| format!("scenario file {name_or_path}"))
+}
+
+/// What a run needs beyond the scenario: the aircraft, the gains and the LPV model if the
+/// LPV plant flies.
+#[derive(Debug, Clone)]
+pub struct RunSetup {
+    pub aircraft: Aircraft,
+    pub gains: GainSchedule,
+    pub lpv: Option<LpvModel>,
+    pub seed: u64,
+}
+
+/// Flies a scenario to its end (or abort) and judges it.
+pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
+    let plant = if setup.lpv.is_some() {
+        PlantKind::Lpv
+    } else {
+        PlantKind::Nonlinear
+    };
+    let start = match scenario.start.airspeed_m_s {
+        None => Start::OnGround {
+            heading_rad: scenario.start.heading_deg.to_radians(),
+        },
+        Some(v) => Start::Trimmed {
+            airspeed_m_s: v,
+            height_m: scenario.start.height_m,
+            heading_rad: scenario.start.heading_deg.to_radians(),
+        },
+    };
+    let aircraft = setup.aircraft;
+    let pitch_table = aircraft.trim.pitch_rad.clone();
+    let propellers = aircraft.propellers.clone();
+    if propellers.len() != 2 {
+        bail!(
+            "the scenario log expects two propellers; {} has {}",
+            aircraft.name,
+            propellers.len()
+        );
+    }
+    let mut flight = Flight::new(FlightSetup {
+        aircraft,
+        lpv: setup.lpv,
+        gains: setup.gains,
+        guidance: GuidanceLimits::default(),
+        wind: scenario.wind.clone(),
+        seed: setup.seed,
+        start,
+    })?;
+    let ground_down = flight.state().pos_ned_m.z;
+    let rest_height = -ground_down;
+    let home = flight.state().pos_ned_m;
+    let period = flight.period_s();
+    let max_periods = (scenario.duration_s / period).ceil() as usize;
+
+    let mut samples = Vec::with_capacity(max_periods / LOG_DECIMATION + 2);
+    let mut step_index = 0;
+    let mut step_started_s = 0.0;
+    let mut reached_at: Option<f64> = None;
+    let mut aborted = None;
+    let mut done = false;
+    if let Some(step) = scenario.steps.first() {
+        flight.set_goal(step.goal(&flight.state(), rest_height));
+    }
+    for k in 0..=max_periods {
+        let state = flight.state();
+        if k % LOG_DECIMATION == 0 || done {
+            let v = state.scheduling_airspeed_m_s();
+            let c = state.controls;
+            samples.push(Sample {
+                time_s: state.time_s,
+                state,
+                reference: flight.reference(),
+                commands: flight.commands(),
+                step: step_index,
+                pitch_trim_rad: pitch_table.as_ref().map(|t| t.at(v)),
+                propeller_pitch_rad: [
+                    propellers[0].mixed_pitch_rad(c.pa_rad, c.pd_rad),
+                    propellers[1].mixed_pitch_rad(c.pa_rad, c.pd_rad),
+                ],
+            });
+        }
+        if done {
+            break;
+        }
+        if let Some(fault) = flight.fault() {
+            aborted = Some(format!("plant fault: {fault}"));
+            break;
+        }
+        // Timeline.
+        let step = &scenario.steps[step_index];
+        let t = state.time_s;
+        let status = flight.status();
+        if reached_at.is_none() && status.reached {
+            reached_at = Some(t);
+        }
+        let finished = match reached_at {
+            Some(at) => t - at >= step.dwell_s,
+            None => false,
+        };
+        if finished {
+            step_index += 1;
+            reached_at = None;
+            step_started_s = t;
+            if step_index == scenario.steps.len() {
+                done = true;
+                continue;
+            }
+            flight.set_goal(scenario.steps[step_index].goal(&state, rest_height));
+        } else if let Some(limit) = step.timeout_s
+            && t - step_started_s > limit
+        {
+            aborted = Some(format!(
+                "step {} ({}) not reached within its timeout of {limit} s",
+                step_index + 1,
+                step.goal.name()
+            ));
+            break;
+        }
+        if k == max_periods {
+            aborted = Some(format!(
+                "time limit duration_s = {} s reached in step {} ({})",
+                scenario.duration_s,
+                step_index + 1,
+                step.goal.name()
+            ));
+            break;
+        }
+        flight.step();
+    }
+    let verdict = criteria::judge(&scenario.criteria, &samples, &home, aborted.as_deref());
+    Ok(Run {
+        scenario: scenario.clone(),
+        plant,
+        seed: setup.seed,
+        samples,
+        verdict,
+        aborted,
+    })
+}
+
+impl Step {
+    /// The guidance goal of this step, from the state where it starts.
+    fn goal(&self, state: &autopilot::state::VehicleState, rest_height_m: f64) -> Goal {
+        let down = |height_m: f64| -height_m - rest_height_m;
+        let heading = self.heading_deg.map(f64::to_radians);
+        match self.goal {
+            StepGoal::Takeoff { height_m } => Goal::Takeoff { height_m },
+            StepGoal::Hold {
+                north_m,
+                east_m,
+                height_m,
+            } => Goal::Hold {
+                position_ned_m: Vector3::new(
+                    north_m.unwrap_or(state.pos_ned_m.x),
+                    east_m.unwrap_or(state.pos_ned_m.y),
+                    height_m.map_or(state.pos_ned_m.z, down),
+                ),
+                heading_rad: heading,
+            },
+            StepGoal::GoTo {
+                north_m,
+                east_m,
+                height_m,
+                speed_m_s,
+                exit_speed_m_s,
+            } => Goal::GoTo {
+                position_ned_m: Vector3::new(north_m, east_m, down(height_m)),
+                cruise_speed_m_s: speed_m_s,
+                exit_speed_m_s,
+                heading_rad: heading,
+            },
+            StepGoal::Land => Goal::Land,
+        }
+    }
+}

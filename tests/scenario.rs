@@ -1,0 +1,145 @@
+//! Scenario flights through the real binary: the paper's envelope profile on both plants, a
+//! failing criterion exits non-zero, and a seeded turbulent flight is reproducible byte for
+//! byte.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_compound-sitl"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("compound-sitl-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn summary(dir: &Path, stem: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join(format!("{stem}.summary.json"))).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// The envelope: take-off, 68 m/s, back and land within 1 m of the start, on both plants; the
+/// LPV run's RMS differences from the nonlinear one are printed by the command.
+#[test]
+fn the_envelope_passes_on_both_plants() {
+    let dir = scratch("envelope");
+    let out = bin()
+        .args(["scenario", "envelope", "--compare-plants", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    println!("{stdout}");
+    for plant in ["nonlinear", "lpv"] {
+        let s = summary(&dir, &format!("envelope_{plant}"));
+        assert_eq!(s["passed"], true, "{plant}: {s}");
+        let f = &s["figures"];
+        assert!(
+            f["peak_ground_speed_m_s"].as_f64().unwrap() >= 67.0,
+            "{plant}: {f}"
+        );
+        assert!(
+            f["landing_distance_m"].as_f64().unwrap() <= 1.0,
+            "{plant}: {f}"
+        );
+        assert!(f["ended_landed"].as_bool().unwrap(), "{plant}: {f}");
+        for ext in ["csv", "summary.json"] {
+            assert!(dir.join(format!("envelope_{plant}.{ext}")).exists());
+        }
+        for fig in ["longitudinal", "lateral", "propellers"] {
+            assert!(dir.join(format!("envelope_{plant}_{fig}.png")).exists());
+        }
+    }
+    assert!(stdout.contains("LPV against nonlinear"), "{stdout}");
+}
+
+const GUSTY_HOP: &str = r#"
+name = "gusty_hop"
+duration_s = 90
+[wind]
+speed_m_s = 5
+from_deg = 270
+turbulence = "moderate"
+[[step]]
+goal = "takeoff"
+height_m = 10
+dwell_s = 5
+[[step]]
+goal = "land"
+[criteria]
+must_land = true
+landing_distance_max_m = 3.0
+"#;
+
+#[test]
+fn a_seeded_turbulent_flight_is_byte_identical_and_the_seed_matters() {
+    let dir = scratch("seeded");
+    let file = dir.join("hop.toml");
+    std::fs::write(&file, GUSTY_HOP).unwrap();
+    let fly = |seed: &str, sub: &str| {
+        let out_dir = dir.join(sub);
+        let out = bin()
+            .args(["scenario"])
+            .arg(&file)
+            .args(["--plant", "lpv", "--seed", seed, "--out"])
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read(out_dir.join("gusty_hop_lpv.csv")).unwrap()
+    };
+    let a = fly("7", "a");
+    let b = fly("7", "b");
+    let c = fly("8", "c");
+    assert_eq!(a, b, "same seed, same bytes");
+    assert_ne!(a, c, "another seed, another flight");
+}
+
+#[test]
+fn an_unmet_criterion_fails_the_command() {
+    let dir = scratch("failing");
+    let file = dir.join("fast.toml");
+    // A short hop cannot reach 30 m/s.
+    let text = GUSTY_HOP.replace("[criteria]", "[criteria]\npeak_speed_min_m_s = 30.0");
+    std::fs::write(&file, text).unwrap();
+    let out = bin()
+        .args(["scenario"])
+        .arg(&file)
+        .args(["--plant", "lpv", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let s = summary(&dir, "gusty_hop_lpv");
+    assert_eq!(s["passed"], false);
+    let checks = s["checks"].as_array().unwrap();
+    let speed = checks
+        .iter()
+        .find(|c| c["name"] == "peak_speed_min_m_s")
+        .unwrap();
+    assert_eq!(speed["passed"], false);
+}
+
+#[test]
+fn a_bad_scenario_file_is_refused_naming_the_key() {
+    let dir = scratch("bad");
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, GUSTY_HOP.replace("height_m = 10", "height_m = -4")).unwrap();
+    let out = bin().args(["scenario"]).arg(&file).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("step[1].height_m"), "{err}");
+}
