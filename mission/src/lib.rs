@@ -1,6 +1,9 @@
 //! Missions and the MAVLink vehicle protocol.
 
+pub mod executor;
 pub mod flight;
 pub mod geo;
 pub mod link;
 pub mod persist;
+pub mod plan;
+pub mod transfer;

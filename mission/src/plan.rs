@@ -1,0 +1,716 @@
+//! The mission model: a list of MAVLink mission items with `MISSION_ITEM_INT` semantics, item 0
+//! being home (the ArduPilot convention), and the validation that decides whether a mission can
+//! be flown before it replaces the stored one.
+//!
+//! What is supported, and how each item's fields are read (angles in degrees as on the wire):
+//!
+//! | command | used fields |
+//! |---|---|
+//! | `NAV_WAYPOINT` (16) | p1 hold time (s, ≥ 0), p2 acceptance radius (m, ≥ 0; 0 = default), p4 yaw (deg or NaN), x/y/z position |
+//! | `NAV_LOITER_UNLIM` (17) | p4 yaw, x/y/z position |
+//! | `NAV_LOITER_TIME` (19) | p1 time (s, ≥ 0), p4 yaw, x/y/z position |
+//! | `NAV_RETURN_TO_LAUNCH` (20) | — |
+//! | `NAV_LAND` (21) | p4 yaw, x/y position (0, 0 = land here) |
+//! | `NAV_TAKEOFF` (22) | p4 yaw, z height (above home in the relative frames, > 0) |
+//! | `NAV_DELAY` (93) | p1 delay (s, ≥ 0; the time-of-day form, p1 = −1, is refused) |
+//! | `DO_CHANGE_SPEED` (178) | p1 speed type (0 airspeed or 1 ground speed), p2 speed (m/s, 0 < v ≤ limit) |
+//! | `DO_JUMP` (177) | p1 target item (an integer seq within the mission, not home), p2 repeat count (integer ≥ 0) |
+//! | `DO_SET_HOME` (179) | p1 (1 = here, 0 = the x/y/z position) |
+//!
+//! Fields a command does not use are not checked (planners fill them with 0, −1 or NaN).
+//! Positioned items (16, 17, 19, 21, 22) need a global frame: `GLOBAL` or `GLOBAL_RELATIVE_ALT`,
+//! or their `_INT` twins, which mean the same in `MISSION_ITEM_INT`. The others also accept
+//! `MISSION`. Terrain frames are refused: the simulation has no terrain model to follow.
+
+use mavlink::dialects::common::{MavCmd, MavFrame, MavMissionResult};
+use thiserror::Error;
+
+/// One mission item, with `MISSION_ITEM_INT` semantics: for the global frames `x` and `y` are
+/// latitude and longitude (deg · 10⁷) and `z` the altitude (m, above mean sea level in
+/// `GLOBAL`, above home in `GLOBAL_RELATIVE_ALT`); in the `MISSION` frame `x` and `y` are
+/// params 5 and 6 as integers.
+#[derive(Debug, Clone, Copy)]
+pub struct MissionItem {
+    /// Position in the mission (0 = home).
+    pub seq: u16,
+    pub frame: MavFrame,
+    pub command: MavCmd,
+    /// 1 for the current item when uploaded (informational; the vehicle keeps its own).
+    pub current: u8,
+    /// 1 to continue to the next item on completion (kept, not used: ArduCopter ignores it too).
+    pub autocontinue: u8,
+    pub param1: f32,
+    pub param2: f32,
+    pub param3: f32,
+    pub param4: f32,
+    /// Latitude (deg · 10⁷) in the global frames.
+    pub x: i32,
+    /// Longitude (deg · 10⁷) in the global frames.
+    pub y: i32,
+    /// Altitude (m) in the item's frame.
+    pub z: f32,
+}
+
+/// Every field of an item as plain integers, NaNs folded to one: what equality and the
+/// `opaque_id` are computed from.
+type ItemKey = (u16, u32, u32, u8, u8, [u32; 5], i32, i32);
+
+/// Items are equal when every field is, a NaN parameter equalling a NaN (it means "unset").
+impl PartialEq for MissionItem {
+    fn eq(&self, other: &Self) -> bool {
+        self.key() == other.key()
+    }
+}
+
+impl MissionItem {
+    fn key(&self) -> ItemKey {
+        let f = |v: f32| if v.is_nan() { f32::NAN } else { v }.to_bits();
+        (
+            self.seq,
+            self.frame as u32,
+            self.command as u32,
+            self.current,
+            self.autocontinue,
+            [
+                f(self.param1),
+                f(self.param2),
+                f(self.param3),
+                f(self.param4),
+                f(self.z),
+            ],
+            self.x,
+            self.y,
+        )
+    }
+
+    /// Latitude (deg) of a global-frame item.
+    pub fn lat_deg(&self) -> f64 {
+        f64::from(self.x) * 1e-7
+    }
+
+    /// Longitude (deg) of a global-frame item.
+    pub fn lon_deg(&self) -> f64 {
+        f64::from(self.y) * 1e-7
+    }
+
+    /// Whether the item's altitude is relative to home (the `GLOBAL_RELATIVE_ALT` frames).
+    #[allow(deprecated)] // the `_INT` frame names are deprecated aliases, still sent by planners
+    pub fn relative_alt(&self) -> bool {
+        matches!(
+            self.frame,
+            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+        )
+    }
+}
+
+/// Whether `frame` is one of the global frames a mission may use (`GLOBAL`,
+/// `GLOBAL_RELATIVE_ALT` and their `_INT` twins), where x and y are latitude and longitude.
+#[allow(deprecated)] // the `_INT` frame names are deprecated aliases, still sent by planners
+pub fn is_global_frame(frame: MavFrame) -> bool {
+    matches!(
+        frame,
+        MavFrame::MAV_FRAME_GLOBAL
+            | MavFrame::MAV_FRAME_GLOBAL_INT
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
+            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    )
+}
+
+/// Scale between a float x or y (degrees for the global frames, as in `MISSION_ITEM` and
+/// mission files) and [`MissionItem`]'s integer: 10⁷ in the global frames, 1 otherwise (params
+/// 5 and 6 of `MISSION`-frame items; other frames are refused by validation).
+fn xy_scale(frame: MavFrame) -> f64 {
+    if is_global_frame(frame) { 1e7 } else { 1.0 }
+}
+
+/// [`MissionItem`]'s integer x or y for a float one in `frame`; `None` when it is not finite
+/// or does not fit.
+pub fn xy_to_int(frame: MavFrame, v: f64) -> Option<i32> {
+    let scaled = (v * xy_scale(frame)).round();
+    (scaled.is_finite() && scaled.abs() <= f64::from(i32::MAX)).then_some(scaled as i32)
+}
+
+/// The float x or y (degrees in the global frames) of [`MissionItem`]'s integer one.
+pub fn xy_from_int(frame: MavFrame, v: i32) -> f64 {
+    f64::from(v) / xy_scale(frame)
+}
+
+/// Why a mission (or one of its items) cannot be accepted: the `MISSION_ACK` result and a
+/// message naming the item, the field and the allowed range.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{message}")]
+pub struct MissionRejection {
+    pub result: MavMissionResult,
+    pub message: String,
+}
+
+impl MissionRejection {
+    pub fn new(result: MavMissionResult, message: impl Into<String>) -> Self {
+        Self {
+            result,
+            message: message.into(),
+        }
+    }
+}
+
+/// The limits a mission is validated against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionLimits {
+    /// Largest speed a `DO_CHANGE_SPEED` may ask for (m/s); the aircraft's design speed.
+    pub max_speed_m_s: f64,
+    /// Lowest altitude an item may give (m, in its frame).
+    pub min_alt_m: f64,
+    /// Highest altitude an item may give (m, in its frame).
+    pub max_alt_m: f64,
+    /// Most items a mission may hold, home included (a larger `MISSION_COUNT` gets `NO_SPACE`).
+    pub max_items: u16,
+}
+
+impl Default for MissionLimits {
+    /// 68 m/s (the design speed), altitudes −500…10 000 m, 700 items.
+    fn default() -> Self {
+        Self {
+            max_speed_m_s: 68.0,
+            min_alt_m: -500.0,
+            max_alt_m: 10_000.0,
+            max_items: 700,
+        }
+    }
+}
+
+/// A mission: item 0 is home, the items to fly follow. `Mission::default()` is empty.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Mission {
+    items: Vec<MissionItem>,
+}
+
+impl Mission {
+    /// A mission holding `items` as given (not validated: see [`Mission::validate`]).
+    pub fn from_items(items: Vec<MissionItem>) -> Self {
+        Self { items }
+    }
+
+    pub fn items(&self) -> &[MissionItem] {
+        &self.items
+    }
+
+    /// Number of items, home included.
+    pub fn len(&self) -> u16 {
+        self.items.len() as u16
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    /// The item with sequence number `seq`.
+    pub fn get(&self, seq: u16) -> Option<&MissionItem> {
+        self.items.get(usize::from(seq))
+    }
+
+    /// The mission's `opaque_id` for `MISSION_COUNT` / `MISSION_ACK`: a 32-bit FNV-1a hash of
+    /// every field of every item (NaNs folded to one), 0 only for an empty mission. Stable
+    /// across runs and platforms, so a ground station can tell whether its copy is current.
+    pub fn opaque_id(&self) -> u32 {
+        if self.items.is_empty() {
+            return 0;
+        }
+        const OFFSET: u32 = 0x811c_9dc5;
+        const PRIME: u32 = 0x0100_0193;
+        let mut h = OFFSET;
+        let mut feed = |bytes: &[u8]| {
+            for b in bytes {
+                h = (h ^ u32::from(*b)).wrapping_mul(PRIME);
+            }
+        };
+        for it in &self.items {
+            let (seq, frame, command, current, autocontinue, floats, x, y) = it.key();
+            feed(&seq.to_le_bytes());
+            feed(&frame.to_le_bytes());
+            feed(&command.to_le_bytes());
+            feed(&[current, autocontinue]);
+            for bits in floats {
+                feed(&bits.to_le_bytes());
+            }
+            feed(&x.to_le_bytes());
+            feed(&y.to_le_bytes());
+        }
+        // 0 means "no mission"; a non-empty one never hashes to it.
+        h.max(1)
+    }
+
+    /// Validates against the default limits ([`MissionLimits::default`]).
+    pub fn validate(&self) -> Result<(), MissionRejection> {
+        self.validate_with(&MissionLimits::default())
+    }
+
+    /// Validates every item: sequence numbers, supported commands and frames, and the range
+    /// of every parameter the command uses.
+    pub fn validate_with(&self, limits: &MissionLimits) -> Result<(), MissionRejection> {
+        if self.items.len() > usize::from(limits.max_items) {
+            return Err(MissionRejection::new(
+                MavMissionResult::MAV_MISSION_NO_SPACE,
+                format!(
+                    "mission has {} items; at most {} fit",
+                    self.items.len(),
+                    limits.max_items
+                ),
+            ));
+        }
+        for (i, it) in self.items.iter().enumerate() {
+            if usize::from(it.seq) != i {
+                return Err(MissionRejection::new(
+                    MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+                    format!("item {i} has seq {}; expected {i}", it.seq),
+                ));
+            }
+            self.validate_item(it, limits)?;
+        }
+        Ok(())
+    }
+
+    fn validate_item(
+        &self,
+        it: &MissionItem,
+        limits: &MissionLimits,
+    ) -> Result<(), MissionRejection> {
+        use MavCmd::*;
+        use MavMissionResult::*;
+        let seq = it.seq;
+        let bad = |result, what: String| {
+            Err(MissionRejection::new(result, format!("item {seq}: {what}")))
+        };
+        let global = is_global_frame(it.frame);
+        // Positioned items need a global frame; the others may also use MISSION.
+        let check_frame = |positioned: bool| -> Result<(), MissionRejection> {
+            if global || (!positioned && it.frame == MavFrame::MAV_FRAME_MISSION) {
+                return Ok(());
+            }
+            let allowed = if positioned {
+                "GLOBAL, GLOBAL_INT, GLOBAL_RELATIVE_ALT, GLOBAL_RELATIVE_ALT_INT"
+            } else {
+                "MISSION, GLOBAL, GLOBAL_INT, GLOBAL_RELATIVE_ALT, GLOBAL_RELATIVE_ALT_INT"
+            };
+            bad(
+                MAV_MISSION_UNSUPPORTED_FRAME,
+                format!(
+                    "frame {:?} not supported for {:?}; allowed: {allowed}",
+                    it.frame, it.command
+                ),
+            )
+        };
+        let check_position = || -> Result<(), MissionRejection> {
+            if it.x.unsigned_abs() > 900_000_000 {
+                return bad(
+                    MAV_MISSION_INVALID_PARAM5_X,
+                    format!("latitude {} deg outside -90..90", it.lat_deg()),
+                );
+            }
+            if it.y.unsigned_abs() > 1_800_000_000 {
+                return bad(
+                    MAV_MISSION_INVALID_PARAM6_Y,
+                    format!("longitude {} deg outside -180..180", it.lon_deg()),
+                );
+            }
+            let z = f64::from(it.z);
+            if !(limits.min_alt_m..=limits.max_alt_m).contains(&z) {
+                return bad(
+                    MAV_MISSION_INVALID_PARAM7,
+                    format!(
+                        "altitude {} m outside {}..{} m",
+                        it.z, limits.min_alt_m, limits.max_alt_m
+                    ),
+                );
+            }
+            Ok(())
+        };
+        // p4 yaw: NaN (keep the heading) or a finite angle.
+        let check_yaw = || -> Result<(), MissionRejection> {
+            if it.param4.is_infinite() || it.param4.abs() > 360.0 {
+                return bad(
+                    MAV_MISSION_INVALID_PARAM4,
+                    format!(
+                        "yaw (param4) {} deg outside -360..360 (or NaN for none)",
+                        it.param4
+                    ),
+                );
+            }
+            Ok(())
+        };
+        let non_negative = |v: f32, result, name: &str, max: f32| -> Result<(), MissionRejection> {
+            if !(0.0..=max).contains(&v) {
+                return bad(result, format!("{name} {v} outside 0..{max}"));
+            }
+            Ok(())
+        };
+        match it.command {
+            MAV_CMD_NAV_WAYPOINT => {
+                check_frame(true)?;
+                non_negative(
+                    it.param1,
+                    MAV_MISSION_INVALID_PARAM1,
+                    "hold time (param1, s)",
+                    86_400.0,
+                )?;
+                non_negative(
+                    it.param2,
+                    MAV_MISSION_INVALID_PARAM2,
+                    "acceptance radius (param2, m)",
+                    10_000.0,
+                )?;
+                check_yaw()?;
+                check_position()
+            }
+            MAV_CMD_NAV_LOITER_UNLIM => {
+                check_frame(true)?;
+                check_yaw()?;
+                check_position()
+            }
+            MAV_CMD_NAV_LOITER_TIME => {
+                check_frame(true)?;
+                non_negative(
+                    it.param1,
+                    MAV_MISSION_INVALID_PARAM1,
+                    "loiter time (param1, s)",
+                    86_400.0,
+                )?;
+                check_yaw()?;
+                check_position()
+            }
+            MAV_CMD_NAV_LAND => {
+                check_frame(true)?;
+                check_yaw()?;
+                check_position()
+            }
+            MAV_CMD_NAV_TAKEOFF => {
+                check_frame(true)?;
+                check_yaw()?;
+                check_position()?;
+                if it.relative_alt() && it.z <= 0.0 {
+                    return bad(
+                        MAV_MISSION_INVALID_PARAM7,
+                        format!("take-off height {} m above home must be > 0", it.z),
+                    );
+                }
+                Ok(())
+            }
+            MAV_CMD_NAV_RETURN_TO_LAUNCH => check_frame(false),
+            MAV_CMD_NAV_DELAY => {
+                check_frame(false)?;
+                non_negative(
+                    it.param1,
+                    MAV_MISSION_INVALID_PARAM1,
+                    "delay (param1, s; the time-of-day form is not supported)",
+                    86_400.0,
+                )
+            }
+            MAV_CMD_DO_CHANGE_SPEED => {
+                check_frame(false)?;
+                if !(it.param1 == 0.0 || it.param1 == 1.0) {
+                    return bad(
+                        MAV_MISSION_INVALID_PARAM1,
+                        format!(
+                            "speed type (param1) {}; allowed 0 (airspeed) or 1 (ground speed)",
+                            it.param1
+                        ),
+                    );
+                }
+                let v = f64::from(it.param2);
+                if !(v > 0.0 && v <= limits.max_speed_m_s) {
+                    return bad(
+                        MAV_MISSION_INVALID_PARAM2,
+                        format!(
+                            "speed (param2) {v} m/s outside 0 < v <= {} m/s",
+                            limits.max_speed_m_s
+                        ),
+                    );
+                }
+                Ok(())
+            }
+            MAV_CMD_DO_JUMP => {
+                check_frame(false)?;
+                let target = it.param1;
+                if !(target.fract() == 0.0 && target >= 1.0 && target < f32::from(self.len()))
+                    || target == f32::from(seq)
+                {
+                    return bad(
+                        MAV_MISSION_INVALID_PARAM1,
+                        format!(
+                            "jump target (param1) {target}; must be an item 1..{} other than this one",
+                            self.len().saturating_sub(1)
+                        ),
+                    );
+                }
+                if !(it.param2.fract() == 0.0 && (0.0..=f32::from(u16::MAX)).contains(&it.param2)) {
+                    return bad(
+                        MAV_MISSION_INVALID_PARAM2,
+                        format!(
+                            "repeat count (param2) {}; must be an integer 0..65535",
+                            it.param2
+                        ),
+                    );
+                }
+                Ok(())
+            }
+            MAV_CMD_DO_SET_HOME => {
+                check_frame(false)?;
+                if it.param1 == 1.0 {
+                    Ok(())
+                } else if it.param1 == 0.0 {
+                    check_position()
+                } else {
+                    bad(
+                        MAV_MISSION_INVALID_PARAM1,
+                        format!(
+                            "use-current (param1) {}; allowed 1 (here) or 0 (the given position)",
+                            it.param1
+                        ),
+                    )
+                }
+            }
+            other => bad(
+                MAV_MISSION_UNSUPPORTED,
+                format!(
+                    "command {other:?} ({}) is not supported; supported: 16, 17, 19, 20, 21, 22, 93, 177, 178, 179",
+                    other as u32
+                ),
+            ),
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A global-frame item at (lat, lon) deg and z m.
+    pub(crate) fn item(
+        seq: u16,
+        command: MavCmd,
+        frame: MavFrame,
+        lat: f64,
+        lon: f64,
+        z: f32,
+    ) -> MissionItem {
+        MissionItem {
+            seq,
+            frame,
+            command,
+            current: 0,
+            autocontinue: 1,
+            param1: 0.0,
+            param2: 0.0,
+            param3: 0.0,
+            param4: f32::NAN,
+            x: (lat * 1e7).round() as i32,
+            y: (lon * 1e7).round() as i32,
+            z,
+        }
+    }
+
+    /// Home, take-off to 20 m, a waypoint 100 m north at 30 m, land.
+    pub(crate) fn small_mission() -> Mission {
+        let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+        Mission::from_items(vec![
+            item(
+                0,
+                MavCmd::MAV_CMD_NAV_WAYPOINT,
+                MavFrame::MAV_FRAME_GLOBAL,
+                45.0,
+                7.0,
+                300.0,
+            ),
+            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, rel, 0.0, 0.0, 20.0),
+            item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, 45.0009, 7.0, 30.0),
+            item(3, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0),
+        ])
+    }
+
+    fn rejected(m: &Mission) -> MissionRejection {
+        m.validate().expect_err("mission should be rejected")
+    }
+
+    fn with(mut m: Mission, seq: u16, f: impl FnOnce(&mut MissionItem)) -> Mission {
+        f(&mut m.items[usize::from(seq)]);
+        m
+    }
+
+    #[test]
+    fn a_plain_mission_validates() {
+        small_mission().validate().unwrap();
+        Mission::default().validate().unwrap();
+    }
+
+    #[test]
+    fn unsupported_command_names_the_item() {
+        let m = with(small_mission(), 2, |it| {
+            it.command = MavCmd::MAV_CMD_NAV_SPLINE_WAYPOINT
+        });
+        let r = rejected(&m);
+        assert_eq!(r.result, MavMissionResult::MAV_MISSION_UNSUPPORTED);
+        assert!(r.message.starts_with("item 2:"), "{}", r.message);
+    }
+
+    #[test]
+    fn frames_are_checked_per_command() {
+        let m = with(small_mission(), 2, |it| {
+            it.frame = MavFrame::MAV_FRAME_LOCAL_NED
+        });
+        assert_eq!(
+            rejected(&m).result,
+            MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
+        );
+        let m = with(small_mission(), 2, |it| {
+            it.frame = MavFrame::MAV_FRAME_MISSION
+        });
+        assert_eq!(
+            rejected(&m).result,
+            MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
+        );
+        // A DO item in the MISSION frame is fine.
+        let mut items = small_mission().items().to_vec();
+        let mut speed = item(
+            4,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            MavFrame::MAV_FRAME_MISSION,
+            0.0,
+            0.0,
+            0.0,
+        );
+        speed.param1 = 1.0;
+        speed.param2 = 20.0;
+        items.push(speed);
+        Mission::from_items(items).validate().unwrap();
+    }
+
+    #[test]
+    fn out_of_range_and_nan_parameters_name_the_param() {
+        let cases: Vec<(Mission, MavMissionResult)> = vec![
+            (
+                with(small_mission(), 2, |it| it.x = 910_000_000),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM5_X,
+            ),
+            (
+                with(small_mission(), 2, |it| it.y = -1_810_000_000),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM6_Y,
+            ),
+            (
+                with(small_mission(), 2, |it| it.z = f32::NAN),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM7,
+            ),
+            (
+                with(small_mission(), 2, |it| it.z = 20_000.0),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM7,
+            ),
+            (
+                with(small_mission(), 2, |it| it.param1 = -1.0),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM1,
+            ),
+            (
+                with(small_mission(), 2, |it| it.param2 = f32::NAN),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM2,
+            ),
+            (
+                with(small_mission(), 2, |it| it.param4 = f32::INFINITY),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM4,
+            ),
+            (
+                with(small_mission(), 1, |it| it.z = 0.0),
+                MavMissionResult::MAV_MISSION_INVALID_PARAM7,
+            ),
+            (
+                with(small_mission(), 3, |it| it.seq = 7),
+                MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+            ),
+        ];
+        for (m, want) in cases {
+            let r = rejected(&m);
+            assert_eq!(r.result, want, "{}", r.message);
+        }
+        // NaN yaw is "no yaw", not an error.
+        with(small_mission(), 2, |it| it.param4 = f32::NAN)
+            .validate()
+            .unwrap();
+    }
+
+    #[test]
+    fn change_speed_is_limited_by_the_given_limit() {
+        let mut items = small_mission().items().to_vec();
+        let mut speed = item(
+            4,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            MavFrame::MAV_FRAME_MISSION,
+            0.0,
+            0.0,
+            0.0,
+        );
+        speed.param1 = 1.0;
+        speed.param2 = 68.0;
+        items.push(speed);
+        let m = Mission::from_items(items);
+        m.validate().unwrap();
+        let tight = MissionLimits {
+            max_speed_m_s: 40.0,
+            ..MissionLimits::default()
+        };
+        let r = m.validate_with(&tight).unwrap_err();
+        assert_eq!(r.result, MavMissionResult::MAV_MISSION_INVALID_PARAM2);
+        assert!(r.message.contains("40"), "{}", r.message);
+        let zero = with(m, 4, |it| it.param2 = 0.0);
+        assert_eq!(
+            rejected(&zero).result,
+            MavMissionResult::MAV_MISSION_INVALID_PARAM2
+        );
+    }
+
+    #[test]
+    fn jump_targets_and_repeats_are_checked() {
+        let mut items = small_mission().items().to_vec();
+        let mut jump = item(
+            4,
+            MavCmd::MAV_CMD_DO_JUMP,
+            MavFrame::MAV_FRAME_MISSION,
+            0.0,
+            0.0,
+            0.0,
+        );
+        jump.param1 = 2.0;
+        jump.param2 = 3.0;
+        items.push(jump);
+        let m = Mission::from_items(items);
+        m.validate().unwrap();
+        for target in [0.0, 5.0, 4.0, 2.5] {
+            let bad = with(m.clone(), 4, |it| it.param1 = target);
+            assert_eq!(
+                rejected(&bad).result,
+                MavMissionResult::MAV_MISSION_INVALID_PARAM1,
+                "target {target}"
+            );
+        }
+        let bad = with(m, 4, |it| it.param2 = -1.0);
+        assert_eq!(
+            rejected(&bad).result,
+            MavMissionResult::MAV_MISSION_INVALID_PARAM2
+        );
+    }
+
+    #[test]
+    fn too_many_items_is_no_space() {
+        let limits = MissionLimits {
+            max_items: 3,
+            ..MissionLimits::default()
+        };
+        let r = small_mission().validate_with(&limits).unwrap_err();
+        assert_eq!(r.result, MavMissionResult::MAV_MISSION_NO_SPACE);
+    }
+
+    #[test]
+    fn opaque_id_is_zero_only_when_empty_and_follows_the_contents() {
+        assert_eq!(Mission::default().opaque_id(), 0);
+        let a = small_mission();
+        assert_ne!(a.opaque_id(), 0);
+        assert_eq!(a.opaque_id(), small_mission().opaque_id());
+        let b = with(small_mission(), 2, |it| it.z = 31.0);
+        assert_ne!(a.opaque_id(), b.opaque_id());
+    }
+}

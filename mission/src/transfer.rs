@@ -1,0 +1,500 @@
+//! The MAVLink mission transfer protocol, vehicle side, sans-IO: decoded `MISSION_*` messages
+//! in, replies out (addressed to the requester), the new mission handed back only when an
+//! upload has completed and validated.
+//!
+//! - **Upload** (ground → vehicle) is driven by the vehicle: `MISSION_COUNT` starts it, the
+//!   vehicle requests item 0, 1, … with `MISSION_REQUEST_INT` and accepts `MISSION_ITEM_INT`
+//!   or the legacy `MISSION_ITEM` in reply (a peer answering with `MISSION_ITEM` is asked with
+//!   the legacy `MISSION_REQUEST` from then on). A request unanswered for 1.5 s (item 0) or
+//!   0.25 s (later items) is repeated, at most 5 times; then the upload is abandoned with
+//!   `MISSION_ACK(OPERATION_CANCELLED)`. Duplicates of received items are ignored, items ahead
+//!   of the expected one make the vehicle ask again for the expected one. After the last item
+//!   the mission is validated ([`crate::plan`]): `MISSION_ACK(ACCEPTED)` carrying the new
+//!   mission's `opaque_id` and [`Handled::Replaced`], or the rejection's result (and no
+//!   replacement). A repeated last item (the ACK was lost) is answered with the same ACK again.
+//!   A new `MISSION_COUNT` from the uploading peer restarts the upload; one from another peer
+//!   meanwhile gets `MISSION_ACK(DENIED)`. A count of 0 clears the mission.
+//! - **Download** (vehicle → ground) is driven by the ground station: `MISSION_REQUEST_LIST`
+//!   is answered with `MISSION_COUNT` (with the stored mission's `opaque_id`), each
+//!   `MISSION_REQUEST_INT` / `MISSION_REQUEST` with the `MISSION_ITEM_INT` / `MISSION_ITEM`
+//!   asked for; the ground station's `MISSION_ACK` ends it. Downloads keep no state and may
+//!   run while an upload is under way (they read the stored mission).
+//! - `MISSION_CLEAR_ALL` → `MISSION_ACK(ACCEPTED)` and [`Handled::Cleared`].
+//! - Fence and rally plans are not implemented: any message for them gets
+//!   `MISSION_ACK(UNSUPPORTED)`.
+//!
+//! Timeouts run on link time (`now_s`, monotonic wall-clock seconds from the I/O layer), not
+//! simulation time, so they hold at any speed-up. `MISSION_ITEM_INT` with `current = 2` is a
+//! guided go-to, not part of this protocol: [`MissionTransfer::handle`] returns
+//! [`Handled::Ignored`] for it.
+
+// The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect, and still what
+// ArduPilot-era tools send: this module answers them on purpose.
+#![allow(deprecated)]
+
+use crate::link::{Address, Destination, Outgoing};
+use crate::plan::{Mission, MissionItem, MissionLimits, xy_from_int, xy_to_int};
+use mavlink::dialects::common::{
+    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
+    MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA, MavMessage, MavMissionResult, MavMissionType,
+};
+
+/// Wait for the first requested item (s).
+pub const FIRST_ITEM_TIMEOUT_S: f64 = 1.5;
+/// Wait for each later item (s).
+pub const ITEM_TIMEOUT_S: f64 = 0.25;
+/// Repeats of an unanswered request before the upload is abandoned.
+pub const MAX_RETRIES: u32 = 5;
+
+/// What [`MissionTransfer::handle`] made of a message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Handled {
+    /// Not a mission-protocol message for this vehicle (another message, another target, or a
+    /// guided go-to `MISSION_ITEM_INT` with `current = 2`).
+    Ignored,
+    /// Consumed (replies, if any, are in `out`); the stored mission is unchanged.
+    Handled,
+    /// An upload completed and validated: this mission replaces the stored one.
+    Replaced(Mission),
+    /// The mission was cleared (`MISSION_CLEAR_ALL`, or an upload of 0 items).
+    Cleared,
+}
+
+/// An upload in progress.
+#[derive(Debug, Clone)]
+struct Upload {
+    peer: Address,
+    count: u16,
+    items: Vec<MissionItem>,
+    /// The peer answered with legacy `MISSION_ITEM`: ask it with `MISSION_REQUEST`.
+    legacy: bool,
+    /// Link time (s) at which the outstanding request is repeated.
+    deadline_s: f64,
+    retries: u32,
+}
+
+impl Upload {
+    fn expected(&self) -> u16 {
+        self.items.len() as u16
+    }
+}
+
+/// The final ACK of the last upload, repeated when the peer repeats the last item.
+#[derive(Debug, Clone)]
+struct Finished {
+    peer: Address,
+    last_seq: u16,
+    ack: Outgoing,
+}
+
+/// The vehicle's side of the mission protocol (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct MissionTransfer {
+    own: Address,
+    limits: MissionLimits,
+    upload: Option<Upload>,
+    finished: Option<Finished>,
+}
+
+impl MissionTransfer {
+    /// The protocol for the vehicle at `own`, validating uploads against the default limits.
+    pub fn new(own: Address) -> Self {
+        Self {
+            own,
+            limits: MissionLimits::default(),
+            upload: None,
+            finished: None,
+        }
+    }
+
+    /// The limits uploads are validated against from now on (e.g. a changed speed limit).
+    pub fn set_limits(&mut self, limits: MissionLimits) {
+        self.limits = limits;
+    }
+
+    /// Whether an upload is in progress.
+    pub fn uploading(&self) -> bool {
+        self.upload.is_some()
+    }
+
+    /// Handles one decoded message from `from`, received at link time `now_s`; replies go to
+    /// `out`. `stored` is the vehicle's current mission (answered on download).
+    pub fn handle(
+        &mut self,
+        now_s: f64,
+        from: Address,
+        msg: &MavMessage,
+        stored: &Mission,
+        out: &mut Vec<Outgoing>,
+    ) -> Handled {
+        let (target_system, target_component, mission_type) = match msg {
+            MavMessage::MISSION_COUNT(m) => (m.target_system, m.target_component, m.mission_type),
+            MavMessage::MISSION_ITEM(m) => (m.target_system, m.target_component, m.mission_type),
+            MavMessage::MISSION_ITEM_INT(m) if m.current != 2 => {
+                (m.target_system, m.target_component, m.mission_type)
+            }
+            MavMessage::MISSION_REQUEST(m) => (m.target_system, m.target_component, m.mission_type),
+            MavMessage::MISSION_REQUEST_INT(m) => {
+                (m.target_system, m.target_component, m.mission_type)
+            }
+            MavMessage::MISSION_REQUEST_LIST(m) => {
+                (m.target_system, m.target_component, m.mission_type)
+            }
+            MavMessage::MISSION_CLEAR_ALL(m) => {
+                (m.target_system, m.target_component, m.mission_type)
+            }
+            MavMessage::MISSION_ACK(m) => (m.target_system, m.target_component, m.mission_type),
+            _ => return Handled::Ignored,
+        };
+        let for_us = (target_system == 0 || target_system == self.own.system_id)
+            && (target_component == 0 || target_component == self.own.component_id);
+        if !for_us {
+            return Handled::Ignored;
+        }
+        let clearing_all = matches!(msg, MavMessage::MISSION_CLEAR_ALL(_))
+            && mission_type == MavMissionType::MAV_MISSION_TYPE_ALL;
+        if mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION && !clearing_all {
+            // Fence and rally plans do not exist; an ACK from the peer needs no answer.
+            if !matches!(msg, MavMessage::MISSION_ACK(_)) {
+                out.push(ack(
+                    from,
+                    MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                    mission_type,
+                    0,
+                ));
+            }
+            return Handled::Handled;
+        }
+        match msg {
+            MavMessage::MISSION_COUNT(m) => self.on_count(now_s, from, m, out),
+            MavMessage::MISSION_ITEM(m) => {
+                self.on_item(now_s, from, item_from_legacy(m), true, out)
+            }
+            MavMessage::MISSION_ITEM_INT(m) => {
+                self.on_item(now_s, from, item_from_int(m), false, out)
+            }
+            MavMessage::MISSION_REQUEST_LIST(_) => {
+                out.push(reply(
+                    from,
+                    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                        count: stored.len(),
+                        target_system: from.system_id,
+                        target_component: from.component_id,
+                        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                        opaque_id: stored.opaque_id(),
+                    }),
+                ));
+                Handled::Handled
+            }
+            MavMessage::MISSION_REQUEST_INT(m) => {
+                out.push(match stored.get(m.seq) {
+                    Some(it) => reply(from, MavMessage::MISSION_ITEM_INT(item_to_int(it, from))),
+                    None => sequence_error(from),
+                });
+                Handled::Handled
+            }
+            MavMessage::MISSION_REQUEST(m) => {
+                out.push(match stored.get(m.seq) {
+                    Some(it) => reply(from, MavMessage::MISSION_ITEM(item_to_legacy(it, from))),
+                    None => sequence_error(from),
+                });
+                Handled::Handled
+            }
+            MavMessage::MISSION_CLEAR_ALL(_) => {
+                if self.upload.as_ref().is_some_and(|u| u.peer == from) {
+                    self.upload = None;
+                }
+                out.push(ack(
+                    from,
+                    MavMissionResult::MAV_MISSION_ACCEPTED,
+                    mission_type,
+                    0,
+                ));
+                Handled::Cleared
+            }
+            MavMessage::MISSION_ACK(_) => {
+                // From the uploading peer, an ACK means it gave up; otherwise it ends a download.
+                if self.upload.as_ref().is_some_and(|u| u.peer == from) {
+                    self.upload = None;
+                }
+                Handled::Handled
+            }
+            _ => Handled::Ignored,
+        }
+    }
+
+    /// Repeats an unanswered upload request when its timeout has passed, and abandons the
+    /// upload after [`MAX_RETRIES`] repeats (`MISSION_ACK(OPERATION_CANCELLED)`; the stored
+    /// mission is untouched). Call it regularly (every few tens of milliseconds of link time).
+    pub fn poll(&mut self, now_s: f64, out: &mut Vec<Outgoing>) {
+        let Some(up) = self.upload.as_mut() else {
+            return;
+        };
+        if now_s < up.deadline_s {
+            return;
+        }
+        if up.retries >= MAX_RETRIES {
+            out.push(ack(
+                up.peer,
+                MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
+                MavMissionType::MAV_MISSION_TYPE_MISSION,
+                0,
+            ));
+            self.upload = None;
+            return;
+        }
+        up.retries += 1;
+        request_next(now_s, up, out);
+    }
+
+    fn on_count(
+        &mut self,
+        now_s: f64,
+        from: Address,
+        m: &MISSION_COUNT_DATA,
+        out: &mut Vec<Outgoing>,
+    ) -> Handled {
+        let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
+        if let Some(up) = &self.upload
+            && up.peer != from
+        {
+            out.push(ack(from, MavMissionResult::MAV_MISSION_DENIED, mission, 0));
+            return Handled::Handled;
+        }
+        self.upload = None;
+        self.finished = None;
+        if m.count == 0 {
+            out.push(ack(
+                from,
+                MavMissionResult::MAV_MISSION_ACCEPTED,
+                mission,
+                0,
+            ));
+            return Handled::Cleared;
+        }
+        if m.count > self.limits.max_items {
+            out.push(ack(
+                from,
+                MavMissionResult::MAV_MISSION_NO_SPACE,
+                mission,
+                0,
+            ));
+            return Handled::Handled;
+        }
+        let mut up = Upload {
+            peer: from,
+            count: m.count,
+            items: Vec::with_capacity(usize::from(m.count)),
+            legacy: false,
+            deadline_s: now_s,
+            retries: 0,
+        };
+        request_next(now_s, &mut up, out);
+        self.upload = Some(up);
+        Handled::Handled
+    }
+
+    fn on_item(
+        &mut self,
+        now_s: f64,
+        from: Address,
+        item: MissionItem,
+        legacy: bool,
+        out: &mut Vec<Outgoing>,
+    ) -> Handled {
+        let Some(up) = self.upload.as_mut().filter(|u| u.peer == from) else {
+            // No upload from this peer: a repeat of the last item of a finished upload means
+            // our ACK was lost; anything else is stale.
+            if let Some(f) = &self.finished
+                && f.peer == from
+                && f.last_seq == item.seq
+            {
+                out.push(f.ack.clone());
+            }
+            return Handled::Handled;
+        };
+        up.legacy = legacy;
+        let expected = up.expected();
+        if item.seq < expected {
+            // A duplicate of an item already received: the request for the next is on its way.
+            return Handled::Handled;
+        }
+        if item.seq > expected {
+            request_next(now_s, up, out);
+            return Handled::Handled;
+        }
+        up.items.push(item);
+        up.retries = 0;
+        if up.expected() < up.count {
+            request_next(now_s, up, out);
+            return Handled::Handled;
+        }
+        let Some(up) = self.upload.take() else {
+            return Handled::Handled;
+        };
+        let mission = Mission::from_items(up.items);
+        let mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
+        let (reply_ack, handled) = match mission.validate_with(&self.limits) {
+            Ok(()) => (
+                ack(
+                    from,
+                    MavMissionResult::MAV_MISSION_ACCEPTED,
+                    mission_type,
+                    mission.opaque_id(),
+                ),
+                Handled::Replaced(mission),
+            ),
+            Err(rejection) => (
+                ack(from, rejection.result, mission_type, 0),
+                Handled::Handled,
+            ),
+        };
+        self.finished = Some(Finished {
+            peer: from,
+            last_seq: up.count - 1,
+            ack: reply_ack.clone(),
+        });
+        out.push(reply_ack);
+        handled
+    }
+}
+
+/// Asks the uploading peer for the next item and sets the timeout for it.
+fn request_next(now_s: f64, up: &mut Upload, out: &mut Vec<Outgoing>) {
+    let seq = up.expected();
+    let (target_system, target_component) = (up.peer.system_id, up.peer.component_id);
+    let mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
+    let message = if up.legacy {
+        MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+            seq,
+            target_system,
+            target_component,
+            mission_type,
+        })
+    } else {
+        MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+            seq,
+            target_system,
+            target_component,
+            mission_type,
+        })
+    };
+    out.push(reply(up.peer, message));
+    up.deadline_s = now_s
+        + if seq == 0 {
+            FIRST_ITEM_TIMEOUT_S
+        } else {
+            ITEM_TIMEOUT_S
+        };
+}
+
+fn reply(to: Address, message: MavMessage) -> Outgoing {
+    Outgoing {
+        destination: Destination::To(to),
+        message,
+    }
+}
+
+fn ack(
+    to: Address,
+    result: MavMissionResult,
+    mission_type: MavMissionType,
+    opaque_id: u32,
+) -> Outgoing {
+    reply(
+        to,
+        MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+            target_system: to.system_id,
+            target_component: to.component_id,
+            mavtype: result,
+            mission_type,
+            opaque_id,
+        }),
+    )
+}
+
+fn sequence_error(to: Address) -> Outgoing {
+    ack(
+        to,
+        MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+        MavMissionType::MAV_MISSION_TYPE_MISSION,
+        0,
+    )
+}
+
+fn item_from_int(m: &MISSION_ITEM_INT_DATA) -> MissionItem {
+    MissionItem {
+        seq: m.seq,
+        frame: m.frame,
+        command: m.command,
+        current: m.current,
+        autocontinue: m.autocontinue,
+        param1: m.param1,
+        param2: m.param2,
+        param3: m.param3,
+        param4: m.param4,
+        x: m.x,
+        y: m.y,
+        z: m.z,
+    }
+}
+
+/// Converts a legacy float item; a non-finite or out-of-range x/y becomes `i32::MAX`, which
+/// validation refuses as an invalid latitude/longitude.
+fn item_from_legacy(m: &MISSION_ITEM_DATA) -> MissionItem {
+    let int = |v: f32| xy_to_int(m.frame, f64::from(v)).unwrap_or(i32::MAX);
+    MissionItem {
+        seq: m.seq,
+        frame: m.frame,
+        command: m.command,
+        current: m.current,
+        autocontinue: m.autocontinue,
+        param1: m.param1,
+        param2: m.param2,
+        param3: m.param3,
+        param4: m.param4,
+        x: int(m.x),
+        y: int(m.y),
+        z: m.z,
+    }
+}
+
+fn item_to_int(it: &MissionItem, to: Address) -> MISSION_ITEM_INT_DATA {
+    MISSION_ITEM_INT_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: it.x,
+        y: it.y,
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: to.system_id,
+        target_component: to.component_id,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    }
+}
+
+fn item_to_legacy(it: &MissionItem, to: Address) -> MISSION_ITEM_DATA {
+    MISSION_ITEM_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: xy_from_int(it.frame, it.x) as f32,
+        y: xy_from_int(it.frame, it.y) as f32,
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: to.system_id,
+        target_component: to.component_id,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    }
+}

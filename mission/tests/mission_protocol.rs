@@ -1,0 +1,645 @@
+//! The mission transfer protocol driven as a ground station would, without sockets: uploads
+//! (MISSION_ITEM_INT and legacy MISSION_ITEM), lost messages, aborts, rejections, downloads,
+//! clearing, unsupported plan types and competing peers.
+
+// The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect but still sent.
+#![allow(deprecated)]
+
+use mavlink::dialects::common::{
+    MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA,
+    MISSION_ITEM_INT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
+    MISSION_REQUEST_LIST_DATA, MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType,
+};
+use mission::link::{Address, Destination, Outgoing};
+use mission::plan::{Mission, MissionItem};
+use mission::transfer::{Handled, MissionTransfer};
+
+const VEHICLE: Address = Address {
+    system_id: 1,
+    component_id: 1,
+};
+const GCS: Address = Address {
+    system_id: 255,
+    component_id: 190,
+};
+const OTHER_GCS: Address = Address {
+    system_id: 246,
+    component_id: 190,
+};
+const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
+
+fn item(seq: u16, command: MavCmd, frame: MavFrame, lat: f64, lon: f64, z: f32) -> MissionItem {
+    MissionItem {
+        seq,
+        frame,
+        command,
+        current: 0,
+        autocontinue: 1,
+        param1: 0.0,
+        param2: 0.0,
+        param3: 0.0,
+        param4: f32::NAN,
+        x: (lat * 1e7).round() as i32,
+        y: (lon * 1e7).round() as i32,
+        z,
+    }
+}
+
+/// Home, take-off to 20 m, a waypoint 100 m north, change speed, land.
+fn mission_items() -> Vec<MissionItem> {
+    let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+    let mut speed = item(
+        3,
+        MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+        MavFrame::MAV_FRAME_MISSION,
+        0.0,
+        0.0,
+        0.0,
+    );
+    speed.param1 = 1.0;
+    speed.param2 = 30.0;
+    vec![
+        item(
+            0,
+            MavCmd::MAV_CMD_NAV_WAYPOINT,
+            MavFrame::MAV_FRAME_GLOBAL,
+            45.0,
+            7.0,
+            300.0,
+        ),
+        item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, rel, 0.0, 0.0, 20.0),
+        item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, 45.0009, 7.0, 30.0),
+        speed,
+        item(4, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0),
+    ]
+}
+
+fn count(n: u16, mission_type: MavMissionType) -> MavMessage {
+    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        count: n,
+        target_system: VEHICLE.system_id,
+        target_component: VEHICLE.component_id,
+        mission_type,
+        opaque_id: 0,
+    })
+}
+
+fn item_int(it: &MissionItem) -> MavMessage {
+    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: it.x,
+        y: it.y,
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: VEHICLE.system_id,
+        target_component: VEHICLE.component_id,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: MISSION,
+    })
+}
+
+fn item_legacy(it: &MissionItem) -> MavMessage {
+    let global = it.frame != MavFrame::MAV_FRAME_MISSION;
+    let s = if global { 1e-7 } else { 1.0 };
+    MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: (f64::from(it.x) * s) as f32,
+        y: (f64::from(it.y) * s) as f32,
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: VEHICLE.system_id,
+        target_component: VEHICLE.component_id,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: MISSION,
+    })
+}
+
+fn request_list(mission_type: MavMissionType) -> MavMessage {
+    MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: VEHICLE.system_id,
+        target_component: VEHICLE.component_id,
+        mission_type,
+    })
+}
+
+fn gcs_ack(result: MavMissionResult) -> MavMessage {
+    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+        target_system: VEHICLE.system_id,
+        target_component: VEHICLE.component_id,
+        mavtype: result,
+        mission_type: MISSION,
+        opaque_id: 0,
+    })
+}
+
+/// The seqs the vehicle asked for, and whether with the legacy MISSION_REQUEST, in `out`,
+/// checking each is addressed to `to`.
+fn requests(out: &[Outgoing], to: Address) -> Vec<(u16, bool)> {
+    out.iter()
+        .filter_map(|o| {
+            let r = match &o.message {
+                MavMessage::MISSION_REQUEST_INT(r) => Some((r.seq, false, r.target_system)),
+                MavMessage::MISSION_REQUEST(r) => Some((r.seq, true, r.target_system)),
+                _ => None,
+            }?;
+            assert_eq!(o.destination, Destination::To(to));
+            assert_eq!(r.2, to.system_id);
+            Some((r.0, r.1))
+        })
+        .collect()
+}
+
+/// The single MISSION_ACK in `out`, checking its address.
+fn the_ack(out: &[Outgoing], to: Address) -> MISSION_ACK_DATA {
+    let acks: Vec<_> = out
+        .iter()
+        .filter_map(|o| match &o.message {
+            MavMessage::MISSION_ACK(a) => {
+                assert_eq!(o.destination, Destination::To(to));
+                assert_eq!(
+                    (a.target_system, a.target_component),
+                    (to.system_id, to.component_id)
+                );
+                Some(a.clone())
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(acks.len(), 1, "expected one MISSION_ACK in {out:?}");
+    acks[0].clone()
+}
+
+/// Uploads `items` from GCS, answering every request at once with the kind of item `send`
+/// makes; returns what the last item produced and the final output.
+fn upload(
+    t: &mut MissionTransfer,
+    items: &[MissionItem],
+    send: fn(&MissionItem) -> MavMessage,
+) -> (Handled, Vec<Outgoing>) {
+    let stored = Mission::default();
+    let mut out = Vec::new();
+    assert_eq!(
+        t.handle(
+            0.0,
+            GCS,
+            &count(items.len() as u16, MISSION),
+            &stored,
+            &mut out
+        ),
+        Handled::Handled
+    );
+    let mut now = 0.0;
+    loop {
+        let reqs = requests(&out, GCS);
+        if reqs.is_empty() {
+            panic!("upload stalled: {out:?}");
+        }
+        let (seq, _) = reqs[reqs.len() - 1];
+        out.clear();
+        now += 0.01;
+        let h = t.handle(now, GCS, &send(&items[usize::from(seq)]), &stored, &mut out);
+        if usize::from(seq) + 1 == items.len() {
+            return (h, out);
+        }
+        assert_eq!(h, Handled::Handled);
+    }
+}
+
+#[test]
+fn upload_with_mission_item_int_replaces_the_mission() {
+    let items = mission_items();
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(0.0, GCS, &count(5, MISSION), &Mission::default(), &mut out);
+    assert_eq!(
+        requests(&out, GCS),
+        vec![(0, false)],
+        "asks for item 0 with MISSION_REQUEST_INT"
+    );
+    let (h, out) = upload(&mut t, &items, item_int);
+    let want = Mission::from_items(items);
+    let ack = the_ack(&out, GCS);
+    assert_eq!(ack.mavtype, MavMissionResult::MAV_MISSION_ACCEPTED);
+    assert_eq!(ack.opaque_id, want.opaque_id());
+    assert_ne!(ack.opaque_id, 0);
+    assert_eq!(h, Handled::Replaced(want));
+    assert!(!t.uploading());
+}
+
+#[test]
+fn upload_with_legacy_mission_item_is_asked_with_legacy_requests() {
+    let items = mission_items();
+    let mut t = MissionTransfer::new(VEHICLE);
+    let stored = Mission::default();
+    let mut out = Vec::new();
+    t.handle(0.0, GCS, &count(5, MISSION), &stored, &mut out);
+    out.clear();
+    t.handle(0.01, GCS, &item_legacy(&items[0]), &stored, &mut out);
+    assert_eq!(
+        requests(&out, GCS),
+        vec![(1, true)],
+        "a legacy peer gets MISSION_REQUEST"
+    );
+    let (h, out) = upload(&mut t, &items, item_legacy);
+    assert_eq!(
+        the_ack(&out, GCS).mavtype,
+        MavMissionResult::MAV_MISSION_ACCEPTED
+    );
+    let Handled::Replaced(m) = h else {
+        panic!("expected a new mission, got {h:?}");
+    };
+    assert_eq!(m.len(), 5);
+    for (got, want) in m.items().iter().zip(&items) {
+        // float degrees carry ~1e-6 deg (0.1 m) at 45°
+        assert!((got.x - want.x).abs() <= 20, "lat {} vs {}", got.x, want.x);
+        assert!((got.y - want.y).abs() <= 20, "lon {} vs {}", got.y, want.y);
+        assert_eq!(
+            (got.command, got.frame, got.z),
+            (want.command, want.frame, want.z)
+        );
+    }
+}
+
+#[test]
+fn lost_messages_are_recovered_by_retries_and_out_of_order_items() {
+    let items = mission_items();
+    let stored = Mission::default();
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(0.0, GCS, &count(5, MISSION), &stored, &mut out);
+    out.clear();
+    // The reply to the first request is lost: nothing before 1.5 s, a repeat after.
+    t.poll(1.4, &mut out);
+    assert!(out.is_empty(), "{out:?}");
+    t.poll(1.51, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(0, false)]);
+    out.clear();
+    t.handle(1.6, GCS, &item_int(&items[0]), &stored, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(1, false)]);
+    out.clear();
+    // Later items wait 0.25 s.
+    t.poll(1.8, &mut out);
+    assert!(out.is_empty());
+    t.poll(1.86, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(1, false)]);
+    out.clear();
+    t.handle(1.9, GCS, &item_int(&items[1]), &stored, &mut out);
+    out.clear();
+    // A late duplicate of item 1 is ignored; item 3 ahead of 2 makes it ask for 2 again.
+    t.handle(1.91, GCS, &item_int(&items[1]), &stored, &mut out);
+    assert!(out.is_empty(), "duplicate answered: {out:?}");
+    t.handle(1.92, GCS, &item_int(&items[3]), &stored, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(2, false)]);
+    out.clear();
+    for (i, it) in items.iter().enumerate().skip(2) {
+        let h = t.handle(2.0 + i as f64 * 0.01, GCS, &item_int(it), &stored, &mut out);
+        if i == 4 {
+            assert!(matches!(h, Handled::Replaced(_)), "{h:?}");
+        }
+    }
+    assert_eq!(
+        the_ack(&out, GCS).mavtype,
+        MavMissionResult::MAV_MISSION_ACCEPTED
+    );
+}
+
+#[test]
+fn unanswered_upload_is_abandoned_after_five_retries() {
+    let items = mission_items();
+    let stored = Mission::from_items(items.clone());
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(0.0, GCS, &count(5, MISSION), &stored, &mut out);
+    t.handle(0.1, GCS, &item_int(&items[0]), &stored, &mut out);
+    out.clear();
+    let mut now = 0.1;
+    while now < 5.0 {
+        now += 0.01;
+        t.poll(now, &mut out);
+    }
+    let asked: Vec<_> = requests(&out, GCS);
+    assert_eq!(
+        asked,
+        vec![(1, false); 5],
+        "five repeats of the outstanding request"
+    );
+    let ack = the_ack(&out, GCS);
+    assert_eq!(
+        ack.mavtype,
+        MavMissionResult::MAV_MISSION_OPERATION_CANCELLED
+    );
+    assert!(!t.uploading());
+    // The aborted upload leaves nothing behind: a late item changes nothing, and a download
+    // still gives the stored mission.
+    out.clear();
+    assert_eq!(
+        t.handle(5.1, GCS, &item_int(&items[1]), &stored, &mut out),
+        Handled::Handled
+    );
+    assert!(out.is_empty());
+    t.handle(5.2, GCS, &request_list(MISSION), &stored, &mut out);
+    match &out[0].message {
+        MavMessage::MISSION_COUNT(c) => {
+            assert_eq!(c.count, 5);
+            assert_eq!(c.opaque_id, stored.opaque_id());
+        }
+        m => panic!("expected MISSION_COUNT, got {m:?}"),
+    }
+}
+
+/// Makes one item of a mission invalid.
+type Spoil = fn(&mut [MissionItem]);
+
+#[test]
+fn invalid_items_are_refused_with_the_matching_result() {
+    let cases: [(Spoil, MavMissionResult); 5] = [
+        (
+            |m| m[2].command = MavCmd::MAV_CMD_DO_SET_SERVO,
+            MavMissionResult::MAV_MISSION_UNSUPPORTED,
+        ),
+        (
+            |m| m[2].frame = MavFrame::MAV_FRAME_LOCAL_NED,
+            MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+        ),
+        (
+            |m| m[3].param2 = 80.0,
+            MavMissionResult::MAV_MISSION_INVALID_PARAM2,
+        ),
+        (
+            |m| m[2].x = 950_000_000,
+            MavMissionResult::MAV_MISSION_INVALID_PARAM5_X,
+        ),
+        (
+            |m| m[2].z = f32::NAN,
+            MavMissionResult::MAV_MISSION_INVALID_PARAM7,
+        ),
+    ];
+    for (spoil, want) in cases {
+        let mut items = mission_items();
+        spoil(&mut items);
+        let mut t = MissionTransfer::new(VEHICLE);
+        let (h, out) = upload(&mut t, &items, item_int);
+        assert_eq!(h, Handled::Handled, "no new mission for {want:?}");
+        let ack = the_ack(&out, GCS);
+        assert_eq!(ack.mavtype, want);
+        assert_eq!(ack.opaque_id, 0);
+    }
+}
+
+#[test]
+fn repeated_last_item_gets_the_same_ack_again() {
+    let items = mission_items();
+    let mut t = MissionTransfer::new(VEHICLE);
+    let (_, out) = upload(&mut t, &items, item_int);
+    let first = the_ack(&out, GCS);
+    let mut out = Vec::new();
+    let h = t.handle(
+        9.0,
+        GCS,
+        &item_int(&items[4]),
+        &Mission::default(),
+        &mut out,
+    );
+    assert_eq!(h, Handled::Handled, "no second replacement");
+    assert_eq!(the_ack(&out, GCS), first);
+}
+
+#[test]
+fn download_answers_what_was_asked() {
+    let stored = Mission::from_items(mission_items());
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    assert_eq!(
+        t.handle(0.0, GCS, &request_list(MISSION), &stored, &mut out),
+        Handled::Handled
+    );
+    let MavMessage::MISSION_COUNT(c) = &out[0].message else {
+        panic!("expected MISSION_COUNT, got {out:?}");
+    };
+    assert_eq!((c.count, c.opaque_id), (5, stored.opaque_id()));
+    assert_eq!(out[0].destination, Destination::To(GCS));
+    let mut got = Vec::new();
+    for seq in 0..c.count {
+        out.clear();
+        let req = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+            seq,
+            target_system: 1,
+            target_component: 1,
+            mission_type: MISSION,
+        });
+        t.handle(0.1, GCS, &req, &stored, &mut out);
+        let MavMessage::MISSION_ITEM_INT(i) = &out[0].message else {
+            panic!("expected MISSION_ITEM_INT, got {out:?}");
+        };
+        assert_eq!((i.target_system, i.target_component), (255, 190));
+        got.push(MissionItem {
+            seq: i.seq,
+            frame: i.frame,
+            command: i.command,
+            current: i.current,
+            autocontinue: i.autocontinue,
+            param1: i.param1,
+            param2: i.param2,
+            param3: i.param3,
+            param4: i.param4,
+            x: i.x,
+            y: i.y,
+            z: i.z,
+        });
+    }
+    let round_trip = Mission::from_items(got);
+    assert_eq!(round_trip.opaque_id(), stored.opaque_id(), "same contents");
+    // Legacy request → legacy item, in degrees.
+    out.clear();
+    let legacy = MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+        seq: 2,
+        target_system: 1,
+        target_component: 1,
+        mission_type: MISSION,
+    });
+    t.handle(0.2, GCS, &legacy, &stored, &mut out);
+    let MavMessage::MISSION_ITEM(i) = &out[0].message else {
+        panic!("expected MISSION_ITEM, got {out:?}");
+    };
+    assert!((f64::from(i.x) - 45.0009).abs() < 1e-5, "lat {}", i.x);
+    // Past the end: INVALID_SEQUENCE.
+    out.clear();
+    let past = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq: 5,
+        target_system: 1,
+        target_component: 1,
+        mission_type: MISSION,
+    });
+    t.handle(0.3, GCS, &past, &stored, &mut out);
+    assert_eq!(
+        the_ack(&out, GCS).mavtype,
+        MavMissionResult::MAV_MISSION_INVALID_SEQUENCE
+    );
+    // The ground station's ACK ends the download silently.
+    out.clear();
+    let h = t.handle(
+        0.4,
+        GCS,
+        &gcs_ack(MavMissionResult::MAV_MISSION_ACCEPTED),
+        &stored,
+        &mut out,
+    );
+    assert_eq!(h, Handled::Handled);
+    assert!(out.is_empty());
+}
+
+#[test]
+fn clear_all_and_an_empty_upload_clear_the_mission() {
+    let stored = Mission::from_items(mission_items());
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    let clear = MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
+        target_system: 1,
+        target_component: 0,
+        mission_type: MISSION,
+    });
+    assert_eq!(
+        t.handle(0.0, GCS, &clear, &stored, &mut out),
+        Handled::Cleared
+    );
+    assert_eq!(
+        the_ack(&out, GCS).mavtype,
+        MavMissionResult::MAV_MISSION_ACCEPTED
+    );
+    out.clear();
+    assert_eq!(
+        t.handle(0.1, GCS, &count(0, MISSION), &stored, &mut out),
+        Handled::Cleared
+    );
+    let ack = the_ack(&out, GCS);
+    assert_eq!(
+        (ack.mavtype, ack.opaque_id),
+        (MavMissionResult::MAV_MISSION_ACCEPTED, 0)
+    );
+}
+
+#[test]
+fn fence_and_rally_are_unsupported() {
+    let stored = Mission::default();
+    let mut t = MissionTransfer::new(VEHICLE);
+    for (msg, ty) in [
+        (
+            count(3, MavMissionType::MAV_MISSION_TYPE_FENCE),
+            MavMissionType::MAV_MISSION_TYPE_FENCE,
+        ),
+        (
+            request_list(MavMissionType::MAV_MISSION_TYPE_RALLY),
+            MavMissionType::MAV_MISSION_TYPE_RALLY,
+        ),
+    ] {
+        let mut out = Vec::new();
+        assert_eq!(
+            t.handle(0.0, GCS, &msg, &stored, &mut out),
+            Handled::Handled
+        );
+        let ack = the_ack(&out, GCS);
+        assert_eq!(ack.mavtype, MavMissionResult::MAV_MISSION_UNSUPPORTED);
+        assert_eq!(ack.mission_type, ty);
+        assert!(!t.uploading());
+    }
+}
+
+#[test]
+fn a_second_peer_is_denied_while_an_upload_runs_and_the_first_restarts_at_will() {
+    let items = mission_items();
+    let stored = Mission::default();
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(0.0, GCS, &count(5, MISSION), &stored, &mut out);
+    t.handle(0.01, GCS, &item_int(&items[0]), &stored, &mut out);
+    out.clear();
+    t.handle(0.02, OTHER_GCS, &count(2, MISSION), &stored, &mut out);
+    assert_eq!(
+        the_ack(&out, OTHER_GCS).mavtype,
+        MavMissionResult::MAV_MISSION_DENIED
+    );
+    assert!(requests(&out, GCS).is_empty());
+    // The first peer restarts with a shorter mission: asked for item 0 again.
+    out.clear();
+    t.handle(0.03, GCS, &count(2, MISSION), &stored, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(0, false)]);
+    out.clear();
+    t.handle(0.04, GCS, &item_int(&items[0]), &stored, &mut out);
+    let h = t.handle(0.05, GCS, &item_int(&items[1]), &stored, &mut out);
+    let Handled::Replaced(m) = h else {
+        panic!("expected the restarted upload to complete: {h:?}");
+    };
+    assert_eq!(m.len(), 2);
+    // Free again: the other peer may upload now.
+    out.clear();
+    t.handle(0.06, OTHER_GCS, &count(2, MISSION), &stored, &mut out);
+    assert_eq!(requests(&out, OTHER_GCS), vec![(0, false)]);
+}
+
+#[test]
+fn too_many_items_is_no_space() {
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(
+        0.0,
+        GCS,
+        &count(701, MISSION),
+        &Mission::default(),
+        &mut out,
+    );
+    assert_eq!(
+        the_ack(&out, GCS).mavtype,
+        MavMissionResult::MAV_MISSION_NO_SPACE
+    );
+    assert!(!t.uploading());
+}
+
+#[test]
+fn the_peer_cancelling_ends_the_upload() {
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(0.0, GCS, &count(5, MISSION), &Mission::default(), &mut out);
+    out.clear();
+    let cancel = gcs_ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED);
+    assert_eq!(
+        t.handle(0.1, GCS, &cancel, &Mission::default(), &mut out),
+        Handled::Handled
+    );
+    assert!(!t.uploading());
+    t.poll(10.0, &mut out);
+    assert!(out.is_empty(), "nothing more is sent: {out:?}");
+}
+
+#[test]
+fn guided_go_to_and_other_targets_are_not_ours() {
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    let mut goto = mission_items()[2];
+    goto.current = 2;
+    assert_eq!(
+        t.handle(0.0, GCS, &item_int(&goto), &Mission::default(), &mut out),
+        Handled::Ignored
+    );
+    let elsewhere = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: 7,
+        target_component: 1,
+        mission_type: MISSION,
+    });
+    assert_eq!(
+        t.handle(0.0, GCS, &elsewhere, &Mission::default(), &mut out),
+        Handled::Ignored
+    );
+    assert!(out.is_empty());
+}
