@@ -4,8 +4,10 @@
 //!
 //! - **Upload** (ground → vehicle) is driven by the vehicle: `MISSION_COUNT` starts it, the
 //!   vehicle requests item 0, 1, … with `MISSION_REQUEST_INT` and accepts `MISSION_ITEM_INT`
-//!   or the legacy `MISSION_ITEM` in reply (a peer answering with `MISSION_ITEM` is asked with
-//!   the legacy `MISSION_REQUEST` from then on). A request unanswered for 1.5 s (item 0) or
+//!   or the legacy `MISSION_ITEM` in reply. Until the first item arrives the repeats of the
+//!   request alternate with the legacy `MISSION_REQUEST`, which older scripts wait for; a peer
+//!   that answered a `MISSION_REQUEST`, or answers with `MISSION_ITEM`, is asked with
+//!   `MISSION_REQUEST` from then on. A request unanswered for 1.5 s (item 0) or
 //!   0.25 s (later items) is repeated, at most 5 times; then the upload is abandoned with
 //!   `MISSION_ACK(OPERATION_CANCELLED)`. Duplicates of received items are ignored, items ahead
 //!   of the expected one make the vehicle ask again for the expected one. After the last item
@@ -20,8 +22,8 @@
 //!   asked for; the ground station's `MISSION_ACK` ends it. Downloads keep no state and may
 //!   run while an upload is under way (they read the stored mission).
 //! - `MISSION_CLEAR_ALL` → `MISSION_ACK(ACCEPTED)` and [`Handled::Cleared`].
-//! - Fence and rally plans are not implemented: any message for them gets
-//!   `MISSION_ACK(UNSUPPORTED)`.
+//! - Fence and rally plans, and partial lists (`MISSION_WRITE_PARTIAL_LIST`,
+//!   `MISSION_REQUEST_PARTIAL_LIST`), are not implemented: they get `MISSION_ACK(UNSUPPORTED)`.
 //!
 //! Timeouts run on link time (`now_s`, monotonic wall-clock seconds from the I/O layer), not
 //! simulation time, so they hold at any speed-up. `MISSION_ITEM_INT` with `current = 2` is a
@@ -66,7 +68,7 @@ struct Upload {
     peer: Address,
     count: u16,
     items: Vec<MissionItem>,
-    /// The peer answered with legacy `MISSION_ITEM`: ask it with `MISSION_REQUEST`.
+    /// Ask with the legacy `MISSION_REQUEST` (see the module documentation).
     legacy: bool,
     /// Link time (s) at which the outstanding request is repeated.
     deadline_s: f64,
@@ -144,6 +146,12 @@ impl MissionTransfer {
                 (m.target_system, m.target_component, m.mission_type)
             }
             MavMessage::MISSION_ACK(m) => (m.target_system, m.target_component, m.mission_type),
+            MavMessage::MISSION_WRITE_PARTIAL_LIST(m) => {
+                (m.target_system, m.target_component, m.mission_type)
+            }
+            MavMessage::MISSION_REQUEST_PARTIAL_LIST(m) => {
+                (m.target_system, m.target_component, m.mission_type)
+            }
             _ => return Handled::Ignored,
         };
         let for_us = (target_system == 0 || target_system == self.own.system_id)
@@ -212,6 +220,16 @@ impl MissionTransfer {
                 ));
                 Handled::Cleared
             }
+            MavMessage::MISSION_WRITE_PARTIAL_LIST(_)
+            | MavMessage::MISSION_REQUEST_PARTIAL_LIST(_) => {
+                out.push(ack(
+                    from,
+                    MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                    mission_type,
+                    0,
+                ));
+                Handled::Handled
+            }
             MavMessage::MISSION_ACK(_) => {
                 // From the uploading peer, an ACK means it gave up; otherwise it ends a download.
                 if self.upload.as_ref().is_some_and(|u| u.peer == from) {
@@ -244,6 +262,10 @@ impl MissionTransfer {
             return;
         }
         up.retries += 1;
+        if up.items.is_empty() {
+            // No answer yet: perhaps a peer that knows only the other request.
+            up.legacy = !up.legacy;
+        }
         request_next(now_s, up, out);
     }
 
@@ -313,7 +335,8 @@ impl MissionTransfer {
             }
             return Handled::Handled;
         };
-        up.legacy = legacy;
+        // Keep asking the way that was answered; a legacy item asks for legacy requests.
+        up.legacy |= legacy;
         let expected = up.expected();
         if item.seq < expected {
             // A duplicate of an item already received: the request for the next is on its way.

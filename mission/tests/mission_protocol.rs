@@ -8,7 +8,8 @@
 use mavlink::dialects::common::{
     MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA,
     MISSION_ITEM_INT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
-    MISSION_REQUEST_LIST_DATA, MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType,
+    MISSION_REQUEST_LIST_DATA, MISSION_WRITE_PARTIAL_LIST_DATA, MavCmd, MavFrame, MavMessage,
+    MavMissionResult, MavMissionType,
 };
 use mission::link::{Address, Destination, Outgoing};
 use mission::plan::{Mission, MissionItem};
@@ -280,20 +281,21 @@ fn lost_messages_are_recovered_by_retries_and_out_of_order_items() {
     let mut out = Vec::new();
     t.handle(0.0, GCS, &count(5, MISSION), &stored, &mut out);
     out.clear();
-    // The reply to the first request is lost: nothing before 1.5 s, a repeat after.
+    // The reply to the first request is lost: nothing before 1.5 s, a repeat after (the
+    // legacy form, in case the peer knows only that one; the answer settles the form).
     t.poll(1.4, &mut out);
     assert!(out.is_empty(), "{out:?}");
     t.poll(1.51, &mut out);
-    assert_eq!(requests(&out, GCS), vec![(0, false)]);
+    assert_eq!(requests(&out, GCS), vec![(0, true)]);
     out.clear();
     t.handle(1.6, GCS, &item_int(&items[0]), &stored, &mut out);
-    assert_eq!(requests(&out, GCS), vec![(1, false)]);
+    assert_eq!(requests(&out, GCS), vec![(1, true)]);
     out.clear();
     // Later items wait 0.25 s.
     t.poll(1.8, &mut out);
     assert!(out.is_empty());
     t.poll(1.86, &mut out);
-    assert_eq!(requests(&out, GCS), vec![(1, false)]);
+    assert_eq!(requests(&out, GCS), vec![(1, true)]);
     out.clear();
     t.handle(1.9, GCS, &item_int(&items[1]), &stored, &mut out);
     out.clear();
@@ -301,7 +303,7 @@ fn lost_messages_are_recovered_by_retries_and_out_of_order_items() {
     t.handle(1.91, GCS, &item_int(&items[1]), &stored, &mut out);
     assert!(out.is_empty(), "duplicate answered: {out:?}");
     t.handle(1.92, GCS, &item_int(&items[3]), &stored, &mut out);
-    assert_eq!(requests(&out, GCS), vec![(2, false)]);
+    assert_eq!(requests(&out, GCS), vec![(2, true)]);
     out.clear();
     for (i, it) in items.iter().enumerate().skip(2) {
         let h = t.handle(2.0 + i as f64 * 0.01, GCS, &item_int(it), &stored, &mut out);
@@ -313,6 +315,33 @@ fn lost_messages_are_recovered_by_retries_and_out_of_order_items() {
         the_ack(&out, GCS).mavtype,
         MavMissionResult::MAV_MISSION_ACCEPTED
     );
+}
+
+#[test]
+fn a_peer_answering_only_legacy_requests_is_found_by_the_first_retry() {
+    let items = mission_items();
+    let stored = Mission::default();
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(0.0, GCS, &count(5, MISSION), &stored, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(0, false)]);
+    out.clear();
+    // It ignores MISSION_REQUEST_INT; the repeat is a MISSION_REQUEST, which it answers (with
+    // MISSION_ITEM_INT, as MAVProxy does); it is asked the legacy way from then on.
+    t.poll(1.51, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(0, true)]);
+    out.clear();
+    t.handle(1.6, GCS, &item_int(&items[0]), &stored, &mut out);
+    assert_eq!(requests(&out, GCS), vec![(1, true)]);
+    let mut h = Handled::Handled;
+    for (i, it) in items.iter().enumerate().skip(1) {
+        out.clear();
+        h = t.handle(1.7 + i as f64 * 0.01, GCS, &item_int(it), &stored, &mut out);
+        if i < 4 {
+            assert_eq!(requests(&out, GCS), vec![(i as u16 + 1, true)]);
+        }
+    }
+    assert_eq!(h, Handled::Replaced(Mission::from_items(items)));
 }
 
 #[test]
@@ -620,6 +649,28 @@ fn the_peer_cancelling_ends_the_upload() {
     assert!(!t.uploading());
     t.poll(10.0, &mut out);
     assert!(out.is_empty(), "nothing more is sent: {out:?}");
+}
+
+#[test]
+fn partial_lists_are_unsupported() {
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    let partial = MavMessage::MISSION_WRITE_PARTIAL_LIST(MISSION_WRITE_PARTIAL_LIST_DATA {
+        start_index: 1,
+        end_index: 2,
+        target_system: 1,
+        target_component: 1,
+        mission_type: MISSION,
+    });
+    assert_eq!(
+        t.handle(0.0, GCS, &partial, &Mission::default(), &mut out),
+        Handled::Handled
+    );
+    assert_eq!(
+        the_ack(&out, GCS).mavtype,
+        MavMissionResult::MAV_MISSION_UNSUPPORTED
+    );
+    assert!(!t.uploading());
 }
 
 #[test]
