@@ -384,10 +384,11 @@ impl Executor {
         };
         match it.command {
             MavCmd::MAV_CMD_NAV_TAKEOFF => {
+                // An AMSL altitude below home is a take-off to 0 m.
                 let height_m = if it.relative_alt() {
                     f64::from(it.z)
                 } else {
-                    f64::from(it.z) - self.home(ctx.origin).alt_m
+                    (f64::from(it.z) - self.home(ctx.origin).alt_m).max(0.0)
                 };
                 self.issue(ctx, goal, Goal::Takeoff { height_m });
                 self.phase = Phase::Takeoff;
@@ -494,11 +495,13 @@ impl Executor {
             }
             MavCmd::MAV_CMD_DO_JUMP => {
                 let seq = self.current;
+                let target = it.param1 as u16;
                 let left = self.jumps_left.entry(seq).or_insert(it.param2 as u16);
                 events.push(ExecutorEvent::Reached(seq));
-                if *left > 0 {
+                // (A target outside 1..len, refused by validation, is not jumped to.)
+                if *left > 0 && (1..ctx.mission.len()).contains(&target) {
                     *left -= 1;
-                    self.current = it.param1 as u16;
+                    self.current = target;
                     self.phase = Phase::Begin;
                 } else {
                     self.jumps_left.remove(&seq);

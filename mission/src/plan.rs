@@ -194,9 +194,10 @@ impl Mission {
         &self.items
     }
 
-    /// Number of items, home included.
+    /// Number of items, home included (saturating at 65535; validation refuses more than
+    /// [`MissionLimits::max_items`]).
     pub fn len(&self) -> u16 {
-        self.items.len() as u16
+        u16::try_from(self.items.len()).unwrap_or(u16::MAX)
     }
 
     pub fn is_empty(&self) -> bool {
