@@ -883,6 +883,48 @@ mod tests {
     }
 
     #[test]
+    fn nested_jumps_repeat_the_inner_loop_each_time_round() {
+        let m = Mission::from_items(vec![
+            home(),
+            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
+            item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.0, 10.0),
+            do_item(3, MavCmd::MAV_CMD_DO_JUMP, 2.0, 1.0),
+            item(4, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0, 7.0, 10.0),
+            do_item(5, MavCmd::MAV_CMD_DO_JUMP, 2.0, 1.0),
+            item(6, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
+        ]);
+        let (_, events, _) = fly(&m, 500.0, 10.0);
+        assert_eq!(
+            reached(&events),
+            vec![1, 2, 3, 2, 3, 4, 5, 2, 3, 2, 3, 4, 5, 6]
+        );
+    }
+
+    #[test]
+    fn a_jump_outside_the_mission_is_not_taken() {
+        // Not a valid mission (validation refuses the target); the executor still copes.
+        let m = Mission::from_items(vec![
+            home(),
+            do_item(1, MavCmd::MAV_CMD_DO_JUMP, 50.0, 3.0),
+            do_item(2, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 20.0),
+        ]);
+        let mut ex = Executor::new();
+        ex.start(&m, 1);
+        let f = FakeFlight::new();
+        let (_, ev) = ex.update(&m, &f.state, &f.status, &origin(), 10.0);
+        assert_eq!(
+            ev,
+            vec![
+                ExecutorEvent::Reached(1),
+                ExecutorEvent::SpeedChanged(20.0),
+                ExecutorEvent::Reached(2),
+                ExecutorEvent::Finished,
+                ExecutorEvent::CurrentChanged(2),
+            ]
+        );
+    }
+
+    #[test]
     fn change_speed_sets_the_cruise_of_the_following_legs() {
         let m = Mission::from_items(vec![
             home(),
