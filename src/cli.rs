@@ -8,11 +8,15 @@ use std::path::PathBuf;
 #[command(
     name = "compound-sitl",
     version,
-    about = "Software-in-the-loop flight simulator of a compound helicopter"
+    about = "Software-in-the-loop flight simulator of a compound helicopter",
+    args_conflicts_with_subcommands = true
 )]
 pub struct Cli {
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
+    /// With no subcommand: the MAVLink vehicle (`sitl`).
+    #[command(flatten)]
+    pub sitl: SitlArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -42,6 +46,9 @@ pub enum Command {
     Scenario(ScenarioArgs),
     /// Fly many scenarios and turbulence seeds in parallel; one JSON line per run.
     Batch(BatchArgs),
+    /// The MAVLink vehicle (the default): flies the aircraft for ground stations and scripts
+    /// over UDP until Ctrl-C.
+    Sitl(SitlArgs),
 }
 
 /// Aircraft, plant and gains of a flight.
@@ -97,6 +104,52 @@ pub struct BatchArgs {
     /// JSON-lines output file; default: standard output.
     #[arg(short = 'o', long)]
     pub output: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct SitlArgs {
+    /// Aircraft (default: the built-in x3), plant (default: nonlinear), LPV model and gains.
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    /// Simulation speed over wall time (also the SIM_SPEEDUP parameter); default: the stored
+    /// parameter (1 at first).
+    #[arg(long)]
+    pub speedup: Option<f64>,
+    /// Also send to this endpoint, `udp:HOST:PORT` (repeatable); 127.0.0.1:14550 and
+    /// 127.0.0.1:14540 (+10·instance) are always sent to.
+    #[arg(long, value_name = "udp:HOST:PORT")]
+    pub out: Vec<String>,
+    /// Listen on this endpoint, `udp:HOST:PORT` (repeatable); default udp:127.0.0.1:14555
+    /// (+10·instance).
+    #[arg(long, value_name = "udp:HOST:PORT")]
+    pub listen: Vec<String>,
+    /// Instance number: ports +10·N, system id 1+N, its own default state directory.
+    #[arg(short = 'I', long, default_value_t = 0)]
+    pub instance: u16,
+    /// Home and NED origin: LAT,LON,ALT,HDG (deg, deg, m above sea level, deg).
+    #[arg(
+        long,
+        default_value = "43.4356,5.2148,20,0",
+        allow_hyphen_values = true
+    )]
+    pub home: String,
+    /// Where parameters, the mission and the tlog are kept; default
+    /// $XDG_STATE_HOME/compound-sitl/instance-N (or ~/.local/state/...).
+    #[arg(long)]
+    pub state_dir: Option<PathBuf>,
+    /// Mission to store and fly in AUTO: a QGC WPL 110 file or a QGroundControl `.plan`;
+    /// default: the mission stored in the state directory.
+    #[arg(long)]
+    pub mission: Option<PathBuf>,
+    /// System id (default: the stored SYSID_THISMAV, else 1 + instance).
+    #[arg(long)]
+    pub sysid: Option<u8>,
+    /// The .tlog of every frame in and out; default flight.tlog in the state directory.
+    #[arg(long)]
+    pub tlog: Option<PathBuf>,
+    /// Write no .tlog.
+    #[arg(long)]
+    pub no_tlog: bool,
 }
 
 #[derive(Debug, Subcommand)]

@@ -20,6 +20,7 @@ mod progress;
 mod rotor_speed_arg;
 mod scas_check;
 mod scenario;
+mod sitl;
 mod sweep_arg;
 mod trim;
 
@@ -28,7 +29,10 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = cli::Cli::parse();
-    let result = match cli.command {
+    let Some(command) = cli.command else {
+        return exit_code(sitl::run(&cli.sitl));
+    };
+    let result = match command {
         cli::Command::Loads(args) => loads::run(&args),
         cli::Command::Trim(args) => trim::run(&args),
         cli::Command::Linearize(args) => linearize::run(&args),
@@ -40,7 +44,12 @@ fn main() -> ExitCode {
         cli::Command::Scas(cli::ScasCommand::Check(args)) => scas_check::run(&args),
         cli::Command::Scenario(args) => scenario::command::run(&args),
         cli::Command::Batch(args) => batch::run(&args),
+        cli::Command::Sitl(args) => sitl::run(&args),
     };
+    exit_code(result)
+}
+
+fn exit_code(result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,8 +1,18 @@
 #!/usr/bin/env bash
 # The whole test suite of compound-sitl: formatting, lints, unit and integration tests.
-# Needs only the Rust toolchain; run from anywhere.
+# Needs the Rust toolchain and Python 3 (the end-to-end tests install their pinned packages
+# into a virtual environment under target/); run from anywhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
 cargo test --workspace --locked
+# End-to-end: the real binary driven over UDP by pymavlink (tests/e2e). The Python environment
+# is created under target/ on first use, with the pinned requirements.
+cargo build --locked --bin compound-sitl
+venv=target/e2e-venv
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+fi
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/e2e/requirements.txt
+"$venv/bin/python" -m pytest -q tests/e2e

@@ -16,7 +16,6 @@ use mavlink::{MAVLinkMessageRaw, MavHeader, MavlinkReader, Message};
 use std::collections::HashSet;
 use std::io;
 use std::net::{SocketAddr, ToSocketAddrs};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::net::UdpSocket;
 use tokio::sync::mpsc;
@@ -165,7 +164,8 @@ pub struct LinkStats {
 
 /// The sockets, the peers and the optional tlog.
 pub struct Links {
-    sockets: Vec<Arc<UdpSocket>>,
+    /// Send handles of the endpoint sockets (non-blocking).
+    sockets: Vec<std::net::UdpSocket>,
     peers: Peers,
     rx: mpsc::UnboundedReceiver<Datagram>,
     sequence: u8,
@@ -188,7 +188,7 @@ impl Links {
         let now = Instant::now();
         for (i, spec) in specs.iter().enumerate() {
             let socket = match *spec {
-                EndpointSpec::Listen(addr) => UdpSocket::bind(addr).await.map_err(|e| {
+                EndpointSpec::Listen(addr) => std::net::UdpSocket::bind(addr).map_err(|e| {
                     io::Error::new(e.kind(), format!("cannot listen on udp:{addr}: {e}"))
                 })?,
                 EndpointSpec::Out(addr) => {
@@ -202,11 +202,15 @@ impl Links {
                         (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
                     };
                     peers.add_fixed(i, addr, now);
-                    UdpSocket::bind(local).await?
+                    std::net::UdpSocket::bind(local)?
                 }
             };
-            let socket = Arc::new(socket);
-            sockets.push(Arc::clone(&socket));
+            // Sends go through a non-blocking std handle of the same socket: immediate, with
+            // no readiness to wait for (tokio's try_send_to refuses until it has polled the
+            // socket); receives through tokio.
+            socket.set_nonblocking(true)?;
+            sockets.push(socket.try_clone()?);
+            let socket = UdpSocket::from_std(socket)?;
             let tx = tx.clone();
             tokio::spawn(async move {
                 let mut buf = vec![0u8; 65_536];
@@ -304,7 +308,7 @@ impl Links {
             }
             self.stats.frames_out += 1;
             for (socket, addr) in self.peers.targets(o.destination) {
-                if self.sockets[socket].try_send_to(&frame, addr).is_err() {
+                if self.sockets[socket].send_to(&frame, addr).is_err() {
                     self.stats.send_failures += 1;
                 }
             }

@@ -177,6 +177,7 @@ mod tests {
             }),
             actuators: sim::aircraft::Aircraft::default_aircraft().actuators,
             start_unix_us: 0,
+            state_dir: None,
         };
         let mut vehicle = Vehicle::new(config, params);
         let gcs = UdpSocket::bind("127.0.0.1:0").await.unwrap();

@@ -24,16 +24,21 @@
 // REQUEST_DATA_STREAM, GET_HOME_POSITION and REQUEST_AUTOPILOT_CAPABILITIES: they are served.
 #![allow(deprecated)]
 
+use crate::executor::{Executor, ExecutorEvent};
 use crate::flight::FlightSystem;
 use crate::geo::{GeoOrigin, Geodetic};
 use crate::link::{Address, Destination, Outgoing};
 use crate::params::{Params, names};
+use crate::plan::Mission;
+use crate::store;
 use crate::telemetry::{self, FlightMode, Home, MissionProgress, Scheduler, Snapshot};
+use crate::transfer::{Handled, MissionTransfer};
 use autopilot::goal::Goal;
 use mavlink::MessageData;
 use mavlink::dialects::common::*;
 use nalgebra::Vector3;
 use sim::actuators::Actuators;
+use std::path::PathBuf;
 
 /// Our component id (the autopilot).
 pub const COMPONENT_ID: u8 = 1;
@@ -63,6 +68,8 @@ pub struct VehicleConfig {
     pub actuators: Actuators,
     /// Wall-clock UNIX time at the start (µs), for SYSTEM_TIME.
     pub start_unix_us: u64,
+    /// Where the stored mission is kept (`None`: in memory only).
+    pub state_dir: Option<PathBuf>,
 }
 
 /// The RTL sequence.
@@ -90,6 +97,12 @@ pub struct Vehicle {
     fault_reported: bool,
     /// Link time of the last refusal of SET_ATTITUDE_TARGET (its STATUSTEXT is rate-limited).
     attitude_refused_link_s: Option<f64>,
+    /// The stored mission (item 0 is home).
+    mission: Mission,
+    transfer: MissionTransfer,
+    executor: Executor,
+    /// The executor has completed the last item.
+    mission_finished: bool,
 }
 
 /// A COMMAND_LONG or COMMAND_INT, with COMMAND_INT's coordinates as degrees (global frames)
@@ -134,7 +147,6 @@ impl Vehicle {
                 position: origin,
                 pos_ned_m: Vector3::zeros(),
             },
-            config,
             params,
             scheduler: Scheduler::new(),
             mode: FlightMode::Stabilize,
@@ -144,6 +156,39 @@ impl Vehicle {
             rtl: None,
             fault_reported: false,
             attitude_refused_link_s: None,
+            mission: Mission::default(),
+            transfer: MissionTransfer::new(Address {
+                system_id: config.system_id,
+                component_id: COMPONENT_ID,
+            }),
+            executor: Executor::new(),
+            mission_finished: false,
+            config,
+        }
+    }
+
+    /// Replaces the stored mission (a `--mission` file or the state directory's) and saves
+    /// it; not while AUTO flies one.
+    pub fn set_mission(&mut self, mission: Mission) -> Result<(), String> {
+        if self.mode == FlightMode::Auto && self.armed {
+            return Err("the mission cannot be replaced while AUTO flies it".into());
+        }
+        self.store_mission(mission)
+    }
+
+    /// The stored mission.
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    fn store_mission(&mut self, mission: Mission) -> Result<(), String> {
+        self.mission = mission;
+        self.executor.reset();
+        self.mission_finished = false;
+        match &self.config.state_dir {
+            Some(dir) => store::save(dir, &self.mission)
+                .map_err(|e| format!("cannot save the mission in {}: {e}", dir.display())),
+            None => Ok(()),
         }
     }
 
@@ -177,10 +222,18 @@ impl Vehicle {
         self.cruise_speed_m_s
     }
 
-    /// Applies the wind parameters to the flight and announces the vehicle: a STATUSTEXT that
-    /// names compound-sitl, and HOME_POSITION.
+    /// Applies the wind parameters to the flight, puts home where the aircraft stands (its
+    /// centre of gravity, above the `--home` ground altitude by the gear height; take-off
+    /// heights count from there, as ArduPilot's relative altitudes do) and announces
+    /// the vehicle: a STATUSTEXT that names compound-sitl, and HOME_POSITION.
     pub fn start(&mut self, flight: &mut dyn FlightSystem) -> Vec<Outgoing> {
         self.apply_wind(flight);
+        let here = flight.state().pos_ned_m;
+        self.home = Home {
+            position: self.config.origin.to_geodetic(&here),
+            pos_ned_m: here,
+        };
+        self.executor.set_home(self.home.position);
         let mut out = vec![broadcast(telemetry::statustext(
             MavSeverity::MAV_SEVERITY_INFO,
             &format!(
@@ -233,10 +286,10 @@ impl Vehicle {
                 && ARMABLE_MODES.contains(&self.mode),
             faulted,
             mission: MissionProgress {
-                current_seq: 0,
-                count: 0,
-                active: false,
-                finished: false,
+                current_seq: self.executor.current(),
+                count: self.mission.len(),
+                active: self.mode == FlightMode::Auto && self.executor.running(),
+                finished: self.mission_finished,
             },
             start_unix_us: self.config.start_unix_us,
         }
@@ -257,6 +310,21 @@ impl Vehicle {
         flight: &mut dyn FlightSystem,
     ) -> Vec<Outgoing> {
         let mut out = Vec::new();
+        match self
+            .transfer
+            .handle(link_s, from, msg, &self.mission, &mut out)
+        {
+            Handled::Ignored => {}
+            Handled::Handled => return out,
+            Handled::Replaced(mission) => {
+                self.mission_replaced(mission, flight, &mut out);
+                return out;
+            }
+            Handled::Cleared => {
+                self.mission_replaced(Mission::default(), flight, &mut out);
+                return out;
+            }
+        }
         match msg {
             MavMessage::COMMAND_LONG(c) if self.for_us(c.target_system, c.target_component) => {
                 let cmd = Command {
@@ -352,6 +420,16 @@ impl Vehicle {
                 self.attitude_refused_link_s = Some(link_s);
                 out.push(self.warning("SET_ATTITUDE_TARGET unsupported: use velocity setpoints"));
             }
+            MavMessage::MISSION_SET_CURRENT(m)
+                if self.for_us(m.target_system, m.target_component) =>
+            {
+                match self.set_current(m.seq, flight) {
+                    Ok(()) => out.push(broadcast(
+                        self.snapshot_message(flight, MISSION_CURRENT_DATA::ID),
+                    )),
+                    Err(why) => out.push(self.warning(&why)),
+                }
+            }
             MavMessage::MISSION_ITEM_INT(m)
                 if m.current == 2 && self.for_us(m.target_system, m.target_component) =>
             {
@@ -376,6 +454,104 @@ impl Vehicle {
             _ => {}
         }
         out
+    }
+
+    /// A completed upload or a clear: stored (and saved); AUTO in flight holds where it is,
+    /// as the mission it flew is gone.
+    fn mission_replaced(
+        &mut self,
+        mission: Mission,
+        flight: &mut dyn FlightSystem,
+        out: &mut Vec<Outgoing>,
+    ) {
+        let flying_auto = self.mode == FlightMode::Auto && self.executor.running();
+        if let Err(why) = self.store_mission(mission) {
+            out.push(self.warning(&why));
+        }
+        if flying_auto {
+            self.enter_mode(FlightMode::Loiter, flight);
+            out.push(self.warning("mission replaced: holding in LOITER"));
+        }
+        out.push(broadcast(
+            self.snapshot_message(flight, MISSION_CURRENT_DATA::ID),
+        ));
+    }
+
+    /// MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT.
+    fn set_current(&mut self, seq: u16, flight: &mut dyn FlightSystem) -> Result<(), String> {
+        self.executor.set_current(&self.mission, seq)?;
+        self.mission_finished = false;
+        if self.mode == FlightMode::Auto && self.armed {
+            self.run_executor(flight, &mut Vec::new());
+        }
+        Ok(())
+    }
+
+    /// Whether the stored mission has an item to fly after home.
+    fn has_mission(&self) -> bool {
+        self.mission.len() > 1
+    }
+
+    /// Switches to AUTO and, when armed, starts the executor at `from_seq`.
+    fn start_mission(&mut self, from_seq: u16, flight: &mut dyn FlightSystem) {
+        self.mode = FlightMode::Auto;
+        self.rtl = None;
+        self.velocity_until_link_s = None;
+        self.mission_finished = false;
+        if self.armed {
+            self.executor.start(&self.mission, from_seq);
+            self.run_executor(flight, &mut Vec::new());
+        }
+    }
+
+    /// One executor update: its goal to the flight, its events as messages.
+    fn run_executor(&mut self, flight: &mut dyn FlightSystem, out: &mut Vec<Outgoing>) {
+        let state = flight.state();
+        let status = flight.status();
+        let (goal, events) = self.executor.update(
+            &self.mission,
+            &state,
+            &status,
+            &self.config.origin,
+            self.cruise_speed_m_s,
+        );
+        if let Some(goal) = goal {
+            self.set_goal(flight, goal);
+        }
+        for event in events {
+            match event {
+                ExecutorEvent::Reached(seq) => {
+                    out.push(broadcast(MavMessage::MISSION_ITEM_REACHED(
+                        MISSION_ITEM_REACHED_DATA { seq },
+                    )));
+                }
+                ExecutorEvent::CurrentChanged(_) => {
+                    out.push(broadcast(
+                        self.snapshot_message(flight, MISSION_CURRENT_DATA::ID),
+                    ));
+                }
+                ExecutorEvent::SetHome(position) => {
+                    self.home = Home {
+                        position,
+                        pos_ned_m: self.config.origin.to_ned(&position),
+                    };
+                    out.push(broadcast(
+                        self.snapshot_message(flight, HOME_POSITION_DATA::ID),
+                    ));
+                }
+                ExecutorEvent::SpeedChanged(v) => {
+                    self.cruise_speed_m_s = v.clamp(0.1, self.params.vehicle(names::SPEED_MAX));
+                }
+                ExecutorEvent::Finished => {
+                    self.mission_finished = true;
+                    out.push(info("Mission complete"));
+                }
+                ExecutorEvent::LandedDisarm => {
+                    self.disarm(flight);
+                    out.push(info("Landed: disarmed"));
+                }
+            }
+        }
     }
 
     fn warning(&self, text: &str) -> Outgoing {
@@ -431,8 +607,35 @@ impl Vehicle {
                 }
                 r
             }
-            MavCmd::MAV_CMD_MISSION_START | MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
-                denied("no mission: mission upload is not available in this build")
+            MavCmd::MAV_CMD_MISSION_START => {
+                let first = cmd.params[0];
+                if !self.has_mission() {
+                    denied("MISSION_START refused: no mission")
+                } else if !self.armed {
+                    denied("MISSION_START refused: disarmed")
+                } else {
+                    let from = if open(first) || first < 1.0 {
+                        1
+                    } else {
+                        first as u16
+                    };
+                    self.start_mission(from, flight);
+                    accepted()
+                }
+            }
+            MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
+                let seq = cmd.params[0];
+                if open(seq) || seq < 0.0 || seq.fract() != 0.0 {
+                    denied(format!("DO_SET_MISSION_CURRENT: {seq} is not an item"))
+                } else {
+                    match self.set_current(seq as u16, flight) {
+                        Ok(()) => {
+                            follow_up = Some((Destination::Broadcast, MISSION_CURRENT_DATA::ID));
+                            accepted()
+                        }
+                        Err(why) => denied(why),
+                    }
+                }
             }
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
                 let id = cmd.params[0];
@@ -527,8 +730,14 @@ impl Vehicle {
             if !force && !ARMABLE_MODES.contains(&self.mode) {
                 return denied(format!("arming refused in {}", self.mode.name()));
             }
+            if self.mode == FlightMode::Auto && !self.has_mission() {
+                return denied("arming refused in AUTO: no mission");
+            }
             self.armed = true;
             self.set_goal(flight, Goal::Idle);
+            if self.mode == FlightMode::Auto {
+                self.start_mission(self.executor.current().max(1), flight);
+            }
             accepted()
         } else if p1 == 0.0 {
             if !self.armed {
@@ -546,6 +755,7 @@ impl Vehicle {
 
     fn disarm(&mut self, flight: &mut dyn FlightSystem) {
         self.armed = false;
+        self.executor.reset();
         self.rtl = None;
         self.velocity_until_link_s = None;
         self.set_goal(flight, Goal::Idle);
@@ -605,7 +815,11 @@ impl Vehicle {
             FlightMode::Rtl if !self.armed || flight.state().on_ground => {
                 denied("RTL refused: not flying")
             }
-            FlightMode::Auto => denied("AUTO refused: no mission"),
+            FlightMode::Auto if !self.has_mission() => denied("AUTO refused: no mission"),
+            FlightMode::Auto => {
+                self.start_mission(self.executor.current().max(1), flight);
+                accepted()
+            }
             _ => {
                 self.enter_mode(mode, flight);
                 accepted()
@@ -844,6 +1058,7 @@ impl Vehicle {
             position,
             pos_ned_m: self.config.origin.to_ned(&position),
         };
+        self.executor.set_home(position);
         accepted()
     }
 
@@ -1027,6 +1242,10 @@ impl Vehicle {
         if !self.armed {
             return out;
         }
+        if self.mode == FlightMode::Auto {
+            self.run_executor(flight, &mut out);
+            return out;
+        }
         let status = flight.status();
         match flight.goal() {
             Goal::Takeoff { .. } if status.reached => {
@@ -1049,6 +1268,7 @@ impl Vehicle {
     /// Link-time work: the velocity-setpoint watchdog and the telemetry due at `link_s`.
     pub fn poll(&mut self, link_s: f64, flight: &mut dyn FlightSystem) -> Vec<Outgoing> {
         let mut out = Vec::new();
+        self.transfer.poll(link_s, &mut out);
         if let Some(until) = self.velocity_until_link_s
             && link_s > until
         {
@@ -1126,6 +1346,7 @@ mod tests {
             origin: origin(),
             actuators: sim::aircraft::Aircraft::default_aircraft().actuators,
             start_unix_us: 1_700_000_000_000_000,
+            state_dir: state_dir.map(|d| d.to_path_buf()),
         };
         Vehicle::new(config, Params::new(flight.tunables(), state_dir))
     }
@@ -1854,5 +2075,138 @@ mod tests {
         assert!(s.servo4_raw > 1000 && s.servo4_raw < 2000);
         assert_eq!(telemetry::pwm_us(mid, theta0.min_rad, theta0.max_rad), 1500);
         assert_eq!(s.servo7_raw, 0);
+    }
+
+    fn item_int(
+        seq: u16,
+        command: MavCmd,
+        frame: MavFrame,
+        ned: Vector3<f64>,
+        z: f32,
+    ) -> MavMessage {
+        let g = origin().to_geodetic(&ned);
+        MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            target_system: 1,
+            target_component: 1,
+            seq,
+            frame,
+            command,
+            current: 0,
+            autocontinue: 1,
+            x: (g.lat_deg * 1e7).round() as i32,
+            y: (g.lon_deg * 1e7).round() as i32,
+            z,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            ..MISSION_ITEM_INT_DATA::DEFAULT
+        })
+    }
+
+    /// Uploads `items` through the protocol; returns the final MISSION_ACK result.
+    fn upload(v: &mut Vehicle, f: &mut PointMass, items: &[MavMessage]) -> MavMissionResult {
+        let count = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            target_system: 1,
+            target_component: 1,
+            count: items.len() as u16,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            opaque_id: 0,
+        });
+        let mut out = v.handle(0.0, GCS, &count, f);
+        for _ in 0..=items.len() {
+            let mut next = None;
+            for o in &out {
+                match &o.message {
+                    MavMessage::MISSION_ACK(a) => return a.mavtype,
+                    MavMessage::MISSION_REQUEST(r) => next = Some(r.seq),
+                    MavMessage::MISSION_REQUEST_INT(r) => next = Some(r.seq),
+                    _ => {}
+                }
+            }
+            let seq = next.expect("a request or the ACK");
+            out = v.handle(0.0, GCS, &items[seq as usize], f);
+        }
+        panic!("the upload did not end");
+    }
+
+    #[test]
+    fn uploaded_mission_flies_in_auto_and_disarms_at_the_landing() {
+        let dir = std::env::temp_dir().join(format!("vehicle-mission-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut f = PointMass::new();
+        let mut v = vehicle(&f, Some(&dir));
+        // AUTO without a mission is refused
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Auto),
+            MavResult::MAV_RESULT_DENIED
+        );
+        let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+        let far = Vector3::new(60.0, 0.0, 0.0);
+        let items = [
+            item_int(
+                0,
+                MavCmd::MAV_CMD_NAV_WAYPOINT,
+                MavFrame::MAV_FRAME_GLOBAL,
+                Vector3::zeros(),
+                150.0,
+            ),
+            item_int(1, MavCmd::MAV_CMD_NAV_TAKEOFF, rel, Vector3::zeros(), 10.0),
+            item_int(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, far, 10.0),
+            item_int(3, MavCmd::MAV_CMD_NAV_LAND, rel, far, 0.0),
+        ];
+        assert_eq!(
+            upload(&mut v, &mut f, &items),
+            MavMissionResult::MAV_MISSION_ACCEPTED
+        );
+        assert_eq!(v.mission().len(), 4);
+        assert!(
+            crate::store::load(&dir).unwrap().is_some(),
+            "the mission is saved"
+        );
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Guided),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        assert_eq!(arm(&mut v, &mut f), MavResult::MAV_RESULT_ACCEPTED);
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Auto),
+            MavResult::MAV_RESULT_ACCEPTED
+        );
+        let mut reached = Vec::new();
+        for _ in 0..6000 {
+            f.step();
+            for o in v.after_step(&mut f) {
+                if let MavMessage::MISSION_ITEM_REACHED(r) = o.message {
+                    reached.push(r.seq);
+                }
+            }
+            if !v.armed() {
+                break;
+            }
+        }
+        assert!(!v.armed(), "landed and disarmed; goal {:?}", f.goal);
+        assert_eq!(reached, vec![1, 2, 3]);
+        assert!(
+            (f.pos_ned_m - far).norm() < 2.5, // the last waypoint's 2 m acceptance radius
+            "landed at {:?}",
+            f.pos_ned_m
+        );
+        // a rejected upload keeps the stored mission
+        let mut bad = items.clone();
+        bad[2] = item_int(
+            2,
+            MavCmd::MAV_CMD_DO_SET_SERVO,
+            MavFrame::MAV_FRAME_MISSION,
+            Vector3::zeros(),
+            0.0,
+        );
+        assert_ne!(
+            upload(&mut v, &mut f, &bad),
+            MavMissionResult::MAV_MISSION_ACCEPTED
+        );
+        assert_eq!(v.mission().len(), 4);
+        assert_eq!(
+            v.mission().get(2).unwrap().command,
+            MavCmd::MAV_CMD_NAV_WAYPOINT
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

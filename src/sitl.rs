@@ -1,0 +1,291 @@
+//! `compound-sitl [sitl]`: the MAVLink vehicle. Resolves the links, the instance offsets, the
+//! home origin and the state directory from the command line, builds the flight, loads the
+//! parameters and the mission (`--mission FILE`, else the stored one), and runs the SITL loop until Ctrl-C or SIGTERM.
+
+use crate::aircraft_arg;
+use crate::cli::{PlantArgs, SitlArgs};
+use crate::flight::{Flight, FlightSetup, PlantKind, Start};
+use anyhow::{Context, bail};
+use autopilot::gains::GainSchedule;
+use autopilot::guidance::GuidanceLimits;
+use mission::endpoint::{EndpointSpec, Links, parse_udp};
+use mission::flight::FlightSystem;
+use mission::geo::{GeoOrigin, Geodetic};
+use mission::params::{Params, names};
+use mission::tlog::Tlog;
+use mission::vehicle::{COMPONENT_ID, Vehicle, VehicleConfig};
+use sim::aircraft::BUILTIN;
+use sim::wind::WindConfig;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+/// Ports of instance 0: the ground station, the scripting APIs, and where the vehicle listens.
+const GCS_PORT: u16 = 14550;
+const API_PORT: u16 = 14540;
+const LISTEN_PORT: u16 = 14555;
+/// Port and system-id offset per instance.
+const INSTANCE_STRIDE: u16 = 10;
+/// Largest instance number (its ports stay below 65535).
+const MAX_INSTANCE: u16 = 99;
+
+/// The home of the run: latitude, longitude (deg), altitude above sea level (m) and the
+/// initial heading (deg).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HomeArg {
+    pub position: Geodetic,
+    pub heading_deg: f64,
+}
+
+/// Parses `LAT,LON,ALT,HDG`.
+pub fn parse_home(text: &str) -> anyhow::Result<HomeArg> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 4 {
+        bail!("--home {text:?}: expected LAT,LON,ALT,HDG (deg, deg, m, deg)");
+    }
+    let mut v = [0.0; 4];
+    for (i, (p, name)) in parts.iter().zip(["LAT", "LON", "ALT", "HDG"]).enumerate() {
+        v[i] = p
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .with_context(|| format!("--home {name} {p:?} is not a number"))?;
+    }
+    let ranges = [
+        (-90.0, 90.0),
+        (-180.0, 180.0),
+        (-500.0, 9000.0),
+        (-360.0, 360.0),
+    ];
+    for (i, ((lo, hi), name)) in ranges.iter().zip(["LAT", "LON", "ALT", "HDG"]).enumerate() {
+        if !(*lo..=*hi).contains(&v[i]) {
+            bail!("--home {name} = {} is outside {lo}..={hi}", v[i]);
+        }
+    }
+    Ok(HomeArg {
+        position: Geodetic {
+            lat_deg: v[0],
+            lon_deg: v[1],
+            alt_m: v[2],
+        },
+        heading_deg: v[3],
+    })
+}
+
+/// The per-user state directory of an instance: `$XDG_STATE_HOME/compound-sitl/instance-N`,
+/// else `~/.local/state/compound-sitl/instance-N`.
+fn default_state_dir(instance: u16) -> anyhow::Result<PathBuf> {
+    let base = match std::env::var_os("XDG_STATE_HOME").filter(|v| !v.is_empty()) {
+        Some(d) => PathBuf::from(d),
+        None => {
+            let home = std::env::var_os("HOME")
+                .filter(|v| !v.is_empty())
+                .context("no HOME or XDG_STATE_HOME: give --state-dir")?;
+            PathBuf::from(home).join(".local").join("state")
+        }
+    };
+    Ok(base
+        .join("compound-sitl")
+        .join(format!("instance-{instance}")))
+}
+
+fn loopback(port: u16) -> SocketAddr {
+    ([127, 0, 0, 1], port).into()
+}
+
+/// The endpoints: the listen sockets (default: loopback on 14555 + 10·N), then the outputs
+/// (always 14550 + 10·N and 14540 + 10·N on loopback, plus every `--out`).
+fn endpoints(args: &SitlArgs) -> anyhow::Result<Vec<EndpointSpec>> {
+    let offset = INSTANCE_STRIDE * args.instance;
+    let mut specs = Vec::new();
+    if args.listen.is_empty() {
+        specs.push(EndpointSpec::Listen(loopback(LISTEN_PORT + offset)));
+    }
+    for l in &args.listen {
+        specs.push(EndpointSpec::Listen(
+            parse_udp(l).map_err(|e| anyhow::anyhow!("--listen {e}"))?,
+        ));
+    }
+    specs.push(EndpointSpec::Out(loopback(GCS_PORT + offset)));
+    specs.push(EndpointSpec::Out(loopback(API_PORT + offset)));
+    for o in &args.out {
+        specs.push(EndpointSpec::Out(
+            parse_udp(o).map_err(|e| anyhow::anyhow!("--out {e}"))?,
+        ));
+    }
+    Ok(specs)
+}
+
+/// The aircraft `--aircraft` names (default: the first built-in).
+fn aircraft_name(plant: &PlantArgs) -> String {
+    plant
+        .aircraft
+        .clone()
+        .unwrap_or_else(|| BUILTIN[0].0.to_string())
+}
+
+/// The flight: on the ground at the origin with the `--home` heading, calm air (the wind
+/// comes from the SIM_WIND_* parameters), the aircraft's built-in gains or `--gains`.
+fn build_flight(plant: &PlantArgs, home: &HomeArg) -> anyhow::Result<Flight> {
+    let name = aircraft_name(plant);
+    let aircraft = aircraft_arg::load(&name)?;
+    let gains = match &plant.gains {
+        Some(f) => {
+            let text =
+                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+            GainSchedule::from_toml_str(&text)
+                .with_context(|| format!("gains file {}", f.display()))?
+        }
+        None => GainSchedule::builtin(&name).with_context(|| {
+            format!("no built-in gains for {name}: pass --gains FILE (made by `design-gains`)")
+        })?,
+    };
+    let lpv = match plant.plant.unwrap_or(PlantKind::Nonlinear) {
+        PlantKind::Nonlinear => None,
+        PlantKind::Lpv => Some(crate::lpv::plant_for(&name, plant.lpv.as_deref())?.model),
+    };
+    Flight::new(FlightSetup {
+        aircraft,
+        lpv,
+        gains,
+        guidance: GuidanceLimits::default(),
+        wind: WindConfig::default(),
+        seed: 0,
+        start: Start::OnGround {
+            heading_rad: home.heading_deg.to_radians(),
+        },
+    })
+}
+
+/// Runs the vehicle.
+pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
+    if args.instance > MAX_INSTANCE {
+        bail!("--instance {} is outside 0..={MAX_INSTANCE}", args.instance);
+    }
+    let home = parse_home(&args.home)?;
+    let specs = endpoints(args)?;
+    let state_dir = match &args.state_dir {
+        Some(d) => d.clone(),
+        None => default_state_dir(args.instance)?,
+    };
+    std::fs::create_dir_all(&state_dir)
+        .with_context(|| format!("cannot create the state directory {}", state_dir.display()))?;
+
+    let mut flight: Box<dyn FlightSystem> = Box::new(build_flight(&args.plant, &home)?);
+    let flight_actuators = aircraft_arg::load(&aircraft_name(&args.plant))?.actuators;
+    let mut params = Params::new(flight.tunables(), Some(&state_dir));
+    // The instance's default system id; a stored SYSID_THISMAV wins, --sysid over both.
+    let default_sysid = 1 + args.instance;
+    params
+        .set_transient(
+            names::SYSID_THISMAV,
+            f64::from(default_sysid),
+            flight.as_mut(),
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    for warning in params.load(flight.as_mut()) {
+        eprintln!("warning: {warning}");
+    }
+    if let Some(sysid) = args.sysid {
+        params
+            .set_transient(names::SYSID_THISMAV, f64::from(sysid), flight.as_mut())
+            .map_err(|e| anyhow::anyhow!("--sysid: {e}"))?;
+    }
+    if let Some(speedup) = args.speedup {
+        params
+            .set_transient(names::SIM_SPEEDUP, speedup, flight.as_mut())
+            .map_err(|e| anyhow::anyhow!("--speedup: {e}"))?;
+    }
+    let system_id = params.vehicle(names::SYSID_THISMAV) as u8;
+    let start_unix_us = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_micros() as u64);
+    let config = VehicleConfig {
+        system_id,
+        origin: GeoOrigin::new(home.position),
+        actuators: flight_actuators,
+        start_unix_us,
+        state_dir: Some(state_dir.clone()),
+    };
+    let mut vehicle = Vehicle::new(config, params);
+    // The mission: a --mission file (stored for the next start), else the stored one.
+    let mission = match &args.mission {
+        Some(path) => Some(
+            mission::mission_file::load(path)
+                .with_context(|| format!("--mission {}", path.display()))?,
+        ),
+        None => mission::store::load(&state_dir)
+            .with_context(|| format!("the stored mission in {}", state_dir.display()))?,
+    };
+    if let Some(m) = mission {
+        vehicle.set_mission(m).map_err(|e| anyhow::anyhow!(e))?;
+    }
+    let tlog = if args.no_tlog {
+        None
+    } else {
+        let path = args
+            .tlog
+            .clone()
+            .unwrap_or_else(|| state_dir.join("flight.tlog"));
+        Some(Tlog::create(&path).with_context(|| format!("cannot create {}", path.display()))?)
+    };
+
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    let summary = runtime.block_on(async {
+        let mut links = Links::open(&specs, system_id, COMPONENT_ID, tlog).await?;
+        let addrs: Vec<String> = links.local_addrs().iter().map(|a| a.to_string()).collect();
+        eprintln!(
+            "compound-sitl: system {system_id}, sockets {}, sending to {}, state in {}",
+            addrs.join(" "),
+            specs
+                .iter()
+                .filter_map(|s| match s {
+                    EndpointSpec::Out(a) => Some(a.to_string()),
+                    EndpointSpec::Listen(_) => None,
+                })
+                .collect::<Vec<_>>()
+                .join(" "),
+            state_dir.display()
+        );
+        mission::sitl::run(
+            flight.as_mut() as &mut dyn FlightSystem,
+            &mut vehicle,
+            &mut links,
+            mission::sitl::shutdown_signal(),
+        )
+        .await
+    })?;
+    eprintln!(
+        "compound-sitl: stopped at t = {:.1} s after {} steps in {:.1} s ({} frames in, {} out)",
+        summary.sim_time_s,
+        summary.steps,
+        summary.wall_time_s,
+        summary.links.frames_in,
+        summary.links.frames_out
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn home_is_parsed_and_checked() {
+        let h = parse_home("43.4356, 5.2148, 20, 90").unwrap();
+        assert_eq!(h.position.lat_deg, 43.4356);
+        assert_eq!(h.heading_deg, 90.0);
+        let e = parse_home("95,5,20,0").unwrap_err().to_string();
+        assert!(e.contains("LAT") && e.contains("-90..=90"), "{e}");
+        assert!(parse_home("1,2,3").is_err());
+        assert!(
+            parse_home("1,x,3,4")
+                .unwrap_err()
+                .to_string()
+                .contains("LON")
+        );
+    }
+}

@@ -1,0 +1,167 @@
+"""Fixtures of the end-to-end tests: start the real compound-sitl binary on free loopback
+ports and a scratch state directory, and talk to it with pymavlink as a ground station.
+
+The binary is $COMPOUND_SITL_BIN or target/debug/compound-sitl (tools/test.sh builds it).
+"""
+
+import os
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+os.environ["MAVLINK20"] = "1"  # before pymavlink is imported: speak MAVLink 2
+
+import pytest
+from pymavlink import mavutil
+
+REPO = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("COMPOUND_SITL_BIN", REPO / "target" / "debug" / "compound-sitl"))
+
+#: Simulation speed over wall time in the tests.
+SPEEDUP = float(os.environ.get("E2E_SPEEDUP", "30"))
+
+mavlink = mavutil.mavlink
+
+
+def free_udp_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Sitl:
+    """One running vehicle: its process, listen port and state directory."""
+
+    def __init__(self, state_dir, instance, extra=()):
+        self.state_dir = Path(state_dir)
+        self.instance = instance
+        self.port = free_udp_port()
+        self.extra = list(extra)
+        self.proc = None
+        self.log = self.state_dir / "stderr.log"
+
+    def start(self):
+        self.state_dir.mkdir(parents=True, exist_ok=True)
+        args = [
+            str(BIN), "sitl",
+            "--instance", str(self.instance),
+            "--listen", f"udp:127.0.0.1:{self.port}",
+            "--speedup", str(SPEEDUP),
+            "--state-dir", str(self.state_dir),
+            *self.extra,
+        ]
+        self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=open(self.log, "ab"))
+        return self
+
+    def stop(self):
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return self.proc.returncode if self.proc else None
+
+    @property
+    def system_id(self):
+        return 1 + self.instance
+
+    def connect(self, source_system=255, source_component=190):
+        return Gcs(self, source_system, source_component)
+
+
+class Gcs:
+    """A pymavlink ground station talking to the vehicle's listen port."""
+
+    def __init__(self, sitl, source_system, source_component):
+        self.sitl = sitl
+        self.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{sitl.port}",
+            source_system=source_system,
+            source_component=source_component,
+            dialect="common",
+        )
+        self.mav = self.conn.mav
+        deadline = time.monotonic() + 20
+        hb = None
+        while hb is None:
+            assert time.monotonic() < deadline, "no HEARTBEAT from the vehicle"
+            self.heartbeat()
+            hb = self.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        self.conn.target_system = hb.get_srcSystem()
+        self.conn.target_component = hb.get_srcComponent()
+        self.first_heartbeat = hb
+
+    def heartbeat(self):
+        self.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
+    def recv(self, types, timeout=5.0, condition=None):
+        """The next message of one of `types` (matching `condition`), or None."""
+        deadline = time.monotonic() + timeout
+        last_hb = 0.0
+        while True:
+            now = time.monotonic()
+            if now > deadline:
+                return None
+            if now - last_hb > 1.0:
+                self.heartbeat()
+                last_hb = now
+            m = self.conn.recv_match(type=types, blocking=True, timeout=min(0.2, deadline - now))
+            if m is not None and (condition is None or condition(m)):
+                return m
+
+    def command(self, cmd, *params, timeout=5.0, use_int=False, frame=0, x=0, y=0):
+        """Sends a command (COMMAND_LONG or COMMAND_INT); returns the ACK's result."""
+        p = list(params) + [0.0] * (7 - len(params))
+        ts, tc = self.conn.target_system, self.conn.target_component
+        if use_int:
+            self.mav.command_int_send(ts, tc, frame, cmd, 0, 0, p[0], p[1], p[2], p[3], x, y, p[6])
+        else:
+            self.mav.command_long_send(ts, tc, cmd, 0, *p)
+        ack = self.recv("COMMAND_ACK", timeout, lambda m: m.command == cmd)
+        assert ack is not None, f"no COMMAND_ACK for {cmd}"
+        return ack.result
+
+    def set_mode(self, name):
+        number = self.conn.mode_mapping()[name]
+        return self.command(mavlink.MAV_CMD_DO_SET_MODE, 1, number)
+
+    def arm(self):
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+
+    def wait_heartbeat(self, condition, timeout):
+        return self.recv("HEARTBEAT", timeout, condition)
+
+    def param_set(self, name, value, timeout=5.0):
+        self.mav.param_set_send(self.conn.target_system, self.conn.target_component,
+                                name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32)
+        return self.recv("PARAM_VALUE", timeout, lambda m: m.param_id == name)
+
+    def param_get(self, name, timeout=5.0):
+        self.mav.param_request_read_send(self.conn.target_system, self.conn.target_component,
+                                         name.encode(), -1)
+        return self.recv("PARAM_VALUE", timeout, lambda m: m.param_id == name)
+
+    def close(self):
+        self.conn.close()
+
+
+_instance = [20 + os.getpid() % 50]
+
+
+@pytest.fixture
+def sitl(tmp_path):
+    """A started vehicle; stopped (SIGTERM) at the end of the test."""
+    _instance[0] += 1
+    s = Sitl(tmp_path / "state", _instance[0]).start()
+    yield s
+    s.stop()
+
+
+@pytest.fixture
+def gcs(sitl):
+    g = sitl.connect()
+    yield g
+    g.close()

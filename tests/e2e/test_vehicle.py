@@ -1,0 +1,157 @@
+"""End-to-end: the real binary over UDP with pymavlink — identity, commands and their ACKs,
+GUIDED take-off and landing, stream rates, parameters, two ground stations."""
+
+import time
+
+from conftest import SPEEDUP, Sitl, free_udp_port, mavlink, mavutil
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+DENIED = mavlink.MAV_RESULT_DENIED
+UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
+NAN = float("nan")
+
+
+def test_identity_heartbeat_and_version(sitl, gcs):
+    hb = gcs.first_heartbeat
+    assert hb.type == mavlink.MAV_TYPE_HELICOPTER
+    assert hb.autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+    assert hb.get_srcSystem() == sitl.system_id and hb.get_srcComponent() == 1
+    assert hb.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert hb.system_status == mavlink.MAV_STATE_STANDBY
+    assert gcs.conn.mavlink20()
+    assert gcs.command(mavlink.MAV_CMD_REQUEST_MESSAGE, 148) == ACCEPTED
+    v = gcs.recv("AUTOPILOT_VERSION")
+    assert v is not None
+    assert v.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    assert v.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert not v.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+    assert bytes(v.flight_custom_version) == b"cmpdsitl"
+
+
+def test_startup_text_reaches_an_out_endpoint(tmp_path):
+    port = free_udp_port()
+    listener = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    s = Sitl(tmp_path / "state", 3, ["--out", f"udp:127.0.0.1:{port}"]).start()
+    try:
+        text = listener.recv_match(type="STATUSTEXT", blocking=True, timeout=20)
+        assert text is not None and "compound-sitl" in text.text and "not ArduPilot" in text.text
+        home = listener.recv_match(type="HOME_POSITION", blocking=True, timeout=5)
+        assert home is not None
+    finally:
+        s.stop()
+        listener.close()
+
+
+def test_guided_takeoff_land_and_auto_disarm(gcs):
+    assert gcs.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, 10) == DENIED
+    assert gcs.set_mode("GUIDED") == ACCEPTED
+    assert gcs.arm() == ACCEPTED
+    assert gcs.wait_heartbeat(lambda m: m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 5)
+    assert gcs.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, 10) == ACCEPTED
+    # a retry is accepted and changes nothing
+    assert gcs.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, 10) == ACCEPTED
+    assert gcs.recv("STATUSTEXT", 90, lambda m: "Takeoff complete" in m.text)
+    up = gcs.recv("GLOBAL_POSITION_INT", 5)
+    assert up is not None and 9000 < up.relative_alt < 11000, "not at 10 m"
+    assert gcs.command(mavlink.MAV_CMD_NAV_LAND, 0, 0, 0, NAN, NAN, NAN, NAN) == ACCEPTED
+    down = gcs.wait_heartbeat(lambda m: not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 180)
+    assert down is not None, "did not land and disarm"
+    assert down.custom_mode == 9, "LAND"
+    pos = gcs.recv("GLOBAL_POSITION_INT", 5)
+    assert pos.relative_alt < 1500
+    state = gcs.recv("EXTENDED_SYS_STATE", 5)
+    assert state.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+
+
+def test_every_command_is_acknowledged_honestly(gcs):
+    M = mavlink
+    cases = [
+        (M.MAV_CMD_DO_SET_MODE, (1, 1), UNSUPPORTED),          # ACRO is not flown
+        (M.MAV_CMD_DO_SET_MODE, (1, 6), DENIED),               # RTL on the ground
+        (M.MAV_CMD_DO_SET_MODE, (1, 4), ACCEPTED),             # GUIDED
+        (M.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, NAN, NAN, NAN, 10), DENIED),  # disarmed
+        (M.MAV_CMD_NAV_LAND, (), DENIED),                      # disarmed
+        (M.MAV_CMD_NAV_RETURN_TO_LAUNCH, (), DENIED),
+        (M.MAV_CMD_DO_CHANGE_SPEED, (1, 80, -1), DENIED),      # above the 68 m/s envelope
+        (M.MAV_CMD_DO_CHANGE_SPEED, (1, 40, -1), ACCEPTED),
+        (M.MAV_CMD_DO_CHANGE_SPEED, (1, NAN, -1), ACCEPTED),   # NaN: keep
+        (M.MAV_CMD_DO_REPOSITION, (-1, 1, 0, NAN, NAN, NAN, 50), DENIED),  # on the ground
+        (M.MAV_CMD_DO_SET_HOME, (1,), ACCEPTED),
+        (M.MAV_CMD_GET_HOME_POSITION, (), ACCEPTED),
+        (M.MAV_CMD_SET_MESSAGE_INTERVAL, (33, 100000), ACCEPTED),
+        (M.MAV_CMD_SET_MESSAGE_INTERVAL, (147, 100000), UNSUPPORTED),
+        (M.MAV_CMD_REQUEST_MESSAGE, (242,), ACCEPTED),
+        (M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, (1,), ACCEPTED),
+        (M.MAV_CMD_COMPONENT_ARM_DISARM, (1,), ACCEPTED),
+        (M.MAV_CMD_COMPONENT_ARM_DISARM, (1,), ACCEPTED),      # retry: idempotent
+        (M.MAV_CMD_COMPONENT_ARM_DISARM, (0,), ACCEPTED),      # on the ground
+        (M.MAV_CMD_DO_FLIGHTTERMINATION, (1,), UNSUPPORTED),
+    ]
+    for cmd, params, expected in cases:
+        assert gcs.command(cmd, *params) == expected, (cmd, params)
+    # COMMAND_INT as well
+    assert gcs.command(M.MAV_CMD_DO_SET_MODE, 1, 5, use_int=True) == ACCEPTED
+    hb = gcs.wait_heartbeat(lambda m: m.custom_mode == 5, 5)
+    assert hb is not None, "LOITER not shown"
+
+
+def test_set_message_interval_changes_the_rate(gcs):
+    def rate(seconds):
+        n = 0
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            if gcs.recv("ATTITUDE", end - time.monotonic()) is not None:
+                n += 1
+        return n / seconds
+
+    assert gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 20000) == ACCEPTED
+    gcs.recv("ATTITUDE", 1)
+    assert 40 <= rate(2.0) <= 60
+    assert gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 30, -1) == ACCEPTED
+    time.sleep(0.3)
+    while gcs.conn.recv_match(type="ATTITUDE", blocking=False):
+        pass
+    assert rate(1.0) == 0
+    gcs.mav.request_data_stream_send(gcs.conn.target_system, 1, 10, 4, 1)
+    gcs.recv("ATTITUDE", 2)
+    assert 3 <= rate(2.0) <= 5
+
+
+def test_params_set_get_refuse_and_persist(sitl, gcs):
+    v = gcs.param_set("CRUISE_SPEED", 33.0)
+    assert v is not None and abs(v.param_value - 33.0) < 1e-4
+    refused = gcs.param_set("CRUISE_SPEED", 99.0)
+    assert refused is not None and abs(refused.param_value - 33.0) < 1e-4
+    gcs.mav.param_request_list_send(gcs.conn.target_system, gcs.conn.target_component)
+    first = gcs.recv("PARAM_VALUE", 5)
+    names = {first.param_id}
+    while len(names) < first.param_count:
+        m = gcs.recv("PARAM_VALUE", 5)
+        assert m is not None, f"only {len(names)} of {first.param_count} parameters"
+        names.add(m.param_id)
+    assert {"CRUISE_SPEED", "SIM_SPEEDUP", "SPEED_MAX"} <= names
+    gcs.close()
+    sitl.stop()
+    sitl.start()
+    again = sitl.connect()
+    try:
+        v = again.param_get("CRUISE_SPEED")
+        assert v is not None and abs(v.param_value - 33.0) < 1e-4
+    finally:
+        again.close()
+
+
+def test_two_ground_stations_at_once(sitl, gcs):
+    other = sitl.connect(source_system=254, source_component=1)
+    try:
+        assert other.recv("HEARTBEAT", 3) is not None
+        assert gcs.recv("HEARTBEAT", 3) is not None
+        # each one's command is answered to it, not to the other
+        assert other.command(mavlink.MAV_CMD_REQUEST_MESSAGE, 148) == ACCEPTED
+        assert other.recv("AUTOPILOT_VERSION", 3) is not None
+        assert gcs.recv("COMMAND_ACK", 1) is None
+        assert gcs.set_mode("GUIDED") == ACCEPTED
+        assert other.recv("HEARTBEAT", 3, lambda m: m.custom_mode == 4) is not None
+    finally:
+        other.close()
