@@ -53,7 +53,7 @@ class Peer:
         self.sock.settimeout(timeout)
         try:
             data, _ = self.sock.recvfrom(65536)
-        except socket.timeout:
+        except (socket.timeout, BlockingIOError):
             return []
         return self.mav.parse_buffer(data) or []
 
@@ -118,7 +118,7 @@ def main():
             mavlink.MAVLINK_MSG_ID_ATTITUDE, interval_us, 0, 0, 0, 0, 0))
         time.sleep(0.5)
         for p in peers:  # drain
-            while p.messages(0.0):
+            while p.messages(0.001):
                 pass
         counts = [0] * len(peers)
         first = [None] * len(peers)

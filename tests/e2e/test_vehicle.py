@@ -155,3 +155,23 @@ def test_two_ground_stations_at_once(sitl, gcs):
         assert other.recv("HEARTBEAT", 3, lambda m: m.custom_mode == 4) is not None
     finally:
         other.close()
+
+
+def test_sigterm_stops_cleanly_and_the_tlog_has_both_directions(sitl, gcs):
+    assert gcs.command(mavlink.MAV_CMD_REQUEST_MESSAGE, 148) == ACCEPTED
+    gcs.close()
+    assert sitl.stop() == 0
+    log = mavutil.mavlink_connection(str(sitl.state_dir / "flight.tlog"), dialect="common")
+    sent = received = 0
+    commands = 0
+    while True:
+        m = log.recv_match()
+        if m is None:
+            break
+        if m.get_srcSystem() == 255:
+            received += 1
+            commands += m.get_type() == "COMMAND_LONG"
+        elif m.get_srcSystem() == sitl.system_id:
+            sent += 1
+    assert commands >= 1 and received > commands, "frames in"
+    assert sent > 10, "frames out"
