@@ -126,6 +126,8 @@ enum Owner {
 struct Param {
     name: String,
     value: f64,
+    /// The value to persist instead of `value` while a command-line override holds.
+    persisted: Option<f64>,
     min: f64,
     max: f64,
     owner: Owner,
@@ -170,6 +172,7 @@ impl Params {
             .map(|p| Param {
                 name: p.name.to_string(),
                 value: p.default,
+                persisted: None,
                 min: p.min,
                 max: p.max,
                 owner: Owner::Vehicle,
@@ -182,6 +185,7 @@ impl Params {
             params.push(Param {
                 name: t.name,
                 value: t.value,
+                persisted: None,
                 min: t.min,
                 max: t.max,
                 owner: Owner::Flight,
@@ -211,8 +215,13 @@ impl Params {
         };
         let mut warnings = Vec::new();
         for (name, value) in stored {
-            if let Err(e) = self.apply(&name, value, flight) {
-                warnings.push(format!("{}: {e}", path.display()));
+            match self.apply(&name, value, flight) {
+                Ok(()) => {
+                    if let Some(i) = self.index(&name) {
+                        self.params[i].persisted = None;
+                    }
+                }
+                Err(e) => warnings.push(format!("{}: {e}", path.display())),
             }
         }
         warnings
@@ -252,17 +261,27 @@ impl Params {
         flight: &mut dyn FlightSystem,
     ) -> Result<(), ParamError> {
         self.apply(name, value, flight)?;
+        if let Some(i) = self.index(name) {
+            self.params[i].persisted = None;
+        }
         self.save()
     }
 
-    /// Sets a parameter without persisting it (command-line overrides).
+    /// Sets a parameter for this run only (a command-line override): later saves keep the
+    /// value it had before, until a [`Params::set`] of it.
     pub fn set_transient(
         &mut self,
         name: &str,
         value: f64,
         flight: &mut dyn FlightSystem,
     ) -> Result<(), ParamError> {
-        self.apply(name, value, flight)
+        let i = self
+            .index(name)
+            .ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        let before = self.params[i].persisted.unwrap_or(self.params[i].value);
+        self.apply(name, value, flight)?;
+        self.params[i].persisted = Some(before);
+        Ok(())
     }
 
     fn apply(
@@ -303,7 +322,7 @@ impl Params {
         let map: BTreeMap<&str, f64> = self
             .params
             .iter()
-            .map(|p| (p.name.as_str(), p.value))
+            .map(|p| (p.name.as_str(), p.persisted.unwrap_or(p.value)))
             .collect();
         let mut text = serde_json::to_string_pretty(&map).expect("a map of numbers serialises");
         text.push('\n');
@@ -385,4 +404,41 @@ impl Params {
 fn param_name(id: &[u8]) -> String {
     let end = id.iter().position(|&b| b == 0).unwrap_or(id.len());
     String::from_utf8_lossy(&id[..end]).into_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::PointMass;
+
+    #[test]
+    fn command_line_overrides_are_not_persisted() {
+        let dir = std::env::temp_dir().join(format!("params-override-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut f = PointMass::new();
+        let mut p = Params::new(f.tunables(), Some(&dir));
+        p.set_transient(names::SIM_SPEEDUP, 30.0, &mut f).unwrap();
+        assert_eq!(p.get(names::SIM_SPEEDUP), Some(30.0));
+        // saving for another parameter keeps the speed-up's stored value
+        p.set(names::CRUISE_SPEED, 40.0, &mut f).unwrap();
+        let mut again = Params::new(f.tunables(), Some(&dir));
+        assert!(again.load(&mut f).is_empty());
+        assert_eq!(again.get(names::SIM_SPEEDUP), Some(1.0));
+        assert_eq!(again.get(names::CRUISE_SPEED), Some(40.0));
+        // out of range and unknown names are refused with the field and the range
+        let e = again.set(names::SIM_SPEEDUP, 5000.0, &mut f).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "parameter SIM_SPEEDUP = 5000 is outside 0.1..=1000"
+        );
+        assert_eq!(again.get(names::SIM_SPEEDUP), Some(1.0));
+        assert!(matches!(
+            again.set("NOPE", 1.0, &mut f),
+            Err(ParamError::Unknown(_))
+        ));
+        // outside a tunable's range: refused before the flight sees it
+        assert!(again.set("TEST_GAIN", 11.0, &mut f).is_err());
+        assert_eq!(again.get("TEST_GAIN"), Some(1.0));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -175,3 +175,31 @@ def test_sigterm_stops_cleanly_and_the_tlog_has_both_directions(sitl, gcs):
             sent += 1
     assert commands >= 1 and received > commands, "frames in"
     assert sent > 10, "frames out"
+
+
+def test_velocity_setpoints_fly_and_time_out_to_a_hold(gcs):
+    assert gcs.set_mode("GUIDED") == ACCEPTED
+    assert gcs.arm() == ACCEPTED
+    assert gcs.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, 15) == ACCEPTED
+    assert gcs.recv("STATUSTEXT", 90, lambda m: "Takeoff complete" in m.text)
+    velocity_only = 0b110111000111  # position, acceleration, yaw and yaw rate ignored
+    ts, tc = gcs.conn.target_system, gcs.conn.target_component
+
+    def send(vx):
+        gcs.mav.set_position_target_local_ned_send(0, ts, tc, mavlink.MAV_FRAME_LOCAL_NED,
+                                                   velocity_only, 0, 0, 0, vx, 0, 0,
+                                                   0, 0, 0, 0, 0)
+
+    # out of the envelope: refused, said in a STATUSTEXT
+    send(80.0)
+    assert gcs.recv("STATUSTEXT", 3, lambda m: "refused" in m.text) is not None
+    end = time.monotonic() + 3.0
+    fast = None
+    while time.monotonic() < end:
+        send(8.0)
+        m = gcs.recv("LOCAL_POSITION_NED", 0.1)
+        if m is not None and m.vx > 6.0:
+            fast = m
+    assert fast is not None, "did not fly the 8 m/s velocity setpoint north"
+    # no more setpoints: after SETPT_TIMEOUT (3 s of wall time) the vehicle holds
+    assert gcs.recv("STATUSTEXT", 6, lambda m: "holding position" in m.text) is not None
