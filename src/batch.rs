@@ -44,12 +44,14 @@ impl Shard {
     }
 }
 
-/// One run of the campaign: a scenario (by its index in the file list) and a seed.
+/// One run of the campaign: its index, the scenario and a seed, and the index of its setup
+/// (aircraft, gains, LPV model: prepared once per distinct aircraft and plant).
 #[derive(Debug, Clone)]
 struct Job {
     index: usize,
     scenario: Scenario,
     seed: u64,
+    setup: usize,
 }
 
 /// The campaign's runs in order: every scenario, each with seeds base, base+1, …
@@ -73,23 +75,40 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         .iter()
         .map(|s| scenario::load(s))
         .collect::<Result<Vec<_>>>()?;
-    let jobs: Vec<Job> = campaign(&scenarios, args.seeds)
-        .into_iter()
-        .enumerate()
-        .filter(|(k, _)| shard.owns(*k))
-        .map(|(index, (scenario, seed))| Job {
+    // One setup per distinct (aircraft, plant): the LPV model is built or read once.
+    let mut keys: Vec<(String, crate::flight::PlantKind)> = Vec::new();
+    let mut setups = Vec::new();
+    let mut jobs: Vec<Job> = Vec::new();
+    for (index, (scenario, seed)) in campaign(&scenarios, args.seeds).into_iter().enumerate() {
+        if !shard.owns(index) {
+            continue;
+        }
+        let key = (
+            command::aircraft_name(&args.plant, &scenario),
+            args.plant.plant.unwrap_or(scenario.plant),
+        );
+        let setup = match keys.iter().position(|k| *k == key) {
+            Some(i) => i,
+            None => {
+                setups.push(command::prepare(&args.plant, &scenario, 0)?);
+                keys.push(key);
+                setups.len() - 1
+            }
+        };
+        jobs.push(Job {
             index,
             scenario,
             seed,
-        })
-        .collect();
+            setup,
+        });
+    }
     let threads = args.jobs.unwrap_or_else(sim::parallel::available_threads);
     let pb = progress::bar(jobs.len(), "batch");
     let results = sim::parallel::chunked(&jobs, threads, |chunk| {
         chunk
             .iter()
             .map(|job| {
-                let line = run_one(args, job);
+                let line = run_one(&setups[job.setup], job);
                 pb.inc(1);
                 line
             })
@@ -121,10 +140,13 @@ pub fn run(args: &BatchArgs) -> Result<()> {
 }
 
 /// Flies one job; returns whether it passed and its JSON line (an error is a failed line).
-fn run_one(args: &BatchArgs, job: &Job) -> (bool, String) {
+fn run_one(setup: &scenario::RunSetup, job: &Job) -> (bool, String) {
     let start = Instant::now();
-    let result = command::prepare(&args.plant, &job.scenario, job.seed)
-        .and_then(|setup| scenario::run(&job.scenario, setup));
+    let setup = scenario::RunSetup {
+        seed: job.seed,
+        ..setup.clone()
+    };
+    let result = scenario::run(&job.scenario, setup);
     let wall = start.elapsed().as_secs_f64();
     let mut value = match &result {
         Ok(run) => scenario::output::summary(run, wall),

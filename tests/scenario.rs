@@ -143,3 +143,44 @@ fn a_bad_scenario_file_is_refused_naming_the_key() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("step[1].height_m"), "{err}");
 }
+
+/// The JSON lines of a batch without their wall times (the only field that varies).
+fn batch_lines(args: &[&str], file: &Path) -> Vec<serde_json::Value> {
+    let out = bin().arg("batch").arg(file).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v.as_object_mut().unwrap().remove("wall_time_s");
+            v
+        })
+        .collect()
+}
+
+#[test]
+fn batch_shards_together_are_the_whole_campaign() {
+    let dir = scratch("batch");
+    let file = dir.join("hop.toml");
+    std::fs::write(&file, GUSTY_HOP).unwrap();
+    let common = ["--plant", "lpv", "--seeds", "3", "--jobs", "2"];
+    let all = batch_lines(&common, &file);
+    assert_eq!(all.len(), 3);
+    let seeds: Vec<u64> = all.iter().map(|v| v["seed"].as_u64().unwrap()).collect();
+    assert_eq!(seeds, vec![0, 1, 2]);
+    assert!(all.iter().all(|v| v["passed"] == true), "{all:?}");
+    let mut shards: Vec<serde_json::Value> = ["0/2", "1/2"]
+        .iter()
+        .flat_map(|s| {
+            let mut a = common.to_vec();
+            a.extend(["--shard", s]);
+            batch_lines(&a, &file)
+        })
+        .collect();
+    shards.sort_by_key(|v| v["run"].as_u64().unwrap());
+    assert_eq!(shards, all);
+}
