@@ -40,18 +40,24 @@ fn speeds(step: f64) -> Vec<f64> {
     (0..=n).map(|i| lo + step * i as f64).collect()
 }
 
+/// The aircraft and the gains under check.
+#[derive(Clone, Copy)]
+struct Setup<'a> {
+    aircraft: &'a Aircraft,
+    gains: &'a GainSchedule,
+}
+
 /// A point model's analysis, or an error naming the point.
 fn analyse(
+    setup: Setup,
     source: &'static str,
     a: &SMatrix<f64, STATES, STATES>,
     b: &SMatrix<f64, STATES, INPUTS>,
     x0: &SVector<f64, STATES>,
-    aircraft: &Aircraft,
-    gains: &GainSchedule,
     v: f64,
     omega: f64,
 ) -> Result<Point> {
-    let result = closed_loop::analyse_point(a, b, x0, aircraft, gains, v, omega)
+    let result = closed_loop::analyse_point(a, b, x0, setup.aircraft, setup.gains, v, omega)
         .with_context(|| format!("{source} at {v} m/s: closed-loop eigenvalues not computable"))?;
     Ok(Point {
         source,
@@ -69,7 +75,15 @@ fn lpv_points(model: &LpvModel, aircraft: &Aircraft, gains: &GainSchedule) -> Re
             .map(|&v| {
                 let omega = aircraft.drivetrain.reference_rad_s(v.abs());
                 let i = model.interpolate(v, omega, EdgePolicy::Clamp)?;
-                analyse("lpv", &i.a, &i.b, &i.x0, aircraft, gains, v, omega)
+                analyse(
+                    Setup { aircraft, gains },
+                    "lpv",
+                    &i.a,
+                    &i.b,
+                    &i.x0,
+                    v,
+                    omega,
+                )
             })
             .collect()
     })
@@ -102,7 +116,8 @@ fn nonlinear_points(aircraft: &Aircraft, gains: &GainSchedule, step: f64) -> Res
         let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| pm.model.a[(i, j)]);
         let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| pm.model.b[(i, j)]);
         let x0 = SVector::<f64, STATES>::from_column_slice(&pm.model.x0);
-        out.push(analyse("nonlinear", &a, &b, &x0, aircraft, gains, v, omega)?);
+        let setup = Setup { aircraft, gains };
+        out.push(analyse(setup, "nonlinear", &a, &b, &x0, v, omega)?);
     }
     Ok(out)
 }
@@ -268,13 +283,17 @@ fn write_figures(dir: &Path, points: &[Point], t: &Thresholds) -> Result<Vec<std
             .enumerate()
             .map(|(j, c)| {
                 speed_series(c.to_string(), s, &|p| {
-                    p.result.margins[j].gain_margin_db.min(PLOT_GAIN_MARGIN_CAP_DB)
+                    p.result.margins[j]
+                        .gain_margin_db
+                        .min(PLOT_GAIN_MARGIN_CAP_DB)
                 })
             })
             .collect();
         gm.push(threshold(t.min_gain_margin_db));
         panels.push(Panel {
-            title: format!("Gain margin per loop, {s} model (capped at {PLOT_GAIN_MARGIN_CAP_DB} dB)"),
+            title: format!(
+                "Gain margin per loop, {s} model (capped at {PLOT_GAIN_MARGIN_CAP_DB} dB)"
+            ),
             x_label: "airspeed (m/s)".into(),
             y_label: "gain margin (dB)".into(),
             series: gm,
@@ -285,7 +304,9 @@ fn write_figures(dir: &Path, points: &[Point], t: &Thresholds) -> Result<Vec<std
             .enumerate()
             .map(|(j, c)| {
                 speed_series(c.to_string(), s, &|p| {
-                    p.result.margins[j].phase_margin_deg.min(PLOT_PHASE_MARGIN_CAP_DEG)
+                    p.result.margins[j]
+                        .phase_margin_deg
+                        .min(PLOT_PHASE_MARGIN_CAP_DEG)
                 })
             })
             .collect();

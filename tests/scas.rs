@@ -79,7 +79,12 @@ fn closed_loop_meets_the_thresholds_at_hover_30_and_68_m_s() {
 }
 
 /// The vehicle state the SCAS sees of a plant state (perfect sensors, free air).
-fn vehicle_state<P: Plant>(plant: &P, x: &[f64], env: &sim::plant::Environment, t: f64) -> VehicleState {
+fn vehicle_state<P: Plant>(
+    plant: &P,
+    x: &[f64],
+    env: &sim::plant::Environment,
+    t: f64,
+) -> VehicleState {
     let rb = plant.rigid_body(x);
     let vel_ned = rb.vel_ned();
     VehicleState {

@@ -99,22 +99,13 @@ fn check_shape(
 }
 
 /// The relative Riccati residual of X (see the module docs).
-pub fn residual(
-    a: &DMatrix<f64>,
-    g: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    x: &DMatrix<f64>,
-) -> f64 {
+pub fn residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
     let atx = a.transpose() * x;
     let xa = x * a;
     let xgx = x * g * x;
     let r = &atx + &xa - &xgx + q;
     let scale = atx.norm() + xa.norm() + xgx.norm() + q.norm();
-    if scale == 0.0 {
-        0.0
-    } else {
-        r.norm() / scale
-    }
+    if scale == 0.0 { 0.0 } else { r.norm() / scale }
 }
 
 /// Largest real part of the eigenvalues of `m` (+∞ if they cannot be computed).
@@ -162,7 +153,10 @@ pub fn solve(
     check_shape("R", r, m, m)?;
     let q = (q + q.transpose()) * 0.5;
     let r = (r + r.transpose()) * 0.5;
-    let r_chol = r.clone().cholesky().ok_or(CareError::RNotPositiveDefinite)?;
+    let r_chol = r
+        .clone()
+        .cholesky()
+        .ok_or(CareError::RNotPositiveDefinite)?;
     let r_inv_bt = r_chol.solve(&b.transpose());
     let g = b * &r_inv_bt;
 
@@ -213,7 +207,8 @@ pub fn solve(
     }
     let w = z;
     let mut lhs = DMatrix::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n)).copy_from(&w.view((0, n), (n, n)));
+    lhs.view_mut((0, 0), (n, n))
+        .copy_from(&w.view((0, n), (n, n)));
     let mut w22 = w.view((n, n), (n, n)).clone_owned();
     for i in 0..n {
         w22[(i, i)] += 1.0;
@@ -244,7 +239,7 @@ pub fn solve(
             break;
         };
         let next_res = residual(a, &g, &q, &next);
-        if !(next_res < res) {
+        if next_res.is_nan() || next_res >= res {
             break;
         }
         let improvement = res / next_res;
@@ -255,12 +250,12 @@ pub fn solve(
             break;
         }
     }
-    if !(res <= RESIDUAL_LIMIT) {
+    if res.is_nan() || res > RESIDUAL_LIMIT {
         return Err(CareError::Inaccurate { residual: res });
     }
     let k = &r_inv_bt * &x;
     let abscissa = spectral_abscissa(&(a - b * &k));
-    if !(abscissa < 0.0) {
+    if abscissa.is_nan() || abscissa >= 0.0 {
         return Err(CareError::NotStabilising { abscissa });
     }
     Ok(CareSolution {
@@ -316,7 +311,11 @@ mod tests {
     #[test]
     fn scalar_care_matches_its_closed_form() {
         // 2 a x − b² x² / r + q = 0 → x = r (a + √(a² + b² q / r)) / b²
-        for &(a, b, q, r) in &[(1.0, 2.0, 3.0, 0.5), (-2.0, 0.3, 10.0, 4.0), (0.0, 1.0, 1.0, 1.0)] {
+        for &(a, b, q, r) in &[
+            (1.0, 2.0, 3.0, 0.5),
+            (-2.0, 0.3, 10.0, 4.0),
+            (0.0, 1.0, 1.0, 1.0),
+        ] {
             let s = solve(
                 &DMatrix::from_element(1, 1, a),
                 &DMatrix::from_element(1, 1, b),
@@ -358,7 +357,10 @@ mod tests {
         let b = lcg_matrix(n, 4, 11);
         let q = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(n, |i, _| 1.0 + i as f64));
         let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![0.5, 1.0, 2.0, 10.0]));
-        assert!(spectral_abscissa(&a) > 0.0, "the test system must be unstable");
+        assert!(
+            spectral_abscissa(&a) > 0.0,
+            "the test system must be unstable"
+        );
         let s = solve(&a, &b, &q, &r).unwrap();
         let oracle = hamiltonian_eigenvector_solution(&a, &b, &q, &r);
         let diff = (&s.x - &oracle).norm() / oracle.norm();

@@ -81,7 +81,10 @@ impl ClosedLoop {
             .iter()
             .zip(CHANNELS)
             .map(|(m, c)| (m.gain_margin_db, c))
-            .fold((f64::INFINITY, CHANNELS[0]), |a, b| if b.0 < a.0 { b } else { a })
+            .fold(
+                (f64::INFINITY, CHANNELS[0]),
+                |a, b| if b.0 < a.0 { b } else { a },
+            )
     }
 
     /// Smallest phase margin over the loops (deg) and its channel.
@@ -90,32 +93,35 @@ impl ClosedLoop {
             .iter()
             .zip(CHANNELS)
             .map(|(m, c)| (m.phase_margin_deg, c))
-            .fold((f64::INFINITY, CHANNELS[0]), |a, b| if b.0 < a.0 { b } else { a })
+            .fold(
+                (f64::INFINITY, CHANNELS[0]),
+                |a, b| if b.0 < a.0 { b } else { a },
+            )
     }
 
     /// What fails the thresholds, in words (empty: passes).
     pub fn failures(&self, t: &Thresholds) -> Vec<String> {
         let mut out = Vec::new();
-        if !(self.spectral_abscissa < 0.0) {
+        if self.spectral_abscissa.is_nan() || self.spectral_abscissa >= 0.0 {
             out.push(format!(
                 "unstable: max Re λ = {:.4} 1/s",
                 self.spectral_abscissa
             ));
         }
-        if !(self.min_damping >= t.min_damping) {
+        if self.min_damping.is_nan() || self.min_damping < t.min_damping {
             out.push(format!(
                 "damping ζ = {:.3} < {} at λ = {:.3}{:+.3}i",
                 self.min_damping, t.min_damping, self.least_damped.re, self.least_damped.im
             ));
         }
         for (m, c) in self.margins.iter().zip(CHANNELS) {
-            if !(m.gain_margin_db >= t.min_gain_margin_db) {
+            if m.gain_margin_db.is_nan() || m.gain_margin_db < t.min_gain_margin_db {
                 out.push(format!(
                     "{c} loop: gain margin {:.2} dB < {} dB at {:.3} rad/s",
                     m.gain_margin_db, t.min_gain_margin_db, m.gain_crossover_rad_s
                 ));
             }
-            if !(m.phase_margin_deg >= t.min_phase_margin_deg) {
+            if m.phase_margin_deg.is_nan() || m.phase_margin_deg < t.min_phase_margin_deg {
                 out.push(format!(
                     "{c} loop: phase margin {:.1}° < {}° at {:.3} rad/s",
                     m.phase_margin_deg, t.min_phase_margin_deg, m.phase_crossover_rad_s
@@ -145,7 +151,10 @@ pub fn analyse(model: &DesignModel, g: &DMatrix<f64>) -> Option<ClosedLoop> {
         .iter()
         .filter(|l| l.im.abs() > OSCILLATORY_IM_FLOOR_RAD_S)
         .map(|&l| (damping(l), l))
-        .fold((1.0, Complex::new(0.0, 0.0)), |a, b| if b.0 < a.0 { b } else { a });
+        .fold(
+            (1.0, Complex::new(0.0, 0.0)),
+            |a, b| if b.0 < a.0 { b } else { a },
+        );
     let margins = std::array::from_fn(|j| loop_margins(model, g, j));
     Some(ClosedLoop {
         eigenvalues,
@@ -184,7 +193,11 @@ pub fn loop_response(model: &DesignModel, g: &DMatrix<f64>, j: usize) -> Vec<(f6
         .map(|k| {
             let w = lo * (hi / lo).powf(k as f64 / (FREQUENCY_SAMPLES - 1) as f64);
             let m = DMatrix::from_fn(n, n, |r, c| {
-                let d = if r == c { Complex::new(0.0, w) } else { Complex::new(0.0, 0.0) };
+                let d = if r == c {
+                    Complex::new(0.0, w)
+                } else {
+                    Complex::new(0.0, 0.0)
+                };
                 d - Complex::new(aj[(r, c)], 0.0)
             });
             let l = match m.lu().solve(&bjc) {
@@ -266,7 +279,10 @@ mod tests {
     fn margins_of_a_known_loop() {
         let m = margins_of(&third_order_response(1.5));
         // GM = 20 log10(6 / 1.5) = 12.04 dB at √2 rad/s.
-        assert!((m.gain_margin_db - 20.0 * 4.0_f64.log10()).abs() < 1e-3, "{m:?}");
+        assert!(
+            (m.gain_margin_db - 20.0 * 4.0_f64.log10()).abs() < 1e-3,
+            "{m:?}"
+        );
         assert!((m.gain_crossover_rad_s - 2.0_f64.sqrt()).abs() < 1e-3);
         // Phase margin: |L(jω)| = 1 where ω² (ω² + 1)(ω² + 4) = k²; PM = 180 − 90 − atan ω − atan(ω/2).
         let wc = {
@@ -279,7 +295,11 @@ mod tests {
             lo
         };
         let pm = 90.0 - wc.atan().to_degrees() - (wc / 2.0).atan().to_degrees();
-        assert!((m.phase_margin_deg - pm).abs() < 0.05, "{} vs {pm}", m.phase_margin_deg);
+        assert!(
+            (m.phase_margin_deg - pm).abs() < 0.05,
+            "{} vs {pm}",
+            m.phase_margin_deg
+        );
         // Above k = 6 the loop is unstable: the margin is the downward one, still |GM|.
         let m = margins_of(&third_order_response(12.0));
         assert!((m.gain_margin_db - 20.0 * 2.0_f64.log10()).abs() < 1e-3);

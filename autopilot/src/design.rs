@@ -242,9 +242,7 @@ pub fn design(
     q_diag[..STATES].copy_from_slice(&bryson(&weights.state_max()));
     q_diag[FEEDBACK..].copy_from_slice(&bryson(&weights.integral_max()));
     let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(q_diag));
-    let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(bryson(
-        &weights.command_max(),
-    )));
+    let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(bryson(&weights.command_max())));
     let mut nodes = Vec::with_capacity(lpv.nodes.len());
     for n in &lpv.nodes {
         let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| n.a[i][j]);
@@ -306,11 +304,17 @@ mod tests {
             let (fp, fm) = (heading_frame_velocity(&zp), heading_frame_velocity(&zm));
             for i in 0..3 {
                 let fd = (fp[i] - fm[i]) / (2.0 * h);
-                assert!((c[(i, j)] - fd).abs() < 1e-7, "({i}, {j}): {} vs {fd}", c[(i, j)]);
+                assert!(
+                    (c[(i, j)] - fd).abs() < 1e-7,
+                    "({i}, {j}): {} vs {fd}",
+                    c[(i, j)]
+                );
             }
         }
         // Level flight along the body x axis: forward speed is u.
-        let level = SVector::<f64, STATES>::from_column_slice(&[30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let level = SVector::<f64, STATES>::from_column_slice(&[
+            30.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ]);
         assert_eq!(heading_frame_velocity(&level), [30.0, 0.0, 0.0]);
     }
 

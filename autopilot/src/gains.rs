@@ -359,11 +359,7 @@ impl GainSchedule {
             });
         }
         let nw = raw.rotor_speed_rad_s.len();
-        check_len(
-            "node".into(),
-            raw.node.len(),
-            raw.airspeed_m_s.len() * nw,
-        )?;
+        check_len("node".into(), raw.node.len(), raw.airspeed_m_s.len() * nw)?;
         for (k, n) in raw.node.iter().enumerate() {
             let f = |name: &str| format!("node[{k}].{name}");
             let (v, w) = (raw.airspeed_m_s[k / nw], raw.rotor_speed_rad_s[k % nw]);

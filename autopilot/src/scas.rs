@@ -31,9 +31,7 @@
 //! A state or reference with a non-finite value is refused: the previous command is held.
 
 use crate::design::{command_mix, yaw_split};
-use crate::gains::{
-    CHANNEL_COUNT, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT,
-};
+use crate::gains::{CHANNEL_COUNT, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT};
 use crate::reference::Reference;
 use crate::state::VehicleState;
 use nalgebra::{Rotation3, SVector, Vector3};
@@ -152,22 +150,16 @@ impl Scas {
         self.integrator_rad = [0.0; INPUTS];
         let law = self.law(&hold, state);
         let actual = state.controls.to_array();
-        for i in 0..INPUTS {
-            self.integrator_rad[i] = actual[i] - law.command[i];
+        for ((z, a), c) in self.integrator_rad.iter_mut().zip(actual).zip(law.command) {
+            *z = a - c;
         }
         self.last_command = state.controls;
         self.engaged = true;
     }
 
     /// One control period: commands (rad) within the actuators' position limits, never NaN.
-    pub fn update(
-        &mut self,
-        dt_s: f64,
-        reference: &Reference,
-        state: &VehicleState,
-    ) -> Controls {
-        if !(dt_s.is_finite() && dt_s >= 0.0 && reference.is_finite() && state_is_finite(state))
-        {
+    pub fn update(&mut self, dt_s: f64, reference: &Reference, state: &VehicleState) -> Controls {
+        if !(dt_s.is_finite() && dt_s >= 0.0 && reference.is_finite() && state_is_finite(state)) {
             return self.last_command;
         }
         if !self.engaged {
@@ -201,8 +193,8 @@ impl Scas {
         let mix = command_mix(k_pd, k_r);
         let (phi, theta, psi) = state.euler_rad();
         let turn = reference.turn_rate_rad_s;
-        let phi_t = s.trim_state[6]
-            + (reference.forward_speed_m_s * turn / STANDARD_GRAVITY_M_S2).atan();
+        let phi_t =
+            s.trim_state[6] + (reference.forward_speed_m_s * turn / STANDARD_GRAVITY_M_S2).atan();
         let theta_t = s.trim_state[7];
         // Body rates of a steady turn at the current attitude.
         let rates_t = Vector3::new(
@@ -220,7 +212,9 @@ impl Scas {
                 reference.lateral_speed_m_s,
                 -reference.climb_rate_m_s,
             );
-        let v_body = state.ned_from_body.inverse_transform_vector(&state.vel_ned_m_s);
+        let v_body = state
+            .ned_from_body
+            .inverse_transform_vector(&state.vel_ned_m_s);
         let heading_error = wrap_pi(psi - reference.heading_rad);
         let mut delta = SVector::<f64, FEEDBACK>::zeros();
         for i in 0..3 {
@@ -321,7 +315,10 @@ mod tests {
         };
         let c = scas.update(0.01, &hold, &s).to_array();
         for (i, (c, p)) in c.iter().zip(s.controls.to_array()).enumerate() {
-            assert!((c - p).abs() < 1e-12, "actuator {i}: command {c} vs position {p}");
+            assert!(
+                (c - p).abs() < 1e-12,
+                "actuator {i}: command {c} vs position {p}"
+            );
         }
     }
 
