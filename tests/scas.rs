@@ -102,8 +102,10 @@ fn vehicle_state<P: Plant>(
     }
 }
 
+/// Hover on the nonlinear plant (RK4 at 2 ms, SCAS at 10 ms): engaged at the trim, then upset
+/// by 1 m/s of sideslip, 0.5 m/s of forward speed and 2° of roll.
 #[test]
-fn scas_holds_a_hover_on_the_nonlinear_plant() {
+fn scas_recovers_and_holds_a_hover_on_the_nonlinear_plant() {
     let aircraft = Aircraft::default_aircraft();
     let plant = NonlinearPlant::new(aircraft.clone());
     let t = trim::trim(&plant, &TrimCondition::level(0.0), None).expect("hover trims");
@@ -113,25 +115,114 @@ fn scas_holds_a_hover_on_the_nonlinear_plant() {
     let s0 = vehicle_state(&plant, &x, &env, 0.0);
     scas.reset(&s0);
     let reference = Reference::hover(s0.euler_rad().2);
+    let (phi0, theta0, psi0) = s0.euler_rad();
+    let mut rb = plant.rigid_body(&x);
+    rb.vel_body += nalgebra::Vector3::new(0.5, 1.0, 0.0);
+    rb.ned_from_body = sim::rigid_body::ned_from_body_euler(phi0 + 2f64.to_radians(), theta0, psi0);
+    plant.set_rigid_body(&mut x, &rb);
     let mut rk = Rk4::new(plant.state_len());
     let (dt, control_every) = (0.002, 5);
     let mut command = s0.controls;
-    let (mut worst_speed, mut worst_angle) = (0.0_f64, 0.0_f64);
+    let (mut peak_speed, mut peak_angle) = (0.0_f64, 0.0_f64);
+    let deviation = |s: &VehicleState| {
+        let (phi, theta, psi) = s.euler_rad();
+        let angle = [phi - phi0, theta - theta0, psi - psi0]
+            .iter()
+            .fold(0.0_f64, |m, e| m.max(e.abs().to_degrees()));
+        (s.vel_ned_m_s.norm(), angle)
+    };
     for k in 0..2500 {
         let time = k as f64 * dt;
         if k % control_every == 0 {
             let s = vehicle_state(&plant, &x, &env, time);
             command = scas.update(dt * control_every as f64, &reference, &s);
             assert!(command.is_finite());
-            worst_speed = worst_speed.max(s.vel_ned_m_s.norm());
-            let (phi, theta, psi) = s.euler_rad();
-            let (phi0, theta0, psi0) = s0.euler_rad();
-            for e in [phi - phi0, theta - theta0, psi - psi0] {
-                worst_angle = worst_angle.max(e.abs().to_degrees());
-            }
+            let (speed, angle) = deviation(&s);
+            peak_speed = peak_speed.max(speed);
+            peak_angle = peak_angle.max(angle);
         }
         rk.step(&plant, &mut x, &command, &env, dt);
     }
-    assert!(worst_speed < 0.5, "speed reached {worst_speed} m/s");
-    assert!(worst_angle < 1.0, "attitude moved {worst_angle}° from trim");
+    let (speed, angle) = deviation(&vehicle_state(&plant, &x, &env, 5.0));
+    eprintln!(
+        "nonlinear hover upset: peak {peak_speed:.3} m/s, {peak_angle:.3}°; after 5 s {speed:.3} \
+         m/s, {angle:.3}°"
+    );
+    assert!(
+        peak_speed < 1.5 && peak_angle < 5.0,
+        "peak {peak_speed} m/s, {peak_angle}°"
+    );
+    assert!(speed < 0.5, "speed after 5 s: {speed} m/s");
+    assert!(angle < 1.0, "attitude after 5 s: {angle}° from trim");
+}
+
+#[test]
+fn scas_accelerates_from_hover_to_20_m_s_on_the_lpv_plant() {
+    use sim::lpv_plant::{LpvPlant, state_from_point};
+    let aircraft = Aircraft::default_aircraft();
+    let plant = LpvPlant::new(lpv().clone(), aircraft.clone());
+    let env = sim::plant::Environment::free_air();
+    let omega = aircraft.drivetrain.reference_rad_s(0.0);
+    let hover = lpv().interpolate(0.0, omega, EdgePolicy::Clamp).unwrap();
+    let mut z = [0.0; 9];
+    z.copy_from_slice(hover.x0.as_slice());
+    let mut u = [0.0; 6];
+    u.copy_from_slice(hover.u0.as_slice());
+    let mut x = state_from_point(&z, &sim::controls::Controls::from_array(u));
+    let mut scas = Scas::new(&aircraft, GainSchedule::builtin("x3").unwrap()).unwrap();
+    let s0 = vehicle_state(&plant, &x, &env, 0.0);
+    scas.reset(&s0);
+    let mut rk = Rk4::new(plant.state_len());
+    let (dt, control_every, target, accel) = (0.005, 2, 20.0, 1.0);
+    let mut command = s0.controls;
+    let mut peak_speed = 0.0_f64;
+    let steps = (45.0 / dt) as usize;
+    for k in 0..steps {
+        let time = k as f64 * dt;
+        if k % control_every == 0 {
+            let s = vehicle_state(&plant, &x, &env, time);
+            let ramping = time * accel < target;
+            let reference = Reference {
+                forward_speed_m_s: (time * accel).min(target),
+                forward_accel_m_s2: if ramping { accel } else { 0.0 },
+                ..Reference::hover(0.0)
+            };
+            command = scas.update(dt * control_every as f64, &reference, &s);
+            peak_speed = peak_speed.max(s.heading_frame_velocity_m_s().x);
+        }
+        rk.step(&plant, &mut x, &command, &env, dt);
+    }
+    let s = vehicle_state(&plant, &x, &env, steps as f64 * dt);
+    let v = s.heading_frame_velocity_m_s();
+    let (phi, theta, psi) = s.euler_rad();
+    let theta_trim = aircraft.trim.pitch_rad.as_ref().unwrap().at(target);
+    assert!((v.x - target).abs() < 0.5, "forward speed {} m/s", v.x);
+    assert!(
+        v.y.abs() < 0.5 && v.z.abs() < 0.3,
+        "lateral {} m/s, climb {} m/s",
+        v.y,
+        v.z
+    );
+    assert!(peak_speed < target + 2.0, "overshoot to {peak_speed} m/s");
+    assert!(
+        psi.abs().to_degrees() < 1.0 && phi.abs().to_degrees() < 3.0,
+        "φ {phi}, ψ {psi}"
+    );
+    assert!(
+        (theta - theta_trim).abs().to_degrees() < 1.0,
+        "pitch {}° vs trim {}°",
+        theta.to_degrees(),
+        theta_trim.to_degrees()
+    );
+    eprintln!(
+        "lpv acceleration: forward {:.3} m/s, lateral {:.3}, climb {:.3}, peak {:.3}, φ {:.3}°, \
+         θ−θtrim {:.3}°, ψ {:.3}°",
+        v.x,
+        v.y,
+        v.z,
+        peak_speed,
+        phi.to_degrees(),
+        (theta - theta_trim).to_degrees(),
+        psi.to_degrees()
+    );
 }
