@@ -318,6 +318,43 @@ mod tests {
     }
 
     #[test]
+    fn failures_name_the_quantity_and_the_loop() {
+        let good = LoopMargins {
+            gain_margin_db: f64::INFINITY,
+            gain_crossover_rad_s: f64::NAN,
+            phase_margin_deg: 60.0,
+            phase_crossover_rad_s: 2.0,
+        };
+        let mut cl = ClosedLoop {
+            eigenvalues: vec![Complex::new(-1.0, 1.0), Complex::new(-1.0, -1.0)],
+            spectral_abscissa: -1.0,
+            min_damping: std::f64::consts::FRAC_1_SQRT_2,
+            least_damped: Complex::new(-1.0, 1.0),
+            margins: [good; CHANNEL_COUNT],
+        };
+        let t = Thresholds::default();
+        assert!(cl.failures(&t).is_empty());
+        cl.margins[2].phase_margin_deg = 40.0;
+        cl.margins[4].gain_margin_db = 5.0;
+        cl.min_damping = 0.2;
+        cl.spectral_abscissa = 0.01;
+        let f = cl.failures(&t);
+        assert_eq!(f.len(), 4, "{f:?}");
+        assert!(f[0].starts_with("unstable"));
+        assert!(f[1].starts_with("damping ζ = 0.200"));
+        assert!(
+            f.iter()
+                .any(|s| s.starts_with("yaw loop: phase margin 40.0°"))
+        );
+        assert!(
+            f.iter()
+                .any(|s| s.starts_with("pa loop: gain margin 5.00 dB"))
+        );
+        assert_eq!(cl.worst_phase_margin(), (40.0, "yaw"));
+        assert_eq!(cl.worst_gain_margin(), (5.0, "pa"));
+    }
+
+    #[test]
     fn damping_of_eigenvalues() {
         assert!((damping(Complex::new(-1.0, 1.0)) - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15);
         assert_eq!(damping(Complex::new(0.5, 0.0)), -1.0);

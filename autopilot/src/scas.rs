@@ -398,6 +398,12 @@ mod tests {
                     v.is_finite() && *v >= ch.min_rad && *v <= ch.max_rad,
                     "case {k}, actuator {i}: {v}"
                 );
+                // Within the band the actuator follows at its rate limit.
+                let band = ch.rate_limit_rad_s * ch.time_constant_s;
+                assert!(
+                    (v - c[i]).abs() <= band * (1.0 + 1e-12),
+                    "case {k}, actuator {i}"
+                );
             }
         }
     }
