@@ -348,6 +348,13 @@ pub fn run(args: &ScasCheckArgs) -> Result<()> {
             )
         })?,
     };
+    if gains.provenance().aircraft_name != aircraft.name {
+        bail!(
+            "the gains were designed for aircraft `{}`, not for `{}`",
+            gains.provenance().aircraft_name,
+            aircraft.name
+        );
+    }
     let model = match &args.lpv {
         Some(f) => {
             let text =
