@@ -156,8 +156,14 @@ fn scas_recovers_and_holds_a_hover_on_the_nonlinear_plant() {
     assert!(angle < 1.0, "attitude after 5 s: {angle}° from trim");
 }
 
-#[test]
-fn scas_accelerates_from_hover_to_20_m_s_on_the_lpv_plant() {
+/// Flies the SCAS on the LPV plant from the hover trim with the actuators offset from the trim
+/// controls by `offset_rad` (engaged there), for `seconds` with the reference `reference(t)`
+/// (RK4 at 5 ms, SCAS at 10 ms); the final state and the peak forward speed.
+fn fly_lpv(
+    offset_rad: [f64; 6],
+    seconds: f64,
+    reference: impl Fn(f64) -> Reference,
+) -> (VehicleState, f64) {
     use sim::lpv_plant::{LpvPlant, state_from_point};
     let aircraft = Aircraft::default_aircraft();
     let plant = LpvPlant::new(lpv().clone(), aircraft.clone());
@@ -167,32 +173,71 @@ fn scas_accelerates_from_hover_to_20_m_s_on_the_lpv_plant() {
     let mut z = [0.0; 9];
     z.copy_from_slice(hover.x0.as_slice());
     let mut u = [0.0; 6];
-    u.copy_from_slice(hover.u0.as_slice());
+    for (i, v) in u.iter_mut().enumerate() {
+        *v = hover.u0[i] + offset_rad[i];
+    }
     let mut x = state_from_point(&z, &sim::controls::Controls::from_array(u));
     let mut scas = Scas::new(&aircraft, GainSchedule::builtin("x3").unwrap()).unwrap();
     let s0 = vehicle_state(&plant, &x, &env, 0.0);
     scas.reset(&s0);
     let mut rk = Rk4::new(plant.state_len());
-    let (dt, control_every, target, accel) = (0.005, 2, 20.0, 1.0);
+    let (dt, control_every) = (0.005, 2);
     let mut command = s0.controls;
     let mut peak_speed = 0.0_f64;
-    let steps = (45.0 / dt) as usize;
+    let steps = (seconds / dt) as usize;
     for k in 0..steps {
         let time = k as f64 * dt;
         if k % control_every == 0 {
             let s = vehicle_state(&plant, &x, &env, time);
-            let ramping = time * accel < target;
-            let reference = Reference {
-                forward_speed_m_s: (time * accel).min(target),
-                forward_accel_m_s2: if ramping { accel } else { 0.0 },
-                ..Reference::hover(0.0)
-            };
-            command = scas.update(dt * control_every as f64, &reference, &s);
+            command = scas.update(dt * control_every as f64, &reference(time), &s);
             peak_speed = peak_speed.max(s.heading_frame_velocity_m_s().x);
         }
         rk.step(&plant, &mut x, &command, &env, dt);
     }
-    let s = vehicle_state(&plant, &x, &env, steps as f64 * dt);
+    (
+        vehicle_state(&plant, &x, &env, steps as f64 * dt),
+        peak_speed,
+    )
+}
+
+/// Engaged with the cyclic, yaw and collective away from trim: the offsets wash out and the
+/// pitch attitude returns to its schedule (an offset kept in the commands would hold it off).
+#[test]
+fn scas_engaged_off_trim_returns_to_the_schedule_on_the_lpv_plant() {
+    let aircraft = Aircraft::default_aircraft();
+    let deg = f64::to_radians;
+    let offset = [deg(1.0), deg(-1.5), deg(2.0), deg(0.5), deg(1.0), 0.0];
+    let (s, _) = fly_lpv(offset, 30.0, |_| Reference::hover(0.0));
+    let v = s.heading_frame_velocity_m_s();
+    let (phi, theta, psi) = s.euler_rad();
+    let theta_trim = aircraft.trim.pitch_rad.as_ref().unwrap().at(0.0);
+    eprintln!(
+        "lpv off-trim engage after 30 s: {:.4} m/s, θ−θtrim {:.4}°, φ {:.4}°, ψ {:.4}°",
+        v.norm(),
+        (theta - theta_trim).to_degrees(),
+        phi.to_degrees(),
+        psi.to_degrees()
+    );
+    assert!(v.norm() < 0.1, "still moving at {} m/s", v.norm());
+    assert!(
+        (theta - theta_trim).abs().to_degrees() < 0.1,
+        "θ {theta} vs trim {theta_trim}"
+    );
+    assert!(psi.abs().to_degrees() < 0.5, "ψ {psi}");
+}
+
+#[test]
+fn scas_accelerates_from_hover_to_20_m_s_on_the_lpv_plant() {
+    let aircraft = Aircraft::default_aircraft();
+    let (target, accel) = (20.0, 1.0);
+    let (s, peak_speed) = fly_lpv([0.0; 6], 45.0, |time| {
+        let ramping = time * accel < target;
+        Reference {
+            forward_speed_m_s: (time * accel).min(target),
+            forward_accel_m_s2: if ramping { accel } else { 0.0 },
+            ..Reference::hover(0.0)
+        }
+    });
     let v = s.heading_frame_velocity_m_s();
     let (phi, theta, psi) = s.euler_rad();
     let theta_trim = aircraft.trim.pitch_rad.as_ref().unwrap().at(target);

@@ -6,7 +6,7 @@
 //! With ρ = (V, Ω) the scheduling point (body-x airspeed, rotor speed) and the gains and trim
 //! interpolated there ([`GainSchedule::at`]):
 //!
-//! command = U0(ρ) + M(V)·(F(ρ)·[δx; δa] + a_ff(ρ)·a_ref) + z
+//! command = U0(ρ) + M(V)·(F(ρ)·[δx; δa] + a_ff(ρ)·a_ref + ζ) + b
 //!
 //! - δx, the point states' perturbations from their targets: body-axis ground velocity minus
 //!   the reference velocity resolved at the target attitude; p, q, r minus the rates of the
@@ -14,19 +14,27 @@
 //!   θ minus θ_trim(V) (the paper's θ_ref); ψ minus the heading reference (wrapped);
 //! - δa, the actuator positions minus U0; M(V), the channel-to-actuator mix with the yaw
 //!   command split onto Pd and δr ([`command_mix`]);
-//! - z, six integrators in actuator-command space, ż = M·H(ρ)·e with e the tracking errors of
-//!   forward, lateral and climb speed and heading (measured in the heading frame).
+//! - ζ, one integrator per command channel, ζ̇ = H(ρ)·e with e the tracking errors of forward,
+//!   lateral and climb speed and heading (measured in the heading frame);
+//! - b, the bumpless-transfer offset of each actuator: at an engage in the air it takes up the
+//!   difference between the actuator positions and the law, so that the first command equals
+//!   the positions, and then washes out with the time constant [`TRANSFER_TIME_CONSTANT_S`].
+//!   Taking that difference into integrators instead would leave whatever part of it lies
+//!   outside the range of the integral gains (five channels, four tracked errors) in the
+//!   commands for the whole flight, holding the pitch attitude off its schedule; washed out,
+//!   it goes and the integrators take up the steady part.
 //!
-//! At a frozen point and a constant reference this is exactly the design's law v = G x
-//! ([`crate::design`]); keeping the integrators per actuator (an offset in the range of M) is
-//! what makes an engage bumpless on every actuator and lets anti-windup act per actuator.
+//! At a frozen point, a constant reference and b = 0 this is exactly the design's law
+//! v = G x ([`crate::design`]).
 //!
 //! # Limits, anti-windup, ground
 //! Each command is clamped to its actuator's position limits and to the band the actuator can
 //! follow at its rate limit, position ± rate·τ (a command past that band moves the first-order
 //! actuator no faster). Conditional integration is the anti-windup: an integrator does not
-//! integrate further into a limit its command is held at. On the ground (weight on wheels) only
-//! the collective's climb-rate integrator runs (lift-off); the others hold.
+//! integrate further into a limit one of its actuators is held at. On the ground (weight on
+//! wheels) only the collective's climb-rate integrator runs (lift-off); the others hold. An
+//! engage on the ground (a take-off) starts from the law itself (b = 0, ζ = 0): the trim
+//! feed-forward is the right start and the actuators' rate limits smooth the step.
 //!
 //! A state or reference with a non-finite value is refused: the previous command is held.
 
@@ -46,6 +54,10 @@ use thiserror::Error;
 
 /// Column of the climb-rate error among the tracked outputs.
 const CLIMB: usize = 2;
+/// Washout time constant of the bumpless-transfer offset (s): slower than the attitude loops
+/// (closed-loop poles faster than −1 1/s), so an engage does not jolt the attitude, and faster
+/// than the speed integrators (slowest pole about −0.13 1/s), which take over the steady part.
+pub const TRANSFER_TIME_CONSTANT_S: f64 = 2.0;
 
 /// Why a SCAS could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -63,8 +75,10 @@ pub struct Scas {
     gains: GainSchedule,
     actuators: Actuators,
     trim: TrimSchedule,
-    /// Integrators in actuator-command space (rad), [A1 B1 Pd θ0 Pa δr].
-    integrator_rad: [f64; INPUTS],
+    /// Integrators ζ per command channel (rad), [A1 B1 yaw θ0 Pa].
+    integrator_rad: [f64; CHANNEL_COUNT],
+    /// Bumpless-transfer offsets b per actuator (rad), [A1 B1 Pd θ0 Pa δr].
+    transfer_rad: [f64; INPUTS],
     /// The last command (held when an input is refused).
     last_command: Controls,
     /// Whether the integrators have been initialised from a state.
@@ -113,7 +127,8 @@ impl Scas {
             gains,
             actuators: aircraft.actuators,
             trim: aircraft.trim.clone(),
-            integrator_rad: [0.0; INPUTS],
+            integrator_rad: [0.0; CHANNEL_COUNT],
+            transfer_rad: [0.0; INPUTS],
             last_command,
             engaged: false,
         })
@@ -124,17 +139,26 @@ impl Scas {
         &self.gains
     }
 
-    /// The integrators (rad, actuator-command space [A1 B1 Pd θ0 Pa δr]).
-    pub fn integrators_rad(&self) -> [f64; INPUTS] {
+    /// The integrators ζ per command channel (rad, [A1 B1 yaw θ0 Pa]).
+    pub fn integrators_rad(&self) -> [f64; CHANNEL_COUNT] {
         self.integrator_rad
     }
 
-    /// Bumpless engage: integrators initialised so that the first command equals the current
-    /// actuator positions (for a reference equal to the current velocities and heading). A
-    /// state with non-finite values leaves the SCAS disengaged (the next update retries).
+    /// Bumpless engage: in the air, integrators cleared and the transfer offsets set so that
+    /// the first command equals the current actuator positions (for a reference equal to the
+    /// current velocities and heading), the offsets then washing out; on the ground (a
+    /// take-off) both start at zero (see the module docs). A state with non-finite values
+    /// leaves the SCAS disengaged (the next update retries).
     pub fn reset(&mut self, state: &VehicleState) {
         self.engaged = false;
         if !state_is_finite(state) {
+            return;
+        }
+        self.integrator_rad = [0.0; CHANNEL_COUNT];
+        self.transfer_rad = [0.0; INPUTS];
+        if state.on_ground {
+            self.last_command = state.controls;
+            self.engaged = true;
             return;
         }
         let v = state.heading_frame_velocity_m_s();
@@ -147,11 +171,10 @@ impl Scas {
             heading_rad: psi,
             turn_rate_rad_s: 0.0,
         };
-        self.integrator_rad = [0.0; INPUTS];
         let law = self.law(&hold, state);
         let actual = state.controls.to_array();
-        for ((z, a), c) in self.integrator_rad.iter_mut().zip(actual).zip(law.command) {
-            *z = a - c;
+        for ((b, a), c) in self.transfer_rad.iter_mut().zip(actual).zip(law.command) {
+            *b = a - c;
         }
         self.last_command = state.controls;
         self.engaged = true;
@@ -168,19 +191,32 @@ impl Scas {
         let law = self.law(reference, state);
         let position = state.controls.to_array();
         let mut command = [0.0; INPUTS];
-        let integrator_rates = law.mix * law.channel_rates;
+        // Per actuator: +1 held at its upper bound, −1 at its lower bound, 0 free.
+        let mut held = [0.0; INPUTS];
         for (i, ch) in self.actuators.channels.iter().enumerate() {
             let band = ch.rate_limit_rad_s * ch.time_constant_s;
             let lo = ch.min_rad.max(position[i] - band).min(ch.max_rad);
             let hi = ch.max_rad.min(position[i] + band).max(lo);
             let c = law.command[i];
             command[i] = c.clamp(lo, hi);
-            let rate = integrator_rates[i];
-            let into_limit = (c > hi && rate > 0.0) || (c < lo && rate < 0.0);
+            held[i] = if c > hi {
+                1.0
+            } else if c < lo {
+                -1.0
+            } else {
+                0.0
+            };
+        }
+        // Conditional integration: a channel stops when it would drive a held actuator further.
+        for j in 0..CHANNEL_COUNT {
+            let rate = law.channel_rates[j];
+            let into_limit = (0..INPUTS).any(|i| held[i] * law.mix[(i, j)] * rate > 0.0);
             if !into_limit {
-                self.integrator_rad[i] += rate * dt_s;
+                self.integrator_rad[j] += rate * dt_s;
             }
         }
+        let decay = (-dt_s / TRANSFER_TIME_CONSTANT_S).exp();
+        self.transfer_rad.iter_mut().for_each(|b| *b *= decay);
         self.last_command = Controls::from_array(command);
         self.last_command
     }
@@ -228,11 +264,13 @@ impl Scas {
         for i in 0..INPUTS {
             delta[STATES + i] = position[i] - s.trim_controls_rad[i];
         }
-        let v = s.feedback_gain * delta + s.forward_accel_gain * reference.forward_accel_m_s2;
+        let v = s.feedback_gain * delta
+            + s.forward_accel_gain * reference.forward_accel_m_s2
+            + SVector::<f64, CHANNEL_COUNT>::from(self.integrator_rad);
         let increments = mix * v;
         let mut command = [0.0; INPUTS];
         for i in 0..INPUTS {
-            command[i] = s.trim_controls_rad[i] + increments[i] + self.integrator_rad[i];
+            command[i] = s.trim_controls_rad[i] + increments[i] + self.transfer_rad[i];
         }
         let hv = state.heading_frame_velocity_m_s();
         let errors = SVector::<f64, TRACKED_COUNT>::from_column_slice(&[
@@ -324,9 +362,11 @@ mod tests {
 
     #[test]
     fn anti_windup_holds_the_integrator_at_a_limit() {
-        // Only an integral path from the forward-speed error to Pa.
+        // Only an integral path from the forward-speed error to Pa, trimmed at the positions.
         let a = aircraft();
+        let mid = mid_controls(&a).to_array();
         let gains = synthetic_with(&a.name, |n| {
+            n.trim_controls_rad = mid.to_vec();
             for row in n.feedback_gain.iter_mut().chain(n.integral_gain.iter_mut()) {
                 row.iter_mut().for_each(|g| *g = 0.0);
             }
@@ -441,13 +481,47 @@ mod tests {
         r.forward_speed_m_s = 5.0;
         scas.update(0.01, &r, &s);
         let z1 = scas.integrators_rad();
-        for i in 0..INPUTS {
+        for i in 0..CHANNEL_COUNT {
             if i == 3 {
                 assert_ne!(z1[i], z0[i], "θ0 integrator frozen on the ground");
             } else {
                 assert_eq!(z1[i], z0[i], "integrator {i} ran on the ground");
             }
         }
+    }
+
+    #[test]
+    fn the_engage_offset_washes_out_and_the_integrators_start_clear() {
+        // No feedback at all: the command is U0 + b, b washing out from the engage offset.
+        let a = aircraft();
+        let gains = synthetic_with(&a.name, |n| {
+            for row in n.feedback_gain.iter_mut().chain(n.integral_gain.iter_mut()) {
+                row.iter_mut().for_each(|g| *g = 0.0);
+            }
+        });
+        let mut scas = Scas::new(&a, gains).unwrap();
+        let s = state(mid_controls(&a));
+        scas.reset(&s);
+        assert_eq!(scas.integrators_rad(), [0.0; CHANNEL_COUNT]);
+        let b0 = scas.transfer_rad;
+        assert!(
+            b0.iter().any(|b| b.abs() > 0.01),
+            "the test needs an offset: {b0:?}"
+        );
+        let r = Reference::hover(s.euler_rad().2);
+        let steps = (TRANSFER_TIME_CONSTANT_S / 0.01).round() as usize;
+        for _ in 0..steps {
+            scas.update(0.01, &r, &s);
+        }
+        // One time constant: e⁻¹ of the offset left.
+        for (b, b0) in scas.transfer_rad.iter().zip(b0) {
+            assert!((b - b0 * (-1.0_f64).exp()).abs() < 1e-12, "{b} from {b0}");
+        }
+        // Engaged on the ground: no offset, the law itself.
+        let mut ground = s;
+        ground.on_ground = true;
+        scas.reset(&ground);
+        assert_eq!(scas.transfer_rad, [0.0; INPUTS]);
     }
 
     #[test]
