@@ -102,26 +102,26 @@ impl ClosedLoop {
     /// What fails the thresholds, in words (empty: passes).
     pub fn failures(&self, t: &Thresholds) -> Vec<String> {
         let mut out = Vec::new();
-        if !(self.spectral_abscissa < 0.0) {
+        if self.spectral_abscissa.is_nan() || self.spectral_abscissa >= 0.0 {
             out.push(format!(
                 "unstable: max Re λ = {:.4} 1/s",
                 self.spectral_abscissa
             ));
         }
-        if !(self.min_damping >= t.min_damping) {
+        if self.min_damping.is_nan() || self.min_damping < t.min_damping {
             out.push(format!(
                 "damping ζ = {:.3} < {} at λ = {:.3}{:+.3}i",
                 self.min_damping, t.min_damping, self.least_damped.re, self.least_damped.im
             ));
         }
         for (m, c) in self.margins.iter().zip(CHANNELS) {
-            if !(m.gain_margin_db >= t.min_gain_margin_db) {
+            if m.gain_margin_db.is_nan() || m.gain_margin_db < t.min_gain_margin_db {
                 out.push(format!(
                     "{c} loop: gain margin {:.2} dB < {} dB at {:.3} rad/s",
                     m.gain_margin_db, t.min_gain_margin_db, m.gain_crossover_rad_s
                 ));
             }
-            if !(m.phase_margin_deg >= t.min_phase_margin_deg) {
+            if m.phase_margin_deg.is_nan() || m.phase_margin_deg < t.min_phase_margin_deg {
                 out.push(format!(
                     "{c} loop: phase margin {:.1}° < {}° at {:.3} rad/s",
                     m.phase_margin_deg, t.min_phase_margin_deg, m.phase_crossover_rad_s
@@ -315,6 +315,43 @@ mod tests {
             .collect();
         let m = margins_of(&resp);
         assert!(m.gain_margin_db.is_infinite() && m.phase_margin_deg.is_infinite());
+    }
+
+    #[test]
+    fn failures_name_the_quantity_and_the_loop() {
+        let good = LoopMargins {
+            gain_margin_db: f64::INFINITY,
+            gain_crossover_rad_s: f64::NAN,
+            phase_margin_deg: 60.0,
+            phase_crossover_rad_s: 2.0,
+        };
+        let mut cl = ClosedLoop {
+            eigenvalues: vec![Complex::new(-1.0, 1.0), Complex::new(-1.0, -1.0)],
+            spectral_abscissa: -1.0,
+            min_damping: std::f64::consts::FRAC_1_SQRT_2,
+            least_damped: Complex::new(-1.0, 1.0),
+            margins: [good; CHANNEL_COUNT],
+        };
+        let t = Thresholds::default();
+        assert!(cl.failures(&t).is_empty());
+        cl.margins[2].phase_margin_deg = 40.0;
+        cl.margins[4].gain_margin_db = 5.0;
+        cl.min_damping = 0.2;
+        cl.spectral_abscissa = 0.01;
+        let f = cl.failures(&t);
+        assert_eq!(f.len(), 4, "{f:?}");
+        assert!(f[0].starts_with("unstable"));
+        assert!(f[1].starts_with("damping ζ = 0.200"));
+        assert!(
+            f.iter()
+                .any(|s| s.starts_with("yaw loop: phase margin 40.0°"))
+        );
+        assert!(
+            f.iter()
+                .any(|s| s.starts_with("pa loop: gain margin 5.00 dB"))
+        );
+        assert_eq!(cl.worst_phase_margin(), (40.0, "yaw"));
+        assert_eq!(cl.worst_gain_margin(), (5.0, "pa"));
     }
 
     #[test]
