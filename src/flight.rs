@@ -435,7 +435,7 @@ fn trimmed_start(
             (sim::lpv_plant::state_from_point(&z, &c), c)
         }
     };
-    if !(height_m > 0.0) {
+    if height_m.is_nan() || height_m <= 0.0 {
         bail!("start.height_m = {height_m} must be above the ground (> 0 m)");
     }
     let plant = model.plant();

@@ -239,7 +239,7 @@ pub fn solve(
             break;
         };
         let next_res = residual(a, &g, &q, &next);
-        if !(next_res < res) {
+        if next_res.is_nan() || next_res >= res {
             break;
         }
         let improvement = res / next_res;
@@ -250,12 +250,12 @@ pub fn solve(
             break;
         }
     }
-    if !(res <= RESIDUAL_LIMIT) {
+    if res.is_nan() || res > RESIDUAL_LIMIT {
         return Err(CareError::Inaccurate { residual: res });
     }
     let k = &r_inv_bt * &x;
     let abscissa = spectral_abscissa(&(a - b * &k));
-    if !(abscissa < 0.0) {
+    if abscissa.is_nan() || abscissa >= 0.0 {
         return Err(CareError::NotStabilising { abscissa });
     }
     Ok(CareSolution {
