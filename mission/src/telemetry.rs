@@ -184,7 +184,8 @@ impl Snapshot<'_> {
     }
 
     /// SYS_STATUS: perfect sensors and controllers present, enabled and healthy (unhealthy
-    /// after a plant fault); PREARM_CHECK healthy when arming would be accepted.
+    /// after a plant fault); PREARM_CHECK healthy when arming would be accepted; the absent
+    /// geofence healthy (not breached).
     pub fn sys_status(&self) -> MavMessage {
         let sensors = MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_GYRO
             | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_ACCEL
@@ -207,6 +208,9 @@ impl Snapshot<'_> {
         if self.armable {
             health |= MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
         }
+        // There is no fence, so none is breached: healthy though neither present nor enabled,
+        // as ArduPilot reports it (MAVProxy announces a breach when the bit is clear).
+        health |= MavSysStatusSensor::MAV_SYS_STATUS_GEOFENCE;
         MavMessage::SYS_STATUS(SYS_STATUS_DATA {
             onboard_control_sensors_present: present,
             onboard_control_sensors_enabled: present,

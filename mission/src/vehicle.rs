@@ -1486,6 +1486,26 @@ mod tests {
                 .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED)
         );
         assert_eq!(h.system_status, MavState::MAV_STATE_ACTIVE);
+        // SYS_STATUS: armed, so arming is no longer "armable"; the absent fence is not breached
+        let status = v
+            .poll(1.5, &mut f)
+            .into_iter()
+            .find_map(|o| match o.message {
+                MavMessage::SYS_STATUS(s) => Some(s),
+                _ => None,
+            })
+            .expect("SYS_STATUS at 2 Hz");
+        let prearm = MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
+        let fence = MavSysStatusSensor::MAV_SYS_STATUS_GEOFENCE;
+        assert!(status.onboard_control_sensors_present.contains(prearm));
+        assert!(!status.onboard_control_sensors_health.contains(prearm));
+        assert!(status.onboard_control_sensors_health.contains(fence));
+        assert!(!status.onboard_control_sensors_present.contains(fence));
+        assert!(
+            status
+                .onboard_control_sensors_health
+                .contains(MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_GPS)
+        );
         // the start-up text names the simulator
         let start = v.start(&mut f);
         assert!(start.iter().any(|o| matches!(&o.message,
