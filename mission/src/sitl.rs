@@ -110,6 +110,9 @@ pub async fn run(
                 }
             }
         }
+        // Let the runtime poll its sockets and signals once per step, also when the loop runs
+        // behind (the waits above then complete at once and never park the runtime).
+        tokio::task::yield_now().await;
         flight.step();
         steps += 1;
         steps_since_anchor += 1;
@@ -240,5 +243,71 @@ mod tests {
             summary.wall_time_s
         );
         assert!((summary.steps as f64 * 0.01 - summary.sim_time_s).abs() < 1e-6);
+    }
+
+    /// Flat out (far behind the wall-clock schedule) the loop still services its sockets and
+    /// signals: a stop that arrives through the I/O driver ends it.
+    #[test]
+    fn stops_when_running_flat_out() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let runtime = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .unwrap();
+            let summary = runtime.block_on(async {
+                let mut flight = PointMass::new();
+                // 2 ms of wall time per 10 ms step at 1000×: always far behind
+                flight.busy_per_step = Duration::from_millis(2);
+                let mut params = Params::new(flight.tunables(), None);
+                params
+                    .set_transient(names::SIM_SPEEDUP, 1000.0, &mut flight)
+                    .unwrap();
+                let config = VehicleConfig {
+                    system_id: 1,
+                    origin: GeoOrigin::new(Geodetic {
+                        lat_deg: 0.0,
+                        lon_deg: 0.0,
+                        alt_m: 0.0,
+                    }),
+                    actuators: sim::aircraft::Aircraft::default_aircraft().actuators,
+                    start_unix_us: 0,
+                    state_dir: None,
+                };
+                let mut vehicle = Vehicle::new(config, params);
+                let mut links = Links::open(
+                    &[EndpointSpec::Listen("127.0.0.1:0".parse().unwrap())],
+                    1,
+                    COMPONENT_ID,
+                    None,
+                )
+                .await
+                .unwrap();
+                // The stop comes through the I/O driver, as a signal does.
+                let stop_socket = UdpSocket::bind("127.0.0.1:0").await.unwrap();
+                let stop_addr = stop_socket.local_addr().unwrap();
+                std::thread::spawn(move || {
+                    std::thread::sleep(Duration::from_millis(300));
+                    let s = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+                    s.send_to(b"stop", stop_addr).unwrap();
+                });
+                run(&mut flight, &mut vehicle, &mut links, async move {
+                    let mut buf = [0u8; 8];
+                    let _ = stop_socket.recv_from(&mut buf).await;
+                })
+                .await
+                .unwrap()
+            });
+            let _ = tx.send(summary);
+        });
+        let summary = rx
+            .recv_timeout(Duration::from_secs(10))
+            .expect("the loop did not stop");
+        assert!(
+            summary.wall_time_s < 2.0,
+            "stopped after {} s",
+            summary.wall_time_s
+        );
+        assert!(summary.sim_time_s > 0.5, "ran {} s", summary.sim_time_s);
     }
 }

@@ -25,6 +25,8 @@ pub struct PointMass {
     pub gain: f64,
     /// Every goal set, in order.
     pub goals_set: Vec<Goal>,
+    /// Wall time each step burns, to stand in for an expensive plant.
+    pub busy_per_step: std::time::Duration,
 }
 
 impl PointMass {
@@ -46,6 +48,7 @@ impl PointMass {
             wind_ned_m_s: Vector3::zeros(),
             gain: 1.0,
             goals_set: Vec::new(),
+            busy_per_step: std::time::Duration::ZERO,
         }
     }
 
@@ -71,6 +74,10 @@ impl FlightSystem for PointMass {
     }
 
     fn step(&mut self) {
+        let busy_until = std::time::Instant::now() + self.busy_per_step;
+        while std::time::Instant::now() < busy_until {
+            std::hint::spin_loop();
+        }
         let dt = self.period_s();
         self.time_s += dt;
         let here = self.pos_ned_m;

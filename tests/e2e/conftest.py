@@ -47,10 +47,11 @@ class Sitl:
             str(BIN), "sitl",
             "--instance", str(self.instance),
             "--listen", f"udp:127.0.0.1:{self.port}",
-            "--speedup", str(SPEEDUP),
             "--state-dir", str(self.state_dir),
             *self.extra,
         ]
+        if "--speedup" not in self.extra:
+            args += ["--speedup", str(SPEEDUP)]
         self.proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=open(self.log, "ab"))
         return self
 

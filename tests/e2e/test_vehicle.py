@@ -203,3 +203,14 @@ def test_velocity_setpoints_fly_and_time_out_to_a_hold(gcs):
     assert fast is not None, "did not fly the 8 m/s velocity setpoint north"
     # no more setpoints: after SETPT_TIMEOUT (3 s of wall time) the vehicle holds
     assert gcs.recv("STATUSTEXT", 6, lambda m: "holding position" in m.text) is not None
+
+
+def test_sigterm_stops_the_vehicle_running_flat_out(tmp_path):
+    # at 1000x the loop is always behind the wall clock: it must still see the signal
+    s = Sitl(tmp_path / "state", 4, ["--no-tlog", "--speedup", "1000"]).start()
+    try:
+        time.sleep(3)
+        s.proc.terminate()
+        assert s.proc.wait(timeout=5) == 0
+    finally:
+        s.stop()
