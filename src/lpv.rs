@@ -551,6 +551,29 @@ mod tests {
     }
 
     #[test]
+    fn a_model_file_built_from_another_aircraft_file_is_refused() {
+        let plant = NonlinearPlant::new(Aircraft::default_aircraft());
+        let grid = Grid::from_raw(&sim::grid::RawGrid {
+            airspeed_m_s: vec![0.0, 10.0],
+            rotor_speed_rpm: vec![318.0],
+        })
+        .unwrap();
+        let model = LpvModel::build(
+            &plant,
+            &grid,
+            Provenance::new("x3", "not the x3 file", "2026-01-01"),
+            1,
+            &|| {},
+        )
+        .unwrap();
+        let path = std::env::temp_dir().join(format!("lpv-provenance-{}.json", std::process::id()));
+        std::fs::write(&path, model.to_json()).unwrap();
+        let err = plant_for("x3", Some(&path)).unwrap_err().to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(err.contains("rebuild it"), "{err}");
+    }
+
+    #[test]
     fn civil_dates_from_day_counts() {
         assert_eq!(civil_from_days(0), (1970, 1, 1));
         assert_eq!(civil_from_days(19_723), (2024, 1, 1));
