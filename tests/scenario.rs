@@ -184,3 +184,56 @@ fn batch_shards_together_are_the_whole_campaign() {
     shards.sort_by_key(|v| v["run"].as_u64().unwrap());
     assert_eq!(shards, all);
 }
+
+#[test]
+fn a_trimmed_start_in_the_air_flies_on_and_stops_at_its_target() {
+    let dir = scratch("trimmed");
+    let file = dir.join("cruise.toml");
+    std::fs::write(
+        &file,
+        r#"
+name = "cruise_stop"
+duration_s = 200
+[start]
+airspeed_m_s = 40
+height_m = 100
+heading_deg = 90
+[[step]]
+goal = "goto"
+north_m = 0
+east_m = 2500
+height_m = 100
+speed_m_s = 40
+dwell_s = 5
+timeout_s = 150
+[criteria]
+speed_error_max_m_s = 2.0
+pitch_band_deg = 3.0
+roll_max_deg = 5.0
+heading_error_max_deg = 5.0
+"#,
+    )
+    .unwrap();
+    for plant in ["nonlinear", "lpv"] {
+        let out = bin()
+            .args(["scenario"])
+            .arg(&file)
+            .args(["--plant", plant, "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{plant}: {}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let s = summary(&dir, &format!("cruise_stop_{plant}"));
+        let f = &s["figures"];
+        assert!(
+            f["peak_ground_speed_m_s"].as_f64().unwrap() > 39.0,
+            "{plant}: {f}"
+        );
+        assert!(!f["ended_landed"].as_bool().unwrap());
+    }
+}
