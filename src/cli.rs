@@ -54,10 +54,11 @@ pub enum Command {
 /// Aircraft, plant and gains of a flight.
 #[derive(Debug, Args)]
 pub struct PlantArgs {
-    /// Built-in aircraft name or aircraft file; default: the scenario's, else the default.
+    /// Built-in aircraft name or aircraft file; default: a scenario's, else the built-in
+    /// default.
     #[arg(long)]
     pub aircraft: Option<String>,
-    /// Plant to fly; default: the scenario's.
+    /// Plant to fly; default: a scenario's, else the nonlinear plant.
     #[arg(long, value_enum)]
     pub plant: Option<crate::flight::PlantKind>,
     /// LPV model file (from `lpv build`) for the LPV plant; default: built on the default grid.

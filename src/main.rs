@@ -15,6 +15,7 @@ mod loads;
 mod lpv;
 mod lpv_doublets;
 mod modes;
+mod plant_arg;
 mod plot;
 mod progress;
 mod rotor_speed_arg;

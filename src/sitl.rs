@@ -2,11 +2,9 @@
 //! home origin and the state directory from the command line, builds the flight, loads the
 //! parameters and the mission (`--mission FILE`, else the stored one), and runs the SITL loop until Ctrl-C or SIGTERM.
 
-use crate::aircraft_arg;
 use crate::cli::{PlantArgs, SitlArgs};
 use crate::flight::{Flight, FlightSetup, PlantKind, Start};
 use anyhow::{Context, bail};
-use autopilot::gains::GainSchedule;
 use autopilot::guidance::GuidanceLimits;
 use mission::endpoint::{EndpointSpec, Links, parse_udp};
 use mission::flight::FlightSystem;
@@ -14,7 +12,7 @@ use mission::geo::{GeoOrigin, Geodetic};
 use mission::params::{Params, names};
 use mission::tlog::Tlog;
 use mission::vehicle::{COMPONENT_ID, Vehicle, VehicleConfig};
-use sim::aircraft::BUILTIN;
+use sim::actuators::Actuators;
 use sim::wind::WindConfig;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -116,35 +114,14 @@ fn endpoints(args: &SitlArgs) -> anyhow::Result<Vec<EndpointSpec>> {
     Ok(specs)
 }
 
-/// The aircraft `--aircraft` names (default: the first built-in).
-fn aircraft_name(plant: &PlantArgs) -> String {
-    plant
-        .aircraft
-        .clone()
-        .unwrap_or_else(|| BUILTIN[0].0.to_string())
-}
-
 /// The flight: on the ground at the origin with the `--home` heading, calm air (the wind
 /// comes from the SIM_WIND_* parameters), the aircraft's built-in gains or `--gains`.
-fn build_flight(plant: &PlantArgs, home: &HomeArg) -> anyhow::Result<Flight> {
-    let name = aircraft_name(plant);
-    let aircraft = aircraft_arg::load(&name)?;
-    let gains = match &plant.gains {
-        Some(f) => {
-            let text =
-                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            GainSchedule::from_toml_str(&text)
-                .with_context(|| format!("gains file {}", f.display()))?
-        }
-        None => GainSchedule::builtin(&name).with_context(|| {
-            format!("no built-in gains for {name}: pass --gains FILE (made by `design-gains`)")
-        })?,
-    };
-    let lpv = match plant.plant.unwrap_or(PlantKind::Nonlinear) {
-        PlantKind::Nonlinear => None,
-        PlantKind::Lpv => Some(crate::lpv::plant_for(&name, plant.lpv.as_deref())?.model),
-    };
-    Flight::new(FlightSetup {
+/// Returns it with the aircraft's actuators (for the PWM mapping of SERVO_OUTPUT_RAW).
+fn build_flight(plant: &PlantArgs, home: &HomeArg) -> anyhow::Result<(Flight, Actuators)> {
+    let r = crate::plant_arg::resolve(plant, None, PlantKind::Nonlinear)?;
+    let (aircraft, gains, lpv) = (r.aircraft, r.gains, r.lpv);
+    let actuators = aircraft.actuators;
+    let flight = Flight::new(FlightSetup {
         aircraft,
         lpv,
         gains,
@@ -154,7 +131,8 @@ fn build_flight(plant: &PlantArgs, home: &HomeArg) -> anyhow::Result<Flight> {
         start: Start::OnGround {
             heading_rad: home.heading_deg.to_radians(),
         },
-    })
+    })?;
+    Ok((flight, actuators))
 }
 
 /// Runs the vehicle.
@@ -171,8 +149,8 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&state_dir)
         .with_context(|| format!("cannot create the state directory {}", state_dir.display()))?;
 
-    let mut flight: Box<dyn FlightSystem> = Box::new(build_flight(&args.plant, &home)?);
-    let flight_actuators = aircraft_arg::load(&aircraft_name(&args.plant))?.actuators;
+    let (flight, flight_actuators) = build_flight(&args.plant, &home)?;
+    let mut flight: Box<dyn FlightSystem> = Box::new(flight);
     let mut params = Params::new(flight.tunables(), Some(&state_dir));
     // The instance's default system id; a stored SYSID_THISMAV wins, --sysid over both.
     let default_sysid = 1 + args.instance;

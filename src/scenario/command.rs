@@ -4,47 +4,24 @@
 use super::{Run, RunSetup, Scenario};
 use crate::cli::{PlantArgs, ScenarioArgs};
 use crate::flight::PlantKind;
-use crate::{aircraft_arg, lpv};
-use anyhow::{Context, Result, bail};
-use autopilot::gains::GainSchedule;
-use sim::aircraft::BUILTIN;
+use crate::plant_arg;
+use anyhow::{Result, bail};
 use std::time::Instant;
 
 /// The aircraft name or file a scenario flies: the command line's, else the file's, else the
 /// default.
 pub fn aircraft_name(plant: &PlantArgs, scenario: &Scenario) -> String {
-    plant
-        .aircraft
-        .clone()
-        .or_else(|| scenario.aircraft.clone())
-        .unwrap_or_else(|| BUILTIN[0].0.to_string())
+    plant_arg::aircraft_name(plant, scenario.aircraft.as_deref())
 }
 
 /// Everything a scenario run needs besides the scenario, with the plant the command line or
 /// the file asks for.
 pub fn prepare(plant: &PlantArgs, scenario: &Scenario, seed: u64) -> Result<RunSetup> {
-    let name = aircraft_name(plant, scenario);
-    let aircraft = aircraft_arg::load(&name)?;
-    let gains = match &plant.gains {
-        Some(f) => {
-            let text =
-                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            GainSchedule::from_toml_str(&text)
-                .with_context(|| format!("gains file {}", f.display()))?
-        }
-        None => GainSchedule::builtin(&name).with_context(|| {
-            format!("no built-in gains for {name}: pass --gains FILE (made by `design-gains`)")
-        })?,
-    };
-    let kind = plant.plant.unwrap_or(scenario.plant);
-    let lpv = match kind {
-        PlantKind::Nonlinear => None,
-        PlantKind::Lpv => Some(lpv::plant_for(&name, plant.lpv.as_deref())?.model),
-    };
+    let r = plant_arg::resolve(plant, scenario.aircraft.as_deref(), scenario.plant)?;
     Ok(RunSetup {
-        aircraft,
-        gains,
-        lpv,
+        aircraft: r.aircraft,
+        gains: r.gains,
+        lpv: r.lpv,
         seed,
     })
 }

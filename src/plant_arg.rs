@@ -1,0 +1,61 @@
+//! Resolves the `--aircraft`, `--plant`, `--lpv` and `--gains` options of a flight (scenario,
+//! batch, sitl) into the aircraft, its gains and, for the LPV plant, the LPV model.
+
+use crate::cli::PlantArgs;
+use crate::flight::PlantKind;
+use crate::{aircraft_arg, lpv};
+use anyhow::{Context, Result};
+use autopilot::gains::GainSchedule;
+use sim::aircraft::{Aircraft, BUILTIN};
+use sim::lpv::LpvModel;
+
+/// What a flight is built from.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    pub aircraft: Aircraft,
+    pub gains: GainSchedule,
+    /// The LPV model when the LPV plant flies.
+    pub lpv: Option<LpvModel>,
+}
+
+/// The aircraft name or file: the command line's, else `fallback` (a scenario's), else the
+/// built-in default.
+pub fn aircraft_name(plant: &PlantArgs, fallback: Option<&str>) -> String {
+    plant
+        .aircraft
+        .clone()
+        .or_else(|| fallback.map(str::to_string))
+        .unwrap_or_else(|| BUILTIN[0].0.to_string())
+}
+
+/// Loads the aircraft, the gains (`--gains` or the aircraft's built-in ones) and the LPV model
+/// (`--lpv` or built on the default grid) when the plant — the command line's, else
+/// `default_kind` — is the LPV one.
+pub fn resolve(
+    plant: &PlantArgs,
+    fallback: Option<&str>,
+    default_kind: PlantKind,
+) -> Result<Resolved> {
+    let name = aircraft_name(plant, fallback);
+    let aircraft = aircraft_arg::load(&name)?;
+    let gains = match &plant.gains {
+        Some(f) => {
+            let text =
+                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+            GainSchedule::from_toml_str(&text)
+                .with_context(|| format!("gains file {}", f.display()))?
+        }
+        None => GainSchedule::builtin(&name).with_context(|| {
+            format!("no built-in gains for {name}: pass --gains FILE (made by `design-gains`)")
+        })?,
+    };
+    let lpv = match plant.plant.unwrap_or(default_kind) {
+        PlantKind::Nonlinear => None,
+        PlantKind::Lpv => Some(lpv::plant_for(&name, plant.lpv.as_deref())?.model),
+    };
+    Ok(Resolved {
+        aircraft,
+        gains,
+        lpv,
+    })
+}
