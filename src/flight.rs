@@ -5,7 +5,7 @@
 //! both fly this ([`mission::flight::FlightSystem`]).
 
 use anyhow::{Context, Result, bail};
-use autopilot::gains::GainSchedule;
+use autopilot::gains::{CHANNELS, GainSchedule};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::guidance::{Guidance, GuidanceLimits, Output};
 use autopilot::reference::Reference;
@@ -15,6 +15,7 @@ use mission::flight::{FlightSystem, Tunable};
 use nalgebra::Vector3;
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
+use sim::drivetrain::RAD_S_PER_RPM;
 use sim::integrator::Rk4;
 use sim::lpv::LpvModel;
 use sim::lpv_plant::LpvPlant;
@@ -356,7 +357,9 @@ impl FlightSystem for Flight {
     }
 
     fn tunables(&self) -> Vec<Tunable> {
-        self.guidance
+        let (k_lo, k_hi) = autopilot::scas::GAIN_SCALE_RANGE;
+        let mut t: Vec<Tunable> = self
+            .guidance
             .limits()
             .knobs()
             .into_iter()
@@ -366,13 +369,60 @@ impl FlightSystem for Flight {
                 min,
                 max,
             })
-            .collect()
+            .collect();
+        for (channel, k) in self.scas.gain_scale().iter().enumerate() {
+            t.push(Tunable {
+                name: scas_knob(channel),
+                value: *k,
+                min: k_lo,
+                max: k_hi,
+            });
+        }
+        t.push(Tunable {
+            name: ROTOR_RPM_KNOB.to_string(),
+            value: self
+                .env
+                .rotor_speed_reference_rad_s
+                .map_or(0.0, |w| w / RAD_S_PER_RPM),
+            min: 0.0,
+            max: ROTOR_RPM_MAX,
+        });
+        t
     }
 
     fn set_tunable(&mut self, name: &str, value: f64) -> Result<(), String> {
+        if let Some(channel) = (0..CHANNELS.len()).find(|&c| scas_knob(c) == name) {
+            return self.scas.set_gain_scale(channel, value);
+        }
+        if name == ROTOR_RPM_KNOB {
+            if value == 0.0 {
+                self.env.rotor_speed_reference_rad_s = None;
+                return Ok(());
+            }
+            if !(ROTOR_RPM_MIN..=ROTOR_RPM_MAX).contains(&value) {
+                return Err(format!(
+                    "{name} = {value} must be 0 (the governor's schedule) or within {ROTOR_RPM_MIN}…{ROTOR_RPM_MAX} rpm"
+                ));
+            }
+            self.env.rotor_speed_reference_rad_s = Some(value * RAD_S_PER_RPM);
+            return Ok(());
+        }
         self.guidance.limits_mut().set(name, value)
     }
 }
+
+/// Parameter name of a SCAS channel's gain factor (`SCAS_K_B1`, …).
+fn scas_knob(channel: usize) -> String {
+    format!("SCAS_K_{}", CHANNELS[channel].to_uppercase())
+}
+
+/// Parameter of the governor's rotor-speed reference: 0 follows the aircraft's schedule over
+/// airspeed, any other value (rpm) is held.
+const ROTOR_RPM_KNOB: &str = "GOV_RPM_REF";
+/// Allowed held rotor speeds (rpm): around the default aircraft's 270–318 rpm schedule (the
+/// LPV model clamps outside its grid).
+const ROTOR_RPM_MIN: f64 = 250.0;
+const ROTOR_RPM_MAX: f64 = 340.0;
 
 /// The controls on the ground: cyclic, propellers and rudder centred, collective at flat
 /// pitch — the collective that puts the blade at zero pitch at 75 % radius (the thrust-
@@ -450,6 +500,41 @@ fn trimmed_start(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tunables_set_the_scas_factors_and_the_rotor_speed_and_refuse_bad_values() {
+        let a = Aircraft::default_aircraft();
+        let mut f = Flight::new(FlightSetup {
+            gains: GainSchedule::builtin("x3").unwrap(),
+            aircraft: a,
+            lpv: None,
+            guidance: GuidanceLimits::default(),
+            wind: WindConfig::default(),
+            seed: 0,
+            start: Start::OnGround { heading_rad: 0.0 },
+        })
+        .unwrap();
+        let names: Vec<String> = f.tunables().into_iter().map(|t| t.name).collect();
+        for n in ["GD_ACCEL", "SCAS_K_B1", "SCAS_K_THETA0", "GOV_RPM_REF"] {
+            assert!(names.iter().any(|m| m == n), "{n} in {names:?}");
+        }
+        assert!(names.iter().all(|n| n.len() <= 16));
+        f.set_tunable("SCAS_K_B1", 1.2).unwrap();
+        assert!(f.set_tunable("SCAS_K_B1", 9.0).is_err());
+        f.set_tunable("GOV_RPM_REF", 300.0).unwrap();
+        assert!(f.set_tunable("GOV_RPM_REF", 100.0).is_err());
+        let value = |f: &Flight, n: &str| {
+            f.tunables()
+                .into_iter()
+                .find(|t| t.name == n)
+                .unwrap()
+                .value
+        };
+        assert_eq!(value(&f, "SCAS_K_B1"), 1.2);
+        assert!((value(&f, "GOV_RPM_REF") - 300.0).abs() < 1e-9);
+        f.set_tunable("GOV_RPM_REF", 0.0).unwrap();
+        assert_eq!(value(&f, "GOV_RPM_REF"), 0.0);
+    }
 
     #[test]
     fn flat_pitch_zeroes_the_blade_pitch_at_three_quarter_radius() {

@@ -39,7 +39,9 @@
 //! A state or reference with a non-finite value is refused: the previous command is held.
 
 use crate::design::{command_mix, yaw_split};
-use crate::gains::{CHANNEL_COUNT, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT};
+use crate::gains::{
+    CHANNEL_COUNT, CHANNELS, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT,
+};
 use crate::reference::Reference;
 use crate::state::VehicleState;
 use nalgebra::{Rotation3, SVector, Vector3};
@@ -69,6 +71,9 @@ pub enum ScasError {
     AircraftMismatch { gains: String, aircraft: String },
 }
 
+/// Allowed range of the per-channel tuning factors.
+pub const GAIN_SCALE_RANGE: (f64, f64) = (0.5, 1.5);
+
 /// The SCAS: gains, limits and its integrator state.
 #[derive(Debug, Clone)]
 pub struct Scas {
@@ -79,6 +84,8 @@ pub struct Scas {
     integrator_rad: [f64; CHANNEL_COUNT],
     /// Bumpless-transfer offsets b per actuator (rad), [A1 B1 Pd θ0 Pa δr].
     transfer_rad: [f64; INPUTS],
+    /// Tuning factor per command channel on its feedback and integral gains (1: as designed).
+    gain_scale: [f64; CHANNEL_COUNT],
     /// The last command (held when an input is refused).
     last_command: Controls,
     /// Whether the integrators have been initialised from a state.
@@ -129,9 +136,37 @@ impl Scas {
             trim: aircraft.trim.clone(),
             integrator_rad: [0.0; CHANNEL_COUNT],
             transfer_rad: [0.0; INPUTS],
+            gain_scale: [1.0; CHANNEL_COUNT],
             last_command,
             engaged: false,
         })
+    }
+
+    /// The tuning factor of each command channel ([`CHANNELS`] order).
+    pub fn gain_scale(&self) -> [f64; CHANNEL_COUNT] {
+        self.gain_scale
+    }
+
+    /// Sets the tuning factor of one command channel ([`CHANNELS`] order): it multiplies the
+    /// channel's designed feedback, feed-forward and integral gains. Refused outside
+    /// [`GAIN_SCALE_RANGE`] (the designed loops keep ≥ 6 dB of gain margin, so halving or
+    /// doubling a channel stays inside what the check verified only near 1 — `scas check`
+    /// judges the designed gains).
+    pub fn set_gain_scale(&mut self, channel: usize, factor: f64) -> Result<(), String> {
+        let (lo, hi) = GAIN_SCALE_RANGE;
+        let Some(slot) = self.gain_scale.get_mut(channel) else {
+            return Err(format!(
+                "channel {channel} is not one of 0..{CHANNEL_COUNT}"
+            ));
+        };
+        if !(factor >= lo && factor <= hi) {
+            return Err(format!(
+                "gain factor {factor} of channel {} is outside {lo}…{hi}",
+                CHANNELS[channel]
+            ));
+        }
+        *slot = factor;
+        Ok(())
     }
 
     /// The gain schedule in use.
@@ -264,8 +299,9 @@ impl Scas {
         for i in 0..INPUTS {
             delta[STATES + i] = position[i] - s.trim_controls_rad[i];
         }
-        let v = s.feedback_gain * delta
-            + s.forward_accel_gain * reference.forward_accel_m_s2
+        let scale = SVector::<f64, CHANNEL_COUNT>::from(self.gain_scale);
+        let v = (s.feedback_gain * delta + s.forward_accel_gain * reference.forward_accel_m_s2)
+            .component_mul(&scale)
             + SVector::<f64, CHANNEL_COUNT>::from(self.integrator_rad);
         let increments = mix * v;
         let mut command = [0.0; INPUTS];
@@ -279,10 +315,11 @@ impl Scas {
             hv.z - reference.climb_rate_m_s,
             heading_error,
         ]);
-        let mut channel_rates = s.integral_gain * errors;
+        let mut channel_rates = (s.integral_gain * errors).component_mul(&scale);
         if state.on_ground {
             channel_rates = SVector::zeros();
-            channel_rates[THETA0] = s.integral_gain[(THETA0, CLIMB)] * errors[CLIMB];
+            channel_rates[THETA0] =
+                scale[THETA0] * s.integral_gain[(THETA0, CLIMB)] * errors[CLIMB];
         }
         LawOutput {
             command,
@@ -358,6 +395,41 @@ mod tests {
                 "actuator {i}: command {c} vs position {p}"
             );
         }
+    }
+
+    #[test]
+    fn a_channel_gain_factor_scales_that_channel_and_refuses_bad_values() {
+        // Only a feedback path from the forward-speed error to Pa, trimmed at the positions.
+        let a = aircraft();
+        let mid = mid_controls(&a).to_array();
+        let gains = synthetic_with(&a.name, |n| {
+            n.trim_controls_rad = mid.to_vec();
+            for row in n.feedback_gain.iter_mut().chain(n.integral_gain.iter_mut()) {
+                row.iter_mut().for_each(|g| *g = 0.0);
+            }
+            n.forward_accel_gain.iter_mut().for_each(|g| *g = 0.0);
+            n.feedback_gain[PA][0] = 0.001;
+        });
+        let s = state(mid_controls(&a));
+        let mut r = Reference::hover(s.euler_rad().2);
+        r.forward_speed_m_s = s.heading_frame_velocity_m_s().x + 1.0;
+        let increment = |factor: f64| {
+            let mut scas = Scas::new(&a, gains.clone()).unwrap();
+            scas.set_gain_scale(PA, factor).unwrap();
+            scas.reset(&s);
+            scas.update(0.01, &r, &s).pa_rad - s.controls.pa_rad
+        };
+        let (one, half) = (increment(1.0), increment(0.5));
+        assert!(one.abs() > 1e-6, "the path acts: {one}");
+        assert!(
+            (half - 0.5 * one).abs() < 1e-9 * one.abs().max(1.0),
+            "{half} vs {one}"
+        );
+        let mut scas = Scas::new(&a, gains).unwrap();
+        assert!(scas.set_gain_scale(PA, 3.0).is_err());
+        assert!(scas.set_gain_scale(PA, f64::NAN).is_err());
+        assert!(scas.set_gain_scale(9, 1.0).is_err());
+        assert_eq!(scas.gain_scale(), [1.0; CHANNEL_COUNT]);
     }
 
     #[test]
