@@ -214,3 +214,22 @@ def test_sigterm_stops_the_vehicle_running_flat_out(tmp_path):
         assert s.proc.wait(timeout=5) == 0
     finally:
         s.stop()
+
+
+def test_guided_takeoff_and_land_on_the_lpv_plant(tmp_path):
+    """The same vehicle flies the LPV plant (`--plant lpv`): take-off to 10 m and land."""
+    s = Sitl(tmp_path / "lpv", 90 + time.monotonic_ns() % 9, extra=["--plant", "lpv"]).start()
+    try:
+        g = s.connect()
+        assert g.set_mode("GUIDED") == ACCEPTED
+        assert g.arm() == ACCEPTED
+        assert g.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN, 10) == ACCEPTED
+        assert g.recv("STATUSTEXT", 90, lambda m: "Takeoff complete" in m.text)
+        up = g.recv("GLOBAL_POSITION_INT", 5)
+        assert up is not None and 9000 < up.relative_alt < 11000, "not at 10 m"
+        assert g.command(mavlink.MAV_CMD_NAV_LAND, 0, 0, 0, NAN, NAN, NAN, NAN) == ACCEPTED
+        down = g.wait_heartbeat(lambda m: not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 180)
+        assert down is not None, "did not land and disarm"
+        g.close()
+    finally:
+        s.stop()
