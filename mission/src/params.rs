@@ -42,6 +42,12 @@ pub mod names {
     pub const SIM_WIND_DIR: &str = "SIM_WIND_DIR";
     /// System id of the vehicle; takes effect at the next start.
     pub const SYSID_THISMAV: &str = "SYSID_THISMAV";
+    /// Link-loss failsafe: 0 off (the default), 1 on.
+    pub const FS_GCS_ENABLE: &str = "FS_GCS_ENABLE";
+    /// Simulated time without a ground-station HEARTBEAT after which the vehicle holds (s).
+    pub const FS_GCS_TIMEOUT: &str = "FS_GCS_TIMEOUT";
+    /// Further simulated time of silence after which the hold becomes an RTL (s).
+    pub const FS_GCS_RTL_DELAY: &str = "FS_GCS_RTL_DELAY";
 }
 
 /// The flight envelope's top speed (m/s): the X3-class compound's 68 m/s cruise.
@@ -56,7 +62,7 @@ struct VehicleParam {
     max: f64,
 }
 
-const VEHICLE_PARAMS: [VehicleParam; 9] = [
+const VEHICLE_PARAMS: [VehicleParam; 12] = [
     VehicleParam {
         name: names::CRUISE_SPEED,
         default: 20.0,
@@ -110,6 +116,24 @@ const VEHICLE_PARAMS: [VehicleParam; 9] = [
         default: 1.0,
         min: 1.0,
         max: 250.0,
+    },
+    VehicleParam {
+        name: names::FS_GCS_ENABLE,
+        default: 0.0,
+        min: 0.0,
+        max: 1.0,
+    },
+    VehicleParam {
+        name: names::FS_GCS_TIMEOUT,
+        default: 5.0,
+        min: 1.0,
+        max: 120.0,
+    },
+    VehicleParam {
+        name: names::FS_GCS_RTL_DELAY,
+        default: 10.0,
+        min: 0.0,
+        max: 600.0,
     },
 ];
 

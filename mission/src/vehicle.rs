@@ -103,6 +103,17 @@ pub struct Vehicle {
     executor: Executor,
     /// The executor has completed the last item.
     mission_finished: bool,
+    /// Simulation time of the last ground-station HEARTBEAT (s).
+    gcs_heartbeat_sim_s: Option<f64>,
+    /// The link-loss failsafe's stage, while it is active.
+    link_failsafe: Option<LinkFailsafe>,
+}
+
+/// The stages of the link-loss failsafe (FS_GCS_*): hold first, then return to launch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LinkFailsafe {
+    Hold,
+    Rtl,
 }
 
 /// A COMMAND_LONG or COMMAND_INT, with COMMAND_INT's coordinates as degrees (global frames)
@@ -163,6 +174,8 @@ impl Vehicle {
             }),
             executor: Executor::new(),
             mission_finished: false,
+            gcs_heartbeat_sim_s: None,
+            link_failsafe: None,
             config,
         }
     }
@@ -356,6 +369,12 @@ impl Vehicle {
                     frame: Some(c.frame),
                 };
                 self.command(link_s, from, &cmd, flight, &mut out);
+            }
+            MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_GCS => {
+                self.gcs_heartbeat_sim_s = Some(flight.state().time_s);
+                if self.link_failsafe.take().is_some() {
+                    out.push(info("Link regained"));
+                }
             }
             MavMessage::SET_MODE(m)
                 if self.for_us(m.target_system, 0)
@@ -847,6 +866,40 @@ impl Vehicle {
         }
     }
 
+    /// The link-loss failsafe, judged in simulation time: with FS_GCS_ENABLE set, airborne,
+    /// and a ground station heard once, FS_GCS_TIMEOUT of silence switches to LOITER (hold)
+    /// and FS_GCS_RTL_DELAY more to RTL. A ground-station HEARTBEAT ends it (the mode stays).
+    fn link_failsafe_check(&mut self, flight: &mut dyn FlightSystem, out: &mut Vec<Outgoing>) {
+        let (Some(heard), true) = (
+            self.gcs_heartbeat_sim_s,
+            self.params.vehicle(names::FS_GCS_ENABLE) >= 0.5,
+        ) else {
+            return;
+        };
+        let state = flight.state();
+        if state.on_ground {
+            return;
+        }
+        let silence = state.time_s - heard;
+        let hold_after = self.params.vehicle(names::FS_GCS_TIMEOUT);
+        let rtl_after = hold_after + self.params.vehicle(names::FS_GCS_RTL_DELAY);
+        match self.link_failsafe {
+            None if silence > hold_after => {
+                self.link_failsafe = Some(LinkFailsafe::Hold);
+                self.enter_mode(FlightMode::Loiter, flight);
+                out.push(self.warning(&format!("Link lost for {silence:.1} s: holding position")));
+            }
+            Some(LinkFailsafe::Hold) if silence > rtl_after => {
+                self.link_failsafe = Some(LinkFailsafe::Rtl);
+                self.enter_mode(FlightMode::Rtl, flight);
+                out.push(self.warning(&format!(
+                    "Link lost for {silence:.1} s: returning to launch"
+                )));
+            }
+            _ => {}
+        }
+    }
+
     /// Hold the current position and heading.
     fn hold_here(&mut self, flight: &mut dyn FlightSystem) {
         let state = flight.state();
@@ -1242,6 +1295,7 @@ impl Vehicle {
         if !self.armed {
             return out;
         }
+        self.link_failsafe_check(flight, &mut out);
         if self.mode == FlightMode::Auto {
             self.run_executor(flight, &mut out);
             return out;
@@ -1458,6 +1512,50 @@ mod tests {
                 _ => None,
             })
             .expect("a heartbeat is due")
+    }
+
+    fn gcs_heartbeat(v: &mut Vehicle, f: &mut PointMass) -> Vec<Outgoing> {
+        let hb = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 0,
+            mavtype: MavType::MAV_TYPE_GCS,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+            base_mode: MavModeFlag::empty(),
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        });
+        v.handle(0.0, GCS, &hb, f)
+    }
+
+    #[test]
+    fn link_loss_failsafe_is_off_by_default_then_holds_and_returns_in_simulation_time() {
+        // Off: silence changes nothing.
+        let (mut v, mut f) = airborne();
+        gcs_heartbeat(&mut v, &mut f);
+        fly(&mut v, &mut f, 30.0);
+        assert_eq!(v.mode, FlightMode::Guided);
+        // On: hold after FS_GCS_TIMEOUT, RTL after FS_GCS_RTL_DELAY more.
+        let (mut v, mut f) = airborne();
+        v.params
+            .set_transient(names::FS_GCS_ENABLE, 1.0, &mut f)
+            .unwrap();
+        gcs_heartbeat(&mut v, &mut f);
+        let texts = fly(&mut v, &mut f, 4.0);
+        assert_eq!(v.mode, FlightMode::Guided, "{texts:?}");
+        let texts = fly(&mut v, &mut f, 2.0);
+        assert_eq!(v.mode, FlightMode::Loiter);
+        assert!(texts.iter().any(|t| t.contains("holding")), "{texts:?}");
+        let texts = fly(&mut v, &mut f, 10.0);
+        assert_eq!(v.mode, FlightMode::Rtl);
+        assert!(texts.iter().any(|t| t.contains("returning")), "{texts:?}");
+        // A ground station back: the failsafe ends, the mode stays.
+        let out = gcs_heartbeat(&mut v, &mut f);
+        assert!(
+            out.iter()
+                .any(|o| matches!(&o.message, MavMessage::STATUSTEXT(s)
+            if s.text.to_str().unwrap_or("").contains("regained")))
+        );
+        fly(&mut v, &mut f, 20.0);
+        assert_eq!(v.mode, FlightMode::Rtl);
     }
 
     #[test]
