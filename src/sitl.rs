@@ -148,6 +148,14 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&state_dir)
         .with_context(|| format!("cannot create the state directory {}", state_dir.display()))?;
+    let stale = mission::persist::remove_stale_temporaries(&state_dir)
+        .with_context(|| format!("cleaning the state directory {}", state_dir.display()))?;
+    if stale > 0 {
+        eprintln!(
+            "removed {stale} temporary file(s) of an interrupted write in {}",
+            state_dir.display()
+        );
+    }
 
     let (flight, flight_actuators) = build_flight(&args.plant, &home)?;
     let mut flight: Box<dyn FlightSystem> = Box::new(flight);

@@ -1,6 +1,7 @@
 //! Crash-safe files: every write goes to a temporary file in the same directory, is flushed to
 //! disk (fsync), then renamed over the target and the directory synced, so that a process
-//! killed at any point leaves either the old file or the new one, never a torn one.
+//! killed at any point leaves either the old file or the new one, never a torn one; the
+//! temporary files such a kill leaves behind are removed at the next start.
 
 use std::fs::{self, File};
 use std::io::{self, Write};
@@ -29,6 +30,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     File::open(dir)?.sync_all()
 }
 
+/// Removes the temporary files that writers killed mid-write left in `dir` (`NAME.tmp-PID`
+/// of another process); returns how many. A directory that does not exist has none.
+pub fn remove_stale_temporaries(dir: &Path) -> io::Result<usize> {
+    let ours = format!(".tmp-{}", std::process::id());
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(0),
+        Err(e) => return Err(e),
+    };
+    let mut removed = 0;
+    for entry in entries {
+        let entry = entry?;
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        let stale = name
+            .rsplit_once(".tmp-")
+            .is_some_and(|(_, pid)| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+            && !name.ends_with(&ours);
+        if stale && entry.file_type()?.is_file() {
+            fs::remove_file(entry.path())?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -47,5 +74,33 @@ mod tests {
             .collect();
         assert!(leftovers.is_empty());
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn stale_temporaries_of_other_processes_are_removed_and_nothing_else() {
+        let dir = std::env::temp_dir().join(format!("persist-stale-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        for name in [
+            "params.json",
+            "params.json.tmp-1",
+            "mission.waypoints.tmp-999999",
+            "notes.tmp-x",
+        ] {
+            fs::write(dir.join(name), b"x").unwrap();
+        }
+        let ours = format!("params.json.tmp-{}", std::process::id());
+        fs::write(dir.join(&ours), b"x").unwrap();
+        assert_eq!(remove_stale_temporaries(&dir).unwrap(), 2);
+        let mut left: Vec<String> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(
+            left,
+            vec!["notes.tmp-x".to_string(), "params.json".into(), ours]
+        );
+        fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(remove_stale_temporaries(&dir).unwrap(), 0);
     }
 }
