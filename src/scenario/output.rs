@@ -154,6 +154,26 @@ pub fn summary(run: &Run, wall_time_s: f64) -> serde_json::Value {
     })
 }
 
+/// A heading history made continuous: each sample moved by whole turns to within 180° of the
+/// previous finite one (non-finite samples are kept as gaps).
+fn unwrap_deg(values: &[f64]) -> Vec<f64> {
+    let mut last: Option<f64> = None;
+    values
+        .iter()
+        .map(|&v| {
+            if !v.is_finite() {
+                return v;
+            }
+            let u = match last {
+                Some(p) => v + 360.0 * ((p - v) / 360.0).round(),
+                None => v,
+            };
+            last = Some(u);
+            u
+        })
+        .collect()
+}
+
 fn figures(run: &Run, table: &[[f64; 35]], dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
     let col = |name: &str| {
         let i = COLUMNS
@@ -224,11 +244,19 @@ fn figures(run: &Run, table: &[[f64; 35]], dir: &Path, stem: &str) -> Result<Vec
         &[
             panel("roll attitude", "φ (deg)", vec![series("φ", "roll_deg")]),
             panel(
-                "heading",
+                "heading (unwrapped)",
                 "ψ (deg)",
                 vec![
-                    series("ψ", "heading_deg"),
-                    series("reference", "ref_heading_deg"),
+                    Series {
+                        label: "ψ".into(),
+                        x: t.clone(),
+                        y: unwrap_deg(&col("heading_deg")),
+                    },
+                    Series {
+                        label: "reference".into(),
+                        x: t.clone(),
+                        y: unwrap_deg(&col("ref_heading_deg")),
+                    },
                 ],
             ),
             panel(
@@ -264,4 +292,18 @@ fn figures(run: &Run, table: &[[f64; 35]], dir: &Path, stem: &str) -> Result<Vec
         1,
     )?);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unwrap_deg;
+
+    #[test]
+    fn headings_unwrap_across_the_turn_and_keep_gaps() {
+        let u = unwrap_deg(&[170.0, 179.0, -179.0, -170.0, f64::NAN, 175.0, -175.0]);
+        let expected = [170.0, 179.0, 181.0, 190.0, f64::NAN, 175.0, 185.0];
+        for (a, b) in u.iter().zip(expected) {
+            assert!(a == &b || (a.is_nan() && b.is_nan()), "{u:?}");
+        }
+    }
 }
