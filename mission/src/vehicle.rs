@@ -963,6 +963,9 @@ impl Vehicle {
             Ok(p) => p,
             Err(why) => return denied(why),
         };
+        if !(open(yaw_deg) || yaw_deg.is_finite()) {
+            return denied(format!("DO_REPOSITION yaw {yaw_deg} is not a heading"));
+        }
         let heading = (!open(yaw_deg)).then(|| f64::from(yaw_deg).to_radians());
         self.enter_guided();
         self.set_goal(
@@ -1018,11 +1021,13 @@ impl Vehicle {
         Ok(ned)
     }
 
+    /// A target below the ground, above [`CEILING_M`] or farther than [`REACH_M`] from the
+    /// origin is refused.
     fn check_height(&self, ned: &Vector3<f64>) -> Result<(), String> {
         if ned.z > 0.0 {
             Err(format!("target {:.1} m below the ground", ned.z))
         } else {
-            Ok(())
+            within_reach(ned)
         }
     }
 
@@ -1051,6 +1056,9 @@ impl Vehicle {
                 && p.lon_deg.abs() <= 180.0)
             {
                 return denied("DO_SET_HOME: latitude, longitude and altitude needed");
+            }
+            if let Err(why) = within_reach(&self.config.origin.to_ned(&p)) {
+                return denied(format!("DO_SET_HOME: {why}"));
             }
             p
         };
@@ -1108,17 +1116,18 @@ impl Vehicle {
         flight: &mut dyn FlightSystem,
     ) -> Result<(), String> {
         let mask = s.type_mask.bits();
-        let position = if mask & POSITION_IGNORED == POSITION_IGNORED {
+        let position = if mask & POSITION_IGNORED != 0 {
             Vector3::zeros()
         } else {
             let alt = self
                 .altitude_amsl(s.coordinate_frame, s.alt)
                 .map_err(|e| format!("SET_POSITION_TARGET_GLOBAL_INT: {e}"))?;
-            self.config.origin.to_ned(&Geodetic {
+            self.target_ned(&Geodetic {
                 lat_deg: f64::from(s.lat_int) * 1e-7,
                 lon_deg: f64::from(s.lon_int) * 1e-7,
                 alt_m: alt,
             })
+            .map_err(|e| format!("setpoint refused: {e}"))?
         };
         let v = Vector3::new(f64::from(s.vx), f64::from(s.vy), f64::from(s.vz));
         self.setpoint(link_s, mask, position, v, s.yaw, flight)
@@ -1291,6 +1300,24 @@ impl Vehicle {
             );
         }
         out
+    }
+}
+
+/// Farthest a target or home may lie from the origin horizontally (m): the NED tangent plane
+/// serves a flight's neighbourhood.
+const REACH_M: f64 = 1.0e6;
+/// Highest a target or home may lie above the origin (m).
+const CEILING_M: f64 = 1.0e4;
+
+fn within_reach(ned: &Vector3<f64>) -> Result<(), String> {
+    if ned.xy().norm() > REACH_M || -ned.z > CEILING_M {
+        Err(format!(
+            "target {:.0} m away and {:.0} m up: beyond {REACH_M} m or {CEILING_M} m",
+            ned.xy().norm(),
+            -ned.z
+        ))
+    } else {
+        Ok(())
     }
 }
 

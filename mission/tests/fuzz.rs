@@ -1,0 +1,368 @@
+//! Fuzz targets of the MAVLink input: the codec and the vehicle take arbitrary bytes without a
+//! panic, a hang or unbounded output.
+//!
+//! Each target is a `bolero::check!` harness. Under `cargo test` it runs as an ordinary test on
+//! the stable toolchain with a bounded number of random inputs; with a fuzzing engine installed
+//! the same harness runs coverage-guided, for example
+//! `cargo bolero test --package mission --test fuzz vehicle` (or `codec`, `vehicle_raw`).
+//!
+//! - `codec`: a byte stream of garbage, MAVLink 1 and 2 frames built from the input and
+//!   truncated frames, read as the endpoint reads a datagram;
+//! - `vehicle`: the input as a script of messages of every accepted kind with arbitrary
+//!   numbers, senders and link times, interleaved with flight steps, `poll`, `after_step` and
+//!   take-offs, on the kinematic flight double;
+//! - `vehicle_raw`: arbitrary payloads of every message id, decoded as the endpoint would, fed
+//!   to the vehicle.
+//!
+//! After every call: no panic, at most a bounded number of messages out, every one encodes, and
+//! the flight's goal holds only finite numbers.
+
+// Superseded messages (MISSION_ITEM, MISSION_REQUEST, SET_MODE, ...) are still sent by clients.
+#![allow(deprecated)]
+
+use mission::flight; // the flight double names `crate::flight`
+mod support;
+
+use mavlink::dialects::common::*;
+use mavlink::error::MessageReadError;
+use mavlink::{MavHeader, MavlinkReader, MavlinkVersion, Message, MessageData};
+use mission::flight::FlightSystem;
+use mission::link::{Address, Outgoing};
+use mission::vehicle::Vehicle;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+use support::testing::PointMass;
+use support::{COMMANDS, FRAMES, Kind, build};
+
+/// Inputs per target under `cargo test`, and a time cap in case the machine is slow.
+const ITERATIONS: usize = 200_000;
+const TIME_CAP: Duration = Duration::from_millis(1500);
+
+/// Ids of the messages the vehicle acts on, for the frames and payloads built from the input.
+const IDS: [u32; 20] = [
+    COMMAND_LONG_DATA::ID,
+    COMMAND_INT_DATA::ID,
+    SET_MODE_DATA::ID,
+    PARAM_SET_DATA::ID,
+    PARAM_REQUEST_READ_DATA::ID,
+    PARAM_REQUEST_LIST_DATA::ID,
+    REQUEST_DATA_STREAM_DATA::ID,
+    SET_POSITION_TARGET_LOCAL_NED_DATA::ID,
+    SET_POSITION_TARGET_GLOBAL_INT_DATA::ID,
+    SET_ATTITUDE_TARGET_DATA::ID,
+    MISSION_ITEM_INT_DATA::ID,
+    MISSION_ITEM_DATA::ID,
+    MISSION_COUNT_DATA::ID,
+    MISSION_REQUEST_LIST_DATA::ID,
+    MISSION_REQUEST_DATA::ID,
+    MISSION_REQUEST_INT_DATA::ID,
+    MISSION_CLEAR_ALL_DATA::ID,
+    MISSION_SET_CURRENT_DATA::ID,
+    MISSION_ACK_DATA::ID,
+    HEARTBEAT_DATA::ID,
+];
+
+/// Reads the input as numbers, then zeros when it runs out.
+struct Input<'a>(&'a [u8]);
+
+impl Input<'_> {
+    fn u8(&mut self) -> u8 {
+        match self.0.split_first() {
+            Some((&b, rest)) => {
+                self.0 = rest;
+                b
+            }
+            None => 0,
+        }
+    }
+
+    fn bytes(&mut self, n: usize) -> &[u8] {
+        let (head, rest) = self.0.split_at(n.min(self.0.len()));
+        self.0 = rest;
+        head
+    }
+
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
+    }
+
+    /// A float: half the time a hostile value from a table, else arbitrary bits.
+    fn f32(&mut self) -> f32 {
+        const HOSTILE: [f32; 12] = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1e30,
+            -1e30,
+            -1.0,
+            0.0,
+            1.0,
+            4.0,
+            10.0,
+            f32::MAX,
+            f32::MIN_POSITIVE,
+        ];
+        let tag = self.u8();
+        if tag < 128 {
+            HOSTILE[usize::from(tag) % HOSTILE.len()]
+        } else {
+            f32::from_bits(self.u32())
+        }
+    }
+
+    fn i32(&mut self) -> i32 {
+        match self.u8() % 4 {
+            0 => i32::MAX,
+            1 => i32::MIN,
+            2 => 436_000_000 + i32::from(self.u8()) * 1000,
+            _ => self.u32() as i32,
+        }
+    }
+
+    fn pick<T: Copy>(&mut self, of: &[T]) -> T {
+        of[usize::from(self.u8()) % of.len()]
+    }
+}
+
+/// Runs `target` on bolero's inputs of up to `max_len` bytes; under `cargo test`, checks the
+/// bounded run did run and says how many inputs it took and how long.
+fn fuzz(name: &str, max_len: usize, target: impl Fn(&[u8]) + std::panic::RefUnwindSafe) {
+    let runs = AtomicUsize::new(0);
+    let bytes_in = AtomicUsize::new(0);
+    let started = Instant::now();
+    bolero::check!()
+        .with_iterations(ITERATIONS)
+        .with_test_time(TIME_CAP)
+        .with_max_len(max_len)
+        .for_each(|bytes: &[u8]| {
+            runs.fetch_add(1, Ordering::Relaxed);
+            bytes_in.fetch_add(bytes.len(), Ordering::Relaxed);
+            target(bytes);
+        });
+    let runs = runs.into_inner();
+    eprintln!(
+        "{name}: {runs} inputs ({} bytes on average) in {:.2?}",
+        bytes_in.into_inner() / runs.max(1),
+        started.elapsed()
+    );
+    assert!(runs >= 100, "{name}: only {runs} inputs ran");
+}
+
+fn encode(version: MavlinkVersion, message: &MavMessage) -> Vec<u8> {
+    let header = MavHeader {
+        system_id: 255,
+        component_id: 190,
+        sequence: 0,
+    };
+    let mut bytes = Vec::new();
+    match version {
+        MavlinkVersion::V1 => mavlink::write_v1_msg(&mut bytes, header, message),
+        MavlinkVersion::V2 => mavlink::write_v2_msg(&mut bytes, header, message),
+    }
+    .expect("a message encodes");
+    bytes
+}
+
+/// A message of `id` with the payload from the input, when it decodes.
+fn payload_message(input: &mut Input, version: MavlinkVersion) -> Option<MavMessage> {
+    let id = input.pick(&IDS);
+    let len = usize::from(input.u8());
+    MavMessage::parse(version, id, input.bytes(len)).ok()
+}
+
+#[test]
+fn codec() {
+    fuzz("codec", 2048, |bytes| {
+        let mut input = Input(bytes);
+        let mut stream = Vec::new();
+        let mut sent = Vec::new();
+        let mut clean = true;
+        while !input.0.is_empty() {
+            match input.u8() % 4 {
+                0 => {
+                    let n = usize::from(input.u8());
+                    stream.extend_from_slice(input.bytes(n));
+                    clean = false;
+                }
+                tag => {
+                    let version = if tag == 1 {
+                        MavlinkVersion::V1
+                    } else {
+                        MavlinkVersion::V2
+                    };
+                    if let Some(m) = payload_message(&mut input, version) {
+                        let mut frame = encode(version, &m);
+                        if tag == 3 {
+                            frame.truncate(usize::from(input.u8()) % frame.len());
+                            clean = false;
+                        }
+                        sent.push(m.message_id());
+                        stream.extend_from_slice(&frame);
+                    }
+                }
+            }
+        }
+        // As the endpoint reads a datagram: raw frames until the reader gives up.
+        let mut reader = MavlinkReader::new(&stream[..]);
+        let mut got = Vec::new();
+        while let Ok(raw) = reader.read_any_raw_message::<MavMessage>() {
+            // A frame takes at least 8 bytes: the reader cannot go round forever.
+            assert!(got.len() < stream.len() / 8, "more frames than bytes allow");
+            if MavMessage::parse(raw.version(), raw.message_id(), raw.payload()).is_ok() {
+                got.push(raw.message_id());
+            }
+        }
+        if clean {
+            assert_eq!(got, sent, "whole frames decode back");
+        }
+        // Decoding errors do not stop the message reader, end of input does.
+        let mut reader = MavlinkReader::new(&stream[..]);
+        let mut calls = 0;
+        loop {
+            calls += 1;
+            assert!(
+                calls <= stream.len() + 1,
+                "the reader loops without reading"
+            );
+            if let Err(MessageReadError::Io(_)) = reader.read_any_message::<MavMessage>() {
+                break;
+            }
+        }
+    });
+}
+
+/// Checks one call's messages out: a bounded count, each encodes and decodes back.
+fn check_out(vehicle: &Vehicle, flight: &PointMass, out: &[Outgoing]) {
+    assert!(
+        out.len() <= vehicle.params().len() + 24,
+        "{} messages out for one input",
+        out.len()
+    );
+    for o in out {
+        let bytes = encode(MavlinkVersion::V2, &o.message);
+        let (_, back) = MavlinkReader::new(&bytes[..])
+            .read_any_message::<MavMessage>()
+            .expect("an outgoing message decodes");
+        assert_eq!(back.message_id(), o.message.message_id());
+    }
+    assert!(
+        support::goal_is_finite(&flight.goal()),
+        "goal {:?}",
+        flight.goal()
+    );
+    let cruise = vehicle.cruise_speed_m_s();
+    assert!(cruise.is_finite() && cruise > 0.0, "cruise speed {cruise}");
+}
+
+/// One step of a script; `message` makes the message of a handle step.
+fn run_script(bytes: &[u8], message: fn(&mut Input) -> Option<MavMessage>) {
+    let mut flight = PointMass::new();
+    let mut vehicle = support::vehicle(&mut flight);
+    let mut input = Input(bytes);
+    let mut link_s = 0.0;
+    while !input.0.is_empty() {
+        let tag = input.u8();
+        link_s += f64::from(tag >> 4) * 0.1;
+        let out = match tag % 8 {
+            0 => {
+                for _ in 0..input.u8() % 32 {
+                    flight.step();
+                    let out = vehicle.after_step(&mut flight);
+                    check_out(&vehicle, &flight, &out);
+                }
+                Vec::new()
+            }
+            1 => vehicle.poll(link_s, &mut flight),
+            2 => {
+                support::take_off(&mut vehicle, &mut flight);
+                Vec::new()
+            }
+            _ => {
+                let from = Address {
+                    system_id: input.pick(&[255, 254, 1, 0]),
+                    component_id: input.u8(),
+                };
+                match message(&mut input) {
+                    Some(m) => vehicle.handle(link_s, from, &m, &mut flight),
+                    None => Vec::new(),
+                }
+            }
+        };
+        check_out(&vehicle, &flight, &out);
+    }
+}
+
+/// A message of an accepted kind with numbers from the input.
+fn structured(input: &mut Input) -> Option<MavMessage> {
+    let frame = input.pick(&FRAMES);
+    let mask = u16::from_le_bytes([input.u8(), input.u8()]);
+    let kind = match input.u8() % 11 {
+        0 => Kind::CommandLong(input.pick(&COMMANDS)),
+        1 => Kind::CommandInt(input.pick(&COMMANDS), frame),
+        2 => Kind::SetMode,
+        3 => Kind::ParamSet(input.pick(&[
+            "CRUISE_SPEED",
+            "SPEED_MAX",
+            "TKOFF_HEIGHT",
+            "RTL_HEIGHT",
+            "SETPT_TIMEOUT",
+            "SIM_SPEEDUP",
+            "SIM_WIND_SPD",
+            "SIM_WIND_DIR",
+            "TEST_GAIN",
+            "NO_SUCH",
+        ])),
+        4 => Kind::LocalTarget(frame, mask),
+        5 => Kind::GlobalTarget(frame, mask),
+        6 => Kind::AttitudeTarget,
+        7 => Kind::GuidedItem(frame),
+        8 => Kind::UploadItem(
+            u16::from(input.u8() % 8),
+            input.pick(&[
+                MavCmd::MAV_CMD_NAV_WAYPOINT,
+                MavCmd::MAV_CMD_NAV_TAKEOFF,
+                MavCmd::MAV_CMD_NAV_LAND,
+                MavCmd::MAV_CMD_NAV_LOITER_TIME,
+                MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+                MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+                MavCmd::MAV_CMD_DO_JUMP,
+                MavCmd::MAV_CMD_DO_SET_HOME,
+            ]),
+            frame,
+        ),
+        9 => Kind::MissionCount,
+        _ => Kind::DataStream,
+    };
+    let f = std::array::from_fn(|_| input.f32());
+    let i = [input.i32(), input.i32()];
+    let mut m = build(kind, f, i);
+    if let (Kind::MissionCount, MavMessage::MISSION_COUNT(c)) = (kind, &mut m) {
+        c.count %= 10;
+    }
+    Some(m)
+}
+
+#[test]
+fn vehicle() {
+    fuzz("vehicle", 1024, |bytes| run_script(bytes, structured));
+}
+
+#[test]
+fn vehicle_raw() {
+    fuzz("vehicle_raw", 1024, |bytes| {
+        run_script(bytes, |input| {
+            let retarget = input.u8() % 2 == 0;
+            let mut m = payload_message(input, MavlinkVersion::V2)?;
+            // Mostly for us, so that the handlers run.
+            if retarget {
+                if let Some(s) = m.target_system_id_mut() {
+                    *s = 1;
+                }
+                if let Some(c) = m.target_component_id_mut() {
+                    *c = 1;
+                }
+            }
+            Some(m)
+        })
+    });
+}
