@@ -3,7 +3,7 @@
 //! flight. The answer must be a refusal (a COMMAND_ACK other than ACCEPTED, a MISSION_ACK
 //! other than ACCEPTED, a PARAM_VALUE with the old value, a STATUSTEXT for a setpoint) that
 //! leaves mode, arming, goal, cruise speed, parameters and the stored mission as they were, or
-//! an acceptance whose goal holds only finite numbers within reach of home. Answers the
+//! an acceptance whose goal holds only finite numbers within reach of the origin. Answers the
 //! README documents (NaN keeps the current value, −1 stops a stream, ...) are checked by name.
 
 // SET_MODE and REQUEST_DATA_STREAM are deprecated but still sent by clients.
