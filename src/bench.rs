@@ -122,14 +122,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         out["modal_sweep_s"] = json!(t0.elapsed().as_secs_f64());
         out["threads"] = json!(threads);
         let t0 = Instant::now();
-        let lpv = crate::lpv::default_plant(&args.aircraft.aircraft)?;
+        let lpv = crate::lpv::plant_for(&args.aircraft.aircraft, None)?;
         out["lpv_build_s"] = json!(t0.elapsed().as_secs_f64());
         out["lpv_real_time_factor"] =
             json!(crate::lpv::real_time_factor(&lpv, args.dt, args.seconds));
         // The envelope scenario on each plant (the LPV model built above is reused).
         let envelope = crate::scenario::load("envelope")?;
-        let gains = autopilot::gains::GainSchedule::builtin(&args.aircraft.aircraft)
-            .ok_or_else(|| anyhow::anyhow!("no built-in gains for {}", args.aircraft.aircraft))?;
+        let gains = crate::plant_arg::gains(&args.aircraft.aircraft, None)?;
         for (name, model) in [("nonlinear", None), ("lpv", Some(lpv.model.clone()))] {
             let setup = crate::scenario::RunSetup {
                 aircraft: plant.aircraft.clone(),

@@ -6,20 +6,12 @@ use crate::cli::DesignGainsArgs;
 use crate::{aircraft_arg, lpv};
 use anyhow::{Context, Result};
 use autopilot::design;
-use sim::lpv::LpvModel;
 use std::time::Instant;
 
 pub fn run(args: &DesignGainsArgs) -> Result<()> {
     let aircraft = aircraft_arg::load(&args.aircraft.aircraft)?;
     let start = Instant::now();
-    let model = match &args.lpv {
-        Some(f) => {
-            let text =
-                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            LpvModel::from_json(&text).with_context(|| format!("{}", f.display()))?
-        }
-        None => lpv::default_plant(&args.aircraft.aircraft)?.model,
-    };
+    let model = lpv::plant_for(&args.aircraft.aircraft, args.lpv.as_deref())?.model;
     let model_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let gains = design::design(&model, &aircraft, &design::default_weights())?;

@@ -240,17 +240,21 @@ impl Flight {
         }
     }
 
-    /// The first non-finite or diverged quantity of the state, if any.
-    fn check_health(&self) -> Option<String> {
-        let plant = self.model.plant();
-        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
-            let name = plant
-                .state_names()
-                .get(i)
-                .cloned()
-                .unwrap_or_else(|| format!("x[{i}]"));
-            return Some(format!("state {name} is {}", self.x[i]));
-        }
+    /// The first non-finite value of the plant state, named, if any.
+    fn non_finite_state(&self) -> Option<String> {
+        let i = self.x.iter().position(|v| !v.is_finite())?;
+        let name = self
+            .model
+            .plant()
+            .state_names()
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| format!("x[{i}]"));
+        Some(format!("state {name} is {}", self.x[i]))
+    }
+
+    /// A diverged quantity of the measured state, if any.
+    fn diverged(&self) -> Option<String> {
         let s = &self.state;
         let rate = s.omega_body_rad_s.norm();
         if rate > DIVERGED_RATE_RAD_S {
@@ -312,20 +316,13 @@ impl FlightSystem for Flight {
             );
         }
         self.time_s += CONTROL_PERIOD_S;
-        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
-            // Keep the last good measurement; report the offending state.
-            self.fault = Some(format!(
-                "t = {:.2} s: {}",
-                self.time_s,
-                self.model.plant().state_names().get(i).map_or_else(
-                    || format!("x[{i}] is not finite"),
-                    |n| format!("state {n} is not finite")
-                ),
-            ));
+        // A non-finite state keeps the last good measurement; either fault stops the flight.
+        if let Some(what) = self.non_finite_state() {
+            self.fault = Some(format!("t = {:.2} s: {what}", self.time_s));
             return;
         }
         self.state = self.measure();
-        if let Some(what) = self.check_health() {
+        if let Some(what) = self.diverged() {
             self.fault = Some(format!("t = {:.2} s: {what}", self.time_s));
         }
     }

@@ -503,11 +503,6 @@ pub fn plant_for(aircraft_name: &str, file: Option<&std::path::Path>) -> Result<
     Ok(LpvPlant::new(model, aircraft))
 }
 
-/// The LPV plant of an aircraft on its default grid (for the bench).
-pub fn default_plant(aircraft_name: &str) -> Result<LpvPlant> {
-    build_model(aircraft_name, None)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

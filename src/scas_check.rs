@@ -335,19 +335,7 @@ pub fn run(args: &ScasCheckArgs) -> Result<()> {
         );
     }
     let aircraft = aircraft_arg::load(&args.aircraft.aircraft)?;
-    let gains = match &args.gains {
-        Some(f) => {
-            let text =
-                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            GainSchedule::from_toml_str(&text).with_context(|| format!("{}", f.display()))?
-        }
-        None => GainSchedule::builtin(&args.aircraft.aircraft).with_context(|| {
-            format!(
-                "no built-in gains for aircraft `{}`: give --gains (from design-gains)",
-                args.aircraft.aircraft
-            )
-        })?,
-    };
+    let gains = crate::plant_arg::gains(&args.aircraft.aircraft, args.gains.as_deref())?;
     if gains.provenance().aircraft_name != aircraft.name {
         bail!(
             "the gains were designed for aircraft `{}`, not for `{}`",
@@ -355,14 +343,7 @@ pub fn run(args: &ScasCheckArgs) -> Result<()> {
             aircraft.name
         );
     }
-    let model = match &args.lpv {
-        Some(f) => {
-            let text =
-                std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
-            LpvModel::from_json(&text).with_context(|| format!("{}", f.display()))?
-        }
-        None => lpv::default_plant(&args.aircraft.aircraft)?.model,
-    };
+    let model = lpv::plant_for(&args.aircraft.aircraft, args.lpv.as_deref())?.model;
     let mut points = lpv_points(&model, &aircraft, &gains)?;
     if args.nonlinear_step > 0.0 {
         points.extend(nonlinear_points(&aircraft, &gains, args.nonlinear_step)?);

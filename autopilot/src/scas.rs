@@ -42,6 +42,7 @@ use crate::design::{command_mix, yaw_split};
 use crate::gains::{
     CHANNEL_COUNT, CHANNELS, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT,
 };
+use crate::guidance::wrap_pi;
 use crate::reference::Reference;
 use crate::state::VehicleState;
 use nalgebra::{Rotation3, SVector, Vector3};
@@ -51,7 +52,6 @@ use sim::controls::Controls;
 use sim::lpv::{INPUTS, STATES};
 use sim::rigid_body::STANDARD_GRAVITY_M_S2;
 use sim::trim::TrimSchedule;
-use std::f64::consts::PI;
 use thiserror::Error;
 
 /// Column of the climb-rate error among the tracked outputs.
@@ -100,12 +100,6 @@ struct LawOutput {
     channel_rates: SVector<f64, CHANNEL_COUNT>,
     /// The channel-to-actuator mix at this speed.
     mix: nalgebra::SMatrix<f64, INPUTS, CHANNEL_COUNT>,
-}
-
-/// An angle wrapped into (−π, π].
-fn wrap_pi(a: f64) -> f64 {
-    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if w == -PI { PI } else { w }
 }
 
 fn state_is_finite(s: &VehicleState) -> bool {
@@ -332,6 +326,7 @@ impl Scas {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
     use crate::gains::PA;
     use crate::gains::tests::synthetic_with;
     use sim::rigid_body::ned_from_body_euler;

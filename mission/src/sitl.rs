@@ -164,12 +164,11 @@ mod tests {
     use mavlink::{MavHeader, MavlinkReader};
     use tokio::net::UdpSocket;
 
-    #[tokio::test]
-    async fn lockstep_paced_by_the_speedup_and_answers_between_steps() {
-        let mut flight = PointMass::new();
+    /// A vehicle (system 1, origin at 0°, 0°, in memory) flying `flight` at `speedup`.
+    fn vehicle_at_speedup(flight: &mut PointMass, speedup: f64) -> Vehicle {
         let mut params = Params::new(flight.tunables(), None);
         params
-            .set_transient(names::SIM_SPEEDUP, 50.0, &mut flight)
+            .set_transient(names::SIM_SPEEDUP, speedup, flight)
             .unwrap();
         let config = VehicleConfig {
             system_id: 1,
@@ -182,7 +181,13 @@ mod tests {
             start_unix_us: 0,
             state_dir: None,
         };
-        let mut vehicle = Vehicle::new(config, params);
+        Vehicle::new(config, params)
+    }
+
+    #[tokio::test]
+    async fn lockstep_paced_by_the_speedup_and_answers_between_steps() {
+        let mut flight = PointMass::new();
+        let mut vehicle = vehicle_at_speedup(&mut flight, 50.0);
         let gcs = UdpSocket::bind("127.0.0.1:0").await.unwrap();
         let gcs_addr = gcs.local_addr().unwrap();
         let mut links = Links::open(&[EndpointSpec::Out(gcs_addr)], 1, COMPONENT_ID, None)
@@ -259,22 +264,7 @@ mod tests {
                 let mut flight = PointMass::new();
                 // 2 ms of wall time per 10 ms step at 1000×: always far behind
                 flight.busy_per_step = Duration::from_millis(2);
-                let mut params = Params::new(flight.tunables(), None);
-                params
-                    .set_transient(names::SIM_SPEEDUP, 1000.0, &mut flight)
-                    .unwrap();
-                let config = VehicleConfig {
-                    system_id: 1,
-                    origin: GeoOrigin::new(Geodetic {
-                        lat_deg: 0.0,
-                        lon_deg: 0.0,
-                        alt_m: 0.0,
-                    }),
-                    actuators: sim::aircraft::Aircraft::default_aircraft().actuators,
-                    start_unix_us: 0,
-                    state_dir: None,
-                };
-                let mut vehicle = Vehicle::new(config, params);
+                let mut vehicle = vehicle_at_speedup(&mut flight, 1000.0);
                 let mut links = Links::open(
                     &[EndpointSpec::Listen("127.0.0.1:0".parse().unwrap())],
                     1,
