@@ -326,10 +326,10 @@ impl Scas {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f64::consts::PI;
     use crate::gains::PA;
     use crate::gains::tests::synthetic_with;
     use sim::rigid_body::ned_from_body_euler;
+    use std::f64::consts::PI;
 
     fn aircraft() -> Aircraft {
         Aircraft::default_aircraft()
