@@ -26,8 +26,6 @@ use sim::wind::{Wind, WindConfig};
 
 /// Control period of the autopilot (s): 100 Hz.
 pub const CONTROL_PERIOD_S: f64 = 0.01;
-/// Integration step of the plant (s): five RK4 steps per control period.
-pub const PLANT_STEP_S: f64 = 0.002;
 /// Body rate beyond which the state counts as diverged (rad/s).
 const DIVERGED_RATE_RAD_S: f64 = 10.0;
 /// Speed beyond which the state counts as diverged (m/s).
@@ -48,15 +46,15 @@ pub enum PlantKind {
 /// The plant with what is specific to each kind.
 #[derive(Debug, Clone)]
 enum PlantModel {
-    Nonlinear(NonlinearPlant),
-    Lpv(LpvPlant),
+    Nonlinear(Box<NonlinearPlant>),
+    Lpv(Box<LpvPlant>),
 }
 
 impl PlantModel {
     fn plant(&self) -> &dyn Plant {
         match self {
-            PlantModel::Nonlinear(p) => p,
-            PlantModel::Lpv(p) => p,
+            PlantModel::Nonlinear(p) => p.as_ref(),
+            PlantModel::Lpv(p) => p.as_ref(),
         }
     }
 }
@@ -120,8 +118,8 @@ impl Flight {
         setup.wind.validate()?;
         let aircraft = setup.aircraft;
         let model = match setup.lpv {
-            Some(m) => PlantModel::Lpv(LpvPlant::new(m, aircraft.clone())),
-            None => PlantModel::Nonlinear(NonlinearPlant::new(aircraft.clone())),
+            Some(m) => PlantModel::Lpv(Box::new(LpvPlant::new(m, aircraft.clone()))),
+            None => PlantModel::Nonlinear(Box::new(NonlinearPlant::new(aircraft.clone()))),
         };
         let ground_controls = flat_pitch(&aircraft);
         let env = Environment::default();
@@ -299,21 +297,16 @@ impl FlightSystem for Flight {
                 self.reference = None;
             }
         }
-        let substeps = (CONTROL_PERIOD_S / PLANT_STEP_S).round() as usize;
+        // The plant's own step, chosen at the start of the period, a whole number per period.
+        let plant = self.model.plant();
+        let substeps = (CONTROL_PERIOD_S / plant.step_s(&self.x, &self.env)).ceil() as usize;
+        let h = CONTROL_PERIOD_S / substeps as f64;
         for _ in 0..substeps {
-            self.wind.step(
-                PLANT_STEP_S,
-                state.height_agl_m.max(0.0),
-                state.airspeed_m_s(),
-            );
+            self.wind
+                .step(h, state.height_agl_m.max(0.0), state.airspeed_m_s());
             self.env.gust_body = self.wind.gust_body();
-            self.rk4.step(
-                self.model.plant(),
-                &mut self.x,
-                &self.commands,
-                &self.env,
-                PLANT_STEP_S,
-            );
+            self.rk4
+                .step(plant, &mut self.x, &self.commands, &self.env, h);
         }
         self.time_s += CONTROL_PERIOD_S;
         // A non-finite state keeps the last good measurement; either fault stops the flight.
@@ -445,12 +438,12 @@ fn rest_height_m(aircraft: &Aircraft) -> f64 {
 /// Height of the lowest gear contact point above the ground (m; negative when compressed) and
 /// whether any leg touches. Without gear, the CG's height.
 fn gear_height(aircraft: &Aircraft, rb: &RigidBodyState, ground_down_m: f64) -> (f64, bool) {
-    let lowest_down = aircraft
-        .gear
-        .iter()
-        .map(|leg| (rb.pos_ned + rb.ned_from_body * leg.contact_body).z)
-        .fold(rb.pos_ned.z, f64::max);
-    let height = ground_down_m - lowest_down;
+    let height = sim::ground::gear_height_m(
+        &aircraft.gear,
+        &rb.pos_ned,
+        &rb.ned_from_body,
+        ground_down_m,
+    );
     (height, !aircraft.gear.is_empty() && height <= 0.0)
 }
 

@@ -457,9 +457,10 @@ pub fn check_model(
     Ok(())
 }
 
-/// Simulated seconds per wall second of the LPV plant with RK4 at `dt_s`, from its trim at the
-/// first grid node with the trim controls held, over `seconds` simulated.
-pub fn real_time_factor(lpv: &LpvPlant, dt_s: f64, seconds: f64) -> f64 {
+/// Simulated seconds per wall second of the LPV plant with RK4 at its own step in the air (the
+/// step the flight uses there), from its trim at the first grid node with the trim controls
+/// held, over `seconds` simulated; and that step (s).
+pub fn real_time_factor(lpv: &LpvPlant, seconds: f64) -> (f64, f64) {
     use sim::plant::Plant;
     let n = &lpv.model.nodes[0];
     let mut z = [0.0; STATES];
@@ -473,12 +474,13 @@ pub fn real_time_factor(lpv: &LpvPlant, dt_s: f64, seconds: f64) -> f64 {
         ..Environment::free_air()
     };
     let mut rk = sim::integrator::Rk4::new(lpv.state_len());
+    let dt_s = lpv.step_s(&x, &env);
     let steps = (seconds / dt_s).round() as usize;
     let start = std::time::Instant::now();
     for _ in 0..steps {
         rk.step(lpv, &mut x, &controls, &env, dt_s);
     }
-    steps as f64 * dt_s / start.elapsed().as_secs_f64()
+    (steps as f64 * dt_s / start.elapsed().as_secs_f64(), dt_s)
 }
 
 /// The LPV plant of an aircraft: from a model file (refused when it was built from another

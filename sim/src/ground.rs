@@ -137,6 +137,21 @@ pub struct GroundContact {
     pub max_compression_m: f64,
 }
 
+/// Height of the lowest gear contact point above the ground plane (m; negative when a leg is
+/// compressed); without gear, the CG's height. `ground_down_m` as in [`gear_loads`].
+pub fn gear_height_m(
+    legs: &[GearLeg],
+    pos_ned: &Vector3<f64>,
+    ned_from_body: &UnitQuaternion<f64>,
+    ground_down_m: f64,
+) -> f64 {
+    let lowest_down = legs
+        .iter()
+        .map(|leg| (pos_ned + ned_from_body * leg.contact_body).z)
+        .fold(pos_ned.z, f64::max);
+    ground_down_m - lowest_down
+}
+
 /// Gear force and moment about the CG (body axes) and the contact summary.
 ///
 /// `pos_ned` is the CG position, `vel_body` the CG velocity over the ground in body axes,

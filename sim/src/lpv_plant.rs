@@ -34,23 +34,67 @@
 use crate::aircraft::Aircraft;
 use crate::controls::Controls;
 use crate::ground;
+use crate::loads::Loads;
 use crate::lpv::{EdgePolicy, INPUTS, InputMatrix, LpvModel, STATES, StateMatrix};
 use crate::plant::{Environment, Plant, Schedule};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
-use nalgebra::{SVector, Vector3};
+use nalgebra::{SMatrixView, SVector, Vector3};
 
 /// Index of the first actuator position in the state.
 pub const ACTUATORS: usize = RIGID_BODY_STATES;
 /// Length of the LPV plant's state.
 pub const STATE_LEN: usize = RIGID_BODY_STATES + Controls::COUNT;
 
-/// One node with the gravity/kinematic Jacobian removed from its A.
+/// Integration step in the air (s): the point models' fastest modes and the actuators
+/// (τ = 0.05 s) leave RK4 accurate there at the autopilot's control period.
+pub const AIR_STEP_S: f64 = 0.01;
+/// Integration step near the ground (s): gear friction, μ·N·tanh(|v|/v_ε), makes the lateral and
+/// roll contact motion a stiff mode (a few hundred 1/s) that a 10 ms step would not resolve.
+pub const GROUND_STEP_S: f64 = 0.002;
+/// Gear clearance (m) below which the ground step is used: no leg reaches the ground within one
+/// air step at a sink rate under 50 m/s.
+pub const GROUND_STEP_CLEARANCE_M: f64 = 0.5;
+
+/// Rows of A and B the plant uses: the body accelerations u̇, v̇, ẇ, ṗ, q̇, ṙ (the attitude
+/// kinematics are exact).
+const DYNAMIC_ROWS: usize = 6;
+/// Offsets in a node's flat data: X0 (9), U0 (6), then the dynamic rows of A − G(X0) and of B,
+/// column-major.
+const NODE_X0: usize = 0;
+const NODE_U0: usize = NODE_X0 + STATES;
+const NODE_A: usize = NODE_U0 + INPUTS;
+const NODE_B: usize = NODE_A + DYNAMIC_ROWS * STATES;
+/// Length of a node's flat data.
+const NODE_LEN: usize = NODE_B + DYNAMIC_ROWS * INPUTS;
+
+/// One node with the gravity/kinematic Jacobian removed from its A, flat so that the weighted
+/// sum of four nodes is one vectorised loop (it is most of a derivative's cost).
 #[derive(Debug, Clone)]
 struct PlantNode {
-    x0: SVector<f64, STATES>,
-    u0: SVector<f64, INPUTS>,
-    a_residual: StateMatrix,
-    b: InputMatrix,
+    data: [f64; NODE_LEN],
+}
+
+impl PlantNode {
+    fn new(
+        x0: &SVector<f64, STATES>,
+        u0: &SVector<f64, INPUTS>,
+        a: &StateMatrix,
+        b: &InputMatrix,
+    ) -> Self {
+        let residual = a - gravity_kinematic_jacobian(x0);
+        let mut data = [0.0; NODE_LEN];
+        data[NODE_X0..NODE_U0].copy_from_slice(x0.as_slice());
+        data[NODE_U0..NODE_A].copy_from_slice(u0.as_slice());
+        for (c, col) in residual.column_iter().enumerate() {
+            let at = NODE_A + c * DYNAMIC_ROWS;
+            data[at..at + DYNAMIC_ROWS].copy_from_slice(&col.as_slice()[..DYNAMIC_ROWS]);
+        }
+        for (c, col) in b.column_iter().enumerate() {
+            let at = NODE_B + c * DYNAMIC_ROWS;
+            data[at..at + DYNAMIC_ROWS].copy_from_slice(&col.as_slice()[..DYNAMIC_ROWS]);
+        }
+        Self { data }
+    }
 }
 
 /// The qLPV plant.
@@ -59,6 +103,10 @@ pub struct LpvPlant {
     pub model: LpvModel,
     pub aircraft: Aircraft,
     nodes: Vec<PlantNode>,
+    /// Inverse of the aircraft's body inertia (1/(kg m²)), for the gear moments.
+    inverse_inertia: nalgebra::Matrix3<f64>,
+    /// Distance of the farthest gear contact point from the CG (m).
+    gear_reach_m: f64,
 }
 
 /// The translational gravity and kinematic terms g(z) of the point states
@@ -110,27 +158,41 @@ impl LpvPlant {
             .nodes
             .iter()
             .map(|n| {
-                let x0 = SVector::<f64, STATES>::from_iterator(n.x0.iter().copied());
-                let a = StateMatrix::from_fn(|r, c| n.a[r][c]);
-                PlantNode {
-                    x0,
-                    u0: SVector::from_iterator(n.u0.iter().copied()),
-                    a_residual: a - gravity_kinematic_jacobian(&x0),
-                    b: InputMatrix::from_fn(|r, c| n.b[r][c]),
-                }
+                PlantNode::new(
+                    &SVector::from_iterator(n.x0.iter().copied()),
+                    &SVector::from_iterator(n.u0.iter().copied()),
+                    &StateMatrix::from_fn(|r, c| n.a[r][c]),
+                    &InputMatrix::from_fn(|r, c| n.b[r][c]),
+                )
             })
             .collect();
+        let inverse_inertia = aircraft
+            .mass
+            .inertia_body
+            .try_inverse()
+            .unwrap_or_else(nalgebra::Matrix3::zeros);
+        let gear_reach_m = aircraft
+            .gear
+            .iter()
+            .map(|leg| leg.contact_body.norm())
+            .fold(0.0, f64::max);
         Self {
             model,
             aircraft,
             nodes,
+            inverse_inertia,
+            gear_reach_m,
         }
     }
 
     /// The scheduling parameters of a state (see the module documentation for the sign of V).
     pub fn schedule_of(&self, x: &[f64], env: &Environment) -> Schedule {
         let rb = RigidBodyState::from_slice(x);
-        let vel_air = rb.vel_body - env.wind_body(&rb);
+        self.schedule_from(&(rb.vel_body - env.wind_body(&rb)), env)
+    }
+
+    /// The scheduling parameters for an air-relative body velocity (m/s).
+    fn schedule_from(&self, vel_air: &Vector3<f64>, env: &Environment) -> Schedule {
         let speed = vel_air.norm();
         let airspeed_m_s = if vel_air.x < 0.0 { -speed } else { speed };
         Schedule {
@@ -162,14 +224,30 @@ impl LpvPlant {
     ) {
         let rb = RigidBodyState::from_slice(x);
         let vel_air = rb.vel_body - env.wind_body(&rb);
-        let (phi, theta, _) = rb.euler_rad();
+        self.derivative_with(x, &rb, &vel_air, u, env, rho, dx);
+    }
+
+    /// The derivative of state `x` (whose rigid body is `rb`, air-relative body velocity
+    /// `vel_air`) at ρ.
+    #[allow(clippy::too_many_arguments)]
+    fn derivative_with(
+        &self,
+        x: &[f64],
+        rb: &RigidBodyState,
+        vel_air: &Vector3<f64>,
+        u: &Controls,
+        env: &Environment,
+        rho: &Schedule,
+        dx: &mut [f64],
+    ) {
+        // Roll and pitch from the gravity direction in body axes (no heading needed).
+        let gravity = rb.gravity_body(STANDARD_GRAVITY_M_S2);
+        let theta = (-gravity.x / STANDARD_GRAVITY_M_S2).clamp(-1.0, 1.0).asin();
+        let phi = gravity.y.atan2(gravity.z);
         let act = self.actuator_positions(x);
 
         // Interpolated node data; a non-finite ρ (a diverged state) gives NaN derivatives.
-        let mut x0 = SVector::<f64, STATES>::zeros();
-        let mut u0 = SVector::<f64, INPUTS>::zeros();
-        let mut a = StateMatrix::zeros();
-        let mut b = InputMatrix::zeros();
+        let mut node = [0.0; NODE_LEN];
         match self
             .model
             .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
@@ -177,11 +255,9 @@ impl LpvPlant {
             Ok(w) => {
                 for &(k, wk) in &w.nodes {
                     if wk != 0.0 {
-                        let n = &self.nodes[k];
-                        x0 += n.x0 * wk;
-                        u0 += n.u0 * wk;
-                        a += n.a_residual * wk;
-                        b += n.b * wk;
+                        for (sum, v) in node.iter_mut().zip(self.nodes[k].data.iter()) {
+                            *sum += wk * v;
+                        }
                     }
                 }
             }
@@ -190,6 +266,10 @@ impl LpvPlant {
                 return;
             }
         }
+        let x0 = SVector::<f64, STATES>::from_column_slice(&node[NODE_X0..NODE_U0]);
+        let u0 = SVector::<f64, INPUTS>::from_column_slice(&node[NODE_U0..NODE_A]);
+        let a = SMatrixView::<f64, DYNAMIC_ROWS, STATES>::from_slice(&node[NODE_A..NODE_B]);
+        let b = SMatrixView::<f64, DYNAMIC_ROWS, INPUTS>::from_slice(&node[NODE_B..NODE_LEN]);
 
         let w = rb.omega_body;
         let mut dz = SVector::<f64, STATES>::from_column_slice(&[
@@ -200,25 +280,26 @@ impl LpvPlant {
         let acc = a * dz + b * du;
 
         let mass = &self.aircraft.mass;
-        let exact = rb.gravity_body(STANDARD_GRAVITY_M_S2) - w.cross(&rb.vel_body);
-        let (gear, _) = ground::gear_loads(
-            &self.aircraft.gear,
-            &rb.pos_ned,
-            &rb.ned_from_body,
-            &rb.vel_body,
-            &w,
-            env.ground_down_m,
-        );
+        let exact = gravity - w.cross(&rb.vel_body);
+        // No leg reaches the ground from higher than the farthest contact point.
+        let gear = if env.ground_down_m - rb.pos_ned.z > self.gear_reach_m {
+            Loads::default()
+        } else {
+            ground::gear_loads(
+                &self.aircraft.gear,
+                &rb.pos_ned,
+                &rb.ned_from_body,
+                &rb.vel_body,
+                &w,
+                env.ground_down_m,
+            )
+            .0
+        };
         let v_dot = Vector3::new(acc[0], acc[1], acc[2]) + exact - gravity_kinematic(&x0)
             + gear.force_body / mass.mass_kg;
-        let w_dot = Vector3::new(acc[3], acc[4], acc[5])
-            + mass
-                .inertia_body
-                .lu()
-                .solve(&gear.moment_body)
-                .unwrap_or_else(Vector3::zeros);
+        let w_dot = Vector3::new(acc[3], acc[4], acc[5]) + self.inverse_inertia * gear.moment_body;
 
-        rigid_body::kinematics(x, &rb, dx);
+        rigid_body::kinematics(x, rb, dx);
         dx[3..6].copy_from_slice(v_dot.as_slice());
         dx[10..13].copy_from_slice(w_dot.as_slice());
         let act_dot = self.aircraft.actuators.derivative(&act, u);
@@ -244,8 +325,10 @@ impl Plant for LpvPlant {
     }
 
     fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]) {
-        let rho = self.schedule_of(x, env);
-        self.derivative_at(x, u, env, &rho, dx);
+        let rb = RigidBodyState::from_slice(x);
+        let vel_air = rb.vel_body - env.wind_body(&rb);
+        let rho = self.schedule_from(&vel_air, env);
+        self.derivative_with(x, &rb, &vel_air, u, env, &rho, dx);
     }
 
     fn rigid_body(&self, x: &[f64]) -> RigidBodyState {
@@ -264,6 +347,21 @@ impl Plant for LpvPlant {
 
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule {
         self.schedule_of(x, env)
+    }
+
+    fn step_s(&self, x: &[f64], env: &Environment) -> f64 {
+        let rb = RigidBodyState::from_slice(x);
+        let clearance = ground::gear_height_m(
+            &self.aircraft.gear,
+            &rb.pos_ned,
+            &rb.ned_from_body,
+            env.ground_down_m,
+        );
+        if clearance < GROUND_STEP_CLEARANCE_M {
+            GROUND_STEP_S
+        } else {
+            AIR_STEP_S
+        }
     }
 }
 
@@ -509,5 +607,65 @@ mod tests {
         }
         // Off the node, the answer differs from both neighbours.
         assert!((a[(2, 0)] - m.nodes[0].a[2][0]).abs() > 1e-6);
+    }
+
+    #[test]
+    fn the_air_step_flies_like_the_ground_step_and_the_ground_takes_the_short_one() {
+        let p = model();
+        let n = &p.model.nodes[1];
+        let env = env_at(n.rotor_speed_rad_s);
+        let mut z = [0.0; STATES];
+        z.copy_from_slice(&n.x0);
+        let mut u = [0.0; INPUTS];
+        u.copy_from_slice(&n.u0);
+        // Off trim in every rate so that the unstable open-loop airframe moves.
+        z[3] += 0.05;
+        z[4] -= 0.03;
+        z[5] += 0.04;
+        let controls = Controls::from_array(u);
+        let start = state_from_point(&z, &controls);
+        assert_eq!(p.step_s(&start, &env), AIR_STEP_S);
+        let fly = |h: f64| {
+            let mut x = start.clone();
+            let mut rk = Rk4::new(STATE_LEN);
+            for _ in 0..(3.0 / h).round() as usize {
+                rk.step(p, &mut x, &controls, &env, h);
+            }
+            x
+        };
+        let (coarse, fine) = (fly(AIR_STEP_S), fly(GROUND_STEP_S));
+        // Velocities within 1e-5 m/s and rates within 1e-6 rad/s after 3 s (measured: 1e-8
+        // and 1e-10).
+        for i in 3..6 {
+            assert!(
+                (coarse[i] - fine[i]).abs() < 1e-5,
+                "state {i}: {coarse:?} {fine:?}"
+            );
+        }
+        for i in 10..13 {
+            assert!(
+                (coarse[i] - fine[i]).abs() < 1e-6,
+                "state {i}: {coarse:?} {fine:?}"
+            );
+        }
+        // The flight moved well beyond those tolerances.
+        assert!((fine[10] - start[10]).abs() > 0.01);
+
+        // With a leg within the clearance of the ground, the short step.
+        let mut low = start.clone();
+        let ground = Environment {
+            ground_down_m: 0.0,
+            ..env
+        };
+        let reach = p
+            .aircraft
+            .gear
+            .iter()
+            .map(|l| l.contact_body.z)
+            .fold(0.0, f64::max);
+        low[2] = -(reach + 0.5 * GROUND_STEP_CLEARANCE_M);
+        assert_eq!(p.step_s(&low, &ground), GROUND_STEP_S);
+        low[2] = -(reach + 2.0 * GROUND_STEP_CLEARANCE_M);
+        assert_eq!(p.step_s(&low, &ground), AIR_STEP_S);
     }
 }

@@ -47,6 +47,10 @@ pub struct StateLayout {
     pub len: usize,
 }
 
+/// Integration step (s): 3.8° of rotor azimuth at 318 rpm, which resolves the blade loads
+/// around the disc; the flap modes (≈ 1/rev) and the gear are well inside RK4's stability there.
+pub const STEP_S: f64 = 0.002;
+
 /// Drivetrain states: azimuth, then the three of [`DrivetrainState`].
 pub const DRIVETRAIN_STATES: usize = 4;
 
@@ -623,6 +627,10 @@ impl Plant for NonlinearPlant {
             airspeed_m_s: (rb.vel_body - env.wind_body(&rb)).norm(),
             rotor_speed_rad_s: x[self.layout.drivetrain + 1],
         }
+    }
+
+    fn step_s(&self, _x: &[f64], _env: &Environment) -> f64 {
+        STEP_S
     }
 }
 

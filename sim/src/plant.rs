@@ -79,4 +79,7 @@ pub trait Plant {
     fn actuator_positions(&self, x: &[f64]) -> Controls;
     /// Scheduling parameters of a state.
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule;
+    /// The largest fixed RK4 step (s) that integrates this plant accurately from this state:
+    /// its fastest dynamics there (blade azimuth, gear contact) set it.
+    fn step_s(&self, x: &[f64], env: &Environment) -> f64;
 }
