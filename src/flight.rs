@@ -135,7 +135,11 @@ impl Flight {
                     PlantModel::Lpv(p) => {
                         let mut x = vec![0.0; p.state_len()];
                         p.set_rigid_body(&mut x, &rb);
-                        x[sim::lpv_plant::ACTUATORS..].copy_from_slice(&ground_controls.to_array());
+                        x[sim::lpv_plant::ACTUATORS..sim::lpv_plant::STATE_LEN]
+                            .copy_from_slice(&ground_controls.to_array());
+                        // The flap at its hover trim; it settles at the ground controls at once.
+                        let rho = p.schedule(&x, &env);
+                        p.set_flap_trim(&mut x, &rho);
                         x
                     }
                 };
@@ -472,7 +476,11 @@ fn trimmed_start(
             let mut u = [0.0; sim::lpv::INPUTS];
             u.copy_from_slice(i.u0.as_slice());
             let c = Controls::from_array(u);
-            (sim::lpv_plant::state_from_point(&z, &c), c)
+            let rho = sim::plant::Schedule {
+                airspeed_m_s,
+                rotor_speed_rad_s: omega,
+            };
+            (p.state_from_point(&z, &c, &rho), c)
         }
     };
     if height_m.is_nan() || height_m <= 0.0 {

@@ -97,12 +97,12 @@ pub fn build(args: &LpvBuildArgs) -> Result<()> {
 /// Largest [A B] entry difference relative to the row's largest entry (at least 1).
 fn row_relative_error(a: &DMatrix<f64>, b: &DMatrix<f64>, ta: &[Vec<f64>], tb: &[Vec<f64>]) -> f64 {
     let mut worst: f64 = 0.0;
-    for r in 0..STATES {
+    for r in 0..ta.len() {
         let scale = ta[r]
             .iter()
             .chain(&tb[r])
             .fold(1.0_f64, |m, v| m.max(v.abs()));
-        for c in 0..STATES {
+        for c in 0..ta[r].len() {
             worst = worst.max((a[(r, c)] - ta[r][c]).abs() / scale);
         }
         for c in 0..INPUTS {
@@ -177,7 +177,8 @@ pub fn check_model(
 
     // Grid nodes: the plant's own Jacobian at frozen and at free scheduling.
     let (mut grid_frozen, mut grid_free) = ((0.0, 0.0), (0.0, 0.0));
-    for n in &m.nodes {
+    for (k, n) in m.nodes.iter().enumerate() {
+        let (x0, ta, tb) = lpv.node_tables(k);
         let env = Environment {
             rotor_speed_reference_rad_s: Some(n.rotor_speed_rad_s),
             ..Environment::free_air()
@@ -189,12 +190,12 @@ pub fn check_model(
         for (frozen, worst) in [(true, &mut grid_frozen), (false, &mut grid_free)] {
             let (a, b) = central_differences(
                 |z, u| point_derivative(lpv, z, u, &env, frozen.then_some(&rho)),
-                &n.x0,
+                &x0,
                 &n.u0,
-                &[JACOBIAN_STEP; STATES],
+                &vec![JACOBIAN_STEP; x0.len()],
                 &[JACOBIAN_STEP; INPUTS],
             )?;
-            let e = row_relative_error(&a, &b, &n.a, &n.b);
+            let e = row_relative_error(&a, &b, &ta, &tb);
             if e > worst.0 {
                 *worst = (e, n.airspeed_m_s);
             }
@@ -468,7 +469,14 @@ pub fn real_time_factor(lpv: &LpvPlant, seconds: f64) -> (f64, f64) {
     let mut u = [0.0; INPUTS];
     u.copy_from_slice(&n.u0);
     let controls = Controls::from_array(u);
-    let mut x = sim::lpv_plant::state_from_point(&z, &controls);
+    let mut x = lpv.state_from_point(
+        &z,
+        &controls,
+        &sim::plant::Schedule {
+            airspeed_m_s: n.airspeed_m_s,
+            rotor_speed_rad_s: n.rotor_speed_rad_s,
+        },
+    );
     let env = Environment {
         rotor_speed_reference_rad_s: Some(n.rotor_speed_rad_s),
         ..Environment::free_air()

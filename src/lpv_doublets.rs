@@ -17,7 +17,7 @@ use anyhow::{Context, Result};
 use sim::controls::Controls;
 use sim::integrator::Rk4;
 use sim::lpv::{EdgePolicy, INPUTS, STATES};
-use sim::lpv_plant::{LpvPlant, state_from_point};
+use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};
 use sim::trim::{self, TrimCondition};
@@ -125,7 +125,14 @@ fn at_speed(plant: &NonlinearPlant, lpv: &LpvPlant, v: f64) -> Result<Vec<Double
     let mut u0 = [0.0; INPUTS];
     u0.copy_from_slice(i.u0.as_slice());
     let lpv_trim = Controls::from_array(u0);
-    let lpv_x0 = state_from_point(&z, &lpv_trim);
+    let lpv_x0 = lpv.state_from_point(
+        &z,
+        &lpv_trim,
+        &sim::plant::Schedule {
+            airspeed_m_s: v,
+            rotor_speed_rad_s: omega,
+        },
+    );
     let lpv_env = Environment {
         rotor_speed_reference_rad_s: Some(omega),
         ..env

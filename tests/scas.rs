@@ -164,7 +164,7 @@ fn fly_lpv(
     seconds: f64,
     reference: impl Fn(f64) -> Reference,
 ) -> (VehicleState, f64) {
-    use sim::lpv_plant::{LpvPlant, state_from_point};
+    use sim::lpv_plant::LpvPlant;
     let aircraft = Aircraft::default_aircraft();
     let plant = LpvPlant::new(lpv().clone(), aircraft.clone());
     let env = sim::plant::Environment::free_air();
@@ -176,7 +176,11 @@ fn fly_lpv(
     for (i, v) in u.iter_mut().enumerate() {
         *v = hover.u0[i] + offset_rad[i];
     }
-    let mut x = state_from_point(&z, &sim::controls::Controls::from_array(u));
+    let rho = sim::plant::Schedule {
+        airspeed_m_s: 0.0,
+        rotor_speed_rad_s: omega,
+    };
+    let mut x = plant.state_from_point(&z, &sim::controls::Controls::from_array(u), &rho);
     let mut scas = Scas::new(&aircraft, GainSchedule::builtin("x3").unwrap()).unwrap();
     let s0 = vehicle_state(&plant, &x, &env, 0.0);
     scas.reset(&s0);

@@ -12,6 +12,7 @@ pub mod atmosphere;
 pub mod controls;
 pub mod drivetrain;
 pub mod fastmath;
+pub mod flap_model;
 pub mod fuselage;
 pub mod grid;
 pub mod ground;

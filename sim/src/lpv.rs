@@ -5,6 +5,9 @@
 //! Per grid node the model holds the trim state X0 of the nine point states [u, v, w, p, q, r,
 //! φ, θ, ψ] (ψ's trim is 0: the point models fly north), the trim controls U0 [A1, B1, Pd, θ0,
 //! Pa, δr], A (9×9) and B (9×6). The output equation is y = x (C = I, D = 0), stored implicitly.
+//! Each node also holds the 15-state point model with the main rotor's flap in multiblade
+//! coordinates ([`FlapTables`], from [`flap_model`]), which the qLPV plant flies; the 9-state
+//! tables are the paper's and what the SCAS is designed on.
 //! Every entry is interpolated bilinearly in (V, Ω); with a single rotor speed in the grid
 //! (constant-speed helicopters) linearly in V alone. Outside the grid the caller chooses
 //! [`EdgePolicy::Clamp`] (hold the edge values) or [`EdgePolicy::Refuse`]; every lookup says
@@ -15,6 +18,7 @@
 //! clock).
 
 use crate::controls::Controls;
+use crate::flap_model::{self, FLAP_STATE_NAMES, FLAP_STATES};
 use crate::grid::Grid;
 use crate::linearize::{LinearizeOptions, ModelOrder, RIGID_BODY_STATE_NAMES};
 use crate::nonlinear::NonlinearPlant;
@@ -122,6 +126,21 @@ pub struct Node {
     pub a: Vec<Vec<f64>>,
     /// B, row-major rows.
     pub b: Vec<Vec<f64>>,
+    /// The node's point model with blade flap (absent in files written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flap: Option<FlapTables>,
+}
+
+/// The 15-state point model of a node with the main rotor's flap in multiblade coordinates
+/// ([`flap_model`]): the nine point states then [`FLAP_STATE_NAMES`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlapTables {
+    /// Trim of the six flap states (rad, rad/s): the orbit's mean.
+    pub x0: Vec<f64>,
+    /// A (15×15), row-major rows.
+    pub a: Vec<Vec<f64>>,
+    /// B (15×6), row-major rows.
+    pub b: Vec<Vec<f64>>,
 }
 
 /// The LPV model: nodes over the grid, airspeed outer (the order of [`Grid::points`]).
@@ -156,7 +175,8 @@ pub struct Weights {
 }
 
 impl LpvModel {
-    /// Trims and linearises (9-state, rotor quasi-static) at every grid point.
+    /// Trims and linearises at every grid point: the 9-state model (rotor quasi-static) and the
+    /// 15-state one with blade flap.
     pub fn build(
         plant: &NonlinearPlant,
         grid: &Grid,
@@ -190,6 +210,13 @@ impl LpvModel {
                     .map(|i| mat.row(i).iter().copied().collect())
                     .collect()
             };
+            let flap = flap_model::flap_model(plant, &pm.trim, &opts).map_err(|e| {
+                LpvError::PointModel {
+                    airspeed_m_s: v,
+                    rotor_speed_rad_s: w,
+                    source: e.into(),
+                }
+            })?;
             nodes.push(Node {
                 airspeed_m_s: v,
                 rotor_speed_rad_s: w,
@@ -197,6 +224,11 @@ impl LpvModel {
                 u0: m.u0.to_array().to_vec(),
                 a: rows(&m.a),
                 b: rows(&m.b),
+                flap: Some(FlapTables {
+                    x0: flap.x0[STATES..].to_vec(),
+                    a: rows(&flap.a),
+                    b: rows(&flap.b),
+                }),
             });
         }
         let model = LpvModel {
@@ -267,16 +299,22 @@ impl LpvModel {
             {
                 return shape(format!("node {k} is not at grid point ({i}, {j})"));
             }
-            let rows_ok = |m: &[Vec<f64>], cols: usize| {
-                m.len() == STATES
+            let rows_ok = |m: &[Vec<f64>], rows: usize, cols: usize| {
+                m.len() == rows
                     && m.iter()
                         .all(|r| r.len() == cols && r.iter().all(|v| v.is_finite()))
             };
             let vec_ok = |v: &[f64], len: usize| v.len() == len && v.iter().all(|x| x.is_finite());
+            let flap_ok = n.flap.as_ref().is_none_or(|f| {
+                vec_ok(&f.x0, FLAP_STATES)
+                    && rows_ok(&f.a, flap_model::STATES, flap_model::STATES)
+                    && rows_ok(&f.b, flap_model::STATES, INPUTS)
+            });
             if !(vec_ok(&n.x0, STATES)
                 && vec_ok(&n.u0, INPUTS)
-                && rows_ok(&n.a, STATES)
-                && rows_ok(&n.b, INPUTS))
+                && rows_ok(&n.a, STATES, STATES)
+                && rows_ok(&n.b, STATES, INPUTS)
+                && flap_ok)
             {
                 return shape(format!(
                     "node {k} (V {} m/s) has wrong sizes or non-finite values",
@@ -284,7 +322,28 @@ impl LpvModel {
                 ));
             }
         }
+        if self
+            .nodes
+            .iter()
+            .any(|n| n.flap.is_some() != self.has_flap())
+        {
+            return shape("flap tables on some nodes but not on all".into());
+        }
         Ok(())
+    }
+
+    /// Whether the nodes carry the 15-state flap tables.
+    pub fn has_flap(&self) -> bool {
+        self.nodes.first().is_some_and(|n| n.flap.is_some())
+    }
+
+    /// Names of the 15 states of the flap tables.
+    pub fn flap_state_names(&self) -> Vec<String> {
+        self.state_names
+            .iter()
+            .cloned()
+            .chain(FLAP_STATE_NAMES.iter().map(|s| s.to_string()))
+            .collect()
     }
 
     /// The nodes and weights of the interpolation at ρ = (V, Ω).
@@ -395,6 +454,7 @@ pub(crate) mod tests {
                     b: (0..STATES)
                         .map(|r| (0..INPUTS).map(|c| value(v, w, r, c)).collect())
                         .collect(),
+                    flap: None,
                 });
             }
         }

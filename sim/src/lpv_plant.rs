@@ -3,7 +3,10 @@
 //! user of a plant (integrator, runner, bench) can fly either.
 //!
 //! # State vector
-//! `[ rigid body (13): NED position, body velocity, quaternion, rates | actuator positions (6) ]`.
+//! `[ rigid body (13): NED position, body velocity, quaternion, rates | actuator positions (6) ]`,
+//! then, when the model has flap tables, `[ β0, β1c, β1s (rad), β̇0, β̇1c, β̇1s (rad/s) ]` of the
+//! main rotor in multiblade coordinates, whose rows come from the 15-state tables as the body
+//! accelerations do (their trim is the orbit's mean; they carry the body–flap coupling).
 //! Ω is not a state: it is a scheduling parameter, the environment's rotor-speed reference when
 //! set, else the aircraft's governor schedule at the current airspeed.
 //!
@@ -33,12 +36,13 @@
 
 use crate::aircraft::Aircraft;
 use crate::controls::Controls;
+use crate::flap_model;
 use crate::ground;
 use crate::loads::Loads;
-use crate::lpv::{EdgePolicy, INPUTS, InputMatrix, LpvModel, STATES, StateMatrix};
+use crate::lpv::{EdgePolicy, INPUTS, LpvModel, STATES, StateMatrix};
 use crate::plant::{Environment, Plant, Schedule};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
-use nalgebra::{SMatrixView, SVector, Vector3};
+use nalgebra::{DMatrix, SMatrixView, SVector, SVectorView, Vector3};
 
 /// Index of the first actuator position in the state.
 pub const ACTUATORS: usize = RIGID_BODY_STATES;
@@ -55,46 +59,74 @@ pub const GROUND_STEP_S: f64 = 0.002;
 /// air step at a sink rate under 50 m/s.
 pub const GROUND_STEP_CLEARANCE_M: f64 = 0.5;
 
+/// Point states of the flap tables: the nine body states and β0, β1c, β1s with their rates.
+pub const FLAP_POINT_STATES: usize = flap_model::STATES;
+/// Index of β0 in the state of a plant with flap (the six flap states follow the actuators).
+pub const FLAP: usize = STATE_LEN;
 /// Rows of A and B the plant uses: the body accelerations u̇, v̇, ẇ, ṗ, q̇, ṙ (the attitude
-/// kinematics are exact).
-const DYNAMIC_ROWS: usize = 6;
-/// Offsets in a node's flat data: X0 (9), U0 (6), then the dynamic rows of A − G(X0) and of B,
-/// column-major.
-const NODE_X0: usize = 0;
-const NODE_U0: usize = NODE_X0 + STATES;
-const NODE_A: usize = NODE_U0 + INPUTS;
-const NODE_B: usize = NODE_A + DYNAMIC_ROWS * STATES;
-/// Length of a node's flat data.
-const NODE_LEN: usize = NODE_B + DYNAMIC_ROWS * INPUTS;
+/// kinematics are exact) and, with flap, the six flap rows.
+const BODY_ROWS: usize = 6;
+const FLAP_ROWS: usize = BODY_ROWS + flap_model::FLAP_STATES;
+/// Largest flat node: with flap.
+const MAX_NODE_LEN: usize = node_len(FLAP_POINT_STATES, FLAP_ROWS);
+
+/// Length of a node's flat data for `n` point states and `rows` used rows: X0 (n), U0 (6),
+/// then the used rows of A − G(X0) (rows × n) and of B (rows × 6), column-major.
+const fn node_len(n: usize, rows: usize) -> usize {
+    n + INPUTS + rows * (n + INPUTS)
+}
 
 /// One node with the gravity/kinematic Jacobian removed from its A, flat so that the weighted
 /// sum of four nodes is one vectorised loop (it is most of a derivative's cost).
 #[derive(Debug, Clone)]
 struct PlantNode {
-    data: [f64; NODE_LEN],
+    data: Vec<f64>,
 }
 
 impl PlantNode {
-    fn new(
-        x0: &SVector<f64, STATES>,
-        u0: &SVector<f64, INPUTS>,
-        a: &StateMatrix,
-        b: &InputMatrix,
-    ) -> Self {
-        let residual = a - gravity_kinematic_jacobian(x0);
-        let mut data = [0.0; NODE_LEN];
-        data[NODE_X0..NODE_U0].copy_from_slice(x0.as_slice());
-        data[NODE_U0..NODE_A].copy_from_slice(u0.as_slice());
-        for (c, col) in residual.column_iter().enumerate() {
-            let at = NODE_A + c * DYNAMIC_ROWS;
-            data[at..at + DYNAMIC_ROWS].copy_from_slice(&col.as_slice()[..DYNAMIC_ROWS]);
+    /// From a node's 9-state tables, or its 15-state flap tables when `flap`.
+    fn new(node: &crate::lpv::Node, flap: bool) -> Self {
+        let (x0, a, b): (Vec<f64>, &[Vec<f64>], &[Vec<f64>]) = match (&node.flap, flap) {
+            (Some(f), true) => (node.x0.iter().chain(&f.x0).copied().collect(), &f.a, &f.b),
+            _ => (node.x0.clone(), &node.a, &node.b),
+        };
+        let n = x0.len();
+        let mut residual = DMatrix::from_fn(n, n, |r, c| a[r][c]);
+        let g = gravity_kinematic_jacobian(&SVector::from_column_slice(&x0[..STATES]));
+        for r in 0..STATES {
+            for c in 0..STATES {
+                residual[(r, c)] -= g[(r, c)];
+            }
         }
-        for (c, col) in b.column_iter().enumerate() {
-            let at = NODE_B + c * DYNAMIC_ROWS;
-            data[at..at + DYNAMIC_ROWS].copy_from_slice(&col.as_slice()[..DYNAMIC_ROWS]);
+        let rows: Vec<usize> = (0..BODY_ROWS).chain(STATES..n).collect();
+        let mut data = Vec::with_capacity(node_len(n, rows.len()));
+        data.extend_from_slice(&x0);
+        data.extend_from_slice(&node.u0);
+        for col in residual.column_iter() {
+            data.extend(rows.iter().map(|&r| col[r]));
+        }
+        let b = DMatrix::from_fn(n, INPUTS, |r, c| b[r][c]);
+        for col in b.column_iter() {
+            data.extend(rows.iter().map(|&r| col[r]));
         }
         Self { data }
     }
+}
+
+/// rows-vector A·dz + B·du of a flat node's matrices (R rows, N point states).
+fn affine<const R: usize, const N: usize>(
+    node: &[f64],
+    dz: &[f64],
+    du: &[f64],
+) -> [f64; FLAP_ROWS] {
+    let at = N + INPUTS;
+    let a = SMatrixView::<f64, R, N>::from_slice(&node[at..at + R * N]);
+    let b = SMatrixView::<f64, R, INPUTS>::from_slice(&node[at + R * N..at + R * (N + INPUTS)]);
+    let acc = a * SVectorView::<f64, N>::from_slice(&dz[..N])
+        + b * SVectorView::<f64, INPUTS>::from_slice(du);
+    let mut out = [0.0; FLAP_ROWS];
+    out[..R].copy_from_slice(acc.as_slice());
+    out
 }
 
 /// The qLPV plant.
@@ -103,6 +135,8 @@ pub struct LpvPlant {
     pub model: LpvModel,
     pub aircraft: Aircraft,
     nodes: Vec<PlantNode>,
+    /// Whether the plant flies the flap tables (the model has them).
+    flap: bool,
     /// Inverse of the aircraft's body inertia (1/(kg m²)), for the gear moments.
     inverse_inertia: nalgebra::Matrix3<f64>,
     /// Distance of the farthest gear contact point from the CG (m).
@@ -154,17 +188,11 @@ pub fn gravity_kinematic_jacobian(z: &SVector<f64, STATES>) -> StateMatrix {
 impl LpvPlant {
     /// The plant of a model for an aircraft (its mass, gear, actuators and governor schedule).
     pub fn new(model: LpvModel, aircraft: Aircraft) -> Self {
+        let flap = model.has_flap();
         let nodes = model
             .nodes
             .iter()
-            .map(|n| {
-                PlantNode::new(
-                    &SVector::from_iterator(n.x0.iter().copied()),
-                    &SVector::from_iterator(n.u0.iter().copied()),
-                    &StateMatrix::from_fn(|r, c| n.a[r][c]),
-                    &InputMatrix::from_fn(|r, c| n.b[r][c]),
-                )
-            })
+            .map(|n| PlantNode::new(n, flap))
             .collect();
         let inverse_inertia = aircraft
             .mass
@@ -180,6 +208,7 @@ impl LpvPlant {
             model,
             aircraft,
             nodes,
+            flap,
             inverse_inertia,
             gear_reach_m,
         }
@@ -247,7 +276,9 @@ impl LpvPlant {
         let act = self.actuator_positions(x);
 
         // Interpolated node data; a non-finite ρ (a diverged state) gives NaN derivatives.
-        let mut node = [0.0; NODE_LEN];
+        let n = self.point_states();
+        let mut sum = [0.0; MAX_NODE_LEN];
+        let node = &mut sum[..self.nodes[0].data.len()];
         match self
             .model
             .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
@@ -255,8 +286,8 @@ impl LpvPlant {
             Ok(w) => {
                 for &(k, wk) in &w.nodes {
                     if wk != 0.0 {
-                        for (sum, v) in node.iter_mut().zip(self.nodes[k].data.iter()) {
-                            *sum += wk * v;
+                        for (s, v) in node.iter_mut().zip(self.nodes[k].data.iter()) {
+                            *s += wk * v;
                         }
                     }
                 }
@@ -266,18 +297,28 @@ impl LpvPlant {
                 return;
             }
         }
-        let x0 = SVector::<f64, STATES>::from_column_slice(&node[NODE_X0..NODE_U0]);
-        let u0 = SVector::<f64, INPUTS>::from_column_slice(&node[NODE_U0..NODE_A]);
-        let a = SMatrixView::<f64, DYNAMIC_ROWS, STATES>::from_slice(&node[NODE_A..NODE_B]);
-        let b = SMatrixView::<f64, DYNAMIC_ROWS, INPUTS>::from_slice(&node[NODE_B..NODE_LEN]);
-
+        let x0 = SVector::<f64, STATES>::from_column_slice(&node[..STATES]);
         let w = rb.omega_body;
-        let mut dz = SVector::<f64, STATES>::from_column_slice(&[
+        let body = [
             vel_air.x, vel_air.y, vel_air.z, w.x, w.y, w.z, phi, theta, 0.0,
-        ]) - x0;
-        dz[8] = 0.0;
-        let du = SVector::<f64, INPUTS>::from_column_slice(&act.to_array()) - u0;
-        let acc = a * dz + b * du;
+        ];
+        let mut dz = [0.0; FLAP_POINT_STATES];
+        for i in 0..STATES - 1 {
+            dz[i] = body[i] - node[i];
+        }
+        for i in STATES..n {
+            dz[i] = x[FLAP + i - STATES] - node[i];
+        }
+        let act = act.to_array();
+        let mut du = [0.0; INPUTS];
+        for i in 0..INPUTS {
+            du[i] = act[i] - node[n + i];
+        }
+        let acc = if self.flap {
+            affine::<FLAP_ROWS, FLAP_POINT_STATES>(node, &dz, &du)
+        } else {
+            affine::<BODY_ROWS, STATES>(node, &dz, &du)
+        };
 
         let mass = &self.aircraft.mass;
         let exact = gravity - w.cross(&rb.vel_body);
@@ -302,14 +343,88 @@ impl LpvPlant {
         rigid_body::kinematics(x, rb, dx);
         dx[3..6].copy_from_slice(v_dot.as_slice());
         dx[10..13].copy_from_slice(w_dot.as_slice());
-        let act_dot = self.aircraft.actuators.derivative(&act, u);
+        let act_dot = self
+            .aircraft
+            .actuators
+            .derivative(&Controls::from_array(act), u);
         dx[ACTUATORS..STATE_LEN].copy_from_slice(&act_dot.to_array());
+        if self.flap {
+            dx[FLAP..FLAP + flap_model::FLAP_STATES].copy_from_slice(&acc[BODY_ROWS..FLAP_ROWS]);
+        }
+    }
+
+    /// Point states of the tables the plant flies: 9, or 15 with flap.
+    pub fn point_states(&self) -> usize {
+        if self.flap { FLAP_POINT_STATES } else { STATES }
+    }
+
+    /// Whether the plant flies the flap tables.
+    pub fn has_flap(&self) -> bool {
+        self.flap
+    }
+
+    /// The point model the plant flies at node `k`: trim state, A and B (9 or 15 states).
+    pub fn node_tables(&self, k: usize) -> (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let n = &self.model.nodes[k];
+        match (&n.flap, self.flap) {
+            (Some(f), true) => (
+                n.x0.iter().chain(&f.x0).copied().collect(),
+                f.a.clone(),
+                f.b.clone(),
+            ),
+            _ => (n.x0.clone(), n.a.clone(), n.b.clone()),
+        }
+    }
+
+    /// Sets the flap states of `x` (when the plant has them) to their trim at ρ.
+    pub fn set_flap_trim(&self, x: &mut [f64], rho: &Schedule) {
+        if !self.flap {
+            return;
+        }
+        if let Ok(w) =
+            self.model
+                .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
+        {
+            let flap = &mut x[FLAP..FLAP + flap_model::FLAP_STATES];
+            flap.fill(0.0);
+            for &(k, wk) in &w.nodes {
+                if let Some(f) = &self.model.nodes[k].flap {
+                    for (v, t) in flap.iter_mut().zip(&f.x0) {
+                        *v += wk * t;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The state flying point state `z` (the nine body states [u, v, w, p, q, r, φ, θ, ψ],
+    /// air-relative velocity in still air, then with flap the six flap states; flap states not
+    /// given are set to their trim at ρ) with actuators at `controls`, at the NED origin.
+    pub fn state_from_point(&self, z: &[f64], controls: &Controls, rho: &Schedule) -> Vec<f64> {
+        let mut x = vec![0.0; self.state_len()];
+        let rb = RigidBodyState {
+            vel_body: Vector3::new(z[0], z[1], z[2]),
+            omega_body: Vector3::new(z[3], z[4], z[5]),
+            ned_from_body: rigid_body::ned_from_body_euler(z[6], z[7], z[8]),
+            ..Default::default()
+        };
+        rb.write(&mut x);
+        x[ACTUATORS..STATE_LEN].copy_from_slice(&controls.to_array());
+        self.set_flap_trim(&mut x, rho);
+        if self.flap && z.len() >= FLAP_POINT_STATES {
+            x[FLAP..FLAP + flap_model::FLAP_STATES].copy_from_slice(&z[STATES..FLAP_POINT_STATES]);
+        }
+        x
     }
 }
 
 impl Plant for LpvPlant {
     fn state_len(&self) -> usize {
-        STATE_LEN
+        if self.flap {
+            STATE_LEN + flap_model::FLAP_STATES
+        } else {
+            STATE_LEN
+        }
     }
 
     fn state_names(&self) -> Vec<String> {
@@ -321,6 +436,9 @@ impl Plant for LpvPlant {
         .map(|s| s.to_string())
         .collect();
         n.extend(Controls::NAMES.iter().map(|c| format!("{c}_position_rad")));
+        if self.flap {
+            n.extend(flap_model::FLAP_STATE_NAMES.iter().map(|s| s.to_string()));
+        }
         n
     }
 
@@ -365,24 +483,10 @@ impl Plant for LpvPlant {
     }
 }
 
-/// The state of an LPV plant flying point state `z` = [u, v, w, p, q, r, φ, θ, ψ] (air-relative
-/// velocity in still air) with actuators at `controls`, at the NED origin.
-pub fn state_from_point(z: &[f64; STATES], controls: &Controls) -> Vec<f64> {
-    let mut x = vec![0.0; STATE_LEN];
-    let rb = RigidBodyState {
-        vel_body: Vector3::new(z[0], z[1], z[2]),
-        omega_body: Vector3::new(z[3], z[4], z[5]),
-        ned_from_body: rigid_body::ned_from_body_euler(z[6], z[7], z[8]),
-        ..Default::default()
-    };
-    rb.write(&mut x);
-    x[ACTUATORS..STATE_LEN].copy_from_slice(&controls.to_array());
-    x
-}
-
-/// The nine point-state derivatives [u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇, ψ̇] of the LPV plant at point
-/// state `z` and controls `u` (actuators at the controls), at ρ when given, else the state's
-/// own: the function whose Jacobian is the plant's point model.
+/// The point-state derivatives of the LPV plant ([u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇, ψ̇], then with flap
+/// the six flap-state derivatives) at point state `z` (as [`LpvPlant::state_from_point`]) and
+/// controls `u` (actuators at the controls), at ρ when given, else the state's own: the
+/// function whose Jacobian is the plant's point model.
 pub fn point_derivative(
     plant: &LpvPlant,
     z: &[f64],
@@ -390,21 +494,32 @@ pub fn point_derivative(
     env: &Environment,
     rho: Option<&Schedule>,
 ) -> Vec<f64> {
-    let mut zz = [0.0; STATES];
-    zz.copy_from_slice(&z[..STATES]);
     let mut uu = [0.0; INPUTS];
     uu.copy_from_slice(&u[..INPUTS]);
     let controls = Controls::from_array(uu);
-    let x = state_from_point(&zz, &controls);
-    let mut dx = vec![0.0; STATE_LEN];
+    let own = |x: &[f64]| plant.schedule_of(x, env);
+    let probe = plant.state_from_point(
+        z,
+        &controls,
+        &Schedule {
+            airspeed_m_s: 0.0,
+            rotor_speed_rad_s: 0.0,
+        },
+    );
+    let rho_z = rho.copied().unwrap_or_else(|| own(&probe));
+    let x = plant.state_from_point(z, &controls, &rho_z);
+    let mut dx = vec![0.0; plant.state_len()];
     match rho {
         Some(r) => plant.derivative_at(&x, &controls, env, r, &mut dx),
         None => plant.derivative(&x, &controls, env, &mut dx),
     }
-    let mut out = Vec::with_capacity(STATES);
+    let mut out = Vec::with_capacity(plant.point_states());
     out.extend_from_slice(&dx[3..6]);
     out.extend_from_slice(&dx[10..13]);
     out.extend(crate::linearize::euler_rates(z[3], z[4], z[5], z[6], z[7]));
+    if plant.flap {
+        out.extend_from_slice(&dx[FLAP..FLAP + flap_model::FLAP_STATES]);
+    }
     out
 }
 
@@ -414,6 +529,7 @@ mod tests {
     use crate::grid::Grid;
     use crate::integrator::Rk4;
     use crate::linearize::central_differences;
+    use crate::lpv::InputMatrix;
     use crate::lpv::Provenance;
     use crate::nonlinear::NonlinearPlant;
     use std::sync::OnceLock;
@@ -437,6 +553,17 @@ mod tests {
             )
             .expect("the default aircraft trims at 20 and 40 m/s");
             LpvPlant::new(m, plant.aircraft)
+        })
+    }
+
+    /// The same model flown on its 9-state tables (the flap tables stripped).
+    fn model9() -> &'static LpvPlant {
+        static M: OnceLock<LpvPlant> = OnceLock::new();
+        M.get_or_init(|| {
+            let p = model();
+            let mut m = p.model.clone();
+            m.nodes.iter_mut().for_each(|n| n.flap = None);
+            LpvPlant::new(m, p.aircraft.clone())
         })
     }
 
@@ -474,7 +601,7 @@ mod tests {
 
     #[test]
     fn every_node_is_an_equilibrium_whose_jacobian_is_the_point_model() {
-        let p = model();
+        let p = model9();
         for n in &p.model.nodes {
             let env = env_at(n.rotor_speed_rad_s);
             let rho = Schedule {
@@ -504,7 +631,7 @@ mod tests {
 
     #[test]
     fn heading_and_wind_leave_the_trim_alone() {
-        let p = model();
+        let p = model9();
         let n = &p.model.nodes[0];
         let mut env = env_at(n.rotor_speed_rad_s);
         env.wind_ned = Vector3::new(6.0, -4.0, 0.0);
@@ -536,7 +663,7 @@ mod tests {
 
     #[test]
     fn a_bank_change_is_exact_gravity_not_its_linearisation() {
-        let p = model();
+        let p = model9();
         let n = &p.model.nodes[1];
         let env = env_at(n.rotor_speed_rad_s);
         let bank = 1.2;
@@ -561,7 +688,7 @@ mod tests {
 
     #[test]
     fn an_off_grid_point_interpolates_between_its_neighbours() {
-        let p = model();
+        let p = model9();
         let m = &p.model;
         let omega =
             0.5 * (m.rotor_speed_rad_s[0] + m.rotor_speed_rad_s[m.rotor_speed_rad_s.len() - 1]);
@@ -623,11 +750,15 @@ mod tests {
         z[4] -= 0.03;
         z[5] += 0.04;
         let controls = Controls::from_array(u);
-        let start = state_from_point(&z, &controls);
+        let rho = Schedule {
+            airspeed_m_s: n.airspeed_m_s,
+            rotor_speed_rad_s: n.rotor_speed_rad_s,
+        };
+        let start = p.state_from_point(&z, &controls, &rho);
         assert_eq!(p.step_s(&start, &env), AIR_STEP_S);
         let fly = |h: f64| {
             let mut x = start.clone();
-            let mut rk = Rk4::new(STATE_LEN);
+            let mut rk = Rk4::new(p.state_len());
             for _ in 0..(3.0 / h).round() as usize {
                 rk.step(p, &mut x, &controls, &env, h);
             }
@@ -667,5 +798,54 @@ mod tests {
         assert_eq!(p.step_s(&low, &ground), GROUND_STEP_S);
         low[2] = -(reach + 2.0 * GROUND_STEP_CLEARANCE_M);
         assert_eq!(p.step_s(&low, &ground), AIR_STEP_S);
+    }
+
+    #[test]
+    fn with_flap_every_node_is_an_equilibrium_whose_jacobian_is_the_flap_model() {
+        let p = model();
+        assert!(p.has_flap() && p.state_len() == STATE_LEN + 6);
+        for k in 0..p.model.nodes.len() {
+            let n = &p.model.nodes[k];
+            let (x0, ta, tb) = p.node_tables(k);
+            assert_eq!(x0.len(), FLAP_POINT_STATES);
+            let env = env_at(n.rotor_speed_rad_s);
+            let rho = Schedule {
+                airspeed_m_s: n.airspeed_m_s,
+                rotor_speed_rad_s: n.rotor_speed_rad_s,
+            };
+            let own = point_derivative(p, &x0, &n.u0, &env, Some(&rho));
+            assert_eq!(own.len(), FLAP_POINT_STATES);
+            assert!(
+                own[..6].iter().chain(&own[9..]).all(|d| d.abs() < 1e-6),
+                "V {}: {own:?}",
+                n.airspeed_m_s
+            );
+            let (a, b) = central_differences(
+                |z, u| point_derivative(p, z, u, &env, Some(&rho)),
+                &x0,
+                &n.u0,
+                &[1e-5; FLAP_POINT_STATES],
+                &[1e-5; INPUTS],
+            )
+            .unwrap();
+            let mut worst: f64 = 0.0;
+            for r in 0..FLAP_POINT_STATES {
+                let scale = ta[r]
+                    .iter()
+                    .chain(&tb[r])
+                    .fold(1.0f64, |m, v| m.max(v.abs()));
+                for c in 0..FLAP_POINT_STATES {
+                    worst = worst.max((ta[r][c] - a[(r, c)]).abs() / scale);
+                }
+                for c in 0..INPUTS {
+                    worst = worst.max((tb[r][c] - b[(r, c)]).abs() / scale);
+                }
+            }
+            assert!(
+                worst < 1e-6,
+                "V {}: [A B] differs by {worst}",
+                n.airspeed_m_s
+            );
+        }
     }
 }

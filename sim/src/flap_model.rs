@@ -1,0 +1,408 @@
+//! The point model with the main rotor's blade flap in multiblade coordinates: the nine body
+//! states of the paper's model plus coning β0 and the disc tilts β1c, β1s with their rates (15
+//! states), for the body–flap coupling the quasi-static model drops (the roll and pitch
+//! responses of a hingeless or offset-hinged rotor to cyclic overshoot through the coupled
+//! body/regressing-flap mode; the 9-state model rises monotonically and misses the peak).
+//!
+//! # Method
+//! Multiblade (Coleman) coordinates and the constant-coefficient approximation: Johnson,
+//! *Rotorcraft Aeromechanics* (2013), ch. 15 (multiblade transform) and ch. 16 (the averaged
+//! linear model); Padfield, *Helicopter Flight Dynamics*, §3.2.1. For an N-bladed rotor
+//! (N ≥ 3) blade k at azimuth ψk = ψ + 2πk/N flaps as
+//! βk = β0 + Σn (βnc cos nψk + βns sin nψk) [+ βd (−1)^k for even N], an exact change of
+//! coordinates q = T(ψ)⁻¹β with β̇ = T q̇ + Ω T′ q and β̈ = T q̈ + 2Ω T′ q̇ + Ω² T″ q.
+//!
+//! Along the trim's periodic orbit (body frozen, rotor states periodic) the plant's full
+//! derivative — body free, coupled body–blade accelerations, inflow, propeller inflow and the
+//! governed drivetrain — is differentiated by central differences in the coordinates
+//! s = [u v w p q r φ θ ψ | q (N) | q̇ (N) | λ0 λ1s λ1c | propeller λi | Q_engine] at
+//! [`SAMPLES`] azimuths over one revolution and averaged. The states kept are the body and
+//! (β0, β1c, β1s) with their rates; the rest (higher flap harmonics, inflow, propeller inflow)
+//! are residualised, s_f = −A_ff⁻¹(A_fk s_k + B_f u): quasi-static, as in the 9-state model.
+//! The rotor speed is held at trim (it is a scheduling parameter) with the engine torque
+//! balancing the load, Ω̇ = 0 standing in the engine torque's row, as the 9-state model's
+//! per-revolution drivetrain balance does.
+
+use crate::controls::Controls;
+use crate::integrator::Rk4;
+use crate::linearize::{LinearizeError, LinearizeOptions, central_differences, euler_rates};
+use crate::nonlinear::NonlinearPlant;
+use crate::periodic;
+use crate::plant::Plant;
+use crate::rigid_body::{RIGID_BODY_STATES, ned_from_body_euler};
+use crate::trim::Trim;
+use nalgebra::{DMatrix, DVector};
+use std::f64::consts::PI;
+
+/// Body states kept (the paper's nine).
+pub const BODY_STATES: usize = 9;
+/// Flap states kept: β0, β1c, β1s and their rates.
+pub const FLAP_STATES: usize = 6;
+/// States of the model.
+pub const STATES: usize = BODY_STATES + FLAP_STATES;
+/// Names of the flap states, with units, in model order after the body states.
+pub const FLAP_STATE_NAMES: [&str; FLAP_STATES] = [
+    "beta0_rad",
+    "beta1c_rad",
+    "beta1s_rad",
+    "beta0_dot_rad_s",
+    "beta1c_dot_rad_s",
+    "beta1s_dot_rad_s",
+];
+/// Azimuths sampled over the revolution for the average.
+pub const SAMPLES: usize = 24;
+/// Integration steps between samples along the orbit.
+const SUBSTEPS: usize = 3;
+/// Difference steps of the multiblade flap angles (rad) and rates (rad/s).
+const FLAP_STEP_RAD: f64 = 1e-4;
+const FLAP_RATE_STEP_RAD_S: f64 = 1e-3;
+
+/// The 15-state model: A (15×15), B (15×6), the trim in model order (flap coordinates: the
+/// mean over the orbit).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlapModel {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub x0: Vec<f64>,
+}
+
+/// The multiblade transform of an N-bladed rotor at one azimuth.
+#[derive(Debug, Clone)]
+struct Multiblade {
+    /// β = T q (N×N), and T′ = dT/dψ, T″ = d²T/dψ².
+    t: DMatrix<f64>,
+    t1: DMatrix<f64>,
+    t2: DMatrix<f64>,
+    t_inv: DMatrix<f64>,
+}
+
+impl Multiblade {
+    /// Columns: 1, then cos nψk, sin nψk for n = 1 … ⌊(N−1)/2⌋, then (−1)^k for even N.
+    fn new(blades: usize, psi: f64) -> Option<Self> {
+        let n = blades;
+        let mut t = DMatrix::zeros(n, n);
+        let mut t1 = DMatrix::zeros(n, n);
+        let mut t2 = DMatrix::zeros(n, n);
+        for k in 0..n {
+            let psi_k = psi + 2.0 * PI * k as f64 / n as f64;
+            t[(k, 0)] = 1.0;
+            for h in 1..=(n - 1) / 2 {
+                let hf = h as f64;
+                let (s, c) = (hf * psi_k).sin_cos();
+                let (ci, si) = (2 * h - 1, 2 * h);
+                t[(k, ci)] = c;
+                t[(k, si)] = s;
+                t1[(k, ci)] = -hf * s;
+                t1[(k, si)] = hf * c;
+                t2[(k, ci)] = -hf * hf * c;
+                t2[(k, si)] = -hf * hf * s;
+            }
+            if n.is_multiple_of(2) {
+                t[(k, n - 1)] = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+            }
+        }
+        let t_inv = t.clone().try_inverse()?;
+        Some(Self { t, t1, t2, t_inv })
+    }
+}
+
+/// Where the model's coordinates live in the plant's state.
+struct Layout {
+    blades: usize,
+    flap: usize,
+    /// Plant indices of the residualised non-flap variables: main-rotor inflow, propeller
+    /// inflow, and last the engine torque, whose equation is Ω̇ = 0 (see [`Layout::new`]).
+    others: Vec<usize>,
+    azimuth: usize,
+    rotor_speed: usize,
+    actuators: usize,
+    gear_ratio: f64,
+}
+
+impl Layout {
+    fn new(plant: &NonlinearPlant) -> Self {
+        let lay = &plant.layout;
+        let rotor = &plant.aircraft.rotors[0];
+        let blades = rotor.blades;
+        let flap = lay.rotors[0];
+        // Ω is a scheduling parameter of the LPV model, held at trim as in the 9-state model;
+        // the engine torque balances the rotor's load at it (Ω̇ = 0), so the airframe feels no
+        // spurious spin-up reaction, and the governor integral does not enter.
+        let mut others: Vec<usize> = (flap + 2 * blades..flap + 2 * blades + 3).collect();
+        others.extend(&lay.propellers);
+        others.push(lay.drivetrain + 2);
+        Self {
+            blades,
+            flap,
+            others,
+            azimuth: lay.drivetrain,
+            rotor_speed: lay.drivetrain + 1,
+            actuators: lay.actuators,
+            gear_ratio: rotor.gear_ratio,
+        }
+    }
+
+    /// Length of the full coordinate vector s.
+    fn len(&self) -> usize {
+        BODY_STATES + 2 * self.blades + self.others.len()
+    }
+}
+
+/// The full coordinates s of plant state `x` at its azimuth.
+fn coordinates(plant: &NonlinearPlant, lay: &Layout, mb: &Multiblade, x: &[f64]) -> Vec<f64> {
+    let rb = plant.rigid_body(x);
+    let (phi, theta, psi) = rb.euler_rad();
+    let (v, w) = (rb.vel_body, rb.omega_body);
+    let mut s = vec![v.x, v.y, v.z, w.x, w.y, w.z, phi, theta, psi];
+    let n = lay.blades;
+    let omega = lay.gear_ratio * x[lay.rotor_speed];
+    let beta = DVector::from_column_slice(&x[lay.flap..lay.flap + n]);
+    let beta_dot = DVector::from_column_slice(&x[lay.flap + n..lay.flap + 2 * n]);
+    let q = &mb.t_inv * &beta;
+    let q_dot = &mb.t_inv * (beta_dot - &mb.t1 * &q * omega);
+    s.extend(q.iter());
+    s.extend(q_dot.iter());
+    s.extend(lay.others.iter().map(|&i| x[i]));
+    s
+}
+
+/// ṡ at coordinates `s`, controls `u` (actuators bypassed), with the rest of the plant state
+/// (azimuth, position) from `base`.
+fn derivative(
+    plant: &NonlinearPlant,
+    lay: &Layout,
+    mb: &Multiblade,
+    base: &[f64],
+    env: &crate::plant::Environment,
+    s: &[f64],
+    u: &[f64],
+) -> Vec<f64> {
+    let n = lay.blades;
+    let mut x = base.to_vec();
+    let mut rb = plant.rigid_body(&x);
+    rb.vel_body = nalgebra::Vector3::new(s[0], s[1], s[2]);
+    rb.omega_body = nalgebra::Vector3::new(s[3], s[4], s[5]);
+    rb.ned_from_body = ned_from_body_euler(s[6], s[7], s[8]);
+    plant.set_rigid_body(&mut x, &rb);
+    for (k, &i) in lay.others.iter().enumerate() {
+        x[i] = s[BODY_STATES + 2 * n + k];
+    }
+    let omega = lay.gear_ratio * x[lay.rotor_speed];
+    let q = DVector::from_column_slice(&s[BODY_STATES..BODY_STATES + n]);
+    let q_dot = DVector::from_column_slice(&s[BODY_STATES + n..BODY_STATES + 2 * n]);
+    let beta = &mb.t * &q;
+    let beta_dot = &mb.t * &q_dot + &mb.t1 * &q * omega;
+    x[lay.flap..lay.flap + n].copy_from_slice(beta.as_slice());
+    x[lay.flap + n..lay.flap + 2 * n].copy_from_slice(beta_dot.as_slice());
+    x[lay.actuators..lay.actuators + Controls::COUNT].copy_from_slice(&u[..Controls::COUNT]);
+    let mut dx = vec![0.0; x.len()];
+    plant.derivative(&x, &Controls::default(), env, &mut dx); // actuator rows unused
+    let beta_ddot = DVector::from_column_slice(&dx[lay.flap + n..lay.flap + 2 * n]);
+    let q_ddot =
+        &mb.t_inv * (beta_ddot - &mb.t1 * &q_dot * (2.0 * omega) - &mb.t2 * &q * (omega * omega));
+    let mut out = Vec::with_capacity(s.len());
+    out.extend_from_slice(&dx[3..6]);
+    out.extend_from_slice(&dx[10..RIGID_BODY_STATES]);
+    out.extend(euler_rates(s[3], s[4], s[5], s[6], s[7]));
+    out.extend(q_dot.iter());
+    out.extend(q_ddot.iter());
+    let torque = lay.others.len() - 1;
+    out.extend(lay.others[..torque].iter().map(|&i| dx[i]));
+    out.push(dx[lay.rotor_speed]);
+    out
+}
+
+/// The 15-state model of `plant` about `trim` (see the module documentation). Body and
+/// control steps are those of `opts`.
+pub fn flap_model(
+    plant: &NonlinearPlant,
+    trim: &Trim,
+    opts: &LinearizeOptions,
+) -> Result<FlapModel, LinearizeError> {
+    let lay = Layout::new(plant);
+    if lay.blades < 3 {
+        return Err(LinearizeError::BadOption {
+            name: "multiblade coordinates need at least three blades",
+            value: lay.blades as f64,
+        });
+    }
+    let env = trim.environment;
+    let n = lay.blades;
+    let len = lay.len();
+    // Steps of the full coordinates.
+    let mut steps: Vec<f64> = opts.state_step.to_vec();
+    steps.extend(std::iter::repeat_n(FLAP_STEP_RAD, n));
+    steps.extend(std::iter::repeat_n(FLAP_RATE_STEP_RAD_S, n));
+    steps.extend(std::iter::repeat_n(opts.inflow_step, lay.others.len() - 1));
+    steps.push(opts.engine_torque_step_n_m);
+    let u0 = trim.controls.to_array();
+    // The periodic orbit: one revolution from the trim state, body and drivetrain frozen.
+    let frozen = periodic::frozen_mask(plant);
+    let omega_rotor = lay.gear_ratio * trim.state[lay.rotor_speed];
+    let h = 2.0 * PI / omega_rotor.abs() / (SAMPLES * SUBSTEPS) as f64;
+    let mut x = trim.state.clone();
+    let mut rk = Rk4::new(x.len());
+    let mut a = DMatrix::zeros(len, len);
+    let mut b = DMatrix::zeros(len, Controls::COUNT);
+    let mut mean = vec![0.0; len];
+    for _ in 0..SAMPLES {
+        for _ in 0..SUBSTEPS {
+            rk.step_masked(plant, &mut x, &trim.controls, &env, h, Some(&frozen));
+        }
+        let psi = lay.gear_ratio * x[lay.azimuth];
+        let mb = Multiblade::new(n, psi).ok_or(LinearizeError::BadOption {
+            name: "multiblade transform is singular at blade count",
+            value: n as f64,
+        })?;
+        let s0 = coordinates(plant, &lay, &mb, &x);
+        let (ak, bk) = central_differences(
+            |s, u| derivative(plant, &lay, &mb, &x, &env, s, u),
+            &s0,
+            &u0,
+            &steps,
+            &[opts.input_step_rad; Controls::COUNT],
+        )?;
+        a += ak;
+        b += bk;
+        for (m, v) in mean.iter_mut().zip(&s0) {
+            *m += v;
+        }
+    }
+    let scale = 1.0 / SAMPLES as f64;
+    a *= scale;
+    b *= scale;
+    mean.iter_mut().for_each(|m| *m *= scale);
+
+    // Kept: body, then β0, β1c, β1s and their rates; the rest residualised.
+    let kept: Vec<usize> = (0..BODY_STATES)
+        .chain(BODY_STATES..BODY_STATES + 3)
+        .chain(BODY_STATES + n..BODY_STATES + n + 3)
+        .collect();
+    let fast: Vec<usize> = (0..len).filter(|i| !kept.contains(i)).collect();
+    let sub = |m: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
+        DMatrix::from_fn(rows.len(), cols.len(), |r, c| m[(rows[r], cols[c])])
+    };
+    let all_inputs: Vec<usize> = (0..Controls::COUNT).collect();
+    let a_ff = sub(&a, &fast, &fast);
+    let a_ff_inv = a_ff.try_inverse().ok_or(LinearizeError::NonFinite {
+        perturbed: "the residualised states (their block of A is singular)".into(),
+    })?;
+    let a_kf = sub(&a, &kept, &fast);
+    let a_red = sub(&a, &kept, &kept) - &a_kf * &a_ff_inv * sub(&a, &fast, &kept);
+    let b_red = sub(&b, &kept, &all_inputs) - &a_kf * &a_ff_inv * sub(&b, &fast, &all_inputs);
+    // The body is frozen along the orbit: its mean is the trim's.
+    let x0: Vec<f64> = kept.iter().map(|&i| mean[i]).collect();
+    if a_red.iter().chain(b_red.iter()).any(|v| !v.is_finite()) {
+        return Err(LinearizeError::NonFinite {
+            perturbed: "the multiblade model".into(),
+        });
+    }
+    Ok(FlapModel {
+        a: a_red,
+        b: b_red,
+        x0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aircraft::Aircraft;
+    use crate::linearize::linearize;
+    use crate::trim::{TrimCondition, trim};
+
+    fn model_at(v: f64) -> (NonlinearPlant, Trim, FlapModel) {
+        let plant = NonlinearPlant::new(Aircraft::default_aircraft());
+        let t = trim(&plant, &TrimCondition::level(v), None).unwrap();
+        let m = flap_model(&plant, &t, &LinearizeOptions::default()).unwrap();
+        (plant, t, m)
+    }
+
+    fn sub(
+        m: &DMatrix<f64>,
+        rows: std::ops::Range<usize>,
+        cols: std::ops::Range<usize>,
+    ) -> DMatrix<f64> {
+        m.view((rows.start, cols.start), (rows.len(), cols.len()))
+            .into_owned()
+    }
+
+    #[test]
+    fn the_flap_modes_in_hover_are_those_of_a_hinged_blade_in_multiblade_coordinates() {
+        let (plant, t, m) = model_at(0.0);
+        let rotor = &plant.aircraft.rotors[0];
+        let omega = rotor.gear_ratio * t.environment.rotor_speed_reference_rad_s.unwrap();
+        // Body held: the flap block. In hover coning and both cyclic modes share the damping
+        // γ*Ω/16 (γ* the Lock number reduced by the inflow's response); the rotating frequency
+        // ω_r = √(ν²Ω² − σ²) appears as ω_r (coning), ω_r + Ω (advancing) and |ω_r − Ω|
+        // (regressing) in the fixed frame (Johnson, Rotorcraft Aeromechanics, §15.3).
+        let block = sub(&m.a, BODY_STATES..STATES, BODY_STATES..STATES);
+        let mut eig: Vec<_> = block
+            .complex_eigenvalues()
+            .iter()
+            .filter(|c| c.im >= 0.0)
+            .copied()
+            .collect();
+        eig.sort_by(|a, b| a.im.total_cmp(&b.im));
+        assert_eq!(eig.len(), 3, "{eig:?}");
+        let sigma = eig.iter().map(|c| c.re).sum::<f64>() / 3.0;
+        for c in &eig {
+            assert!((c.re - sigma).abs() < 0.1 * sigma.abs(), "{eig:?}");
+        }
+        let omega_r = (rotor.flap_frequency_ratio_sq(omega) * omega * omega - sigma * sigma).sqrt();
+        let expected = [(omega_r - omega).abs(), omega_r, omega_r + omega];
+        for (c, e) in eig.iter().zip(expected) {
+            assert!(
+                (c.im - e).abs() < 0.05 * omega,
+                "{eig:?} against {expected:?}"
+            );
+        }
+        // Measured: 0.83, 34.3 and 68.3 rad/s against 0.37, 33.7 and 67.0 (within 4 % of Ω);
+        // damping −7.6…−8.2 1/s (γ = 6.6 reduced by the inflow); the closed form
+        // without the inflow's response (γΩ/16 ≈ 13.7) would be far off.
+        assert!(sigma < -5.0 && sigma > -10.0, "{sigma}");
+    }
+
+    #[test]
+    fn with_the_flap_residualised_it_is_the_quasi_static_nine_state_model() {
+        let (plant, t, m) = model_at(30.0);
+        let qs = linearize(&plant, &t, &LinearizeOptions::default()).unwrap();
+        let (k, f) = (0..BODY_STATES, BODY_STATES..STATES);
+        let a_ff_inv = sub(&m.a, f.clone(), f.clone()).try_inverse().unwrap();
+        let a_kf = sub(&m.a, k.clone(), f.clone());
+        let a9 =
+            sub(&m.a, k.clone(), k.clone()) - &a_kf * &a_ff_inv * sub(&m.a, f.clone(), k.clone());
+        let b9 = sub(&m.b, k.clone(), 0..Controls::COUNT)
+            - &a_kf * &a_ff_inv * sub(&m.b, f, 0..Controls::COUNT);
+        // Row-relative: two independent reductions (periodic settling of the nonlinear rotor
+        // against multiblade Jacobians averaged over azimuth) agree to 0.3 % at 30 m/s.
+        for r in 0..BODY_STATES {
+            let scale =
+                qs.a.row(r)
+                    .iter()
+                    .chain(qs.b.row(r).iter())
+                    .fold(1.0f64, |s, v| s.max(v.abs()));
+            for c in 0..BODY_STATES {
+                assert!(
+                    (a9[(r, c)] - qs.a[(r, c)]).abs() < 0.01 * scale,
+                    "A[{r},{c}] {} {}",
+                    a9[(r, c)],
+                    qs.a[(r, c)]
+                );
+            }
+            for c in 0..Controls::COUNT {
+                assert!(
+                    (b9[(r, c)] - qs.b[(r, c)]).abs() < 0.01 * scale,
+                    "B[{r},{c}] {} {}",
+                    b9[(r, c)],
+                    qs.b[(r, c)]
+                );
+            }
+        }
+        // The trim: the body's, and a forward disc tilt in forward flight.
+        for (a, b) in m.x0[..BODY_STATES].iter().zip(&qs.x0) {
+            assert!((a - b).abs() < 1e-12, "{:?} {:?}", m.x0, qs.x0);
+        }
+        assert!(m.x0[BODY_STATES + 1].is_finite() && m.x0[BODY_STATES + 3].abs() < 1e-3);
+    }
+}
