@@ -8,15 +8,21 @@
 //! with the system/component addresses it sent as; a [`Destination::To`] reply goes to the
 //! peers that used that address (to every peer when none did), a broadcast to every peer.
 //! Learned peers silent for [`PEER_EXPIRY`] are forgotten; `--out` targets never are.
+//!
+//! MAVLink 2 signing ([`Signing`]) sits between the bytes and the vehicle: each frame in is
+//! checked before it is decoded (a dropped one never reaches the vehicle and, on a link that
+//! requires signing, teaches no peer), each frame out is signed per endpoint (link id = the
+//! endpoint's index), and SETUP_SIGNING addressed to us is handled here, not by the vehicle.
 
 use crate::link::{Address, Destination, Outgoing};
+use crate::signing::{Setup, Signing, SigningCounters, Verdict, timestamp_of};
 use crate::tlog::Tlog;
-use mavlink::dialects::common::MavMessage;
-use mavlink::{MAVLinkMessageRaw, MavHeader, MavlinkReader, Message};
+use mavlink::dialects::common::{MavMessage, SETUP_SIGNING_DATA};
+use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkReader, Message};
 use std::collections::HashSet;
 use std::io;
 use std::net::{SocketAddr, ToSocketAddrs};
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime};
 use tokio::net::UdpSocket;
 use tokio::sync::mpsc;
 
@@ -160,6 +166,8 @@ pub struct LinkStats {
     pub frames_out: u64,
     /// Datagrams that could not be sent (socket buffer full or a send error).
     pub send_failures: u64,
+    /// Accepted and dropped frames of the signing layer.
+    pub signing: SigningCounters,
 }
 
 /// The sockets, the peers and the optional tlog.
@@ -172,6 +180,7 @@ pub struct Links {
     header: (u8, u8),
     tlog: Option<Tlog>,
     stats: LinkStats,
+    signing: Signing,
 }
 
 impl Links {
@@ -241,7 +250,14 @@ impl Links {
             header: (system_id, component_id),
             tlog,
             stats: LinkStats::default(),
+            signing: Signing::default(),
         })
+    }
+
+    /// Signs and checks frames with `signing` (by default signing is off).
+    pub fn with_signing(mut self, signing: Signing) -> Self {
+        self.signing = signing;
+        self
     }
 
     /// The local address of each endpoint's socket, in the order given.
@@ -259,15 +275,27 @@ impl Links {
 
     /// Counters so far.
     pub fn stats(&self) -> LinkStats {
-        self.stats
+        LinkStats {
+            signing: self.signing.counters(),
+            ..self.stats
+        }
+    }
+
+    /// Whether frames are signed and checked (a key is set).
+    pub fn signing_on(&self) -> bool {
+        self.signing.is_on()
     }
 
     /// The messages of one datagram with their senders; frames that do not decode (bad CRC,
-    /// unknown id) are skipped, our own frames (looped back) ignored. Notes the peer.
+    /// unknown id) are skipped, our own frames (looped back) ignored, frames the signing
+    /// layer drops counted and logged. Notes the peer, on a link that requires signing only
+    /// when a frame was accepted.
     pub fn decode(&mut self, d: &Datagram) -> Vec<(Address, MavMessage)> {
         let mut messages = Vec::new();
         let mut reader = MavlinkReader::new(&d.bytes[..]);
         let mut sender = None;
+        let wall = timestamp_of(SystemTime::now());
+        let required = self.signing.requires_signature(d.socket);
         while let Ok(raw) = reader.read_any_raw_message::<MavMessage>() {
             if let Some(log) = &mut self.tlog {
                 let _ = log.frame(raw_bytes(&raw));
@@ -280,17 +308,61 @@ impl Links {
             if (from.system_id, from.component_id) == self.header {
                 continue;
             }
+            let Verdict::Accept { trusted } = self.signing.verify(d.socket, &raw, wall) else {
+                continue;
+            };
             sender = Some(from);
-            if let Ok(msg) = MavMessage::parse(raw.version(), raw.message_id(), raw.payload()) {
-                messages.push((from, msg));
+            match MavMessage::parse(raw.version(), raw.message_id(), raw.payload()) {
+                Ok(MavMessage::SETUP_SIGNING(setup)) => {
+                    let sender = (raw.system_id(), raw.component_id(), d.socket);
+                    self.setup_signing(&setup, trusted, sender, wall, d.at);
+                }
+                Ok(msg) => messages.push((from, msg)),
+                Err(_) => {}
             }
         }
-        self.peers.heard(d.socket, d.peer, sender, d.at);
+        if sender.is_some() || !required {
+            self.peers.heard(d.socket, d.peer, sender, d.at);
+        }
+        for line in self.signing.log_lines(d.at) {
+            eprintln!("{line}");
+        }
         messages
     }
 
+    /// A SETUP_SIGNING from `sender` (system, component, link): for us, it sets or clears the
+    /// key when `trusted`; the new state is saved at once.
+    fn setup_signing(
+        &mut self,
+        setup: &SETUP_SIGNING_DATA,
+        trusted: bool,
+        sender: (u32, u8, usize),
+        wall: u64,
+        at: Instant,
+    ) {
+        let (system_id, component_id) = self.header;
+        if setup.target_system != system_id
+            || (setup.target_component != 0 && setup.target_component != component_id)
+        {
+            return;
+        }
+        let (system, component, link) = sender;
+        let what = match self.signing.setup(trusted, sender, setup, wall) {
+            Setup::Refused => return,
+            Setup::KeySet => "new signing key",
+            Setup::Disabled => "signing turned off",
+        };
+        eprintln!("signing: {what} by SETUP_SIGNING from {system}/{component} on link {link}");
+        if let Err(e) = self.signing.save(at) {
+            eprintln!("signing: cannot save the signing state: {e}");
+        }
+    }
+
     /// Sends every message (MAVLink 2) to its destination's peers, logging each frame once.
+    /// With signing on, the frame is signed once per endpoint it goes out on (link id = the
+    /// endpoint's index).
     pub fn send(&mut self, out: &[Outgoing]) {
+        let wall = timestamp_of(SystemTime::now());
         for o in out {
             let header = MavHeader {
                 system_id: u32::from(self.header.0),
@@ -298,30 +370,65 @@ impl Links {
                 sequence: self.sequence,
             };
             self.sequence = self.sequence.wrapping_add(1);
-            let mut frame = Vec::with_capacity(280);
-            if mavlink::write_v2_msg(&mut frame, header, &o.message).is_err() {
-                self.stats.send_failures += 1;
+            self.stats.frames_out += 1;
+            let targets = self.peers.targets(o.destination);
+            if !self.signing.is_on() {
+                let mut frame = MAVLinkV2MessageRaw::new();
+                frame.serialize_message(header, &o.message);
+                self.transmit(frame.raw_bytes(), &targets);
                 continue;
             }
-            if let Some(log) = &mut self.tlog {
-                let _ = log.frame(&frame);
-            }
-            self.stats.frames_out += 1;
-            for (socket, addr) in self.peers.targets(o.destination) {
-                if self.sockets[socket].send_to(&frame, addr).is_err() {
-                    self.stats.send_failures += 1;
-                }
+            let mut sockets: Vec<usize> = targets.iter().map(|&(socket, _)| socket).collect();
+            sockets.sort_unstable();
+            sockets.dedup();
+            for socket in sockets {
+                let mut frame = MAVLinkV2MessageRaw::new();
+                frame.serialize_message_for_signing(header, &o.message);
+                let link_id = u8::try_from(socket).unwrap_or(u8::MAX);
+                self.signing.sign(&mut frame, link_id, wall);
+                let on_socket: Vec<_> = targets.iter().filter(|t| t.0 == socket).copied().collect();
+                self.transmit(frame.raw_bytes(), &on_socket);
             }
         }
     }
 
-    /// Forgets silent peers and flushes the tlog.
+    /// Logs one frame and sends it to `targets`.
+    fn transmit(&mut self, frame: &[u8], targets: &[(usize, SocketAddr)]) {
+        if let Some(log) = &mut self.tlog {
+            let _ = log.frame(frame);
+        }
+        for &(socket, addr) in targets {
+            if self.sockets[socket].send_to(frame, addr).is_err() {
+                self.stats.send_failures += 1;
+            }
+        }
+    }
+
+    /// Forgets silent peers, flushes the tlog, logs the signing layer's drops and saves its
+    /// state when due (a failed save is reported and retried later: the run goes on).
     pub fn housekeeping(&mut self, now: Instant) -> io::Result<()> {
         self.peers.expire(now);
+        for line in self.signing.log_lines(now) {
+            eprintln!("{line}");
+        }
+        if self.signing.save_due(now)
+            && let Err(e) = self.signing.save(now)
+        {
+            eprintln!("signing: cannot save the signing state: {e}");
+        }
         match &mut self.tlog {
             Some(log) => log.flush(),
             None => Ok(()),
         }
+    }
+
+    /// The end of a run: housekeeping, then the signing state saved if it changed.
+    pub fn finish(&mut self, now: Instant) -> io::Result<()> {
+        self.housekeeping(now)?;
+        if self.signing.unsaved() {
+            self.signing.save(now)?;
+        }
+        Ok(())
     }
 }
 

@@ -9,6 +9,7 @@ pub mod mission_file;
 pub mod params;
 pub mod persist;
 pub mod plan;
+pub mod signing;
 pub mod sitl;
 pub mod store;
 pub mod telemetry;

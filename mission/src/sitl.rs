@@ -6,7 +6,8 @@
 //! step boundaries. Wall time sets the pace only: step `k` is due at wall time
 //! `t0 + k·period / speedup` (re-anchored when SIM_SPEEDUP changes, and when the flight is
 //! more than [`MAX_LAG`] behind, so that a slow stretch is not caught up in a burst); the
-//! physics never reads it. The loop ends when `stop` completes (Ctrl-C, SIGTERM).
+//! physics never reads it. The loop ends when `stop` completes (Ctrl-C, SIGTERM), after the
+//! links have flushed the tlog and saved the signing state.
 
 use crate::endpoint::{Datagram, LinkStats, Links};
 use crate::flight::FlightSystem;
@@ -85,7 +86,7 @@ pub async fn run(
             tokio::select! {
                 biased;
                 () = &mut stop => {
-                    links.housekeeping(Instant::now())?;
+                    links.finish(Instant::now())?;
                     return Ok(RunSummary {
                         sim_time_s: flight.state().time_s,
                         steps,
