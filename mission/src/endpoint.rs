@@ -551,4 +551,110 @@ mod tests {
         assert_eq!(links.stats().frames_in, 2);
         assert_eq!(links.stats().frames_out, 1);
     }
+
+    #[tokio::test]
+    async fn signed_links_drop_unsigned_frames_and_sign_what_they_send() {
+        use crate::signing::{Key, LinkConfig, LinkPolicy};
+        use mavlink::dialects::common::SETUP_SIGNING_DATA;
+        let key = Key::from_passphrase("endpoint test");
+        let mut signing = Signing::new(vec![
+            LinkConfig::default(),
+            LinkConfig {
+                policy: LinkPolicy::AllowUnsigned,
+                trusted: true,
+            },
+        ]);
+        signing.override_key(key.clone());
+        let any: SocketAddr = "127.0.0.1:0".parse().unwrap();
+        let mut links = Links::open(
+            &[EndpointSpec::Listen(any), EndpointSpec::Listen(any)],
+            1,
+            1,
+            None,
+        )
+        .await
+        .unwrap()
+        .with_signing(signing);
+        let (required, lenient) = (links.local_addrs()[0], links.local_addrs()[1]);
+        let gcs = UdpSocket::bind("127.0.0.1:0").await.unwrap();
+        let header = MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        };
+        let heartbeat = MavMessage::HEARTBEAT(HEARTBEAT_DATA::DEFAULT);
+        let mut unsigned = Vec::new();
+        mavlink::write_v2_msg(&mut unsigned, header, &heartbeat).unwrap();
+        // unsigned on the required link: nothing, and no peer learned
+        gcs.send_to(&unsigned, required).await.unwrap();
+        let d = links.recv().await.unwrap();
+        assert!(links.decode(&d).is_empty());
+        assert!(links.peers.is_empty());
+        // unsigned on the allow-unsigned link: delivered; its SETUP_SIGNING is not trusted
+        let setup = MavMessage::SETUP_SIGNING(SETUP_SIGNING_DATA {
+            initial_timestamp: 0,
+            target_system: 1,
+            target_component: 1,
+            secret_key: [0; 32],
+        });
+        let mut bytes = unsigned.clone();
+        mavlink::write_v2_msg(&mut bytes, header, &setup).unwrap();
+        gcs.send_to(&bytes, lenient).await.unwrap();
+        let d = links.recv().await.unwrap();
+        let msgs = links.decode(&d);
+        assert_eq!(
+            msgs.len(),
+            1,
+            "the heartbeat only: SETUP_SIGNING stays here"
+        );
+        assert!(
+            links.signing_on(),
+            "an untrusted SETUP_SIGNING changes nothing"
+        );
+        // signed with the key on the required link: delivered, the peer learned
+        let mut gcs_signing = Signing::new(vec![]);
+        gcs_signing.override_key(key.clone());
+        let mut frame = MAVLinkV2MessageRaw::new();
+        frame.serialize_message_for_signing(header, &heartbeat);
+        gcs_signing.sign(&mut frame, 0, timestamp_of(SystemTime::now()));
+        gcs.send_to(frame.raw_bytes(), required).await.unwrap();
+        let d = links.recv().await.unwrap();
+        assert_eq!(links.decode(&d).len(), 1);
+        // the same bytes again: a replay
+        gcs.send_to(frame.raw_bytes(), required).await.unwrap();
+        let d = links.recv().await.unwrap();
+        assert!(links.decode(&d).is_empty());
+        let c = links.stats().signing;
+        assert_eq!(
+            (c.accepted_signed, c.unsigned_allowed, c.unsigned_dropped),
+            (1, 2, 1)
+        );
+        assert_eq!((c.replayed_dropped, c.setup_refused), (1, 1));
+        // what goes out is signed with the key, link id = the endpoint's index
+        links.send(&[Outgoing {
+            destination: Destination::To(GCS1),
+            message: heartbeat,
+        }]);
+        let mut checker = Signing::new(vec![]);
+        checker.override_key(key);
+        let mut link_ids = Vec::new();
+        for _ in 0..2 {
+            let mut buf = [0u8; 300];
+            let (n, _) = gcs.recv_from(&mut buf).await.unwrap();
+            let raw = MavlinkReader::new(&buf[..n])
+                .read_any_raw_message::<MavMessage>()
+                .unwrap();
+            let wall = timestamp_of(SystemTime::now());
+            assert_eq!(
+                checker.verify(0, &raw, wall),
+                Verdict::Accept { trusted: true }
+            );
+            let MAVLinkMessageRaw::V2(v2) = raw else {
+                panic!("MAVLink 2")
+            };
+            link_ids.push(v2.signature_link_id());
+        }
+        link_ids.sort_unstable();
+        assert_eq!(link_ids, vec![0, 1], "one frame per endpoint");
+    }
 }
