@@ -151,6 +151,26 @@ pub struct SitlArgs {
     /// Write no .tlog.
     #[arg(long)]
     pub no_tlog: bool,
+    /// MAVLink 2 signing key file: 32 raw bytes or 64 hexadecimal digits. Every link then
+    /// signs what it sends and drops unsigned, forged and replayed frames (see
+    /// --signing-allow-unsigned); used instead of the key stored in the state directory,
+    /// without replacing it there.
+    #[arg(long, value_name = "FILE", conflicts_with = "signing_passphrase")]
+    pub signing_key: Option<PathBuf>,
+    /// MAVLink 2 signing key as a passphrase: the key is its SHA-256, as MAVProxy's `signing
+    /// setup PASSPHRASE` derives it. As --signing-key otherwise.
+    #[arg(long, value_name = "TEXT")]
+    pub signing_passphrase: Option<String>,
+    /// With a signing key: this endpoint (a --listen or --out one, or a default one such as
+    /// udp:127.0.0.1:14540) also accepts unsigned frames, e.g. for MAVSDK, which cannot sign;
+    /// they never change the key. Repeatable.
+    #[arg(long, value_name = "udp:HOST:PORT")]
+    pub signing_allow_unsigned: Vec<String>,
+    /// While no signing key is set, accept SETUP_SIGNING (the first key) in unsigned frames on
+    /// this endpoint, e.g. a local MAVProxy's `signing setup`. Once a key is set only frames
+    /// signed with it may change it. Repeatable.
+    #[arg(long, value_name = "udp:HOST:PORT")]
+    pub signing_trusted: Vec<String>,
 }
 
 #[derive(Debug, Subcommand)]

@@ -1,6 +1,8 @@
 //! `compound-sitl [sitl]`: the MAVLink vehicle. Resolves the links, the instance offsets, the
 //! home origin and the state directory from the command line, builds the flight, loads the
-//! parameters and the mission (`--mission FILE`, else the stored one), and runs the SITL loop until Ctrl-C or SIGTERM.
+//! parameters, the mission (`--mission FILE`, else the stored one) and the signing state (key
+//! and policy from `--signing-*`, else the stored key), and runs the SITL loop until Ctrl-C or
+//! SIGTERM.
 
 use crate::cli::{PlantArgs, SitlArgs};
 use crate::flight::{Flight, FlightSetup, PlantKind, Start};
@@ -10,6 +12,7 @@ use mission::endpoint::{EndpointSpec, Links, parse_udp};
 use mission::flight::FlightSystem;
 use mission::geo::{GeoOrigin, Geodetic};
 use mission::params::{Params, names};
+use mission::signing::{Key, LinkConfig, LinkPolicy, Signing};
 use mission::tlog::Tlog;
 use mission::vehicle::{COMPONENT_ID, Vehicle, VehicleConfig};
 use sim::actuators::Actuators;
@@ -114,6 +117,53 @@ fn endpoints(args: &SitlArgs) -> anyhow::Result<Vec<EndpointSpec>> {
     Ok(specs)
 }
 
+/// The signing state: the one stored in `state_dir` with the command line's key (if any) in
+/// effect, and each endpoint's policy. `--signing-allow-unsigned` and `--signing-trusted` must
+/// name endpoints of `specs`.
+fn signing(
+    args: &SitlArgs,
+    specs: &[EndpointSpec],
+    state_dir: &std::path::Path,
+) -> anyhow::Result<Signing> {
+    let mut links = vec![LinkConfig::default(); specs.len()];
+    let mut mark = |option: &str, texts: &[String], set: fn(&mut LinkConfig)| {
+        for text in texts {
+            let addr = parse_udp(text).map_err(|e| anyhow::anyhow!("{option} {e}"))?;
+            let mut found = false;
+            for (link, spec) in links.iter_mut().zip(specs) {
+                if matches!(*spec, EndpointSpec::Listen(a) | EndpointSpec::Out(a) if a == addr) {
+                    set(link);
+                    found = true;
+                }
+            }
+            if !found {
+                bail!("{option} {text}: not an endpoint (--listen, --out or a default one)");
+            }
+        }
+        Ok(())
+    };
+    mark(
+        "--signing-allow-unsigned",
+        &args.signing_allow_unsigned,
+        |l| l.policy = LinkPolicy::AllowUnsigned,
+    )?;
+    mark("--signing-trusted", &args.signing_trusted, |l| {
+        l.trusted = true
+    })?;
+    let mut signing = Signing::load(state_dir, links).map_err(|e| {
+        anyhow::anyhow!("the signing state {e} (fix it or delete it to start unsigned)")
+    })?;
+    let key = match (&args.signing_key, &args.signing_passphrase) {
+        (Some(path), _) => Some(Key::read(path).map_err(|e| anyhow::anyhow!("--signing-key {e}"))?),
+        (None, Some(text)) => Some(Key::from_passphrase(text)),
+        (None, None) => None,
+    };
+    if let Some(key) = key {
+        signing.override_key(key);
+    }
+    Ok(signing)
+}
+
 /// The flight: on the ground at the origin with the `--home` heading, calm air (the wind
 /// comes from the SIM_WIND_* parameters), the aircraft's built-in gains or `--gains`.
 /// Returns it with the aircraft's actuators (for the PWM mapping of SERVO_OUTPUT_RAW).
@@ -157,6 +207,7 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
         );
     }
 
+    let signing = signing(args, &specs, &state_dir)?;
     let (flight, flight_actuators) = build_flight(&args.plant, &home)?;
     let mut flight: Box<dyn FlightSystem> = Box::new(flight);
     let mut params = Params::new(flight.tunables(), Some(&state_dir));
@@ -221,10 +272,12 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
         .build()
         .context("cannot start the async runtime")?;
     let summary = runtime.block_on(async {
-        let mut links = Links::open(&specs, system_id, COMPONENT_ID, tlog).await?;
+        let mut links = Links::open(&specs, system_id, COMPONENT_ID, tlog)
+            .await?
+            .with_signing(signing);
         let addrs: Vec<String> = links.local_addrs().iter().map(|a| a.to_string()).collect();
         eprintln!(
-            "compound-sitl: system {system_id}, sockets {}, sending to {}, state in {}",
+            "compound-sitl: system {system_id}, sockets {}, sending to {}, state in {}, signing {}",
             addrs.join(" "),
             specs
                 .iter()
@@ -234,7 +287,8 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
                 })
                 .collect::<Vec<_>>()
                 .join(" "),
-            state_dir.display()
+            state_dir.display(),
+            if links.signing_on() { "on" } else { "off" }
         );
         mission::sitl::run(
             flight.as_mut() as &mut dyn FlightSystem,
@@ -252,6 +306,21 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
         summary.links.frames_in,
         summary.links.frames_out
     );
+    let s = summary.links.signing;
+    if s != mission::signing::SigningCounters::default() {
+        eprintln!(
+            "compound-sitl: signing: {} signed accepted, {} unsigned allowed, {} unsigned \
+             dropped, {} bad signature dropped, {} replayed dropped, SETUP_SIGNING {} applied \
+             {} refused",
+            s.accepted_signed,
+            s.unsigned_allowed,
+            s.unsigned_dropped,
+            s.bad_signature_dropped,
+            s.replayed_dropped,
+            s.setup_accepted,
+            s.setup_refused
+        );
+    }
     Ok(())
 }
 

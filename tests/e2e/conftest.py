@@ -69,22 +69,25 @@ class Sitl:
     def system_id(self):
         return 1 + self.instance
 
-    def connect(self, source_system=255, source_component=190):
-        return Gcs(self, source_system, source_component)
+    def connect(self, source_system=255, source_component=190, signing_key=None, port=None):
+        return Gcs(self, source_system, source_component, signing_key, port)
 
 
 class Gcs:
-    """A pymavlink ground station talking to the vehicle's listen port."""
+    """A pymavlink ground station talking to the vehicle's listen port (or `port`), signing
+    with `signing_key` (32 bytes) when given."""
 
-    def __init__(self, sitl, source_system, source_component):
+    def __init__(self, sitl, source_system, source_component, signing_key=None, port=None):
         self.sitl = sitl
         self.conn = mavutil.mavlink_connection(
-            f"udpout:127.0.0.1:{sitl.port}",
+            f"udpout:127.0.0.1:{port or sitl.port}",
             source_system=source_system,
             source_component=source_component,
             dialect="common",
         )
         self.mav = self.conn.mav
+        if signing_key is not None:
+            self.conn.setup_signing(signing_key, sign_outgoing=True)
         deadline = time.monotonic() + 20
         hb = None
         while hb is None:
