@@ -167,21 +167,25 @@ pub struct SigningCounters {
     pub setup_refused: u64,
 }
 
-/// Why a frame was dropped.
+/// Why a frame, or the SETUP_SIGNING it carried, was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Drop {
+pub enum Refusal {
+    /// Unsigned on a link that requires signing.
     Unsigned,
+    /// Signed, but not with the key.
     BadSignature,
+    /// Not newer than its stream's last frame, or a new stream's first frame too old.
     Replayed,
+    /// A SETUP_SIGNING not from a trusted link.
     SetupRefused,
 }
 
-impl Drop {
-    const ALL: [Drop; 4] = [
-        Drop::Unsigned,
-        Drop::BadSignature,
-        Drop::Replayed,
-        Drop::SetupRefused,
+impl Refusal {
+    const ALL: [Refusal; 4] = [
+        Refusal::Unsigned,
+        Refusal::BadSignature,
+        Refusal::Replayed,
+        Refusal::SetupRefused,
     ];
 
     fn index(self) -> usize {
@@ -190,10 +194,10 @@ impl Drop {
 
     fn describe(self) -> &'static str {
         match self {
-            Drop::Unsigned => "unsigned frame(s) dropped on a link that requires signing",
-            Drop::BadSignature => "frame(s) with a bad signature dropped",
-            Drop::Replayed => "replayed or stale signed frame(s) dropped",
-            Drop::SetupRefused => "SETUP_SIGNING refused (not from a trusted link)",
+            Refusal::Unsigned => "unsigned frame(s) dropped on a link that requires signing",
+            Refusal::BadSignature => "frame(s) with a bad signature dropped",
+            Refusal::Replayed => "replayed or stale signed frame(s) dropped",
+            Refusal::SetupRefused => "SETUP_SIGNING refused (not from a trusted link)",
         }
     }
 }
@@ -204,7 +208,7 @@ pub enum Verdict {
     /// Hand it on; `trusted` when it may change the key.
     Accept { trusted: bool },
     /// Drop it (counted and logged).
-    Drop(Drop),
+    Drop(Refusal),
 }
 
 /// What a SETUP_SIGNING did.
@@ -399,14 +403,14 @@ impl Signing {
                     self.counters.unsigned_allowed += 1;
                     return Verdict::Accept { trusted: false };
                 }
-                return self.drop(Drop::Unsigned, (from.0, from.1, link));
+                return self.refuse(Refusal::Unsigned, (from.0, from.1, link));
             }
         };
         let from = (signed.system_id(), signed.component_id(), link);
         let mut expected = [0u8; 6];
         signed.calculate_signature(key.bytes(), &mut expected);
         if expected != signed.signature_value() {
-            return self.drop(Drop::BadSignature, from);
+            return self.refuse(Refusal::BadSignature, from);
         }
         self.advance_clock(wall);
         let stream = (
@@ -420,7 +424,7 @@ impl Signing {
             None => stamp + NEW_STREAM_WINDOW >= self.timestamp,
         };
         if !fresh {
-            return self.drop(Drop::Replayed, from);
+            return self.refuse(Refusal::Replayed, from);
         }
         self.streams.insert(stream, stamp);
         self.timestamp = self.timestamp.max(stamp);
@@ -429,13 +433,13 @@ impl Signing {
         Verdict::Accept { trusted: true }
     }
 
-    fn drop(&mut self, why: Drop, from: (u32, u8, usize)) -> Verdict {
+    fn refuse(&mut self, why: Refusal, from: (u32, u8, usize)) -> Verdict {
         let c = &mut self.counters;
         match why {
-            Drop::Unsigned => c.unsigned_dropped += 1,
-            Drop::BadSignature => c.bad_signature_dropped += 1,
-            Drop::Replayed => c.replayed_dropped += 1,
-            Drop::SetupRefused => c.setup_refused += 1,
+            Refusal::Unsigned => c.unsigned_dropped += 1,
+            Refusal::BadSignature => c.bad_signature_dropped += 1,
+            Refusal::Replayed => c.replayed_dropped += 1,
+            Refusal::SetupRefused => c.setup_refused += 1,
         }
         let slot = &mut self.log[why.index()];
         slot.pending += 1;
@@ -472,7 +476,7 @@ impl Signing {
         wall: u64,
     ) -> Setup {
         if !trusted {
-            self.drop(Drop::SetupRefused, from);
+            self.refuse(Refusal::SetupRefused, from);
             return Setup::Refused;
         }
         self.counters.setup_accepted += 1;
@@ -493,7 +497,7 @@ impl Signing {
     /// line of that kind is [`LOG_INTERVAL`] old (or there was none), with the count since.
     pub fn log_lines(&mut self, at: Instant) -> Vec<String> {
         let mut lines = Vec::new();
-        for why in Drop::ALL {
+        for why in Refusal::ALL {
             let slot = &mut self.log[why.index()];
             let due = slot
                 .last_line
@@ -650,11 +654,11 @@ mod tests {
         // the same bytes again, and the older frame after the newer one
         assert_eq!(
             vehicle.verify(0, &parse(&second), WALL),
-            Verdict::Drop(Drop::Replayed)
+            Verdict::Drop(Refusal::Replayed)
         );
         assert_eq!(
             vehicle.verify(0, &parse(&first), WALL),
-            Verdict::Drop(Drop::Replayed)
+            Verdict::Drop(Refusal::Replayed)
         );
         let c = vehicle.counters();
         assert_eq!((c.accepted_signed, c.replayed_dropped), (2, 2));
@@ -669,7 +673,7 @@ mod tests {
         let forged = signed_frame(&mut stranger, 255, 0, WALL);
         assert_eq!(
             vehicle.verify(0, &parse(&forged), WALL),
-            Verdict::Drop(Drop::BadSignature)
+            Verdict::Drop(Refusal::BadSignature)
         );
         // a valid frame with its timestamp moved on (replay protection bypass) is forged too
         let mut gcs = on(vec![]);
@@ -678,7 +682,7 @@ mod tests {
         bumped[ts_at] = bumped[ts_at].wrapping_add(1);
         assert_eq!(
             vehicle.verify(0, &parse(&bumped), WALL),
-            Verdict::Drop(Drop::BadSignature)
+            Verdict::Drop(Refusal::BadSignature)
         );
         assert_eq!(vehicle.counters().bad_signature_dropped, 2);
         assert_eq!(vehicle.counters().accepted_signed, 0);
@@ -691,7 +695,7 @@ mod tests {
         let old = signed_frame(&mut gcs, 255, 0, WALL - NEW_STREAM_WINDOW - 1);
         assert_eq!(
             vehicle.verify(0, &parse(&old), WALL),
-            Verdict::Drop(Drop::Replayed)
+            Verdict::Drop(Refusal::Replayed)
         );
         let mut gcs = on(vec![]);
         let recent = signed_frame(&mut gcs, 255, 0, WALL - NEW_STREAM_WINDOW + 100);
@@ -770,7 +774,7 @@ mod tests {
         let frame = parse(&unsigned_frame());
         assert_eq!(
             vehicle.verify(0, &frame, WALL),
-            Verdict::Drop(Drop::Unsigned)
+            Verdict::Drop(Refusal::Unsigned)
         );
         assert_eq!(
             vehicle.verify(1, &frame, WALL),
@@ -857,7 +861,7 @@ mod tests {
         let mut gcs = on(vec![]);
         assert_eq!(
             s.verify(0, &parse(&signed_frame(&mut gcs, 255, 0, WALL + 600)), WALL),
-            Verdict::Drop(Drop::BadSignature),
+            Verdict::Drop(Refusal::BadSignature),
             "the old key no longer verifies"
         );
         assert_eq!(
@@ -938,7 +942,7 @@ mod tests {
         assert_eq!(again.timestamp(), s.timestamp());
         assert_eq!(
             again.verify(0, &parse(&early), WALL),
-            Verdict::Drop(Drop::Replayed)
+            Verdict::Drop(Refusal::Replayed)
         );
         // a command-line key is used but not stored
         let mut cli = Signing::load(&dir, vec![]).unwrap();
