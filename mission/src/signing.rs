@@ -1,7 +1,8 @@
-//! MAVLink 2 message signing of the links, sans-IO: the secret key, the per-link policy for
-//! unsigned traffic, verification of incoming frames with replay protection, signing of
-//! outgoing frames, the local signing timestamp, counters and rate-limited log lines, and the
-//! persisted state (`signing.json` in the state directory).
+//! MAVLink 2 message signing of the links: the secret key, the per-link policy for unsigned
+//! traffic, verification of incoming frames with replay protection, signing of outgoing
+//! frames, the local signing timestamp, counters and rate-limited log lines, and the persisted
+//! state (`signing.json` in the state directory). Sans-IO but for reading and writing that
+//! file: the caller passes frames, the wall clock and the link time in.
 //!
 //! A frame is signed as the MAVLink 2 signing spec says: incompatibility flag 0x01 and 13
 //! trailing bytes (link id, 48-bit timestamp in units of 10 µs since 2015-01-01 00:00 UTC, the
@@ -49,6 +50,8 @@ pub const EPOCH_UNIX_S: u64 = 1_420_070_400;
 /// How far behind the local timestamp the first frame of a new stream may be (10 µs units:
 /// 60 s).
 pub const NEW_STREAM_WINDOW: u64 = 60 * TICKS_PER_S;
+/// The largest timestamp a frame can carry (48 bits, the year 2104).
+pub const MAX_TIMESTAMP: u64 = (1 << 48) - 1;
 /// The state is saved at most this often while it changes (link time).
 pub const SAVE_INTERVAL: Duration = Duration::from_secs(10);
 /// One log line per kind of dropped frame at most this often (link time).
@@ -314,7 +317,7 @@ impl Signing {
             stored_key: key.clone(),
             key,
             links,
-            timestamp: stored.timestamp,
+            timestamp: stored.timestamp.min(MAX_TIMESTAMP),
             streams: stored
                 .streams
                 .iter()
@@ -453,7 +456,7 @@ impl Signing {
         let Some(key) = &self.key else {
             return;
         };
-        let stamp = self.timestamp.max(wall);
+        let stamp = self.timestamp.max(wall).min(MAX_TIMESTAMP);
         *frame.signature_link_id_mut() = link;
         frame
             .signature_timestamp_bytes_mut()
@@ -461,7 +464,7 @@ impl Signing {
         let mut signature = [0u8; 6];
         frame.calculate_signature(key.bytes(), &mut signature);
         frame.signature_value_mut().copy_from_slice(&signature);
-        self.timestamp = stamp + 1;
+        self.timestamp = (stamp + 1).min(MAX_TIMESTAMP);
         self.dirty = true;
     }
 
@@ -480,7 +483,7 @@ impl Signing {
             return Setup::Refused;
         }
         self.counters.setup_accepted += 1;
-        self.advance_clock(wall.max(setup.initial_timestamp));
+        self.advance_clock(wall.max(setup.initial_timestamp).min(MAX_TIMESTAMP));
         self.dirty = true;
         if setup.secret_key == [0; KEY_BYTES] {
             self.key = None;
@@ -547,7 +550,7 @@ impl Signing {
         };
         let now = self.timestamp;
         self.streams
-            .retain(|_, &mut last| last + NEW_STREAM_WINDOW >= now);
+            .retain(|_, &mut last| last.saturating_add(NEW_STREAM_WINDOW) >= now);
         write_atomic_private(&path, &self.to_json())?;
         self.dirty = false;
         self.last_save = Some(at);
@@ -954,6 +957,60 @@ mod tests {
         std::fs::write(dir.join(SIGNING_FILE), b"{").unwrap();
         assert!(Signing::load(&dir, vec![]).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn saving_forgets_streams_a_minute_old_which_stay_refused() {
+        let dir = scratch("prune");
+        let t0 = Instant::now();
+        let mut s = Signing::load(&dir, vec![]).unwrap();
+        s.override_key(key());
+        let mut gcs = on(vec![]);
+        let old = signed_frame(&mut gcs, 255, 0, WALL);
+        assert_eq!(
+            s.verify(0, &parse(&old), WALL),
+            Verdict::Accept { trusted: true }
+        );
+        // a minute and more later the stream is dropped from the file
+        let later = WALL + NEW_STREAM_WINDOW + 1;
+        let mut frame = MAVLinkV2MessageRaw::new();
+        frame.serialize_message_for_signing(
+            header(1, 1),
+            &MavMessage::HEARTBEAT(HEARTBEAT_DATA::DEFAULT),
+        );
+        s.sign(&mut frame, 0, later);
+        s.save(t0).unwrap();
+        let mut again = Signing::load(&dir, vec![]).unwrap();
+        again.override_key(key());
+        assert!(again.streams.is_empty());
+        assert_eq!(
+            again.verify(0, &parse(&old), later),
+            Verdict::Drop(Refusal::Replayed),
+            "refused as a stale new stream"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn timestamps_stay_within_48_bits() {
+        let mut s = on(vec![]);
+        assert_eq!(
+            s.setup(
+                true,
+                (255, 190, 0),
+                &setup_data(*key().bytes(), u64::MAX),
+                WALL
+            ),
+            Setup::KeySet
+        );
+        let mut frame = MAVLinkV2MessageRaw::new();
+        frame.serialize_message_for_signing(
+            header(1, 1),
+            &MavMessage::HEARTBEAT(HEARTBEAT_DATA::DEFAULT),
+        );
+        s.sign(&mut frame, 0, WALL);
+        assert_eq!(frame.signature_timestamp(), MAX_TIMESTAMP);
+        assert_eq!(s.timestamp(), MAX_TIMESTAMP);
     }
 
     #[test]
