@@ -343,4 +343,36 @@ mod tests {
                 .contains("LON")
         );
     }
+
+    #[test]
+    fn signing_options_name_endpoints() {
+        use clap::Parser;
+        let dir = std::env::temp_dir().join(format!("sitl-signing-{}", std::process::id()));
+        let args = |extra: &[&str]| {
+            let mut argv = vec!["compound-sitl", "--listen", "udp:127.0.0.1:5000"];
+            argv.extend_from_slice(extra);
+            crate::cli::Cli::parse_from(argv).sitl
+        };
+        let a = args(&[
+            "--signing-passphrase",
+            "x",
+            "--signing-allow-unsigned",
+            "udp:127.0.0.1:14540",
+            "--signing-trusted",
+            "udp:127.0.0.1:5000",
+        ]);
+        let specs = endpoints(&a).unwrap();
+        let s = signing(&a, &specs, &dir).unwrap();
+        assert!(s.is_on());
+        // endpoints: the listen socket, 14550, 14540
+        assert!(s.link(0).trusted && s.requires_signature(0));
+        assert!(s.requires_signature(1) && !s.link(1).trusted);
+        assert_eq!(s.link(2).policy, LinkPolicy::AllowUnsigned);
+        assert!(!s.requires_signature(2));
+        let a = args(&["--signing-allow-unsigned", "udp:127.0.0.1:14541"]);
+        let e = signing(&a, &endpoints(&a).unwrap(), &dir).unwrap_err();
+        assert!(e.to_string().contains("not an endpoint"), "{e}");
+        let a = args(&[]);
+        assert!(!signing(&a, &endpoints(&a).unwrap(), &dir).unwrap().is_on());
+    }
 }
