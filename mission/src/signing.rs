@@ -395,24 +395,23 @@ impl Signing {
                 trusted: self.link(link).trusted,
             };
         };
+        let from = (frame.system_id(), frame.component_id(), link);
         let signed = match frame {
             MAVLinkMessageRaw::V2(raw) if raw.incompatibility_flags() & IFLAG_SIGNED != 0 => raw,
-            _ => {
-                let from = match frame {
-                    MAVLinkMessageRaw::V1(raw) => (u32::from(raw.system_id()), raw.component_id()),
-                    MAVLinkMessageRaw::V2(raw) => (raw.system_id(), raw.component_id()),
-                };
-                if self.link(link).policy == LinkPolicy::AllowUnsigned {
-                    self.counters.unsigned_allowed += 1;
-                    return Verdict::Accept { trusted: false };
-                }
-                return self.refuse(Refusal::Unsigned, (from.0, from.1, link));
+            _ if self.link(link).policy == LinkPolicy::AllowUnsigned => {
+                self.counters.unsigned_allowed += 1;
+                return Verdict::Accept { trusted: false };
             }
+            _ => return self.refuse(Refusal::Unsigned, from),
         };
-        let from = (signed.system_id(), signed.component_id(), link);
         let mut expected = [0u8; 6];
         signed.calculate_signature(key.bytes(), &mut expected);
-        if expected != signed.signature_value() {
+        // Compared in constant time: no early exit that would time the first wrong byte.
+        let difference = expected
+            .iter()
+            .zip(signed.signature_value())
+            .fold(0u8, |d, (a, b)| d | (a ^ b));
+        if difference != 0 {
             return self.refuse(Refusal::BadSignature, from);
         }
         self.advance_clock(wall);
