@@ -214,7 +214,7 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
     // The instance's default system id; a stored SYSID_THISMAV wins, --sysid over both.
     let default_sysid = 1 + args.instance;
     params
-        .set_transient(
+        .set_default(
             names::SYSID_THISMAV,
             f64::from(default_sysid),
             flight.as_mut(),
@@ -299,12 +299,14 @@ pub fn run(args: &SitlArgs) -> anyhow::Result<()> {
         .await
     })?;
     eprintln!(
-        "compound-sitl: stopped at t = {:.1} s after {} steps in {:.1} s ({} frames in, {} out)",
+        "compound-sitl: stopped at t = {:.1} s after {} steps in {:.1} s ({} frames in, {} out, \
+         {} datagrams dropped on a full inbound queue)",
         summary.sim_time_s,
         summary.steps,
         summary.wall_time_s,
         summary.links.frames_in,
-        summary.links.frames_out
+        summary.links.frames_out,
+        summary.links.inbound_dropped
     );
     let s = summary.links.signing;
     if s != mission::signing::SigningCounters::default() {

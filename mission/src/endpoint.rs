@@ -26,6 +26,11 @@ use std::time::{Duration, Instant, SystemTime};
 use tokio::net::UdpSocket;
 use tokio::sync::mpsc;
 
+/// Received datagrams waiting for the loop, at most: a peer flooding faster than the loop
+/// drains them loses the excess (counted) instead of growing memory without bound (at most
+/// 64 MB of 64 kB datagrams).
+pub const INBOUND_QUEUE: usize = 1024;
+
 /// Learned peers are dropped after this long without a datagram.
 pub const PEER_EXPIRY: Duration = Duration::from_secs(30);
 
@@ -168,6 +173,8 @@ pub struct LinkStats {
     pub send_failures: u64,
     /// Accepted and dropped frames of the signing layer.
     pub signing: SigningCounters,
+    /// Datagrams dropped on arrival because [`INBOUND_QUEUE`] was full.
+    pub inbound_dropped: u64,
 }
 
 /// The sockets, the peers and the optional tlog.
@@ -175,7 +182,9 @@ pub struct Links {
     /// Send handles of the endpoint sockets (non-blocking).
     sockets: Vec<std::net::UdpSocket>,
     peers: Peers,
-    rx: mpsc::UnboundedReceiver<Datagram>,
+    rx: mpsc::Receiver<Datagram>,
+    /// Datagrams the receiving tasks dropped on a full queue.
+    inbound_dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
     sequence: u8,
     header: (u8, u8),
     tlog: Option<Tlog>,
@@ -191,7 +200,8 @@ impl Links {
         component_id: u8,
         tlog: Option<Tlog>,
     ) -> io::Result<Self> {
-        let (tx, rx) = mpsc::unbounded_channel();
+        let (tx, rx) = mpsc::channel(INBOUND_QUEUE);
+        let inbound_dropped = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
         let mut sockets = Vec::new();
         let mut peers = Peers::default();
         let now = Instant::now();
@@ -221,6 +231,7 @@ impl Links {
             sockets.push(socket.try_clone()?);
             let socket = UdpSocket::from_std(socket)?;
             let tx = tx.clone();
+            let dropped = inbound_dropped.clone();
             tokio::spawn(async move {
                 let mut buf = vec![0u8; 65_536];
                 loop {
@@ -232,8 +243,12 @@ impl Links {
                                 bytes: buf[..n].to_vec(),
                                 at: Instant::now(),
                             };
-                            if tx.send(d).is_err() {
-                                break;
+                            match tx.try_send(d) {
+                                Ok(()) => {}
+                                Err(mpsc::error::TrySendError::Full(_)) => {
+                                    dropped.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                                }
+                                Err(mpsc::error::TrySendError::Closed(_)) => break,
                             }
                         }
                         // ICMP errors from a vanished peer surface here on some systems.
@@ -246,6 +261,7 @@ impl Links {
             sockets,
             peers,
             rx,
+            inbound_dropped,
             sequence: 0,
             header: (system_id, component_id),
             tlog,
@@ -277,6 +293,9 @@ impl Links {
     pub fn stats(&self) -> LinkStats {
         LinkStats {
             signing: self.signing.counters(),
+            inbound_dropped: self
+                .inbound_dropped
+                .load(std::sync::atomic::Ordering::Relaxed),
             ..self.stats
         }
     }
@@ -656,5 +675,37 @@ mod tests {
         }
         link_ids.sort_unstable();
         assert_eq!(link_ids, vec![0, 1], "one frame per endpoint");
+    }
+
+    #[tokio::test]
+    async fn a_flood_fills_the_bounded_inbound_queue_and_the_excess_is_counted() {
+        let mut links = Links::open(
+            &[EndpointSpec::Listen("127.0.0.1:0".parse().unwrap())],
+            1,
+            1,
+            None,
+        )
+        .await
+        .unwrap();
+        let vehicle_addr = links.local_addrs()[0];
+        let flooder = UdpSocket::bind("127.0.0.1:0").await.unwrap();
+        let sent = 3 * INBOUND_QUEUE;
+        for _ in 0..sent {
+            flooder.send_to(&[0xfd, 0, 0], vehicle_addr).await.unwrap();
+            // Let the receiving task run; nothing drains the queue meanwhile.
+            tokio::task::yield_now().await;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(200)).await;
+        let mut queued = 0;
+        while let Ok(d) = links.rx.try_recv() {
+            assert_eq!(d.bytes, [0xfd, 0, 0]);
+            queued += 1;
+        }
+        let dropped = links.stats().inbound_dropped as usize;
+        assert_eq!(queued, INBOUND_QUEUE, "the queue holds its bound");
+        assert!(
+            dropped > 0 && queued + dropped <= sent,
+            "{queued} + {dropped} of {sent}"
+        );
     }
 }

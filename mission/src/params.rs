@@ -291,6 +291,17 @@ impl Params {
         self.save()
     }
 
+    /// Replaces a parameter's default before [`Params::load`]: the value this state directory
+    /// starts with and saves (an instance's own system id), which a stored value overrides.
+    pub fn set_default(
+        &mut self,
+        name: &str,
+        value: f64,
+        flight: &mut dyn FlightSystem,
+    ) -> Result<(), ParamError> {
+        self.apply(name, value, flight)
+    }
+
     /// Sets a parameter for this run only (a command-line override): later saves keep the
     /// value it had before, until a [`Params::set`] of it.
     pub fn set_transient(
@@ -463,6 +474,28 @@ mod tests {
         // outside a tunable's range: refused before the flight sees it
         assert!(again.set("TEST_GAIN", 11.0, &mut f).is_err());
         assert_eq!(again.get("TEST_GAIN"), Some(1.0));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_instance_default_survives_a_save_and_a_restart() {
+        let dir = std::env::temp_dir().join(format!("params-default-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut f = PointMass::new();
+        let start = |f: &mut PointMass| {
+            let mut p = Params::new(f.tunables(), Some(&dir));
+            p.set_default(names::SYSID_THISMAV, 3.0, f).unwrap();
+            assert!(p.load(f).is_empty());
+            p
+        };
+        let mut p = start(&mut f);
+        // A save for another parameter must not store the table's default (1) for it.
+        p.set(names::CRUISE_SPEED, 40.0, &mut f).unwrap();
+        let mut again = start(&mut f);
+        assert_eq!(again.get(names::SYSID_THISMAV), Some(3.0));
+        // A value set by a ground station still wins over the default.
+        again.set(names::SYSID_THISMAV, 7.0, &mut f).unwrap();
+        assert_eq!(start(&mut f).get(names::SYSID_THISMAV), Some(7.0));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -8,8 +8,8 @@
 //!   request alternate with the legacy `MISSION_REQUEST`, which older scripts wait for; a peer
 //!   that answered a `MISSION_REQUEST`, or answers with `MISSION_ITEM`, is asked with
 //!   `MISSION_REQUEST` from then on. A request unanswered for 1.5 s (item 0) or
-//!   0.25 s (later items) is repeated, at most 5 times; then the upload is abandoned with
-//!   `MISSION_ACK(OPERATION_CANCELLED)`. Duplicates of received items are ignored, items ahead
+//!   0.25 s (later items) is repeated until 6 s pass without a new item; then the upload is
+//!   abandoned with `MISSION_ACK(OPERATION_CANCELLED)`. Duplicates of received items are ignored, items ahead
 //!   of the expected one make the vehicle ask again for the expected one. After the last item
 //!   the mission is validated ([`crate::plan`]): `MISSION_ACK(ACCEPTED)` carrying the new
 //!   mission's `opaque_id` and [`Handled::Replaced`], or the rejection's result (and no
@@ -45,8 +45,10 @@ use mavlink::dialects::common::{
 pub const FIRST_ITEM_TIMEOUT_S: f64 = 1.5;
 /// Wait for each later item (s).
 pub const ITEM_TIMEOUT_S: f64 = 0.25;
-/// Repeats of an unanswered request before the upload is abandoned.
-pub const MAX_RETRIES: u32 = 5;
+/// Link time (s) without a new item after which an upload is abandoned: the outstanding
+/// request is repeated every item timeout until then, so that an upload survives heavy loss
+/// (24 repeats of a later item; at 30 % loss each way a repeat succeeds half the time).
+pub const STALL_TIMEOUT_S: f64 = 6.0;
 
 /// What [`MissionTransfer::handle`] made of a message.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,7 +74,8 @@ struct Upload {
     legacy: bool,
     /// Link time (s) at which the outstanding request is repeated.
     deadline_s: f64,
-    retries: u32,
+    /// Link time (s) of the upload's start or of its last new item.
+    progress_s: f64,
 }
 
 impl Upload {
@@ -242,7 +245,7 @@ impl MissionTransfer {
     }
 
     /// Repeats an unanswered upload request when its timeout has passed, and abandons the
-    /// upload after [`MAX_RETRIES`] repeats (`MISSION_ACK(OPERATION_CANCELLED)`; the stored
+    /// upload after [`STALL_TIMEOUT_S`] without a new item (`MISSION_ACK(OPERATION_CANCELLED)`; the stored
     /// mission is untouched). Call it regularly (every few tens of milliseconds of link time).
     pub fn poll(&mut self, now_s: f64, out: &mut Vec<Outgoing>) {
         let Some(up) = self.upload.as_mut() else {
@@ -251,7 +254,7 @@ impl MissionTransfer {
         if now_s < up.deadline_s {
             return;
         }
-        if up.retries >= MAX_RETRIES {
+        if now_s - up.progress_s >= STALL_TIMEOUT_S {
             out.push(ack(
                 up.peer,
                 MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
@@ -261,7 +264,6 @@ impl MissionTransfer {
             self.upload = None;
             return;
         }
-        up.retries += 1;
         if up.items.is_empty() {
             // No answer yet: perhaps a peer that knows only the other request.
             up.legacy = !up.legacy;
@@ -309,7 +311,7 @@ impl MissionTransfer {
             items: Vec::with_capacity(usize::from(m.count)),
             legacy: false,
             deadline_s: now_s,
-            retries: 0,
+            progress_s: now_s,
         };
         request_next(now_s, &mut up, out);
         self.upload = Some(up);
@@ -347,7 +349,7 @@ impl MissionTransfer {
             return Handled::Handled;
         }
         up.items.push(item);
-        up.retries = 0;
+        up.progress_s = now_s;
         if up.expected() < up.count {
             request_next(now_s, up, out);
             return Handled::Handled;

@@ -13,7 +13,7 @@ use mavlink::dialects::common::{
 };
 use mission::link::{Address, Destination, Outgoing};
 use mission::plan::{Mission, MissionItem};
-use mission::transfer::{Handled, MissionTransfer};
+use mission::transfer::{Handled, MissionTransfer, STALL_TIMEOUT_S};
 
 const VEHICLE: Address = Address {
     system_id: 1,
@@ -345,7 +345,7 @@ fn a_peer_answering_only_legacy_requests_is_found_by_the_first_retry() {
 }
 
 #[test]
-fn unanswered_upload_is_abandoned_after_five_retries() {
+fn unanswered_upload_is_abandoned_after_the_stall_timeout() {
     let items = mission_items();
     let stored = Mission::from_items(items.clone());
     let mut t = MissionTransfer::new(VEHICLE);
@@ -354,15 +354,20 @@ fn unanswered_upload_is_abandoned_after_five_retries() {
     t.handle(0.1, GCS, &item_int(&items[0]), &stored, &mut out);
     out.clear();
     let mut now = 0.1;
-    while now < 5.0 {
+    while now < 0.1 + STALL_TIMEOUT_S - 0.05 {
+        now += 0.01;
+        t.poll(now, &mut out);
+    }
+    assert!(t.uploading(), "still waiting just before the stall timeout");
+    while now < 0.1 + STALL_TIMEOUT_S + 0.05 {
         now += 0.01;
         t.poll(now, &mut out);
     }
     let asked: Vec<_> = requests(&out, GCS);
     assert_eq!(
         asked,
-        vec![(1, false); 5],
-        "five repeats of the outstanding request"
+        vec![(1, false); 23],
+        "a repeat of the outstanding request every item timeout until the stall timeout"
     );
     let ack = the_ack(&out, GCS);
     assert_eq!(
@@ -374,7 +379,7 @@ fn unanswered_upload_is_abandoned_after_five_retries() {
     // still gives the stored mission.
     out.clear();
     assert_eq!(
-        t.handle(5.1, GCS, &item_int(&items[1]), &stored, &mut out),
+        t.handle(7.0, GCS, &item_int(&items[1]), &stored, &mut out),
         Handled::Handled
     );
     assert!(out.is_empty());

@@ -219,7 +219,7 @@ def test_a_ground_station_vanishing_mid_upload_leaves_the_mission_untouched(gcs)
         assert m is not None
         send_item(gcs.conn, new, m.seq)
         answered += 1
-    # The vehicle gives up (5 retries of 0.25 s) and says so.
+    # The vehicle gives up (6 s without a new item) and says so.
     ack = gcs.recv("MISSION_ACK", 10)
     assert ack is not None and ack.type != mavlink.MAV_MISSION_ACCEPTED
     back = fly_profile.download(gcs.conn)
