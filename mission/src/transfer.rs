@@ -245,15 +245,12 @@ impl MissionTransfer {
     }
 
     /// Repeats an unanswered upload request when its timeout has passed, and abandons the
-    /// upload after [`STALL_TIMEOUT_S`] without a new item (`MISSION_ACK(OPERATION_CANCELLED)`; the stored
-    /// mission is untouched). Call it regularly (every few tens of milliseconds of link time).
+    /// upload after [`STALL_TIMEOUT_S`] without a new item (`MISSION_ACK(OPERATION_CANCELLED)`;
+    /// the stored mission is untouched). Call it regularly (every few tens of milliseconds of link time).
     pub fn poll(&mut self, now_s: f64, out: &mut Vec<Outgoing>) {
         let Some(up) = self.upload.as_mut() else {
             return;
         };
-        if now_s < up.deadline_s {
-            return;
-        }
         if now_s - up.progress_s >= STALL_TIMEOUT_S {
             out.push(ack(
                 up.peer,
@@ -262,6 +259,9 @@ impl MissionTransfer {
                 0,
             ));
             self.upload = None;
+            return;
+        }
+        if now_s < up.deadline_s {
             return;
         }
         if up.items.is_empty() {
