@@ -1,8 +1,10 @@
-//! The point model with the main rotor's blade flap in multiblade coordinates: the nine body
-//! states of the paper's model plus coning β0 and the disc tilts β1c, β1s with their rates (15
-//! states), for the body–flap coupling the quasi-static model drops (the roll and pitch
-//! responses of a hingeless or offset-hinged rotor to cyclic overshoot through the coupled
-//! body/regressing-flap mode; the 9-state model rises monotonically and misses the peak).
+//! The point model with the main rotor's blade flap in multiblade coordinates and its dynamic
+//! inflow: the nine body states of the paper's model plus coning β0 and the disc tilts β1c, β1s
+//! with their rates and the Pitt–Peters inflow λ0, λ1s, λ1c (18 states), for the body–rotor
+//! coupling the quasi-static model drops: the roll and pitch responses of an offset-hinged rotor
+//! to cyclic overshoot through the coupled body/regressing-flap mode (the 9-state model rises
+//! monotonically and misses the peak), and the heave response to collective leads through the
+//! inflow's lag (the quasi-static inflow gives half the initial heave acceleration).
 //!
 //! # Method
 //! Multiblade (Coleman) coordinates and the constant-coefficient approximation: Johnson,
@@ -16,9 +18,10 @@
 //! derivative — body free, coupled body–blade accelerations, inflow, propeller inflow and the
 //! governed drivetrain — is differentiated by central differences in the coordinates
 //! s = [u v w p q r φ θ ψ | q (N) | q̇ (N) | λ0 λ1s λ1c | propeller λi | Q_engine] at
-//! [`SAMPLES`] azimuths over one revolution and averaged. The states kept are the body and
-//! (β0, β1c, β1s) with their rates; the rest (higher flap harmonics, inflow, propeller inflow)
-//! are residualised, s_f = −A_ff⁻¹(A_fk s_k + B_f u): quasi-static, as in the 9-state model.
+//! [`SAMPLES`] azimuths over one revolution and averaged. The states kept are the body,
+//! (β0, β1c, β1s) with their rates and the inflow; the rest (higher flap harmonics, propeller
+//! inflow) are residualised, s_f = −A_ff⁻¹(A_fk s_k + B_f u): quasi-static, as in the 9-state
+//! model.
 //! The rotor speed is held at trim (it is a scheduling parameter) with the engine torque
 //! balancing the load, Ω̇ = 0 standing in the engine torque's row, as the 9-state model's
 //! per-revolution drivetrain balance does.
@@ -36,18 +39,22 @@ use std::f64::consts::PI;
 
 /// Body states kept (the paper's nine).
 pub const BODY_STATES: usize = 9;
-/// Flap states kept: β0, β1c, β1s and their rates.
-pub const FLAP_STATES: usize = 6;
+/// Rotor states kept: β0, β1c, β1s, their rates, and the inflow λ0, λ1s, λ1c.
+pub const ROTOR_STATES: usize = 9;
 /// States of the model.
-pub const STATES: usize = BODY_STATES + FLAP_STATES;
-/// Names of the flap states, with units, in model order after the body states.
-pub const FLAP_STATE_NAMES: [&str; FLAP_STATES] = [
+pub const STATES: usize = BODY_STATES + ROTOR_STATES;
+/// Names of the rotor states, with units (inflow non-dimensional by ΩR), in model order after
+/// the body states.
+pub const ROTOR_STATE_NAMES: [&str; ROTOR_STATES] = [
     "beta0_rad",
     "beta1c_rad",
     "beta1s_rad",
     "beta0_dot_rad_s",
     "beta1c_dot_rad_s",
     "beta1s_dot_rad_s",
+    "lambda0",
+    "lambda1s",
+    "lambda1c",
 ];
 /// Azimuths sampled over the revolution for the average.
 pub const SAMPLES: usize = 24;
@@ -57,8 +64,8 @@ const SUBSTEPS: usize = 3;
 const FLAP_STEP_RAD: f64 = 1e-4;
 const FLAP_RATE_STEP_RAD_S: f64 = 1e-3;
 
-/// The 15-state model: A (15×15), B (15×6), the trim in model order (flap coordinates: the
-/// mean over the orbit).
+/// The 18-state model: A (18×18), B (18×6), the trim in model order (rotor states: the mean
+/// over the orbit).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlapModel {
     pub a: DMatrix<f64>,
@@ -212,7 +219,7 @@ fn derivative(
     out
 }
 
-/// The 15-state model of `plant` about `trim` (see the module documentation). Body and
+/// The 18-state model of `plant` about `trim` (see the module documentation). Body and
 /// control steps are those of `opts`.
 pub fn flap_model(
     plant: &NonlinearPlant,
@@ -273,10 +280,11 @@ pub fn flap_model(
     b *= scale;
     mean.iter_mut().for_each(|m| *m *= scale);
 
-    // Kept: body, then β0, β1c, β1s and their rates; the rest residualised.
+    // Kept: body, then β0, β1c, β1s, their rates and the inflow; the rest residualised.
     let kept: Vec<usize> = (0..BODY_STATES)
         .chain(BODY_STATES..BODY_STATES + 3)
         .chain(BODY_STATES + n..BODY_STATES + n + 3)
+        .chain(BODY_STATES + 2 * n..BODY_STATES + 2 * n + 3)
         .collect();
     let fast: Vec<usize> = (0..len).filter(|i| !kept.contains(i)).collect();
     let sub = |m: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
@@ -332,11 +340,18 @@ mod tests {
         let (plant, t, m) = model_at(0.0);
         let rotor = &plant.aircraft.rotors[0];
         let omega = rotor.gear_ratio * t.environment.rotor_speed_reference_rad_s.unwrap();
-        // Body held: the flap block. In hover coning and both cyclic modes share the damping
+        // Body held. In hover coning and both cyclic modes share the damping
         // γ*Ω/16 (γ* the Lock number reduced by the inflow's response); the rotating frequency
         // ω_r = √(ν²Ω² − σ²) appears as ω_r (coning), ω_r + Ω (advancing) and |ω_r − Ω|
         // (regressing) in the fixed frame (Johnson, Rotorcraft Aeromechanics, §15.3).
-        let block = sub(&m.a, BODY_STATES..STATES, BODY_STATES..STATES);
+        // The flap block with the inflow residualised (its quasi-static response).
+        let (fl, inflow) = (BODY_STATES..BODY_STATES + 6, BODY_STATES + 6..STATES);
+        let block = sub(&m.a, fl.clone(), fl.clone())
+            - sub(&m.a, fl.clone(), inflow.clone())
+                * sub(&m.a, inflow.clone(), inflow.clone())
+                    .try_inverse()
+                    .unwrap()
+                * sub(&m.a, inflow, fl);
         let mut eig: Vec<_> = block
             .complex_eigenvalues()
             .iter()

@@ -5,7 +5,7 @@
 //! Per grid node the model holds the trim state X0 of the nine point states [u, v, w, p, q, r,
 //! φ, θ, ψ] (ψ's trim is 0: the point models fly north), the trim controls U0 [A1, B1, Pd, θ0,
 //! Pa, δr], A (9×9) and B (9×6). The output equation is y = x (C = I, D = 0), stored implicitly.
-//! Each node also holds the 15-state point model with the main rotor's flap in multiblade
+//! Each node also holds the 18-state point model with the main rotor's flap in multiblade
 //! coordinates ([`FlapTables`], from [`flap_model`]), which the qLPV plant flies; the 9-state
 //! tables are the paper's and what the SCAS is designed on.
 //! Every entry is interpolated bilinearly in (V, Ω); with a single rotor speed in the grid
@@ -18,7 +18,7 @@
 //! clock).
 
 use crate::controls::Controls;
-use crate::flap_model::{self, FLAP_STATE_NAMES, FLAP_STATES};
+use crate::flap_model::{self, ROTOR_STATE_NAMES, ROTOR_STATES};
 use crate::grid::Grid;
 use crate::linearize::{LinearizeOptions, ModelOrder, RIGID_BODY_STATE_NAMES};
 use crate::nonlinear::NonlinearPlant;
@@ -131,15 +131,16 @@ pub struct Node {
     pub flap: Option<FlapTables>,
 }
 
-/// The 15-state point model of a node with the main rotor's flap in multiblade coordinates
-/// ([`flap_model`]): the nine point states then [`FLAP_STATE_NAMES`].
+/// The 18-state point model of a node with the main rotor's flap in multiblade coordinates and
+/// its inflow
+/// ([`flap_model`]): the nine point states then [`ROTOR_STATE_NAMES`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FlapTables {
-    /// Trim of the six flap states (rad, rad/s): the orbit's mean.
+    /// Trim of the nine rotor states (rad, rad/s, inflow ratios): the orbit's mean.
     pub x0: Vec<f64>,
-    /// A (15×15), row-major rows.
+    /// A (18×18), row-major rows.
     pub a: Vec<Vec<f64>>,
-    /// B (15×6), row-major rows.
+    /// B (18×6), row-major rows.
     pub b: Vec<Vec<f64>>,
 }
 
@@ -176,7 +177,7 @@ pub struct Weights {
 
 impl LpvModel {
     /// Trims and linearises at every grid point: the 9-state model (rotor quasi-static) and the
-    /// 15-state one with blade flap.
+    /// 18-state one with blade flap and inflow.
     pub fn build(
         plant: &NonlinearPlant,
         grid: &Grid,
@@ -306,7 +307,7 @@ impl LpvModel {
             };
             let vec_ok = |v: &[f64], len: usize| v.len() == len && v.iter().all(|x| x.is_finite());
             let flap_ok = n.flap.as_ref().is_none_or(|f| {
-                vec_ok(&f.x0, FLAP_STATES)
+                vec_ok(&f.x0, ROTOR_STATES)
                     && rows_ok(&f.a, flap_model::STATES, flap_model::STATES)
                     && rows_ok(&f.b, flap_model::STATES, INPUTS)
             });
@@ -332,17 +333,17 @@ impl LpvModel {
         Ok(())
     }
 
-    /// Whether the nodes carry the 15-state flap tables.
+    /// Whether the nodes carry the 18-state flap tables.
     pub fn has_flap(&self) -> bool {
         self.nodes.first().is_some_and(|n| n.flap.is_some())
     }
 
-    /// Names of the 15 states of the flap tables.
+    /// Names of the 18 states of the flap tables.
     pub fn flap_state_names(&self) -> Vec<String> {
         self.state_names
             .iter()
             .cloned()
-            .chain(FLAP_STATE_NAMES.iter().map(|s| s.to_string()))
+            .chain(ROTOR_STATE_NAMES.iter().map(|s| s.to_string()))
             .collect()
     }
 

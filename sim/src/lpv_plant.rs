@@ -5,7 +5,8 @@
 //! # State vector
 //! `[ rigid body (13): NED position, body velocity, quaternion, rates | actuator positions (6) ]`,
 //! then, when the model has flap tables, `[ β0, β1c, β1s (rad), β̇0, β̇1c, β̇1s (rad/s) ]` of the
-//! main rotor in multiblade coordinates, whose rows come from the 15-state tables as the body
+//! main rotor in multiblade coordinates and its inflow λ0, λ1s, λ1c, whose rows come from the
+//! 18-state tables as the body
 //! accelerations do (their trim is the orbit's mean; they carry the body–flap coupling).
 //! Ω is not a state: it is a scheduling parameter, the environment's rotor-speed reference when
 //! set, else the aircraft's governor schedule at the current airspeed.
@@ -61,12 +62,12 @@ pub const GROUND_STEP_CLEARANCE_M: f64 = 0.5;
 
 /// Point states of the flap tables: the nine body states and β0, β1c, β1s with their rates.
 pub const FLAP_POINT_STATES: usize = flap_model::STATES;
-/// Index of β0 in the state of a plant with flap (the six flap states follow the actuators).
+/// Index of β0 in the state of a plant with flap (the nine rotor states follow the actuators).
 pub const FLAP: usize = STATE_LEN;
 /// Rows of A and B the plant uses: the body accelerations u̇, v̇, ẇ, ṗ, q̇, ṙ (the attitude
-/// kinematics are exact) and, with flap, the six flap rows.
+/// kinematics are exact) and, with flap, the nine rotor rows.
 const BODY_ROWS: usize = 6;
-const FLAP_ROWS: usize = BODY_ROWS + flap_model::FLAP_STATES;
+const FLAP_ROWS: usize = BODY_ROWS + flap_model::ROTOR_STATES;
 /// Largest flat node: with flap.
 const MAX_NODE_LEN: usize = node_len(FLAP_POINT_STATES, FLAP_ROWS);
 
@@ -84,7 +85,7 @@ struct PlantNode {
 }
 
 impl PlantNode {
-    /// From a node's 9-state tables, or its 15-state flap tables when `flap`.
+    /// From a node's 9-state tables, or its 18-state flap tables when `flap`.
     fn new(node: &crate::lpv::Node, flap: bool) -> Self {
         let (x0, a, b): (Vec<f64>, &[Vec<f64>], &[Vec<f64>]) = match (&node.flap, flap) {
             (Some(f), true) => (node.x0.iter().chain(&f.x0).copied().collect(), &f.a, &f.b),
@@ -349,7 +350,7 @@ impl LpvPlant {
             .derivative(&Controls::from_array(act), u);
         dx[ACTUATORS..STATE_LEN].copy_from_slice(&act_dot.to_array());
         if self.flap {
-            dx[FLAP..FLAP + flap_model::FLAP_STATES].copy_from_slice(&acc[BODY_ROWS..FLAP_ROWS]);
+            dx[FLAP..FLAP + flap_model::ROTOR_STATES].copy_from_slice(&acc[BODY_ROWS..FLAP_ROWS]);
         }
     }
 
@@ -363,7 +364,7 @@ impl LpvPlant {
         self.flap
     }
 
-    /// The point model the plant flies at node `k`: trim state, A and B (9 or 15 states).
+    /// The point model the plant flies at node `k`: trim state, A and B (9 or 18 states).
     pub fn node_tables(&self, k: usize) -> (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let n = &self.model.nodes[k];
         match (&n.flap, self.flap) {
@@ -385,7 +386,7 @@ impl LpvPlant {
             self.model
                 .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
         {
-            let flap = &mut x[FLAP..FLAP + flap_model::FLAP_STATES];
+            let flap = &mut x[FLAP..FLAP + flap_model::ROTOR_STATES];
             flap.fill(0.0);
             for &(k, wk) in &w.nodes {
                 if let Some(f) = &self.model.nodes[k].flap {
@@ -398,7 +399,7 @@ impl LpvPlant {
     }
 
     /// The state flying point state `z` (the nine body states [u, v, w, p, q, r, φ, θ, ψ],
-    /// air-relative velocity in still air, then with flap the six flap states; flap states not
+    /// air-relative velocity in still air, then with flap the nine rotor states; rotor states not
     /// given are set to their trim at ρ) with actuators at `controls`, at the NED origin.
     pub fn state_from_point(&self, z: &[f64], controls: &Controls, rho: &Schedule) -> Vec<f64> {
         let mut x = vec![0.0; self.state_len()];
@@ -412,7 +413,7 @@ impl LpvPlant {
         x[ACTUATORS..STATE_LEN].copy_from_slice(&controls.to_array());
         self.set_flap_trim(&mut x, rho);
         if self.flap && z.len() >= FLAP_POINT_STATES {
-            x[FLAP..FLAP + flap_model::FLAP_STATES].copy_from_slice(&z[STATES..FLAP_POINT_STATES]);
+            x[FLAP..FLAP + flap_model::ROTOR_STATES].copy_from_slice(&z[STATES..FLAP_POINT_STATES]);
         }
         x
     }
@@ -421,7 +422,7 @@ impl LpvPlant {
 impl Plant for LpvPlant {
     fn state_len(&self) -> usize {
         if self.flap {
-            STATE_LEN + flap_model::FLAP_STATES
+            STATE_LEN + flap_model::ROTOR_STATES
         } else {
             STATE_LEN
         }
@@ -437,7 +438,7 @@ impl Plant for LpvPlant {
         .collect();
         n.extend(Controls::NAMES.iter().map(|c| format!("{c}_position_rad")));
         if self.flap {
-            n.extend(flap_model::FLAP_STATE_NAMES.iter().map(|s| s.to_string()));
+            n.extend(flap_model::ROTOR_STATE_NAMES.iter().map(|s| s.to_string()));
         }
         n
     }
@@ -484,7 +485,7 @@ impl Plant for LpvPlant {
 }
 
 /// The point-state derivatives of the LPV plant ([u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇, ψ̇], then with flap
-/// the six flap-state derivatives) at point state `z` (as [`LpvPlant::state_from_point`]) and
+/// the nine rotor-state derivatives) at point state `z` (as [`LpvPlant::state_from_point`]) and
 /// controls `u` (actuators at the controls), at ρ when given, else the state's own: the
 /// function whose Jacobian is the plant's point model.
 pub fn point_derivative(
@@ -518,7 +519,7 @@ pub fn point_derivative(
     out.extend_from_slice(&dx[10..13]);
     out.extend(crate::linearize::euler_rates(z[3], z[4], z[5], z[6], z[7]));
     if plant.flap {
-        out.extend_from_slice(&dx[FLAP..FLAP + flap_model::FLAP_STATES]);
+        out.extend_from_slice(&dx[FLAP..FLAP + flap_model::ROTOR_STATES]);
     }
     out
 }
@@ -803,7 +804,7 @@ mod tests {
     #[test]
     fn with_flap_every_node_is_an_equilibrium_whose_jacobian_is_the_flap_model() {
         let p = model();
-        assert!(p.has_flap() && p.state_len() == STATE_LEN + 6);
+        assert!(p.has_flap() && p.state_len() == STATE_LEN + flap_model::ROTOR_STATES);
         for k in 0..p.model.nodes.len() {
             let n = &p.model.nodes[k];
             let (x0, ta, tb) = p.node_tables(k);
