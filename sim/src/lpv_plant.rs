@@ -50,9 +50,14 @@ pub const ACTUATORS: usize = RIGID_BODY_STATES;
 /// Length of the LPV plant's state.
 pub const STATE_LEN: usize = RIGID_BODY_STATES + Controls::COUNT;
 
-/// Integration step in the air (s): the point models' fastest modes and the actuators
-/// (τ = 0.05 s) leave RK4 accurate there at the autopilot's control period.
+/// Longest integration step in the air (s), the autopilot's control period: the actuators
+/// (τ = 0.05 s) and the body modes leave RK4 accurate there. Nodes whose fastest mode is
+/// faster (the inflow at speed, |λ| up to ≈ 400 1/s at 68 m/s) get a shorter step:
+/// [`STABLE_LAMBDA_H`] / |λ|max.
 pub const AIR_STEP_S: f64 = 0.01;
+/// |λ| h kept by the step of a node's fastest mode: within RK4's stability bound (2.78 on the
+/// real axis, 2.83 on the imaginary) with margin for its accuracy.
+pub const STABLE_LAMBDA_H: f64 = 2.0;
 /// Integration step near the ground (s): gear friction, μ·N·tanh(|v|/v_ε), makes the lateral and
 /// roll contact motion a stiff mode (a few hundred 1/s) that a 10 ms step would not resolve.
 pub const GROUND_STEP_S: f64 = 0.002;
@@ -142,6 +147,8 @@ pub struct LpvPlant {
     inverse_inertia: nalgebra::Matrix3<f64>,
     /// Distance of the farthest gear contact point from the CG (m).
     gear_reach_m: f64,
+    /// Per node, the air step its fastest mode allows (s).
+    node_step_s: Vec<f64>,
 }
 
 /// The translational gravity and kinematic terms g(z) of the point states
@@ -195,6 +202,21 @@ impl LpvPlant {
             .iter()
             .map(|n| PlantNode::new(n, flap))
             .collect();
+        let node_step_s = (0..model.nodes.len())
+            .map(|k| {
+                let a = match (&model.nodes[k].flap, flap) {
+                    (Some(f), true) => &f.a,
+                    _ => &model.nodes[k].a,
+                };
+                let n = a.len();
+                let fastest = DMatrix::from_fn(n, n, |r, c| a[r][c])
+                    .complex_eigenvalues()
+                    .iter()
+                    .map(|l| l.norm())
+                    .fold(0.0, f64::max);
+                (STABLE_LAMBDA_H / fastest).min(AIR_STEP_S)
+            })
+            .collect();
         let inverse_inertia = aircraft
             .mass
             .inertia_body
@@ -212,6 +234,7 @@ impl LpvPlant {
             flap,
             inverse_inertia,
             gear_reach_m,
+            node_step_s,
         }
     }
 
@@ -477,9 +500,21 @@ impl Plant for LpvPlant {
             env.ground_down_m,
         );
         if clearance < GROUND_STEP_CLEARANCE_M {
-            GROUND_STEP_S
-        } else {
-            AIR_STEP_S
+            return GROUND_STEP_S;
+        }
+        // The shortest step of the nodes interpolated at this ρ.
+        let rho = self.schedule_of(x, env);
+        match self
+            .model
+            .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
+        {
+            Ok(w) => w
+                .nodes
+                .iter()
+                .filter(|(_, wk)| *wk != 0.0)
+                .map(|&(k, _)| self.node_step_s[k])
+                .fold(AIR_STEP_S, f64::min),
+            Err(_) => GROUND_STEP_S,
         }
     }
 }
@@ -847,6 +882,37 @@ mod tests {
                 "V {}: [A B] differs by {worst}",
                 n.airspeed_m_s
             );
+        }
+    }
+
+    #[test]
+    fn the_air_step_resolves_every_nodes_fastest_mode() {
+        let p = model();
+        for (k, n) in p.model.nodes.iter().enumerate() {
+            let (_, a, _) = p.node_tables(k);
+            let m = a.len();
+            let fastest = DMatrix::from_fn(m, m, |r, c| a[r][c])
+                .complex_eigenvalues()
+                .iter()
+                .map(|l| l.norm())
+                .fold(0.0, f64::max);
+            let rho = Schedule {
+                airspeed_m_s: n.airspeed_m_s,
+                rotor_speed_rad_s: n.rotor_speed_rad_s,
+            };
+            let mut u = [0.0; INPUTS];
+            u.copy_from_slice(&n.u0);
+            let x = p.state_from_point(&n.x0, &Controls::from_array(u), &rho);
+            let h = p.step_s(&x, &env_at(n.rotor_speed_rad_s));
+            assert!(
+                h <= AIR_STEP_S && h * fastest <= STABLE_LAMBDA_H + 1e-9,
+                "V {}: h {h}, |λ| {fastest}",
+                n.airspeed_m_s
+            );
+            // The inflow at 40 m/s is fast (|λ| ≈ 200 1/s): the bound, not the cap, decides.
+            if n.airspeed_m_s > 30.0 {
+                assert!(fastest > 150.0, "{fastest}");
+            }
         }
     }
 }
