@@ -1,9 +1,10 @@
 //! `compound-sitl bench`: performance figures, printed as a table or JSON.
 //!
 //! `lpv_real_time_factor` (with the analysis figures): the same for the LPV plant on the
-//! default grid, from its trim at the first node, at the plant's own step in the air
+//! default grid, from its trim at the hover node, at the plant's own step in the air
 //! (`lpv_step_s`, the step every flight uses there; near the ground it takes the nonlinear
-//! plant's); `lpv_over_nonlinear` is the ratio of the two factors (target ≥ 100).
+//! plant's); `lpv_over_nonlinear` is the ratio of the two factors (target ≥ 100). The
+//! `_top_speed` figures are the same from the fastest node, where the inflow shortens the step.
 //!
 //! `envelope_<plant>_wall_s` (with the analysis figures): wall time of the built-in `envelope`
 //! scenario flown headless on each plant (target: under 1 s on the nonlinear plant).
@@ -126,10 +127,19 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let t0 = Instant::now();
         let lpv = crate::lpv::plant_for(&args.aircraft.aircraft, None)?;
         out["lpv_build_s"] = json!(t0.elapsed().as_secs_f64());
-        let (lpv_rtf, lpv_step_s) = crate::lpv::real_time_factor(&lpv, args.seconds);
-        out["lpv_step_s"] = json!(lpv_step_s);
-        out["lpv_real_time_factor"] = json!(lpv_rtf);
-        out["lpv_over_nonlinear"] = json!(lpv_rtf / rtf);
+        // From the hover node (the first at 0 m/s) and from the fastest one, whose inflow
+        // needs the shortest step.
+        let nodes = &lpv.model.nodes;
+        let hover = nodes
+            .iter()
+            .position(|n| n.airspeed_m_s >= 0.0)
+            .unwrap_or(0);
+        for (suffix, node) in [("", hover), ("_top_speed", nodes.len() - 1)] {
+            let (lpv_rtf, lpv_step_s) = crate::lpv::real_time_factor(&lpv, node, args.seconds);
+            out[format!("lpv_step_s{suffix}")] = json!(lpv_step_s);
+            out[format!("lpv_real_time_factor{suffix}")] = json!(lpv_rtf);
+            out[format!("lpv_over_nonlinear{suffix}")] = json!(lpv_rtf / rtf);
+        }
         // The envelope scenario on each plant (the LPV model built above is reused).
         let envelope = crate::scenario::load("envelope")?;
         let gains = crate::plant_arg::gains(&args.aircraft.aircraft, None)?;

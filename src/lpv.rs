@@ -459,11 +459,11 @@ pub fn check_model(
 }
 
 /// Simulated seconds per wall second of the LPV plant with RK4 at its own step in the air (the
-/// step the flight uses there), from its trim at the first grid node with the trim controls
-/// held, over `seconds` simulated; and that step (s).
-pub fn real_time_factor(lpv: &LpvPlant, seconds: f64) -> (f64, f64) {
+/// step the flight uses there), from its trim at grid node `node` with the trim controls held,
+/// over `seconds` simulated; and that step (s).
+pub fn real_time_factor(lpv: &LpvPlant, node: usize, seconds: f64) -> (f64, f64) {
     use sim::plant::Plant;
-    let n = &lpv.model.nodes[0];
+    let n = &lpv.model.nodes[node];
     let mut z = [0.0; STATES];
     z.copy_from_slice(&n.x0);
     let mut u = [0.0; INPUTS];
