@@ -17,11 +17,11 @@
 //! Along the trim's periodic orbit (body frozen, rotor states periodic) the plant's full
 //! derivative — body free, coupled body–blade accelerations, inflow, propeller inflow and the
 //! governed drivetrain — is differentiated by central differences in the coordinates
-//! s = [u v w p q r φ θ ψ | q (N) | q̇ (N) | λ0 λ1s λ1c | propeller λi | Q_engine] at
-//! [`SAMPLES`] azimuths over one revolution and averaged. The states kept are the body,
-//! (β0, β1c, β1s) with their rates and the inflow; the rest (higher flap harmonics, propeller
-//! inflow) are residualised, s_f = −A_ff⁻¹(A_fk s_k + B_f u): quasi-static, as in the 9-state
-//! model.
+//! s = [u v w p q r φ θ ψ | q (N) | q̇ (N) | λ0 λ1s λ1c | Q_engine] at [`SAMPLES`] azimuths over
+//! one revolution and averaged, with the propeller inflow settled to its equilibrium at every
+//! evaluation (quasi-static, as in the 9-state model). The states kept are the body,
+//! (β0, β1c, β1s) with their rates and the inflow; the higher flap harmonics are residualised,
+//! s_f = −A_ff⁻¹(A_fk s_k + B_f u).
 //! The rotor speed is held at trim (it is a scheduling parameter) with the engine torque
 //! balancing the load, Ω̇ = 0 standing in the engine torque's row, as the 9-state model's
 //! per-revolution drivetrain balance does.
@@ -117,8 +117,9 @@ impl Multiblade {
 struct Layout {
     blades: usize,
     flap: usize,
-    /// Plant indices of the residualised non-flap variables: main-rotor inflow, propeller
-    /// inflow, and last the engine torque, whose equation is Ω̇ = 0 (see [`Layout::new`]).
+    /// Plant indices of the non-flap variables: main-rotor inflow, and last the engine torque,
+    /// whose equation is Ω̇ = 0 (see [`Layout::new`]); the propeller inflow is settled at every
+    /// evaluation ([`settle_propeller_inflow`]).
     others: Vec<usize>,
     azimuth: usize,
     rotor_speed: usize,
@@ -136,7 +137,6 @@ impl Layout {
         // the engine torque balances the rotor's load at it (Ω̇ = 0), so the airframe feels no
         // spurious spin-up reaction, and the governor integral does not enter.
         let mut others: Vec<usize> = (flap + 2 * blades..flap + 2 * blades + 3).collect();
-        others.extend(&lay.propellers);
         others.push(lay.drivetrain + 2);
         Self {
             blades,
@@ -173,6 +173,37 @@ fn coordinates(plant: &NonlinearPlant, lay: &Layout, mb: &Multiblade, x: &[f64])
     s
 }
 
+/// Newton iterations of each propeller's inflow to its equilibrium at the rest of state `x`.
+const PROPELLER_NEWTON_ITERATIONS: usize = 4;
+
+/// Puts every propeller's inflow of `x` at its equilibrium (dλi/dt = 0) by Newton iteration,
+/// with `dx` the derivative at `x` in and out. The propeller inflow is eliminated nonlinearly
+/// rather than residualised: its linearisation about the trim orbit misses most of the yaw
+/// damping in hover (Nr −0.05 against −0.28 1/s of the settled nonlinear plant, which this
+/// reproduces).
+fn settle_propeller_inflow(
+    plant: &NonlinearPlant,
+    env: &crate::plant::Environment,
+    x: &mut [f64],
+    dx: &mut [f64],
+) {
+    const STEP: f64 = 1e-6;
+    let mut probe = vec![0.0; x.len()];
+    for _ in 0..PROPELLER_NEWTON_ITERATIONS {
+        for &i in &plant.layout.propellers {
+            let rate = dx[i];
+            x[i] += STEP;
+            plant.derivative(x, &Controls::default(), env, &mut probe);
+            x[i] -= STEP;
+            let slope = (probe[i] - rate) / STEP;
+            if slope != 0.0 && slope.is_finite() {
+                x[i] -= rate / slope;
+            }
+            plant.derivative(x, &Controls::default(), env, dx);
+        }
+    }
+}
+
 /// ṡ at coordinates `s`, controls `u` (actuators bypassed), with the rest of the plant state
 /// (azimuth, position) from `base`.
 fn derivative(
@@ -204,6 +235,7 @@ fn derivative(
     x[lay.actuators..lay.actuators + Controls::COUNT].copy_from_slice(&u[..Controls::COUNT]);
     let mut dx = vec![0.0; x.len()];
     plant.derivative(&x, &Controls::default(), env, &mut dx); // actuator rows unused
+    settle_propeller_inflow(plant, env, &mut x, &mut dx);
     let beta_ddot = DVector::from_column_slice(&dx[lay.flap + n..lay.flap + 2 * n]);
     let q_ddot =
         &mb.t_inv * (beta_ddot - &mb.t1 * &q_dot * (2.0 * omega) - &mb.t2 * &q * (omega * omega));
