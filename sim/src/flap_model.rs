@@ -452,4 +452,22 @@ mod tests {
         }
         assert!(m.x0[BODY_STATES + 1].is_finite() && m.x0[BODY_STATES + 3].abs() < 1e-3);
     }
+
+    #[test]
+    fn the_hover_yaw_damping_is_that_of_the_settled_propellers() {
+        let (plant, t, m) = model_at(0.0);
+        let qs = linearize(&plant, &t, &LinearizeOptions::default()).unwrap();
+        let (k, f) = (0..BODY_STATES, BODY_STATES..STATES);
+        let a9 = sub(&m.a, k.clone(), k.clone())
+            - sub(&m.a, k.clone(), f.clone())
+                * sub(&m.a, f.clone(), f.clone()).try_inverse().unwrap()
+                * sub(&m.a, f, k);
+        // Nr: −0.268 against the quasi-static model's −0.279 1/s; with the propeller inflow
+        // residualised linearly it was −0.05.
+        let (nr, nr_qs) = (a9[(5, 5)], qs.a[(5, 5)]);
+        assert!(
+            (nr - nr_qs).abs() < 0.1 * nr_qs.abs(),
+            "Nr {nr} against {nr_qs}"
+        );
+    }
 }
