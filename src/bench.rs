@@ -18,6 +18,11 @@
 //! simulated time and its histogram, which makes start-up costs and scheduling jitter visible.
 
 use crate::aircraft_arg;
+
+/// The LPV plant is timed over this many times `--seconds` of simulated time, so that its run
+/// lasts about as long in wall time as the nonlinear plant's (it is thousands of times faster
+/// than real time).
+const LPV_SECONDS_FACTOR: f64 = 500.0;
 use crate::cli::BenchArgs;
 use crate::plot::{self, Panel, PanelKind, Series};
 use anyhow::{Result, bail};
@@ -135,7 +140,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             .position(|n| n.airspeed_m_s >= 0.0)
             .unwrap_or(0);
         for (suffix, node) in [("", hover), ("_top_speed", nodes.len() - 1)] {
-            let (lpv_rtf, lpv_step_s) = crate::lpv::real_time_factor(&lpv, node, args.seconds);
+            let (lpv_rtf, lpv_step_s) =
+                crate::lpv::real_time_factor(&lpv, node, LPV_SECONDS_FACTOR * args.seconds);
             out[format!("lpv_step_s{suffix}")] = json!(lpv_step_s);
             out[format!("lpv_real_time_factor{suffix}")] = json!(lpv_rtf);
             out[format!("lpv_over_nonlinear{suffix}")] = json!(lpv_rtf / rtf);
