@@ -519,10 +519,10 @@ mod tests {
 
     /// The check on a reduced grid (hover to 20 m/s, where the rotor speed is constant):
     /// grid reproduction and off-grid trims every 2 m/s within the default thresholds. The
-    /// eigenvalue and doublet thresholds do not hold yet between nodes 10 m/s apart (39 % on a
-    /// slow oscillatory mode at 18 m/s; 35 % on the roll-rate response to A1, the quasi-static
-    /// rotor of the point models against the nonlinear rotor's flap and inflow dynamics), so
-    /// they are measured here but not asserted: `lpv check` reports and fails on them.
+    /// eigenvalue threshold does not hold yet between nodes 10 m/s apart (39 % on a slow
+    /// oscillatory mode at 18 m/s): measured, not asserted. The doublets are asserted within
+    /// 25 %: measured 2.0–8.0 % except Pd → r at 15 m/s (19.6 %), where the 9-state tables gave
+    /// 35 % on A1 → p (the quasi-static rotor against the nonlinear rotor's flap and inflow).
     #[test]
     fn the_check_passes_its_thresholds_on_a_reduced_grid() {
         let plant = NonlinearPlant::new(Aircraft::default_aircraft());
@@ -548,7 +548,7 @@ mod tests {
             &Tolerances {
                 trim_deg: 0.5,
                 eigen: f64::INFINITY,
-                doublet: f64::INFINITY,
+                doublet: 0.25,
             },
             None,
         )
