@@ -213,6 +213,10 @@ pub struct LpvCheckArgs {
     /// Largest accepted doublet response error, relative to the nonlinear peak.
     #[arg(long, default_value_t = 0.1)]
     pub doublet_tolerance: f64,
+    /// Doublet amplitude (deg, at most 5): smaller ones separate the LPV model's error from
+    /// the nonlinear plant's own nonlinearity.
+    #[arg(long, default_value_t = crate::lpv_doublets::DEFAULT_AMPLITUDE_DEG)]
+    pub doublet_amplitude_deg: f64,
 }
 
 #[derive(Debug, Args)]

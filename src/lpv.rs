@@ -146,13 +146,32 @@ pub struct Tolerances {
     pub doublet: f64,
 }
 
+/// Where and how large the doublets of the check are.
+#[derive(Debug, Clone, Copy)]
+pub struct DoubletPlan<'a> {
+    /// Trim speeds (m/s).
+    pub speeds: &'a [f64],
+    /// Amplitude (deg).
+    pub amplitude_deg: f64,
+}
+
 pub fn check(args: &LpvCheckArgs) -> Result<()> {
+    let a = args.doublet_amplitude_deg;
+    if !(a > 0.0 && a <= crate::lpv_doublets::MAX_AMPLITUDE_DEG) {
+        bail!(
+            "--doublet-amplitude-deg {a} must be in (0, {}]",
+            crate::lpv_doublets::MAX_AMPLITUDE_DEG
+        );
+    }
     let lpv = plant_for(&args.aircraft.aircraft, args.lpv.as_deref())?;
     let speeds: Vec<f64> = (0..=78).map(|i| -10.0 + i as f64).collect();
     check_model(
         &lpv,
         &speeds,
-        &crate::lpv_doublets::DOUBLET_SPEEDS_M_S,
+        &DoubletPlan {
+            speeds: &crate::lpv_doublets::DOUBLET_SPEEDS_M_S,
+            amplitude_deg: a,
+        },
         &Tolerances {
             trim_deg: args.trim_tolerance_deg,
             eigen: args.eigen_tolerance,
@@ -163,12 +182,12 @@ pub fn check(args: &LpvCheckArgs) -> Result<()> {
 }
 
 /// The whole check of an LPV plant: grid nodes, off-grid trims and eigenvalues at `speeds`,
-/// doublets at `doublet_speeds`; prints the numbers, writes the CSVs and figure into `out`,
+/// the `doublets`; prints the numbers, writes the CSVs and figure into `out`,
 /// and fails naming every exceeded threshold.
 pub fn check_model(
     lpv: &LpvPlant,
     speeds: &[f64],
-    doublet_speeds: &[f64],
+    plan: &DoubletPlan,
     tol: &Tolerances,
     out: Option<&std::path::Path>,
 ) -> Result<()> {
@@ -293,11 +312,12 @@ pub fn check_model(
     )?;
 
     // Doublets, LPV against nonlinear, open loop from trim.
-    let doublets = crate::lpv_doublets::compare(&plant, lpv, doublet_speeds)?;
+    let doublets = crate::lpv_doublets::compare(&plant, lpv, plan.speeds, plan.amplitude_deg)?;
     let mut worst_doublet = (0.0, 0.0, "", "");
     writeln!(
         report,
-        "doublets (1°, {} s window): on-axis error / peak",
+        "doublets ({}°, {} s window): on-axis error / peak",
+        plan.amplitude_deg,
         crate::lpv_doublets::WINDOW_S
     )?;
     for d in &doublets {
@@ -544,7 +564,10 @@ mod tests {
         check_model(
             &lpv,
             &speeds,
-            &[5.0, 15.0],
+            &DoubletPlan {
+                speeds: &[5.0, 15.0],
+                amplitude_deg: crate::lpv_doublets::DEFAULT_AMPLITUDE_DEG,
+            },
             &Tolerances {
                 trim_deg: 0.5,
                 eigen: f64::INFINITY,

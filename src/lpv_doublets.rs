@@ -25,16 +25,18 @@ use sim::trim::{self, TrimCondition};
 /// Speeds of the doublets (m/s): hover, cruise and the design speed, and two between nodes of
 /// the default grid.
 pub const DOUBLET_SPEEDS_M_S: [f64; 5] = [0.0, 15.0, 30.0, 50.0, 68.0];
-/// Doublet amplitude (rad): 1°.
-const AMPLITUDE_RAD: f64 = 0.017_453_292_519_943_295;
+/// Default doublet amplitude (deg).
+pub const DEFAULT_AMPLITUDE_DEG: f64 = 1.0;
+/// Largest doublet amplitude accepted (deg).
+pub const MAX_AMPLITUDE_DEG: f64 = 5.0;
 /// Start of the doublet (s).
 const DOUBLET_START_S: f64 = 0.5;
 /// Length of each half of the doublet (s).
 const PULSE_S: f64 = 1.0;
 /// Compared window (s).
 pub const WINDOW_S: f64 = 5.0;
-/// On-axis peaks below this (m/s or rad/s) mean the control has no authority at that speed
-/// (the rudder in hover): such a doublet is reported but not judged.
+/// On-axis peaks below this (m/s or rad/s, per degree of doublet) mean the control has no
+/// authority at that speed (the rudder in hover): such a doublet is reported but not judged.
 const AUTHORITY_FLOOR: f64 = 0.005;
 /// Integration step (s).
 const STEP_S: f64 = 0.002;
@@ -64,25 +66,26 @@ pub struct Doublet {
     pub judged: bool,
 }
 
-/// The doublet value at time `t` (rad).
-fn doublet(t: f64) -> f64 {
+/// The doublet value at time `t` for amplitude `amplitude_rad` (rad).
+fn doublet(t: f64, amplitude_rad: f64) -> f64 {
     if (DOUBLET_START_S..DOUBLET_START_S + PULSE_S).contains(&t) {
-        AMPLITUDE_RAD
+        amplitude_rad
     } else if (DOUBLET_START_S + PULSE_S..DOUBLET_START_S + 2.0 * PULSE_S).contains(&t) {
-        -AMPLITUDE_RAD
+        -amplitude_rad
     } else {
         0.0
     }
 }
 
 /// The body velocity and rates (u v w p q r) over the window, flown from `x0` with `trim`
-/// controls plus a doublet on `control` (`None`: undisturbed).
+/// controls plus a doublet of `amplitude_rad` on `control` (`None`: undisturbed).
 fn fly<P: Plant + ?Sized>(
     plant: &P,
     x0: &[f64],
     trim: &Controls,
     env: &Environment,
     control: Option<usize>,
+    amplitude_rad: f64,
 ) -> Vec<[f64; 6]> {
     let mut x = x0.to_vec();
     let mut rk = Rk4::new(x.len());
@@ -103,7 +106,7 @@ fn fly<P: Plant + ?Sized>(
     for k in 0..steps {
         let mut u = trim.to_array();
         if let Some(i) = control {
-            u[i] += doublet(k as f64 * STEP_S);
+            u[i] += doublet(k as f64 * STEP_S, amplitude_rad);
         }
         rk.step(plant, &mut x, &Controls::from_array(u), env, STEP_S);
         out.push(sample(&x));
@@ -112,7 +115,13 @@ fn fly<P: Plant + ?Sized>(
 }
 
 /// The doublets at one speed.
-fn at_speed(plant: &NonlinearPlant, lpv: &LpvPlant, v: f64) -> Result<Vec<Doublet>> {
+fn at_speed(
+    plant: &NonlinearPlant,
+    lpv: &LpvPlant,
+    v: f64,
+    amplitude_deg: f64,
+) -> Result<Vec<Doublet>> {
+    let amplitude_rad = amplitude_deg.to_radians();
     let t = trim::trim(plant, &TrimCondition::level(v), None)
         .with_context(|| format!("nonlinear trim at {v} m/s for the doublets"))?;
     let env = t.environment;
@@ -137,12 +146,12 @@ fn at_speed(plant: &NonlinearPlant, lpv: &LpvPlant, v: f64) -> Result<Vec<Double
         rotor_speed_reference_rad_s: Some(omega),
         ..env
     };
-    let nl_base = fly(plant, &t.state, &t.controls, &env, None);
-    let lpv_base = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, None);
+    let nl_base = fly(plant, &t.state, &t.controls, &env, None, 0.0);
+    let lpv_base = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, None, 0.0);
     let mut out = Vec::new();
     for (c, &(axis, response, judged)) in ON_AXIS.iter().enumerate() {
-        let nl = fly(plant, &t.state, &t.controls, &env, Some(c));
-        let lp = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, Some(c));
+        let nl = fly(plant, &t.state, &t.controls, &env, Some(c), amplitude_rad);
+        let lp = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, Some(c), amplitude_rad);
         let mut peak = 0.0f64;
         let mut diff = 0.0f64;
         for k in 0..nl.len() {
@@ -161,16 +170,24 @@ fn at_speed(plant: &NonlinearPlant, lpv: &LpvPlant, v: f64) -> Result<Vec<Double
             } else {
                 f64::INFINITY
             },
-            judged: judged && peak >= AUTHORITY_FLOOR,
+            judged: judged && peak >= AUTHORITY_FLOOR * amplitude_deg,
         });
     }
     Ok(out)
 }
 
 /// The doublets at every speed of `speeds`, in parallel over speeds.
-pub fn compare(plant: &NonlinearPlant, lpv: &LpvPlant, speeds: &[f64]) -> Result<Vec<Doublet>> {
+pub fn compare(
+    plant: &NonlinearPlant,
+    lpv: &LpvPlant,
+    speeds: &[f64],
+    amplitude_deg: f64,
+) -> Result<Vec<Doublet>> {
     let per_speed = sim::parallel::chunked(speeds, sim::parallel::available_threads(), |chunk| {
-        chunk.iter().map(|&v| at_speed(plant, lpv, v)).collect()
+        chunk
+            .iter()
+            .map(|&v| at_speed(plant, lpv, v, amplitude_deg))
+            .collect()
     });
     let mut out = Vec::new();
     for r in per_speed {
@@ -187,10 +204,11 @@ mod tests {
     fn the_doublet_has_zero_mean_and_ends() {
         let dt = 1e-3;
         let n = (WINDOW_S / dt) as usize;
-        let mean: f64 = (0..n).map(|k| doublet(k as f64 * dt)).sum::<f64>() * dt;
+        let a = 0.02;
+        let mean: f64 = (0..n).map(|k| doublet(k as f64 * dt, a)).sum::<f64>() * dt;
         assert!(mean.abs() < 1e-9, "{mean}");
-        assert_eq!(doublet(DOUBLET_START_S + 0.5 * PULSE_S), AMPLITUDE_RAD);
-        assert_eq!(doublet(DOUBLET_START_S + 1.5 * PULSE_S), -AMPLITUDE_RAD);
-        assert_eq!(doublet(DOUBLET_START_S + 2.5 * PULSE_S), 0.0);
+        assert_eq!(doublet(DOUBLET_START_S + 0.5 * PULSE_S, a), a);
+        assert_eq!(doublet(DOUBLET_START_S + 1.5 * PULSE_S, a), -a);
+        assert_eq!(doublet(DOUBLET_START_S + 2.5 * PULSE_S, a), 0.0);
     }
 }
