@@ -369,6 +369,13 @@ pub fn check_model(
             ])?;
         }
         w.flush()?;
+        let figures = crate::lpv_doublets::write_figures(
+            dir,
+            &m.provenance.aircraft_name,
+            &doublets,
+            plan.amplitude_deg,
+        )?;
+        eprintln!("wrote {} and {} figures", path.display(), figures.len());
     }
 
     if let Some(dir) = out {
@@ -561,6 +568,7 @@ mod tests {
         .unwrap();
         let lpv = LpvPlant::new(model, plant.aircraft);
         let speeds: Vec<f64> = (0..=10).map(|i| 2.0 * i as f64).collect();
+        let dir = std::env::temp_dir().join(format!("lpv-check-{}", std::process::id()));
         check_model(
             &lpv,
             &speeds,
@@ -573,9 +581,19 @@ mod tests {
                 eigen: f64::INFINITY,
                 doublet: 0.25,
             },
-            None,
+            Some(&dir),
         )
         .unwrap();
+        // The tables and one figure of doublet time histories per speed.
+        for f in [
+            "lpv_check.csv",
+            "lpv_doublets.csv",
+            "lpv_doublets_5_m_s.png",
+            "lpv_doublets_15_m_s.svg",
+        ] {
+            assert!(dir.join(f).is_file(), "{f}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -64,7 +64,15 @@ pub struct Doublet {
     pub error: f64,
     /// Whether the error counts against the threshold.
     pub judged: bool,
+    /// Sample times (s) of the histories, every [`HISTORY_EVERY`] steps.
+    pub time_s: Vec<f64>,
+    /// On-axis perturbation of the nonlinear and the LPV plant at those times (SI).
+    pub nonlinear: Vec<f64>,
+    pub lpv: Vec<f64>,
 }
+
+/// Steps between the samples kept for the figures (20 Hz).
+const HISTORY_EVERY: usize = 25;
 
 /// The doublet value at time `t` for amplitude `amplitude_rad` (rad).
 fn doublet(t: f64, amplitude_rad: f64) -> f64 {
@@ -154,11 +162,17 @@ fn at_speed(
         let lp = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, Some(c), amplitude_rad);
         let mut peak = 0.0f64;
         let mut diff = 0.0f64;
+        let (mut time_s, mut nonlinear, mut lpv_history) = (Vec::new(), Vec::new(), Vec::new());
         for k in 0..nl.len() {
             let d_nl = nl[k][axis] - nl_base[k][axis];
             let d_lp = lp[k][axis] - lpv_base[k][axis];
             peak = peak.max(d_nl.abs());
             diff = diff.max((d_lp - d_nl).abs());
+            if k % HISTORY_EVERY == 0 {
+                time_s.push(k as f64 * STEP_S);
+                nonlinear.push(d_nl);
+                lpv_history.push(d_lp);
+            }
         }
         out.push(Doublet {
             airspeed_m_s: v,
@@ -171,9 +185,67 @@ fn at_speed(
                 f64::INFINITY
             },
             judged: judged && peak >= AUTHORITY_FLOOR * amplitude_deg,
+            time_s,
+            nonlinear,
+            lpv: lpv_history,
         });
     }
     Ok(out)
+}
+
+/// One figure per speed of `doublets` in `dir`, `lpv_doublets_<V>_m_s.png` / `.svg`: the
+/// on-axis perturbation of both plants against time for every control. Returns the paths.
+pub fn write_figures(
+    dir: &std::path::Path,
+    aircraft: &str,
+    doublets: &[Doublet],
+    amplitude_deg: f64,
+) -> Result<Vec<std::path::PathBuf>> {
+    use crate::plot::{self, Panel, PanelKind, Series};
+    let mut speeds: Vec<f64> = doublets.iter().map(|d| d.airspeed_m_s).collect();
+    speeds.dedup();
+    let mut written = Vec::new();
+    for v in speeds {
+        let panels: Vec<Panel> = doublets
+            .iter()
+            .filter(|d| d.airspeed_m_s == v)
+            .map(|d| {
+                // Rates in deg/s, velocities in m/s.
+                let (scale, unit) = if matches!(d.response, "p" | "q" | "r") {
+                    (1f64.to_degrees(), "deg/s")
+                } else {
+                    (1.0, "m/s")
+                };
+                let series = |label: &str, y: &[f64]| Series {
+                    label: label.into(),
+                    x: d.time_s.clone(),
+                    y: y.iter().map(|v| v * scale).collect(),
+                };
+                Panel {
+                    title: format!(
+                        "{} → {}: error {:.1} %{}",
+                        d.control,
+                        d.response,
+                        100.0 * d.error,
+                        if d.judged { "" } else { " (not judged)" }
+                    ),
+                    x_label: "time (s)".into(),
+                    y_label: format!("Δ{} ({unit})", d.response),
+                    series: vec![series("nonlinear", &d.nonlinear), series("LPV", &d.lpv)],
+                    kind: PanelKind::Lines,
+                }
+            })
+            .collect();
+        written.extend(plot::write_figure(
+            &dir.join(format!("lpv_doublets_{v}_m_s")),
+            &format!(
+                "{aircraft}: {amplitude_deg}° doublets from trim at {v} m/s, LPV against nonlinear"
+            ),
+            &panels,
+            3,
+        )?);
+    }
+    Ok(written)
 }
 
 /// The doublets at every speed of `speeds`, in parallel over speeds.
