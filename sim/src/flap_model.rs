@@ -330,8 +330,10 @@ pub fn flap_model(
     let a_kf = sub(&a, &kept, &fast);
     let a_red = sub(&a, &kept, &kept) - &a_kf * &a_ff_inv * sub(&a, &fast, &kept);
     let b_red = sub(&b, &kept, &all_inputs) - &a_kf * &a_ff_inv * sub(&b, &fast, &all_inputs);
-    // The body is frozen along the orbit: its mean is the trim's.
-    let x0: Vec<f64> = kept.iter().map(|&i| mean[i]).collect();
+    // The body is frozen along the orbit: its mean is the trim's. The flap rates' mean over a
+    // periodic orbit is zero (the samples give it to about 1e-6 rad/s).
+    let mut x0: Vec<f64> = kept.iter().map(|&i| mean[i]).collect();
+    x0[BODY_STATES + 3..BODY_STATES + 6].fill(0.0);
     if a_red.iter().chain(b_red.iter()).any(|v| !v.is_finite()) {
         return Err(LinearizeError::NonFinite {
             perturbed: "the multiblade model".into(),

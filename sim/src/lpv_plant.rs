@@ -65,14 +65,17 @@ pub const GROUND_STEP_S: f64 = 0.002;
 /// air step at a sink rate under 50 m/s.
 pub const GROUND_STEP_CLEARANCE_M: f64 = 0.5;
 
-/// Point states of the flap tables: the nine body states and β0, β1c, β1s with their rates.
+/// Point states of the flap tables: the nine body states, β0, β1c, β1s with their rates, and the
+/// inflow λ0, λ1s, λ1c.
 pub const FLAP_POINT_STATES: usize = flap_model::STATES;
 /// Index of β0 in the state of a plant with flap (the nine rotor states follow the actuators).
 pub const FLAP: usize = STATE_LEN;
 /// Rows of A and B the plant uses: the body accelerations u̇, v̇, ẇ, ṗ, q̇, ṙ (the attitude
-/// kinematics are exact) and, with flap, the nine rotor rows.
+/// kinematics are exact) and, with flap, the six rotor rows other than the flap angles'.
 const BODY_ROWS: usize = 6;
-const FLAP_ROWS: usize = BODY_ROWS + flap_model::ROTOR_STATES;
+/// Flap angles β0, β1c, β1s: their rows are the exact kinematics dβ/dt = β̇, not tabulated.
+const FLAP_ANGLES: usize = 3;
+const FLAP_ROWS: usize = BODY_ROWS + flap_model::ROTOR_STATES - FLAP_ANGLES;
 /// Largest flat node: with flap.
 const MAX_NODE_LEN: usize = node_len(FLAP_POINT_STATES, FLAP_ROWS);
 
@@ -104,7 +107,9 @@ impl PlantNode {
                 residual[(r, c)] -= g[(r, c)];
             }
         }
-        let rows: Vec<usize> = (0..BODY_ROWS).chain(STATES..n).collect();
+        let rows: Vec<usize> = (0..BODY_ROWS)
+            .chain((STATES + FLAP_ANGLES).min(n)..n)
+            .collect();
         let mut data = Vec::with_capacity(node_len(n, rows.len()));
         data.extend_from_slice(&x0);
         data.extend_from_slice(&node.u0);
@@ -373,7 +378,12 @@ impl LpvPlant {
             .derivative(&Controls::from_array(act), u);
         dx[ACTUATORS..STATE_LEN].copy_from_slice(&act_dot.to_array());
         if self.flap {
-            dx[FLAP..FLAP + flap_model::ROTOR_STATES].copy_from_slice(&acc[BODY_ROWS..FLAP_ROWS]);
+            // dβ/dt = β̇ (the trim's rates are zero), then the tabulated rotor rows.
+            for i in 0..FLAP_ANGLES {
+                dx[FLAP + i] = x[FLAP + FLAP_ANGLES + i];
+            }
+            dx[FLAP + FLAP_ANGLES..FLAP + flap_model::ROTOR_STATES]
+                .copy_from_slice(&acc[BODY_ROWS..FLAP_ROWS]);
         }
     }
 
