@@ -163,13 +163,7 @@ impl Flight {
             commands,
             ground_controls,
             reference: None,
-            status: GuidanceStatus {
-                reached: false,
-                landed: true,
-                distance_to_target_m: 0.0,
-                target_bearing_rad: 0.0,
-                speed_reference_m_s: 0.0,
-            },
+            status: GuidanceStatus::AT_REST,
             state: VehicleState {
                 time_s: 0.0,
                 pos_ned_m: Vector3::zeros(),

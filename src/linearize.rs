@@ -9,7 +9,7 @@ use sim::drivetrain::RAD_S_PER_RPM;
 use sim::grid::Grid;
 use sim::linearize::{LinearModel, LinearizeOptions, ModelOrder};
 use sim::nonlinear::NonlinearPlant;
-use sim::point_model::{self, PointModel};
+use sim::point_model::PointModel;
 use sim::trim::TrimCondition;
 
 pub fn run(args: &LinearizeArgs) -> Result<()> {
@@ -42,10 +42,7 @@ pub fn run(args: &LinearizeArgs) -> Result<()> {
         },
         ..Default::default()
     };
-    let pb = progress::bar(conditions.len(), "linearize");
-    let threads = sim::parallel::available_threads();
-    let results = point_model::point_models(&plant, &conditions, &opts, threads, &|| pb.inc(1));
-    pb.finish_and_clear();
+    let results = progress::point_models(&plant, &conditions, &opts, "linearize");
 
     let mut out = Vec::new();
     let mut failed = 0;

@@ -18,7 +18,6 @@ use sim::lpv::{EdgePolicy, INPUTS, LpvModel, Provenance, STATES};
 use sim::lpv_plant::{LpvPlant, point_derivative};
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Schedule};
-use sim::point_model;
 use sim::trim::TrimCondition;
 use std::fmt::Write as _;
 
@@ -92,24 +91,6 @@ pub fn build(args: &LpvBuildArgs) -> Result<()> {
         args.output.display()
     );
     Ok(())
-}
-
-/// Largest [A B] entry difference relative to the row's largest entry (at least 1).
-fn row_relative_error(a: &DMatrix<f64>, b: &DMatrix<f64>, ta: &[Vec<f64>], tb: &[Vec<f64>]) -> f64 {
-    let mut worst: f64 = 0.0;
-    for r in 0..ta.len() {
-        let scale = ta[r]
-            .iter()
-            .chain(&tb[r])
-            .fold(1.0_f64, |m, v| m.max(v.abs()));
-        for c in 0..ta[r].len() {
-            worst = worst.max((a[(r, c)] - ta[r][c]).abs() / scale);
-        }
-        for c in 0..INPUTS {
-            worst = worst.max((b[(r, c)] - tb[r][c]).abs() / scale);
-        }
-    }
-    worst
 }
 
 /// One-to-one nearest matching (greedy over all pairs by distance); the largest error of a
@@ -214,7 +195,7 @@ pub fn check_model(
                 &vec![JACOBIAN_STEP; x0.len()],
                 &[JACOBIAN_STEP; INPUTS],
             )?;
-            let e = row_relative_error(&a, &b, &ta, &tb);
+            let e = sim::lpv::row_relative_difference(&ta, &tb, &a, &b);
             if e > worst.0 {
                 *worst = (e, n.airspeed_m_s);
             }
@@ -230,15 +211,12 @@ pub fn check_model(
     // Off grid: fresh nonlinear trims and point models on the rotor-speed schedule.
     let plant = NonlinearPlant::new(lpv.aircraft.clone());
     let conditions: Vec<TrimCondition> = speeds.iter().map(|&v| TrimCondition::level(v)).collect();
-    let pb = progress::bar(conditions.len(), "lpv check");
-    let fresh = point_model::point_models(
+    let fresh = progress::point_models(
         &plant,
         &conditions,
         &LinearizeOptions::default(),
-        sim::parallel::available_threads(),
-        &|| pb.inc(1),
+        "lpv check",
     );
-    pb.finish_and_clear();
     let mut rows = Vec::new();
     for (c, r) in conditions.iter().zip(fresh) {
         let v = c.airspeed_m_s;

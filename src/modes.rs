@@ -12,7 +12,6 @@ use sim::drivetrain::RAD_S_PER_RPM;
 use sim::linearize::{LinearizeOptions, ModelOrder};
 use sim::modes::{self, Mode, ModeName};
 use sim::nonlinear::NonlinearPlant;
-use sim::point_model;
 use sim::trim::TrimCondition;
 use std::path::{Path, PathBuf};
 
@@ -39,10 +38,7 @@ pub fn sweep(
         order,
         ..Default::default()
     };
-    let pb = progress::bar(conditions.len(), "modes");
-    let threads = sim::parallel::available_threads();
-    let models = point_model::point_models(plant, conditions, &opts, threads, &|| pb.inc(1));
-    pb.finish_and_clear();
+    let models = progress::point_models(plant, conditions, &opts, "modes");
     conditions
         .iter()
         .zip(models)

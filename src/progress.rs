@@ -2,6 +2,10 @@
 //! that logs and CI output stay clean.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sim::linearize::LinearizeOptions;
+use sim::nonlinear::NonlinearPlant;
+use sim::point_model::{self, PointModel, PointModelError};
+use sim::trim::TrimCondition;
 use std::io::IsTerminal;
 
 /// A bar of `len` steps labelled `what`.
@@ -20,4 +24,23 @@ pub fn bar(len: usize, what: &str) -> ProgressBar {
     pb.set_style(style);
     pb.set_message(what.to_string());
     pb
+}
+
+/// The point models of `conditions` on every core, with a bar labelled `what`.
+pub fn point_models(
+    plant: &NonlinearPlant,
+    conditions: &[TrimCondition],
+    opts: &LinearizeOptions,
+    what: &str,
+) -> Vec<Result<PointModel, PointModelError>> {
+    let pb = bar(conditions.len(), what);
+    let models = point_model::point_models(
+        plant,
+        conditions,
+        opts,
+        sim::parallel::available_threads(),
+        &|| pb.inc(1),
+    );
+    pb.finish_and_clear();
+    models
 }

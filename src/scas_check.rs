@@ -16,7 +16,6 @@ use sim::aircraft::Aircraft;
 use sim::linearize::LinearizeOptions;
 use sim::lpv::{EdgePolicy, INPUTS, LpvModel, STATES};
 use sim::nonlinear::NonlinearPlant;
-use sim::point_model;
 use sim::trim::TrimCondition;
 use std::path::Path;
 
@@ -95,15 +94,12 @@ fn nonlinear_points(aircraft: &Aircraft, gains: &GainSchedule, step: f64) -> Res
     let plant = NonlinearPlant::new(aircraft.clone());
     let conditions: Vec<TrimCondition> =
         speeds(step).into_iter().map(TrimCondition::level).collect();
-    let pb = progress::bar(conditions.len(), "scas check (nonlinear point models)");
-    let models = point_model::point_models(
+    let models = progress::point_models(
         &plant,
         &conditions,
         &LinearizeOptions::default(),
-        sim::parallel::available_threads(),
-        &|| pb.inc(1),
+        "scas check (nonlinear point models)",
     );
-    pb.finish_and_clear();
     let mut out = Vec::new();
     for (c, r) in conditions.iter().zip(models) {
         let v = c.airspeed_m_s;

@@ -50,3 +50,14 @@ pub struct GuidanceStatus {
     /// Speed reference along the track (m/s).
     pub speed_reference_m_s: f64,
 }
+
+impl GuidanceStatus {
+    /// Before guidance has run: on the ground, no target, nothing reached.
+    pub const AT_REST: Self = Self {
+        reached: false,
+        landed: true,
+        distance_to_target_m: 0.0,
+        target_bearing_rad: 0.0,
+        speed_reference_m_s: 0.0,
+    };
+}

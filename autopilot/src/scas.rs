@@ -392,19 +392,25 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_channel_gain_factor_scales_that_channel_and_refuses_bad_values() {
-        // Only a feedback path from the forward-speed error to Pa, trimmed at the positions.
-        let a = aircraft();
-        let mid = mid_controls(&a).to_array();
-        let gains = synthetic_with(&a.name, |n| {
+    /// Gains trimmed at the actuators' mid positions with every path zero except the one
+    /// `path` sets.
+    fn one_path(a: &Aircraft, path: impl Fn(&mut crate::gains::GainNode)) -> GainSchedule {
+        let mid = mid_controls(a).to_array();
+        synthetic_with(&a.name, |n| {
             n.trim_controls_rad = mid.to_vec();
             for row in n.feedback_gain.iter_mut().chain(n.integral_gain.iter_mut()) {
                 row.iter_mut().for_each(|g| *g = 0.0);
             }
             n.forward_accel_gain.iter_mut().for_each(|g| *g = 0.0);
-            n.feedback_gain[PA][0] = 0.001;
-        });
+            path(n);
+        })
+    }
+
+    #[test]
+    fn a_channel_gain_factor_scales_that_channel_and_refuses_bad_values() {
+        // Only a feedback path from the forward-speed error to Pa, trimmed at the positions.
+        let a = aircraft();
+        let gains = one_path(&a, |n| n.feedback_gain[PA][0] = 0.001);
         let s = state(mid_controls(&a));
         let mut r = Reference::hover(s.euler_rad().2);
         r.forward_speed_m_s = s.heading_frame_velocity_m_s().x + 1.0;
@@ -431,15 +437,7 @@ mod tests {
     fn anti_windup_holds_the_integrator_at_a_limit() {
         // Only an integral path from the forward-speed error to Pa, trimmed at the positions.
         let a = aircraft();
-        let mid = mid_controls(&a).to_array();
-        let gains = synthetic_with(&a.name, |n| {
-            n.trim_controls_rad = mid.to_vec();
-            for row in n.feedback_gain.iter_mut().chain(n.integral_gain.iter_mut()) {
-                row.iter_mut().for_each(|g| *g = 0.0);
-            }
-            n.forward_accel_gain.iter_mut().for_each(|g| *g = 0.0);
-            n.integral_gain[PA][0] = 1.0;
-        });
+        let gains = one_path(&a, |n| n.integral_gain[PA][0] = 1.0);
         let mut scas = Scas::new(&a, gains).unwrap();
         let s = state(mid_controls(&a));
         scas.reset(&s);

@@ -704,13 +704,7 @@ mod tests {
                     controls: Controls::default(),
                 },
                 goal: Goal::Idle,
-                status: GuidanceStatus {
-                    reached: false,
-                    landed: true,
-                    distance_to_target_m: 0.0,
-                    target_bearing_rad: 0.0,
-                    speed_reference_m_s: 0.0,
-                },
+                status: GuidanceStatus::AT_REST,
             }
         }
 

@@ -113,6 +113,31 @@ pub fn fnv1a_64(bytes: &[u8]) -> u64 {
         .fold(OFFSET_BASIS, |h, &b| (h ^ u64::from(b)).wrapping_mul(PRIME))
 }
 
+/// Largest difference between tabulated [A B] (`ta`, `tb`: rows) and a Jacobian (`a`, `b`),
+/// relative to the tabulated row's largest entry (at least 1): how well a model reproduces its
+/// tables.
+pub fn row_relative_difference(
+    ta: &[Vec<f64>],
+    tb: &[Vec<f64>],
+    a: &nalgebra::DMatrix<f64>,
+    b: &nalgebra::DMatrix<f64>,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (r, (ta_row, tb_row)) in ta.iter().zip(tb).enumerate() {
+        let scale = ta_row
+            .iter()
+            .chain(tb_row)
+            .fold(1.0_f64, |m, v| m.max(v.abs()));
+        for (c, v) in ta_row.iter().enumerate() {
+            worst = worst.max((a[(r, c)] - v).abs() / scale);
+        }
+        for (c, v) in tb_row.iter().enumerate() {
+            worst = worst.max((b[(r, c)] - v).abs() / scale);
+        }
+    }
+    worst
+}
+
 /// One grid node: trim and point model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Node {

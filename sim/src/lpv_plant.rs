@@ -40,7 +40,7 @@ use crate::controls::Controls;
 use crate::flap_model;
 use crate::ground;
 use crate::loads::Loads;
-use crate::lpv::{EdgePolicy, INPUTS, LpvModel, STATES, StateMatrix};
+use crate::lpv::{EdgePolicy, INPUTS, LpvModel, Node, STATES, StateMatrix};
 use crate::plant::{Environment, Plant, Schedule};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
 use nalgebra::{DMatrix, SMatrixView, SVector, SVectorView, Vector3};
@@ -94,11 +94,8 @@ struct PlantNode {
 
 impl PlantNode {
     /// From a node's 9-state tables, or its 18-state flap tables when `flap`.
-    fn new(node: &crate::lpv::Node, flap: bool) -> Self {
-        let (x0, a, b): (Vec<f64>, &[Vec<f64>], &[Vec<f64>]) = match (&node.flap, flap) {
-            (Some(f), true) => (node.x0.iter().chain(&f.x0).copied().collect(), &f.a, &f.b),
-            _ => (node.x0.clone(), &node.a, &node.b),
-        };
+    fn new(node: &Node, flap: bool) -> Self {
+        let (x0, a, b) = flown_tables(node, flap);
         let n = x0.len();
         let mut residual = DMatrix::from_fn(n, n, |r, c| a[r][c]);
         let g = gravity_kinematic_jacobian(&SVector::from_column_slice(&x0[..STATES]));
@@ -121,6 +118,15 @@ impl PlantNode {
             data.extend(rows.iter().map(|&r| col[r]));
         }
         Self { data }
+    }
+}
+
+/// The point model a node is flown with: trim state, rows of A and of B — its flap tables
+/// when `flap` (and it has them), else its 9-state ones.
+fn flown_tables(node: &Node, flap: bool) -> (Vec<f64>, &[Vec<f64>], &[Vec<f64>]) {
+    match (&node.flap, flap) {
+        (Some(f), true) => (node.x0.iter().chain(&f.x0).copied().collect(), &f.a, &f.b),
+        _ => (node.x0.clone(), &node.a, &node.b),
     }
 }
 
@@ -207,12 +213,11 @@ impl LpvPlant {
             .iter()
             .map(|n| PlantNode::new(n, flap))
             .collect();
-        let node_step_s = (0..model.nodes.len())
-            .map(|k| {
-                let a = match (&model.nodes[k].flap, flap) {
-                    (Some(f), true) => &f.a,
-                    _ => &model.nodes[k].a,
-                };
+        let node_step_s = model
+            .nodes
+            .iter()
+            .map(|node| {
+                let (_, a, _) = flown_tables(node, flap);
                 let n = a.len();
                 let fastest = DMatrix::from_fn(n, n, |r, c| a[r][c])
                     .complex_eigenvalues()
@@ -399,15 +404,8 @@ impl LpvPlant {
 
     /// The point model the plant flies at node `k`: trim state, A and B (9 or 18 states).
     pub fn node_tables(&self, k: usize) -> (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
-        let n = &self.model.nodes[k];
-        match (&n.flap, self.flap) {
-            (Some(f), true) => (
-                n.x0.iter().chain(&f.x0).copied().collect(),
-                f.a.clone(),
-                f.b.clone(),
-            ),
-            _ => (n.x0.clone(), n.a.clone(), n.b.clone()),
-        }
+        let (x0, a, b) = flown_tables(&self.model.nodes[k], self.flap);
+        (x0, a.to_vec(), b.to_vec())
     }
 
     /// Sets the flap states of `x` (when the plant has them) to their trim at ρ.
@@ -435,6 +433,13 @@ impl LpvPlant {
     /// air-relative velocity in still air, then with flap the nine rotor states; rotor states not
     /// given are set to their trim at ρ) with actuators at `controls`, at the NED origin.
     pub fn state_from_point(&self, z: &[f64], controls: &Controls, rho: &Schedule) -> Vec<f64> {
+        let mut x = self.body_state_from_point(z, controls);
+        self.set_rotor_from_point(&mut x, z, rho);
+        x
+    }
+
+    /// [`LpvPlant::state_from_point`] without the rotor states (left at zero).
+    fn body_state_from_point(&self, z: &[f64], controls: &Controls) -> Vec<f64> {
         let mut x = vec![0.0; self.state_len()];
         let rb = RigidBodyState {
             vel_body: Vector3::new(z[0], z[1], z[2]),
@@ -444,11 +449,16 @@ impl LpvPlant {
         };
         rb.write(&mut x);
         x[ACTUATORS..STATE_LEN].copy_from_slice(&controls.to_array());
-        self.set_flap_trim(&mut x, rho);
+        x
+    }
+
+    /// The rotor states of `x`: those of `z` when it has them, else their trim at ρ.
+    fn set_rotor_from_point(&self, x: &mut [f64], z: &[f64], rho: &Schedule) {
         if self.flap && z.len() >= FLAP_POINT_STATES {
             x[FLAP..FLAP + flap_model::ROTOR_STATES].copy_from_slice(&z[STATES..FLAP_POINT_STATES]);
+        } else {
+            self.set_flap_trim(x, rho);
         }
-        x
     }
 }
 
@@ -543,17 +553,9 @@ pub fn point_derivative(
     let mut uu = [0.0; INPUTS];
     uu.copy_from_slice(&u[..INPUTS]);
     let controls = Controls::from_array(uu);
-    let own = |x: &[f64]| plant.schedule_of(x, env);
-    let probe = plant.state_from_point(
-        z,
-        &controls,
-        &Schedule {
-            airspeed_m_s: 0.0,
-            rotor_speed_rad_s: 0.0,
-        },
-    );
-    let rho_z = rho.copied().unwrap_or_else(|| own(&probe));
-    let x = plant.state_from_point(z, &controls, &rho_z);
+    let mut x = plant.body_state_from_point(z, &controls);
+    let rho_z = rho.copied().unwrap_or_else(|| plant.schedule_of(&x, env));
+    plant.set_rotor_from_point(&mut x, z, &rho_z);
     let mut dx = vec![0.0; plant.state_len()];
     match rho {
         Some(r) => plant.derivative_at(&x, &controls, env, r, &mut dx),
@@ -575,8 +577,8 @@ mod tests {
     use crate::grid::Grid;
     use crate::integrator::Rk4;
     use crate::linearize::central_differences;
-    use crate::lpv::InputMatrix;
     use crate::lpv::Provenance;
+    use crate::lpv::row_relative_difference;
     use crate::nonlinear::NonlinearPlant;
     use std::sync::OnceLock;
 
@@ -622,29 +624,6 @@ mod tests {
 
     const STEPS: [f64; STATES] = [1e-5; STATES];
 
-    /// Largest entry difference of [A B] relative to the row's largest entry (at least 1).
-    fn row_relative(
-        a: &StateMatrix,
-        b: &InputMatrix,
-        a2: &nalgebra::DMatrix<f64>,
-        b2: &nalgebra::DMatrix<f64>,
-    ) -> f64 {
-        let mut worst: f64 = 0.0;
-        for r in 0..STATES {
-            let scale = (0..STATES)
-                .map(|c| a[(r, c)].abs())
-                .chain((0..INPUTS).map(|c| b[(r, c)].abs()))
-                .fold(1.0, f64::max);
-            for c in 0..STATES {
-                worst = worst.max((a[(r, c)] - a2[(r, c)]).abs() / scale);
-            }
-            for c in 0..INPUTS {
-                worst = worst.max((b[(r, c)] - b2[(r, c)]).abs() / scale);
-            }
-        }
-        worst
-    }
-
     #[test]
     fn every_node_is_an_equilibrium_whose_jacobian_is_the_point_model() {
         let p = model9();
@@ -668,9 +647,7 @@ mod tests {
                 &[1e-5; INPUTS],
             )
             .unwrap();
-            let ta = StateMatrix::from_fn(|r, c| n.a[r][c]);
-            let tb = InputMatrix::from_fn(|r, c| n.b[r][c]);
-            let err = row_relative(&ta, &tb, &a, &b);
+            let err = row_relative_difference(&n.a, &n.b, &a, &b);
             assert!(err < 1e-6, "V {}: [A B] differs by {err}", n.airspeed_m_s);
         }
     }
@@ -765,17 +742,24 @@ mod tests {
         )
         .unwrap();
         // The mean of the four corner nodes (the centre of the cell).
-        let mean_a =
-            StateMatrix::from_fn(|r, c| m.nodes.iter().map(|n| n.a[r][c]).sum::<f64>() / 4.0);
-        let mean_b =
-            InputMatrix::from_fn(|r, c| m.nodes.iter().map(|n| n.b[r][c]).sum::<f64>() / 4.0);
+        let mean = |cols: usize, entry: &dyn Fn(&crate::lpv::Node, usize, usize) -> f64| {
+            (0..STATES)
+                .map(|r| {
+                    (0..cols)
+                        .map(|c| m.nodes.iter().map(|n| entry(n, r, c)).sum::<f64>() / 4.0)
+                        .collect::<Vec<f64>>()
+                })
+                .collect::<Vec<_>>()
+        };
+        let mean_a = mean(STATES, &|n, r, c| n.a[r][c]);
+        let mean_b = mean(INPUTS, &|n, r, c| n.b[r][c]);
         // The gravity terms are exact at the interpolated attitude, not the mean of the
         // corners': compare the rows that carry no gravity exactly, the rest loosely.
-        let err = row_relative(&mean_a, &mean_b, &a, &b);
+        let err = row_relative_difference(&mean_a, &mean_b, &a, &b);
         assert!(err < 1e-3, "{err}");
         for r in 3..STATES {
             for c in 0..INPUTS {
-                assert!((mean_b[(r, c)] - b[(r, c)]).abs() < 1e-6 * mean_b[(r, c)].abs().max(1.0));
+                assert!((mean_b[r][c] - b[(r, c)]).abs() < 1e-6 * mean_b[r][c].abs().max(1.0));
             }
         }
         // Off the node, the answer differs from both neighbours.
@@ -874,19 +858,7 @@ mod tests {
                 &[1e-5; INPUTS],
             )
             .unwrap();
-            let mut worst: f64 = 0.0;
-            for r in 0..FLAP_POINT_STATES {
-                let scale = ta[r]
-                    .iter()
-                    .chain(&tb[r])
-                    .fold(1.0f64, |m, v| m.max(v.abs()));
-                for c in 0..FLAP_POINT_STATES {
-                    worst = worst.max((ta[r][c] - a[(r, c)]).abs() / scale);
-                }
-                for c in 0..INPUTS {
-                    worst = worst.max((tb[r][c] - b[(r, c)]).abs() / scale);
-                }
-            }
+            let worst = row_relative_difference(&ta, &tb, &a, &b);
             assert!(
                 worst < 1e-6,
                 "V {}: [A B] differs by {worst}",
