@@ -13,8 +13,15 @@
 //!   swing the wake sideways, is ignored — a simplification;
 //! - a point is inside the wake when its distance from the skewed axis, measured in the plane of
 //!   the disc after projecting the point back along the skewed axis, is below R. The edge is
-//!   smoothed by a raised cosine from full wash at 0.85 R to none at 1.15 R so that the loads of
-//!   a surface the wake sweeps across stay continuous in χ and in the geometry;
+//!   smoothed by a raised cosine over ±0.15 R of distance from the wake's boundary surface,
+//!   measured along the surface's normal, so that the loads of a surface the wake sweeps across
+//!   stay continuous in χ and in the geometry. Across the skew (the wake's sides) that distance
+//!   is the disc-plane one; along it, it is cos χ times the disc-plane one: at high skew the wake
+//!   is a flat sheet trailing just below the disc, and what decides the wash of a tail under it
+//!   is how far below the sheet it sits. (Measuring the band in the disc plane instead made a
+//!   tail 1.2 m below the disc leave the wake within 1° of χ, about 1.5 m/s of airspeed, and the
+//!   trim jump by 2.6° of cyclic there: an artefact of the edge model, not of the flow, whose
+//!   induced velocity decays over a fraction of R from the wake's vortex sheet);
 //! - only points downstream of the disc (below its plane) are washed. Both the points and the
 //!   disc are fixed to the body, so a point never crosses the plane in flight and the cut-off
 //!   at the plane introduces no discontinuity in time;
@@ -29,7 +36,7 @@
 
 use crate::loads::Wake;
 use nalgebra::Vector3;
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::FRAC_PI_2;
 
 /// Half-width of the smooth wake edge as a fraction of the rotor radius: full wash inside
 /// (1 − 0.15) R, none outside (1 + 0.15) R.
@@ -73,14 +80,26 @@ pub fn wake_weight(wake: &Wake, point_body: &Vector3<f64>) -> f64 {
     // Back along the wake axis to the disc plane; the distance there from the hub.
     let on_disc_body = rel_body - axis_body * (below_m / axis_cos);
     let dist_m = on_disc_body.norm();
-    let inner = (1.0 - EDGE_HALF_WIDTH_FRACTION) * radius;
-    let outer = (1.0 + EDGE_HALF_WIDTH_FRACTION) * radius;
-    if dist_m <= inner {
+    // The edge band is a distance from the wake's boundary surface, measured along the
+    // surface's normal. Through the rim point in the direction e of the projection, the
+    // boundary is spanned by the rim tangent t = down × e and the axis a; a disc-plane offset
+    // (d − R) along e is (d − R)·e·n from it, e·n = (a·down)/|t × a| = cos(a, down)/√(1 − (t·a)²):
+    // 1 across the skew (the sides), cos χ along it (the flat upper and lower faces at high skew).
+    let normal_factor = match on_disc_body.try_normalize(1e-9) {
+        Some(e) => {
+            let t_dot_a = down.cross(&e).dot(&axis_body);
+            axis_cos / (1.0 - t_dot_a * t_dot_a).max(axis_cos * axis_cos).sqrt()
+        }
+        None => 1.0, // on the axis: deep inside whatever the factor
+    };
+    let from_edge_m = (dist_m - radius) * normal_factor;
+    let half_width_m = EDGE_HALF_WIDTH_FRACTION * radius;
+    if from_edge_m <= -half_width_m {
         1.0
-    } else if dist_m >= outer {
+    } else if from_edge_m >= half_width_m {
         0.0
     } else {
-        0.5 * (1.0 + (PI * (dist_m - inner) / (outer - inner)).cos())
+        0.5 * (1.0 + (FRAC_PI_2 * (from_edge_m + half_width_m) / half_width_m).cos())
     }
 }
 
@@ -167,6 +186,36 @@ mod tests {
         let ahead = Vector3::new(0.2 + 6.0, 0.0, 0.4);
         assert!(wake_weight(&wake(0.0), &ahead) > 0.5);
         assert_eq!(wake_weight(&wake(60.0), &ahead), 0.0);
+    }
+
+    #[test]
+    fn at_high_skew_the_edge_is_a_depth_below_the_flat_wake() {
+        // A tail point 6.7 m aft of the hub and 1.2 m below the disc (the X3-class H-tail).
+        let tail = Vector3::new(-6.5, 0.0, -0.4);
+        // It leaves the wake's upper face gradually as the wake flattens: partial over more than
+        // 5° of skew, not within the 1° its disc-plane projection takes to cross a 0.3 R band.
+        let k82 = wake_weight(&wake(82.0), &tail);
+        let k87 = wake_weight(&wake(87.0), &tail);
+        assert!(k82 > 0.9 && k82 < 1.0, "{k82}");
+        assert!(k87 > 0.1 && k87 < 0.15, "{k87}");
+        // Continuous and monotonic in χ all the way to the flat wake, where the depth below
+        // the sheet (1.2 m, beyond the 0.95 m half-band) leaves it outside.
+        let mut prev = wake_weight(&wake(75.0), &tail);
+        assert_eq!(prev, 1.0);
+        for i in 1..=1490 {
+            let chi = 75.0 + 0.01 * i as f64;
+            let k = wake_weight(&wake(chi), &tail);
+            assert!(
+                k <= prev + 1e-12 && prev - k < 2e-3,
+                "χ {chi}: {prev} → {k}"
+            );
+            prev = k;
+        }
+        assert_eq!(prev, 0.0);
+        // Across the skew (sideways) the band is the disc-plane one whatever χ: a point 1.0 R
+        // to the side of the wake's axis is half washed.
+        let side = Vector3::new(0.2 - 1.6 * 70f64.to_radians().tan(), 6.3, 0.0);
+        assert_relative_eq!(wake_weight(&wake(70.0), &side), 0.5, epsilon = 1e-9);
     }
 
     #[test]
