@@ -250,7 +250,7 @@ pub struct LinearizeArgs {
     /// Rotor speed (rpm) of a single point model; default: the aircraft's schedule.
     #[arg(long)]
     pub rotor_speed_rpm: Option<f64>,
-    /// Every point of the default scheduling grid (8 airspeeds × 2 rotor speeds).
+    /// Every point of the default scheduling grid (22 airspeeds × 2 rotor speeds).
     #[arg(long)]
     pub grid: bool,
     /// Every point of a grid file (`airspeed_m_s = [...]`, `rotor_speed_rpm = [...]`).
@@ -380,7 +380,7 @@ pub struct BenchArgs {
     /// `.svg`) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-    /// Skip the analysis figures (16-point trim and linearisation, 79-speed modal sweep).
+    /// Skip the analysis figures (default-grid trim and linearisation, 79-speed modal sweep).
     #[arg(long)]
     pub skip_analysis: bool,
     /// Print JSON.

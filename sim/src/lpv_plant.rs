@@ -32,8 +32,11 @@
 //! and inertia; actuators are those of the aircraft. Outside the grid the tables are clamped
 //! ([`LpvPlant::outside`] says when).
 //!
-//! ρ = [V, Ω] with V the air-relative speed, signed by the forward component (the grid's
-//! negative airspeeds fly backwards).
+//! ρ = [V, Ω] with V the horizontal air-relative speed, signed by the nose's horizontal
+//! direction (the grid's negative airspeeds fly backwards): the nodes are level trims, whose
+//! air velocity is horizontal, so a climb or a descent keeps the tables of its horizontal speed
+//! (scheduled on the whole air speed, a vertical 2 m/s in hover flew the 2 m/s-forward tables
+//! and the collective doublet's heave in hover was 12 % off instead of 4 %).
 
 use crate::aircraft::Aircraft;
 use crate::controls::Controls;
@@ -248,21 +251,35 @@ impl LpvPlant {
         }
     }
 
-    /// The scheduling parameters of a state (see the module documentation for the sign of V).
+    /// The scheduling parameters of a state (see the module documentation for V).
     pub fn schedule_of(&self, x: &[f64], env: &Environment) -> Schedule {
         let rb = RigidBodyState::from_slice(x);
-        self.schedule_from(&(rb.vel_body - env.wind_body(&rb)), env)
+        self.schedule_from(&rb, &(rb.vel_body - env.wind_body(&rb)), env)
     }
 
-    /// The scheduling parameters for an air-relative body velocity (m/s).
-    fn schedule_from(&self, vel_air: &Vector3<f64>, env: &Environment) -> Schedule {
-        let speed = vel_air.norm();
-        let airspeed_m_s = if vel_air.x < 0.0 { -speed } else { speed };
+    /// The scheduling parameters of a rigid body with air-relative body velocity `vel_air`
+    /// (m/s): V the horizontal air speed signed by the nose's horizontal direction, Ω the
+    /// reference (or the governor's schedule at the true airspeed, as the nonlinear plant's).
+    fn schedule_from(
+        &self,
+        rb: &RigidBodyState,
+        vel_air: &Vector3<f64>,
+        env: &Environment,
+    ) -> Schedule {
+        let air_ned = rb.ned_from_body * vel_air;
+        let nose_ned = rb.ned_from_body * Vector3::x();
+        let horizontal = air_ned.x.hypot(air_ned.y);
+        let forward = air_ned.x * nose_ned.x + air_ned.y * nose_ned.y;
+        let airspeed_m_s = if forward < 0.0 {
+            -horizontal
+        } else {
+            horizontal
+        };
         Schedule {
             airspeed_m_s,
             rotor_speed_rad_s: env
                 .rotor_speed_reference_rad_s
-                .unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(speed)),
+                .unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(vel_air.norm())),
         }
     }
 
@@ -489,7 +506,7 @@ impl Plant for LpvPlant {
     fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]) {
         let rb = RigidBodyState::from_slice(x);
         let vel_air = rb.vel_body - env.wind_body(&rb);
-        let rho = self.schedule_from(&vel_air, env);
+        let rho = self.schedule_from(&rb, &vel_air, env);
         self.derivative_with(x, &rb, &vel_air, u, env, &rho, dx);
     }
 
@@ -682,6 +699,43 @@ mod tests {
         let pos = p.rigid_body(&x).pos_ned;
         let vel_ned = p.rigid_body(&x).vel_ned();
         assert!((pos - vel_ned * 10.0).norm() < 1e-6, "{pos:?}");
+    }
+
+    #[test]
+    fn climbs_and_descents_schedule_on_the_horizontal_air_speed() {
+        let p = model9();
+        let env = env_at(p.model.rotor_speed_rad_s[0]);
+        let mut x = vec![0.0; STATE_LEN];
+        // Hover sinking at 2 m/s, nose 4° up: the hover tables.
+        let mut rb = RigidBodyState {
+            ned_from_body: rigid_body::ned_from_body_euler(0.0, 4f64.to_radians(), 1.0),
+            ..Default::default()
+        };
+        rb.vel_body = rb
+            .ned_from_body
+            .inverse_transform_vector(&Vector3::new(0.0, 0.0, 2.0));
+        rb.write(&mut x);
+        assert!(p.schedule(&x, &env).airspeed_m_s.abs() < 1e-12);
+        // 20 m/s over the ground on heading 1 rad, climbing at 3 m/s into a 5 m/s headwind:
+        // 25 m/s of horizontal air speed.
+        let heading = Vector3::new(1f64.cos(), 1f64.sin(), 0.0);
+        let env = Environment {
+            wind_ned: -5.0 * heading,
+            ..env
+        };
+        rb.vel_body = rb
+            .ned_from_body
+            .inverse_transform_vector(&(20.0 * heading - Vector3::new(0.0, 0.0, 3.0)));
+        rb.write(&mut x);
+        assert!((p.schedule(&x, &env).airspeed_m_s - 25.0).abs() < 1e-12);
+        // Flying tail first: negative.
+        rb.vel_body = rb.ned_from_body.inverse_transform_vector(&(-8.0 * heading));
+        rb.write(&mut x);
+        let env = Environment {
+            wind_ned: Vector3::zeros(),
+            ..env
+        };
+        assert!((p.schedule(&x, &env).airspeed_m_s + 8.0).abs() < 1e-12);
     }
 
     #[test]
