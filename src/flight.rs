@@ -303,8 +303,7 @@ impl FlightSystem for Flight {
             self.wind
                 .step(h, state.height_agl_m.max(0.0), state.airspeed_m_s());
             self.env.gust_body = self.wind.gust_body();
-            self.rk4
-                .step(plant, &mut self.x, &self.commands, &self.env, h);
+            plant.advance(&mut self.rk4, &mut self.x, &self.commands, &self.env, h);
         }
         self.time_s += CONTROL_PERIOD_S;
         // A non-finite state keeps the last good measurement; either fault stops the flight.

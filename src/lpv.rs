@@ -491,7 +491,7 @@ pub fn real_time_factor(lpv: &LpvPlant, node: usize, seconds: f64) -> (f64, f64)
     let steps = (seconds / dt_s).round() as usize;
     let start = std::time::Instant::now();
     for _ in 0..steps {
-        rk.step(lpv, &mut x, &controls, &env, dt_s);
+        lpv.advance(&mut rk, &mut x, &controls, &env, dt_s);
     }
     (steps as f64 * dt_s / start.elapsed().as_secs_f64(), dt_s)
 }

@@ -116,7 +116,7 @@ fn fly<P: Plant + ?Sized>(
         if let Some(i) = control {
             u[i] += doublet(k as f64 * STEP_S, amplitude_rad);
         }
-        rk.step(plant, &mut x, &Controls::from_array(u), env, STEP_S);
+        plant.advance(&mut rk, &mut x, &Controls::from_array(u), env, STEP_S);
         out.push(sample(&x));
     }
     out

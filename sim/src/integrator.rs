@@ -47,26 +47,31 @@ impl Rk4 {
         dt_s: f64,
         frozen: Option<&[bool]>,
     ) {
-        let mask = |d: &mut [f64]| {
-            if let Some(f) = frozen {
-                for (di, &fi) in d.iter_mut().zip(f) {
-                    if fi {
-                        *di = 0.0;
+        self.step_with(
+            |x, dx| {
+                plant.derivative(x, u, env, dx);
+                if let Some(f) = frozen {
+                    for (di, &fi) in dx.iter_mut().zip(f) {
+                        if fi {
+                            *di = 0.0;
+                        }
                     }
                 }
-            }
-        };
-        plant.derivative(x, u, env, &mut self.k1);
-        mask(&mut self.k1);
+            },
+            x,
+            dt_s,
+        );
+    }
+
+    /// Advances `x` by `dt_s` for ẋ = `f(x)` (`f` writes ẋ into its second argument).
+    pub fn step_with(&mut self, mut f: impl FnMut(&[f64], &mut [f64]), x: &mut [f64], dt_s: f64) {
+        f(x, &mut self.k1);
         axpy(&mut self.tmp, x, 0.5 * dt_s, &self.k1);
-        plant.derivative(&self.tmp, u, env, &mut self.k2);
-        mask(&mut self.k2);
+        f(&self.tmp, &mut self.k2);
         axpy(&mut self.tmp, x, 0.5 * dt_s, &self.k2);
-        plant.derivative(&self.tmp, u, env, &mut self.k3);
-        mask(&mut self.k3);
+        f(&self.tmp, &mut self.k3);
         axpy(&mut self.tmp, x, dt_s, &self.k3);
-        plant.derivative(&self.tmp, u, env, &mut self.k4);
-        mask(&mut self.k4);
+        f(&self.tmp, &mut self.k4);
         let h = dt_s / 6.0;
         for (((xi, a), (b, c)), d) in x
             .iter_mut()

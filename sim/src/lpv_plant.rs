@@ -32,6 +32,16 @@
 //! and inertia; actuators are those of the aircraft. Outside the grid the tables are clamped
 //! ([`LpvPlant::outside`] says when).
 //!
+//! # Integration
+//! [`Plant::advance`] holds ρ and the tables interpolated there over each RK4 step (10 ms in
+//! the air, the control period, or shorter, see [`AIR_STEP_S`]), so that the weighted sum of
+//! the nodes, most of a derivative's cost, is made once a step instead of at each of its four
+//! stages; the attitude, gravity and kinematics still follow every stage. The scheduling thus
+//! lags the state by at most one step: from 25 m/s accelerating by 1.8 m/s in 3 s the held
+//! tables end 0.3 % of that change (5.8 mm/s) from RK4 with ρ following every stage, and the
+//! `lpv check` doublets are the same to the 0.1 % printed. [`Plant::derivative`] itself is the
+//! exact function (ρ from its state) that linearisation and the checks differentiate.
+//!
 //! ρ = [V, Ω] with V the horizontal air-relative speed, signed by the nose's horizontal
 //! direction (the grid's negative airspeeds fly backwards): the nodes are level trims, whose
 //! air velocity is horizontal, so a climb or a descent keeps the tables of its horizontal speed
@@ -42,6 +52,7 @@ use crate::aircraft::Aircraft;
 use crate::controls::Controls;
 use crate::flap_model;
 use crate::ground;
+use crate::integrator::Rk4;
 use crate::loads::Loads;
 use crate::lpv::{EdgePolicy, INPUTS, LpvModel, Node, STATES, StateMatrix};
 use crate::plant::{Environment, Plant, Schedule};
@@ -121,6 +132,22 @@ impl PlantNode {
             data.extend(rows.iter().map(|&r| col[r]));
         }
         Self { data }
+    }
+}
+
+/// The node data interpolated at one ρ (as [`PlantNode`]) and the trim's gravity and kinematic
+/// term g(X0), both fixed while ρ is.
+struct Interpolated {
+    data: [f64; MAX_NODE_LEN],
+    g0: Vector3<f64>,
+}
+
+impl Interpolated {
+    fn new() -> Self {
+        Self {
+            data: [0.0; MAX_NODE_LEN],
+            g0: Vector3::zeros(),
+        }
     }
 }
 
@@ -307,6 +334,33 @@ impl LpvPlant {
         self.derivative_with(x, &rb, &vel_air, u, env, rho, dx);
     }
 
+    /// Writes the node data (X0, U0 and the used rows of A − G and B, as [`PlantNode`])
+    /// interpolated at ρ, and g(X0), into `out`; false for a non-finite ρ (a diverged state).
+    fn interpolate_into(&self, rho: &Schedule, out: &mut Interpolated) -> bool {
+        let Ok(w) = self
+            .model
+            .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
+        else {
+            return false;
+        };
+        // Σ w_k·node_k over the nodes of nonzero weight (one at a node, two along an edge).
+        let len = self.nodes[0].data.len();
+        let sum = &mut out.data[..len];
+        let mut weighted = w.nodes.iter().filter(|(_, wk)| *wk != 0.0);
+        if let Some(&(k, wk)) = weighted.next() {
+            for (s, v) in sum.iter_mut().zip(&self.nodes[k].data) {
+                *s = wk * v;
+            }
+        }
+        for &(k, wk) in weighted {
+            for (s, v) in sum.iter_mut().zip(&self.nodes[k].data) {
+                *s += wk * v;
+            }
+        }
+        out.g0 = gravity_kinematic(&SVector::from_column_slice(&sum[..STATES]));
+        true
+    }
+
     /// The derivative of state `x` (whose rigid body is `rb`, air-relative body velocity
     /// `vel_air`) at ρ.
     #[allow(clippy::too_many_arguments)]
@@ -320,35 +374,33 @@ impl LpvPlant {
         rho: &Schedule,
         dx: &mut [f64],
     ) {
+        let mut node = Interpolated::new();
+        if self.interpolate_into(rho, &mut node) {
+            self.derivative_from(x, rb, vel_air, u, env, &node, dx);
+        } else {
+            dx.fill(f64::NAN);
+        }
+    }
+
+    /// The derivative of state `x` with the node data `node` (from [`LpvPlant::interpolate_into`]).
+    #[allow(clippy::too_many_arguments)]
+    fn derivative_from(
+        &self,
+        x: &[f64],
+        rb: &RigidBodyState,
+        vel_air: &Vector3<f64>,
+        u: &Controls,
+        env: &Environment,
+        interpolated: &Interpolated,
+        dx: &mut [f64],
+    ) {
+        let node = &interpolated.data[..];
         // Roll and pitch from the gravity direction in body axes (no heading needed).
         let gravity = rb.gravity_body(STANDARD_GRAVITY_M_S2);
         let theta = (-gravity.x / STANDARD_GRAVITY_M_S2).clamp(-1.0, 1.0).asin();
         let phi = gravity.y.atan2(gravity.z);
         let act = self.actuator_positions(x);
-
-        // Interpolated node data; a non-finite ρ (a diverged state) gives NaN derivatives.
         let n = self.point_states();
-        let mut sum = [0.0; MAX_NODE_LEN];
-        let node = &mut sum[..self.nodes[0].data.len()];
-        match self
-            .model
-            .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
-        {
-            Ok(w) => {
-                for &(k, wk) in &w.nodes {
-                    if wk != 0.0 {
-                        for (s, v) in node.iter_mut().zip(self.nodes[k].data.iter()) {
-                            *s += wk * v;
-                        }
-                    }
-                }
-            }
-            Err(_) => {
-                dx.fill(f64::NAN);
-                return;
-            }
-        }
-        let x0 = SVector::<f64, STATES>::from_column_slice(&node[..STATES]);
         let w = rb.omega_body;
         let body = [
             vel_air.x, vel_air.y, vel_air.z, w.x, w.y, w.z, phi, theta, 0.0,
@@ -387,7 +439,7 @@ impl LpvPlant {
             )
             .0
         };
-        let v_dot = Vector3::new(acc[0], acc[1], acc[2]) + exact - gravity_kinematic(&x0)
+        let v_dot = Vector3::new(acc[0], acc[1], acc[2]) + exact - interpolated.g0
             + gear.force_body / mass.mass_kg;
         let w_dot = Vector3::new(acc[3], acc[4], acc[5]) + self.inverse_inertia * gear.moment_body;
 
@@ -554,6 +606,26 @@ impl Plant for LpvPlant {
             Err(_) => GROUND_STEP_S,
         }
     }
+
+    /// RK4 with ρ and the interpolated tables held at the step's start: the scheduling
+    /// follows the state step by step (10 ms in the air), the tables are summed once a step
+    /// instead of at each of its four stages.
+    fn advance(&self, rk4: &mut Rk4, x: &mut [f64], u: &Controls, env: &Environment, dt_s: f64) {
+        let mut node = Interpolated::new();
+        if !self.interpolate_into(&self.schedule_of(x, env), &mut node) {
+            x.fill(f64::NAN);
+            return;
+        }
+        rk4.step_with(
+            |x, dx| {
+                let rb = RigidBodyState::from_slice(x);
+                let vel_air = rb.vel_body - env.wind_body(&rb);
+                self.derivative_from(x, &rb, &vel_air, u, env, &node, dx);
+            },
+            x,
+            dt_s,
+        );
+    }
 }
 
 /// The point-state derivatives of the LPV plant ([u̇, v̇, ẇ, ṗ, q̇, ṙ, φ̇, θ̇, ψ̇], then with flap
@@ -688,7 +760,7 @@ mod tests {
         x[ACTUATORS..].copy_from_slice(&controls.to_array());
         let mut rk4 = Rk4::new(STATE_LEN);
         for _ in 0..5000 {
-            rk4.step(p, &mut x, &controls, &env, 0.002);
+            p.advance(&mut rk4, &mut x, &controls, &env, 0.002);
         }
         let s = p.schedule(&x, &env);
         assert!((s.airspeed_m_s - n.airspeed_m_s).abs() < 1e-6, "{s:?}");
@@ -761,6 +833,45 @@ mod tests {
         );
         // The linearised gravity would have been far off at 1.2 rad.
         assert!((g * ct * phi0.cos() * bank - (v_dot - res(1))).abs() > 1.0);
+    }
+
+    /// The flown step holds ρ and the interpolated tables over each step; from an off-grid
+    /// state accelerating through the cell it stays within a small fraction of the exact
+    /// RK4 of the derivative with ρ following every stage, and it is not that RK4.
+    #[test]
+    fn holding_rho_over_a_step_stays_with_the_exact_derivative() {
+        let p = model();
+        let m = &p.model;
+        let omega = m.rotor_speed_rad_s[1];
+        let env = env_at(omega);
+        let rho = Schedule {
+            airspeed_m_s: 25.0,
+            rotor_speed_rad_s: omega,
+        };
+        let i = m
+            .interpolate(rho.airspeed_m_s, omega, EdgePolicy::Refuse)
+            .unwrap();
+        let z: Vec<f64> = i.x0.iter().copied().collect();
+        let mut u: Vec<f64> = i.u0.iter().copied().collect();
+        u[4] += 3f64.to_radians(); // Pa: accelerate, so that V sweeps the cell
+        let controls = Controls::from_array(u.clone().try_into().unwrap());
+        let start = p.state_from_point(&z, &Controls::from_array(i.u0.into()), &rho);
+        let (mut held, mut exact) = (start.clone(), start);
+        let (mut rk_a, mut rk_b) = (Rk4::new(held.len()), Rk4::new(held.len()));
+        for _ in 0..300 {
+            p.advance(&mut rk_a, &mut held, &controls, &env, AIR_STEP_S);
+            rk_b.step(p, &mut exact, &controls, &env, AIR_STEP_S);
+        }
+        let (a, b) = (p.rigid_body(&held), p.rigid_body(&exact));
+        let gained = p.schedule(&exact, &env).airspeed_m_s - rho.airspeed_m_s;
+        assert!(gained > 1.0, "speed gained {gained} m/s");
+        let dv = (a.vel_body - b.vel_body).norm();
+        let dw = (a.omega_body - b.omega_body).norm();
+        assert!(
+            dv > 1e-6 && dv < 5e-3 * gained,
+            "velocity apart by {dv} m/s (gained {gained})"
+        );
+        assert!(dw < 1e-4, "rates apart by {dw} rad/s");
     }
 
     #[test]
@@ -844,22 +955,23 @@ mod tests {
             let mut x = start.clone();
             let mut rk = Rk4::new(p.state_len());
             for _ in 0..(3.0 / h).round() as usize {
-                rk.step(p, &mut x, &controls, &env, h);
+                p.advance(&mut rk, &mut x, &controls, &env, h);
             }
             x
         };
         let (coarse, fine) = (fly(AIR_STEP_S), fly(GROUND_STEP_S));
-        // Velocities within 1e-5 m/s and rates within 1e-6 rad/s after 3 s (measured: 1e-8
-        // and 1e-10).
+        // Velocities within 3e-3 m/s and rates within 1e-4 rad/s after 3 s of the unstable
+        // airframe's departure (measured: 1.2e-3 and 5e-5, the tables being held over each
+        // step; with ρ following every RK4 stage the two steps agreed to 1e-8 and 1e-10).
         for i in 3..6 {
             assert!(
-                (coarse[i] - fine[i]).abs() < 1e-5,
+                (coarse[i] - fine[i]).abs() < 3e-3,
                 "state {i}: {coarse:?} {fine:?}"
             );
         }
         for i in 10..13 {
             assert!(
-                (coarse[i] - fine[i]).abs() < 1e-6,
+                (coarse[i] - fine[i]).abs() < 1e-4,
                 "state {i}: {coarse:?} {fine:?}"
             );
         }

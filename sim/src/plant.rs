@@ -6,6 +6,7 @@
 //! and the MAVLink vehicle.
 
 use crate::controls::Controls;
+use crate::integrator::Rk4;
 use crate::rigid_body::RigidBodyState;
 use nalgebra::Vector3;
 
@@ -82,4 +83,10 @@ pub trait Plant {
     /// The largest fixed RK4 step (s) that integrates this plant accurately from this state:
     /// its fastest dynamics there (blade azimuth, gear contact) set it.
     fn step_s(&self, x: &[f64], env: &Environment) -> f64;
+    /// Advances `x` by one RK4 step of `dt_s`, commands and environment held over it. By
+    /// default the classical step of [`Plant::derivative`]; a plant may also hold its slowly
+    /// varying data over the step (the LPV plant holds ρ and its interpolated tables).
+    fn advance(&self, rk4: &mut Rk4, x: &mut [f64], u: &Controls, env: &Environment, dt_s: f64) {
+        rk4.step(self, x, u, env, dt_s);
+    }
 }
