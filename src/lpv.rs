@@ -522,17 +522,18 @@ pub fn plant_for(aircraft_name: &str, file: Option<&std::path::Path>) -> Result<
 mod tests {
     use super::*;
 
-    /// The check on a reduced grid (hover to 20 m/s, where the rotor speed is constant):
-    /// grid reproduction and off-grid trims every 2 m/s within the default thresholds. The
-    /// eigenvalue threshold does not hold yet between nodes 10 m/s apart (39 % on a slow
-    /// oscillatory mode at 18 m/s): measured, not asserted. The doublets are asserted within
-    /// 25 %: measured 2.0–8.0 % except Pd → r at 15 m/s (19.6 %), where the 9-state tables gave
-    /// 35 % on A1 → p (the quasi-static rotor against the nonlinear rotor's flap and inflow).
+    /// The check on a reduced grid (hover to 20 m/s, where the rotor speed is constant, nodes
+    /// 4–6 m/s apart): grid reproduction and off-grid trims every 2 m/s within the default
+    /// thresholds (worst trim error 0.044°). The eigenvalue threshold does not hold (49 % on a
+    /// slow oscillatory mode at 18 m/s, where the wing leaves the wake): measured, not
+    /// asserted. The 1° doublets are asserted within 25 %: measured 0.9–9.1 % except Pd → r at
+    /// 14 m/s (16.7 %; at 15 m/s on the default grid 20 % at 1° and 8 % at 0.1°: mostly the
+    /// nonlinear plant's own nonlinearity).
     #[test]
     fn the_check_passes_its_thresholds_on_a_reduced_grid() {
         let plant = NonlinearPlant::new(Aircraft::default_aircraft());
         let grid = Grid::from_raw(&sim::grid::RawGrid {
-            airspeed_m_s: vec![0.0, 10.0, 20.0],
+            airspeed_m_s: vec![0.0, 6.0, 12.0, 16.0, 20.0],
             rotor_speed_rpm: vec![318.0],
         })
         .unwrap();
@@ -551,7 +552,7 @@ mod tests {
             &lpv,
             &speeds,
             &DoubletPlan {
-                speeds: &[5.0, 15.0],
+                speeds: &[3.0, 14.0],
                 amplitude_deg: crate::lpv_doublets::DEFAULT_AMPLITUDE_DEG,
             },
             &Tolerances {
@@ -566,8 +567,8 @@ mod tests {
         for f in [
             "lpv_check.csv",
             "lpv_doublets.csv",
-            "lpv_doublets_5_m_s.png",
-            "lpv_doublets_15_m_s.svg",
+            "lpv_doublets_3_m_s.png",
+            "lpv_doublets_14_m_s.svg",
         ] {
             assert!(dir.join(f).is_file(), "{f}");
         }

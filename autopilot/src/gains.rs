@@ -448,6 +448,8 @@ impl GainSchedule {
             .weights(airspeed_m_s, rotor_speed_rad_s, EdgePolicy::Clamp)
             .unwrap_or(sim::lpv::Weights {
                 nodes: [(0, 1.0), (0, 0.0), (0, 0.0), (0, 0.0)],
+                trim_values: [(0, 1.0), (0, 0.0), (0, 0.0), (0, 0.0)],
+                trim_slopes: [(0, 0.0); 4],
                 outside: true,
             });
         let mut s = Scheduled {

@@ -28,7 +28,9 @@
 
 use crate::controls::Controls;
 use crate::integrator::Rk4;
-use crate::linearize::{LinearizeError, LinearizeOptions, central_differences, euler_rates};
+use crate::linearize::{
+    LinearizeError, LinearizeOptions, central_differences, euler_rates, rigid_body_point,
+};
 use crate::nonlinear::NonlinearPlant;
 use crate::periodic;
 use crate::plant::Plant;
@@ -157,10 +159,7 @@ impl Layout {
 
 /// The full coordinates s of plant state `x` at its azimuth.
 fn coordinates(plant: &NonlinearPlant, lay: &Layout, mb: &Multiblade, x: &[f64]) -> Vec<f64> {
-    let rb = plant.rigid_body(x);
-    let (phi, theta, psi) = rb.euler_rad();
-    let (v, w) = (rb.vel_body, rb.omega_body);
-    let mut s = vec![v.x, v.y, v.z, w.x, w.y, w.z, phi, theta, psi];
+    let mut s = rigid_body_point(plant, x).to_vec();
     let n = lay.blades;
     let omega = lay.gear_ratio * x[lay.rotor_speed];
     let beta = DVector::from_column_slice(&x[lay.flap..lay.flap + n]);
@@ -251,6 +250,79 @@ fn derivative(
     out
 }
 
+/// Indices of the kept coordinates of an N-bladed rotor's s: the body, β0, β1c, β1s, their
+/// rates and the inflow λ0, λ1s, λ1c.
+fn kept_coordinates(n: usize) -> Vec<usize> {
+    (0..BODY_STATES)
+        .chain(BODY_STATES..BODY_STATES + 3)
+        .chain(BODY_STATES + n..BODY_STATES + n + 3)
+        .chain(BODY_STATES + 2 * n..BODY_STATES + 2 * n + 3)
+        .collect()
+}
+
+/// The trim in model order from the orbit's mean coordinates. The body is frozen along the
+/// orbit: its mean is the trim's. The flap rates' mean over a periodic orbit is zero (the
+/// samples give it to about 1e-6 rad/s).
+fn trim_of(mean: &[f64], kept: &[usize]) -> Vec<f64> {
+    let mut x0: Vec<f64> = kept.iter().map(|&i| mean[i]).collect();
+    x0[BODY_STATES + 3..BODY_STATES + 6].fill(0.0);
+    x0
+}
+
+/// Walks the trim's periodic orbit (one revolution from the trim state, body and drivetrain
+/// frozen), calling `visit(transform, state, coordinates)` at each of the [`SAMPLES`]
+/// azimuths; returns the mean coordinates.
+fn along_orbit(
+    plant: &NonlinearPlant,
+    lay: &Layout,
+    trim: &Trim,
+    mut visit: impl FnMut(&Multiblade, &[f64], &[f64]) -> Result<(), LinearizeError>,
+) -> Result<Vec<f64>, LinearizeError> {
+    let frozen = periodic::frozen_mask(plant);
+    let omega_rotor = lay.gear_ratio * trim.state[lay.rotor_speed];
+    let h = 2.0 * PI / omega_rotor.abs() / (SAMPLES * SUBSTEPS) as f64;
+    let mut x = trim.state.clone();
+    let mut rk = Rk4::new(x.len());
+    let mut mean = vec![0.0; lay.len()];
+    for _ in 0..SAMPLES {
+        for _ in 0..SUBSTEPS {
+            rk.step_masked(
+                plant,
+                &mut x,
+                &trim.controls,
+                &trim.environment,
+                h,
+                Some(&frozen),
+            );
+        }
+        let psi = lay.gear_ratio * x[lay.azimuth];
+        let mb = Multiblade::new(lay.blades, psi).ok_or(LinearizeError::BadOption {
+            name: "multiblade transform is singular at blade count",
+            value: lay.blades as f64,
+        })?;
+        let s0 = coordinates(plant, lay, &mb, &x);
+        visit(&mb, &x, &s0)?;
+        for (m, v) in mean.iter_mut().zip(&s0) {
+            *m += v / SAMPLES as f64;
+        }
+    }
+    Ok(mean)
+}
+
+/// The trim of the nine rotor states (β0, β1c, β1s, their rates, λ0, λ1s, λ1c) of a trimmed
+/// plant: the means over its periodic orbit, as in [`flap_model`]'s x0.
+pub fn rotor_trim(plant: &NonlinearPlant, trim: &Trim) -> Result<Vec<f64>, LinearizeError> {
+    let lay = Layout::new(plant);
+    if lay.blades < 3 {
+        return Err(LinearizeError::BadOption {
+            name: "multiblade coordinates need at least three blades",
+            value: lay.blades as f64,
+        });
+    }
+    let mean = along_orbit(plant, &lay, trim, |_, _, _| Ok(()))?;
+    Ok(trim_of(&mean, &kept_coordinates(lay.blades))[BODY_STATES..].to_vec())
+}
+
 /// The 18-state model of `plant` about `trim` (see the module documentation). Body and
 /// control steps are those of `opts`.
 pub fn flap_model(
@@ -275,49 +347,26 @@ pub fn flap_model(
     steps.extend(std::iter::repeat_n(opts.inflow_step, lay.others.len() - 1));
     steps.push(opts.engine_torque_step_n_m);
     let u0 = trim.controls.to_array();
-    // The periodic orbit: one revolution from the trim state, body and drivetrain frozen.
-    let frozen = periodic::frozen_mask(plant);
-    let omega_rotor = lay.gear_ratio * trim.state[lay.rotor_speed];
-    let h = 2.0 * PI / omega_rotor.abs() / (SAMPLES * SUBSTEPS) as f64;
-    let mut x = trim.state.clone();
-    let mut rk = Rk4::new(x.len());
     let mut a = DMatrix::zeros(len, len);
     let mut b = DMatrix::zeros(len, Controls::COUNT);
-    let mut mean = vec![0.0; len];
-    for _ in 0..SAMPLES {
-        for _ in 0..SUBSTEPS {
-            rk.step_masked(plant, &mut x, &trim.controls, &env, h, Some(&frozen));
-        }
-        let psi = lay.gear_ratio * x[lay.azimuth];
-        let mb = Multiblade::new(n, psi).ok_or(LinearizeError::BadOption {
-            name: "multiblade transform is singular at blade count",
-            value: n as f64,
-        })?;
-        let s0 = coordinates(plant, &lay, &mb, &x);
+    let mean = along_orbit(plant, &lay, trim, |mb, x, s0| {
         let (ak, bk) = central_differences(
-            |s, u| derivative(plant, &lay, &mb, &x, &env, s, u),
-            &s0,
+            |s, u| derivative(plant, &lay, mb, x, &env, s, u),
+            s0,
             &u0,
             &steps,
             &[opts.input_step_rad; Controls::COUNT],
         )?;
         a += ak;
         b += bk;
-        for (m, v) in mean.iter_mut().zip(&s0) {
-            *m += v;
-        }
-    }
+        Ok(())
+    })?;
     let scale = 1.0 / SAMPLES as f64;
     a *= scale;
     b *= scale;
-    mean.iter_mut().for_each(|m| *m *= scale);
 
     // Kept: body, then β0, β1c, β1s, their rates and the inflow; the rest residualised.
-    let kept: Vec<usize> = (0..BODY_STATES)
-        .chain(BODY_STATES..BODY_STATES + 3)
-        .chain(BODY_STATES + n..BODY_STATES + n + 3)
-        .chain(BODY_STATES + 2 * n..BODY_STATES + 2 * n + 3)
-        .collect();
+    let kept = kept_coordinates(n);
     let fast: Vec<usize> = (0..len).filter(|i| !kept.contains(i)).collect();
     let sub = |m: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
         DMatrix::from_fn(rows.len(), cols.len(), |r, c| m[(rows[r], cols[c])])
@@ -330,10 +379,7 @@ pub fn flap_model(
     let a_kf = sub(&a, &kept, &fast);
     let a_red = sub(&a, &kept, &kept) - &a_kf * &a_ff_inv * sub(&a, &fast, &kept);
     let b_red = sub(&b, &kept, &all_inputs) - &a_kf * &a_ff_inv * sub(&b, &fast, &all_inputs);
-    // The body is frozen along the orbit: its mean is the trim's. The flap rates' mean over a
-    // periodic orbit is zero (the samples give it to about 1e-6 rad/s).
-    let mut x0: Vec<f64> = kept.iter().map(|&i| mean[i]).collect();
-    x0[BODY_STATES + 3..BODY_STATES + 6].fill(0.0);
+    let x0 = trim_of(&mean, &kept);
     if a_red.iter().chain(b_red.iter()).any(|v| !v.is_finite()) {
         return Err(LinearizeError::NonFinite {
             perturbed: "the multiblade model".into(),

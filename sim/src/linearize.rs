@@ -397,11 +397,7 @@ impl<'a> Problem<'a> {
 
     /// The model's state vector at the base state.
     fn x0(&self) -> Vec<f64> {
-        let rb = self.plant.rigid_body(&self.base);
-        let (phi, theta, psi) = rb.euler_rad();
-        let v = rb.vel_body;
-        let w = rb.omega_body;
-        let mut x = vec![v.x, v.y, v.z, w.x, w.y, w.z, phi, theta, psi];
+        let mut x = rigid_body_point(self.plant, &self.base).to_vec();
         if self.order == ModelOrder::Full {
             x.extend_from_slice(&self.base[self.inflow..self.inflow + 3]);
             x.extend_from_slice(&self.base[self.rotor_speed..self.rotor_speed + 3]);
@@ -485,6 +481,14 @@ fn check_options(
         return Err(LinearizeError::EulerSingularity { pitch_rad: theta });
     }
     Ok(())
+}
+
+/// The nine rigid-body point states [u, v, w, p, q, r, φ, θ, ψ] of a plant state.
+pub fn rigid_body_point(plant: &NonlinearPlant, state: &[f64]) -> [f64; 9] {
+    let rb = plant.rigid_body(state);
+    let (phi, theta, psi) = rb.euler_rad();
+    let (v, w) = (rb.vel_body, rb.omega_body);
+    [v.x, v.y, v.z, w.x, w.y, w.z, phi, theta, psi]
 }
 
 /// The linear model of `plant` about `trim` (see the module documentation).

@@ -8,8 +8,14 @@
 //! Each node also holds the 18-state point model with the main rotor's flap in multiblade
 //! coordinates ([`FlapTables`], from [`flap_model`]), which the qLPV plant flies; the 9-state
 //! tables are the paper's and what the SCAS is designed on.
-//! Every entry is interpolated bilinearly in (V, Ω); with a single rotor speed in the grid
-//! (constant-speed helicopters) linearly in V alone. Outside the grid the caller chooses
+//! The matrices are interpolated bilinearly in (V, Ω); with a single rotor speed in the grid
+//! (constant-speed helicopters) linearly in V alone. The trims (X0, U0 and the rotor trims)
+//! follow a cubic Hermite in V (linear in Ω) through the nodes with each node's one-sided slopes
+//! ∂/∂V ([`Slopes`], from trims [`TRIM_SLOPE_STEP_M_S`] either side): with ρ following the
+//! state, the qLPV model's response to a speed change is A (X0′ dV) + B (U0′ dV) away from the
+//! tables, and secant slopes over a 2 m/s cell near a bend of the trim curve put that wrong
+//! (a 0.1° collective doublet at 30 m/s was 18 % off with linear trims, 6.5 % with these).
+//! Files without slopes interpolate their trims bilinearly. Outside the grid the caller chooses
 //! [`EdgePolicy::Clamp`] (hold the edge values) or [`EdgePolicy::Refuse`]; every lookup says
 //! whether ρ was outside.
 //!
@@ -20,11 +26,11 @@
 use crate::controls::Controls;
 use crate::flap_model::{self, ROTOR_STATE_NAMES, ROTOR_STATES};
 use crate::grid::Grid;
-use crate::linearize::{LinearizeOptions, ModelOrder, RIGID_BODY_STATE_NAMES};
+use crate::linearize::{self, LinearizeOptions, ModelOrder, RIGID_BODY_STATE_NAMES};
 use crate::nonlinear::NonlinearPlant;
-use crate::point_model::{self, PointModelError};
+use crate::point_model::{self, PointModel, PointModelError};
 use crate::table;
-use crate::trim::TrimCondition;
+use crate::trim::{self, TrimCondition};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -151,9 +157,37 @@ pub struct Node {
     pub a: Vec<Vec<f64>>,
     /// B, row-major rows.
     pub b: Vec<Vec<f64>>,
+    /// ∂X0/∂V at fixed Ω below and above the node (absent in files written before them: the
+    /// trims are then interpolated like the matrices).
+    #[serde(default, skip_serializing_if = "Slopes::is_empty")]
+    pub x0_per_m_s: Slopes,
+    /// ∂U0/∂V (rad per m/s), as `x0_per_m_s`.
+    #[serde(default, skip_serializing_if = "Slopes::is_empty")]
+    pub u0_per_m_s: Slopes,
     /// The node's point model with blade flap (absent in files written before it existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flap: Option<FlapTables>,
+}
+
+/// One-sided slopes ∂/∂V at fixed Ω of a trim table (per m/s): from the node to the trims
+/// [`TRIM_SLOPE_STEP_M_S`] below and above it. One-sided, so that a trim curve with a corner at
+/// a node (hover: the rotor's response to speed is not the same forwards and backwards) keeps
+/// both of its slopes.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Slopes {
+    pub below: Vec<f64>,
+    pub above: Vec<f64>,
+}
+
+impl Slopes {
+    pub fn is_empty(&self) -> bool {
+        self.below.is_empty() && self.above.is_empty()
+    }
+
+    /// The slope above the node when `above`, else below it.
+    pub fn side(&self, above: bool) -> &[f64] {
+        if above { &self.above } else { &self.below }
+    }
 }
 
 /// The 18-state point model of a node with the main rotor's flap in multiblade coordinates and
@@ -163,6 +197,9 @@ pub struct Node {
 pub struct FlapTables {
     /// Trim of the nine rotor states (rad, rad/s, inflow ratios): the orbit's mean.
     pub x0: Vec<f64>,
+    /// Its ∂/∂V at fixed Ω, as [`Node::x0_per_m_s`].
+    #[serde(default, skip_serializing_if = "Slopes::is_empty")]
+    pub x0_per_m_s: Slopes,
     /// A (18×18), row-major rows.
     pub a: Vec<Vec<f64>>,
     /// B (18×6), row-major rows.
@@ -196,8 +233,99 @@ pub struct Interpolated {
 /// Up to four nodes and their weights (summing to 1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Weights {
+    /// Bilinear weights: the matrices (and the trims of a model without trim slopes).
     pub nodes: [(usize, f64); 4],
+    /// The trims' cubic Hermite interpolation in V (linear in Ω): the weight of each node's
+    /// trim, and of its slope ∂/∂V (these weights carry the cell's ΔV); entries 0 and 2 of
+    /// `trim_slopes` are nodes of the lower airspeed (their slope above), 1 and 3 of the higher
+    /// (their slope below).
+    pub trim_values: [(usize, f64); 4],
+    pub trim_slopes: [(usize, f64); 4],
     pub outside: bool,
+}
+
+/// Airspeed step (m/s) either side of a node for the trim slopes ∂/∂V: small against the
+/// trims' curvature (the tightest bends, where a surface leaves the wake or stalls, span a few
+/// m/s), large against their Newton residual.
+pub const TRIM_SLOPE_STEP_M_S: f64 = 0.25;
+
+/// A grid node from its point model: the 9-state tables, the 18-state flap tables, and the
+/// one-sided trim slopes ∂X0/∂V, ∂U0/∂V and of the rotor trims, from trims at
+/// V ± [`TRIM_SLOPE_STEP_M_S`] (rotor speed held, warm-started from the node's trim).
+fn node_of(
+    plant: &NonlinearPlant,
+    pm: &PointModel,
+    v: f64,
+    w: f64,
+    opts: &LinearizeOptions,
+) -> Result<Node, LpvError> {
+    let failed = |source: PointModelError| LpvError::PointModel {
+        airspeed_m_s: v,
+        rotor_speed_rad_s: w,
+        source,
+    };
+    let m = &pm.model;
+    let rows = |mat: &nalgebra::DMatrix<f64>| {
+        (0..mat.nrows())
+            .map(|i| mat.row(i).iter().copied().collect())
+            .collect()
+    };
+    let flap = flap_model::flap_model(plant, &pm.trim, opts).map_err(|e| failed(e.into()))?;
+    // Point states, controls and rotor trims of the trims either side.
+    let side = |dv: f64| -> Result<Vec<f64>, LpvError> {
+        let cond = TrimCondition {
+            rotor_speed_rad_s: Some(w),
+            ..TrimCondition::level(v + dv)
+        };
+        let t = trim::trim(plant, &cond, Some(pm.trim.unknowns(plant)))
+            .map_err(|e| failed(e.into()))?;
+        let mut out = linearize::rigid_body_point(plant, &t.state).to_vec();
+        out.extend(t.controls.to_array());
+        out.extend(flap_model::rotor_trim(plant, &t).map_err(|e| failed(e.into()))?);
+        Ok(out)
+    };
+    // One-sided from the node; where the trim of one side does not converge (at a corner of the
+    // trim curve, where a surface stalls) the other side's slope stands in.
+    let mut here = m.x0.clone();
+    here.extend(m.u0.to_array());
+    here.extend_from_slice(&flap.x0[STATES..]);
+    let slope_to = |dv: f64| {
+        side(dv).map(|t| {
+            t.iter()
+                .zip(&here)
+                .map(|(a, b)| (a - b) / dv)
+                .collect::<Vec<f64>>()
+        })
+    };
+    let (below, above) = match (
+        slope_to(-TRIM_SLOPE_STEP_M_S),
+        slope_to(TRIM_SLOPE_STEP_M_S),
+    ) {
+        (Ok(b), Ok(a)) => (b, a),
+        (Ok(b), Err(_)) => (b.clone(), b),
+        (Err(_), Ok(a)) => (a.clone(), a),
+        (Err(e), Err(_)) => return Err(e),
+    };
+    let part = |r: std::ops::Range<usize>| Slopes {
+        below: below[r.clone()].to_vec(),
+        above: above[r].to_vec(),
+    };
+    Ok(Node {
+        airspeed_m_s: v,
+        rotor_speed_rad_s: w,
+        x0: m.x0.clone(),
+        u0: m.u0.to_array().to_vec(),
+        x0_per_m_s: part(0..STATES),
+        u0_per_m_s: part(STATES..STATES + INPUTS),
+        a: rows(&m.a),
+        b: rows(&m.b),
+        flap: Some(FlapTables {
+            x0: flap.x0[STATES..].to_vec(),
+            x0_per_m_s: part(STATES + INPUTS..STATES + INPUTS + ROTOR_STATES),
+            a: rows(&flap.a),
+            b: rows(&flap.b),
+        }),
+    })
 }
 
 impl LpvModel {
@@ -223,40 +351,25 @@ impl LpvModel {
             ..Default::default()
         };
         let results = point_model::point_models(plant, &conditions, &opts, threads, progress);
-        let mut nodes = Vec::with_capacity(points.len());
+        let mut models = Vec::with_capacity(points.len());
         for (&(v, w), r) in points.iter().zip(results) {
-            let pm = r.map_err(|source| LpvError::PointModel {
-                airspeed_m_s: v,
-                rotor_speed_rad_s: w,
-                source,
-            })?;
-            let m = &pm.model;
-            let rows = |mat: &nalgebra::DMatrix<f64>| {
-                (0..mat.nrows())
-                    .map(|i| mat.row(i).iter().copied().collect())
-                    .collect()
-            };
-            let flap = flap_model::flap_model(plant, &pm.trim, &opts).map_err(|e| {
-                LpvError::PointModel {
+            models.push((
+                (v, w),
+                r.map_err(|source| LpvError::PointModel {
                     airspeed_m_s: v,
                     rotor_speed_rad_s: w,
-                    source: e.into(),
-                }
-            })?;
-            nodes.push(Node {
-                airspeed_m_s: v,
-                rotor_speed_rad_s: w,
-                x0: m.x0.clone(),
-                u0: m.u0.to_array().to_vec(),
-                a: rows(&m.a),
-                b: rows(&m.b),
-                flap: Some(FlapTables {
-                    x0: flap.x0[STATES..].to_vec(),
-                    a: rows(&flap.a),
-                    b: rows(&flap.b),
-                }),
-            });
+                    source,
+                })?,
+            ));
         }
+        let nodes = crate::parallel::chunked(&models, threads, |chunk| {
+            chunk
+                .iter()
+                .map(|&((v, w), ref pm)| node_of(plant, pm, v, w, &opts))
+                .collect()
+        })
+        .into_iter()
+        .collect::<Result<Vec<Node>, LpvError>>()?;
         let model = LpvModel {
             provenance,
             airspeed_m_s: grid.airspeed_m_s.clone(),
@@ -331,13 +444,24 @@ impl LpvModel {
                         .all(|r| r.len() == cols && r.iter().all(|v| v.is_finite()))
             };
             let vec_ok = |v: &[f64], len: usize| v.len() == len && v.iter().all(|x| x.is_finite());
+            let slopes = self.has_trim_slopes();
+            let slope_ok = |v: &Slopes, len: usize| {
+                if slopes {
+                    vec_ok(&v.below, len) && vec_ok(&v.above, len)
+                } else {
+                    v.is_empty()
+                }
+            };
             let flap_ok = n.flap.as_ref().is_none_or(|f| {
                 vec_ok(&f.x0, ROTOR_STATES)
+                    && slope_ok(&f.x0_per_m_s, ROTOR_STATES)
                     && rows_ok(&f.a, flap_model::STATES, flap_model::STATES)
                     && rows_ok(&f.b, flap_model::STATES, INPUTS)
             });
             if !(vec_ok(&n.x0, STATES)
                 && vec_ok(&n.u0, INPUTS)
+                && slope_ok(&n.x0_per_m_s, STATES)
+                && slope_ok(&n.u0_per_m_s, INPUTS)
                 && rows_ok(&n.a, STATES, STATES)
                 && rows_ok(&n.b, STATES, INPUTS)
                 && flap_ok)
@@ -405,17 +529,68 @@ impl LpvModel {
             });
         }
         let k = |i: usize, j: usize| i * nw + j;
-        let nodes = if nw == 1 {
-            [(k(i, 0), 1.0 - fv), (k(i + 1, 0), fv), (0, 0.0), (0, 0.0)]
-        } else {
-            [
-                (k(i, j), (1.0 - fv) * (1.0 - fw)),
-                (k(i + 1, j), fv * (1.0 - fw)),
-                (k(i, j + 1), (1.0 - fv) * fw),
-                (k(i + 1, j + 1), fv * fw),
-            ]
+        // Weights of the V-neighbours (i, i + 1), spread over the Ω-neighbours (j, j + 1).
+        let spread = |lo: f64, hi: f64| {
+            if nw == 1 {
+                [(k(i, 0), lo), (k(i + 1, 0), hi), (0, 0.0), (0, 0.0)]
+            } else {
+                [
+                    (k(i, j), lo * (1.0 - fw)),
+                    (k(i + 1, j), hi * (1.0 - fw)),
+                    (k(i, j + 1), lo * fw),
+                    (k(i + 1, j + 1), hi * fw),
+                ]
+            }
         };
-        Ok(Weights { nodes, outside })
+        // Cubic Hermite basis on t = fv: values h00, h01 and slopes h10, h11 (× ΔV).
+        let t = fv;
+        let dv = self.airspeed_m_s[i + 1] - self.airspeed_m_s[i];
+        Ok(Weights {
+            nodes: spread(1.0 - fv, fv),
+            trim_values: spread(
+                (1.0 + 2.0 * t) * (1.0 - t) * (1.0 - t),
+                t * t * (3.0 - 2.0 * t),
+            ),
+            trim_slopes: spread(t * (1.0 - t) * (1.0 - t) * dv, -t * t * (1.0 - t) * dv),
+            outside,
+        })
+    }
+
+    /// Whether the nodes carry trim slopes (the trims then follow a cubic Hermite in V).
+    pub fn has_trim_slopes(&self) -> bool {
+        self.nodes.first().is_some_and(|n| !n.x0_per_m_s.is_empty())
+    }
+
+    /// Writes a trim table interpolated with `w` into `out`: of `value(k)` and `slope(k, above)`
+    /// of node k by the Hermite weights when the model has trim slopes, else of `value(k)`
+    /// bilinearly.
+    pub fn interpolate_trim<'a>(
+        &self,
+        w: &Weights,
+        value: impl Fn(usize) -> &'a [f64],
+        slope: impl Fn(usize, bool) -> &'a [f64],
+        out: &mut [f64],
+    ) {
+        out.fill(0.0);
+        let mut add = |wk: f64, table: &[f64]| {
+            if wk != 0.0 {
+                for (o, v) in out.iter_mut().zip(table) {
+                    *o += wk * v;
+                }
+            }
+        };
+        if self.has_trim_slopes() {
+            for &(k, wk) in &w.trim_values {
+                add(wk, value(k));
+            }
+            for (e, &(k, wk)) in w.trim_slopes.iter().enumerate() {
+                add(wk, slope(k, e % 2 == 0));
+            }
+        } else {
+            for &(k, wk) in &w.nodes {
+                add(wk, value(k));
+            }
+        }
     }
 
     /// X0, U0, A, B interpolated at ρ = (V, Ω).
@@ -439,7 +614,6 @@ impl LpvModel {
             }
             let n = &self.nodes[k];
             for r in 0..STATES {
-                out.x0[r] += wk * n.x0[r];
                 for c in 0..STATES {
                     out.a[(r, c)] += wk * n.a[r][c];
                 }
@@ -447,10 +621,20 @@ impl LpvModel {
                     out.b[(r, c)] += wk * n.b[r][c];
                 }
             }
-            for c in 0..INPUTS {
-                out.u0[c] += wk * n.u0[c];
-            }
         }
+        let node = |k: usize| &self.nodes[k];
+        self.interpolate_trim(
+            &w,
+            |k| &node(k).x0,
+            |k, above| node(k).x0_per_m_s.side(above),
+            out.x0.as_mut_slice(),
+        );
+        self.interpolate_trim(
+            &w,
+            |k| &node(k).u0,
+            |k, above| node(k).u0_per_m_s.side(above),
+            out.u0.as_mut_slice(),
+        );
         Ok(out)
     }
 }
@@ -480,6 +664,8 @@ pub(crate) mod tests {
                     b: (0..STATES)
                         .map(|r| (0..INPUTS).map(|c| value(v, w, r, c)).collect())
                         .collect(),
+                    x0_per_m_s: Slopes::default(),
+                    u0_per_m_s: Slopes::default(),
                     flap: None,
                 });
             }
@@ -521,6 +707,62 @@ pub(crate) mod tests {
         let mid = m.interpolate(27.5, 28.0, EdgePolicy::Refuse).unwrap();
         let mean = 0.5 * (m.nodes[4].b[1][1] + m.nodes[6].b[1][1]);
         assert!((mid.b[(1, 1)] - mean).abs() < 1e-12);
+    }
+
+    /// With trim slopes the trims follow a cubic Hermite in V: exact at the nodes, with each
+    /// node's one-sided slopes on either side of it (a corner at a node is kept), and any cubic
+    /// in V within a cell reproduced; the matrices stay bilinear.
+    #[test]
+    fn trims_with_slopes_are_hermite_cubics_with_one_sided_slopes() {
+        let mut m = synthetic(vec![40.0]);
+        // X0[3] = f(V): a cubic on [0, 15] (f = V³/100 − V), a corner at V = 0 (slope −1 above,
+        // +2 below); U0[2] gets slopes but keeps its (affine) values.
+        let f = |v: f64| v * v * v / 100.0 - v;
+        let df = |v: f64| 3.0 * v * v / 100.0 - 1.0;
+        for n in &mut m.nodes {
+            let v = n.airspeed_m_s;
+            n.x0[3] = if v >= 0.0 { f(v) } else { -2.0 * v };
+            let (below, above) = if v > 0.0 {
+                (df(v), df(v))
+            } else if v == 0.0 {
+                (2.0, df(0.0))
+            } else {
+                (-2.0, -2.0)
+            };
+            let mut x0 = Slopes {
+                below: vec![0.0; STATES],
+                above: vec![0.0; STATES],
+            };
+            x0.below[3] = below;
+            x0.above[3] = above;
+            n.x0_per_m_s = x0;
+            n.u0_per_m_s = Slopes {
+                below: vec![0.01; INPUTS],
+                above: vec![0.01; INPUTS],
+            };
+        }
+        m.validate().unwrap();
+        assert!(m.has_trim_slopes());
+        let at = |v: f64| m.interpolate(v, 40.0, EdgePolicy::Refuse).unwrap();
+        for v in [0.0, 3.0, 7.5, 14.0] {
+            assert!((at(v).x0[3] - f(v)).abs() < 1e-12, "V {v}: {}", at(v).x0[3]);
+        }
+        // Either side of the corner at 0: the one-sided slopes.
+        let h = 1e-6;
+        assert!(((at(h).x0[3] - at(0.0).x0[3]) / h - df(0.0)).abs() < 1e-4);
+        assert!(((at(0.0).x0[3] - at(-h).x0[3]) / h - 2.0).abs() < 1e-4);
+        // A table whose slopes disagree with its values bends between nodes (Hermite, not
+        // linear), and still meets the nodes.
+        let u = at(3.0).u0[2];
+        let linear = 0.8 * m.nodes[1].u0[2] + 0.2 * m.nodes[2].u0[2];
+        assert!((u - linear).abs() > 1e-3, "{u} {linear}");
+        assert_eq!(at(15.0).u0[2], m.nodes[2].u0[2]);
+        // The matrices stay bilinear: affine entries reproduced.
+        let expect = (4.0 + 1.0) * 0.1 * 7.5 + (2.0 - 2.0) * 0.01 * 40.0 + 42.0;
+        assert!((at(7.5).a[(4, 2)] - expect).abs() < 1e-12);
+        // Slopes on some nodes only: refused.
+        m.nodes[1].x0_per_m_s = Slopes::default();
+        assert!(m.validate().is_err());
     }
 
     #[test]

@@ -94,9 +94,15 @@ const FLAP_ROWS: usize = BODY_ROWS + flap_model::ROTOR_STATES - FLAP_ANGLES;
 const MAX_NODE_LEN: usize = node_len(FLAP_POINT_STATES, FLAP_ROWS);
 
 /// Length of a node's flat data for `n` point states and `rows` used rows: X0 (n), U0 (6),
-/// then the used rows of A − G(X0) (rows × n) and of B (rows × 6), column-major.
+/// then the used rows of A − G(X0) (rows × n) and of B (rows × 6), column-major, then the trim
+/// slopes ∂X0/∂V (n) and ∂U0/∂V (6) above the node and below it (zero when the model has none).
 const fn node_len(n: usize, rows: usize) -> usize {
-    n + INPUTS + rows * (n + INPUTS)
+    trim_len(n) + rows * (n + INPUTS) + 2 * trim_len(n)
+}
+
+/// Length of a node's trim, X0 and U0, for `n` point states.
+const fn trim_len(n: usize) -> usize {
+    n + INPUTS
 }
 
 /// One node with the gravity/kinematic Jacobian removed from its A, flat so that the weighted
@@ -131,6 +137,14 @@ impl PlantNode {
         for col in b.column_iter() {
             data.extend(rows.iter().map(|&r| col[r]));
         }
+        for above in [true, false] {
+            let slopes = trim_slopes(node, flap, above);
+            if slopes.is_empty() {
+                data.extend(std::iter::repeat_n(0.0, trim_len(n)));
+            } else {
+                data.extend(slopes);
+            }
+        }
         Self { data }
     }
 }
@@ -149,6 +163,20 @@ impl Interpolated {
             g0: Vector3::zeros(),
         }
     }
+}
+
+/// The trim slopes above and below (`above`) of the tables a node is flown with, in the order
+/// of its trim (empty when the model has none).
+fn trim_slopes(node: &Node, flap: bool, above: bool) -> Vec<f64> {
+    if node.x0_per_m_s.is_empty() {
+        return Vec::new();
+    }
+    let mut s = node.x0_per_m_s.side(above).to_vec();
+    if let (Some(f), true) = (&node.flap, flap) {
+        s.extend_from_slice(f.x0_per_m_s.side(above));
+    }
+    s.extend_from_slice(node.u0_per_m_s.side(above));
+    s
 }
 
 /// The point model a node is flown with: trim state, rows of A and of B — its flap tables
@@ -343,20 +371,39 @@ impl LpvPlant {
         else {
             return false;
         };
-        // Σ w_k·node_k over the nodes of nonzero weight (one at a node, two along an edge).
+        // The matrices: Σ w_k·node_k over the nodes of nonzero weight (one at a node, two along
+        // an edge); the trim by the model's trim interpolation (Hermite in V with slopes).
         let len = self.nodes[0].data.len();
+        let trim = trim_len(self.point_states());
+        let matrices = trim..len - 2 * trim;
         let sum = &mut out.data[..len];
         let mut weighted = w.nodes.iter().filter(|(_, wk)| *wk != 0.0);
         if let Some(&(k, wk)) = weighted.next() {
-            for (s, v) in sum.iter_mut().zip(&self.nodes[k].data) {
+            for (s, v) in sum[matrices.clone()]
+                .iter_mut()
+                .zip(&self.nodes[k].data[matrices.clone()])
+            {
                 *s = wk * v;
             }
         }
         for &(k, wk) in weighted {
-            for (s, v) in sum.iter_mut().zip(&self.nodes[k].data) {
+            for (s, v) in sum[matrices.clone()]
+                .iter_mut()
+                .zip(&self.nodes[k].data[matrices.clone()])
+            {
                 *s += wk * v;
             }
         }
+        let data = |k: usize| &self.nodes[k].data[..];
+        self.model.interpolate_trim(
+            &w,
+            |k| &data(k)[..trim],
+            |k, above| {
+                let at = if above { len - 2 * trim } else { len - trim };
+                &data(k)[at..at + trim]
+            },
+            &mut sum[..trim],
+        );
         out.g0 = gravity_kinematic(&SVector::from_column_slice(&sum[..STATES]));
         true
     }
@@ -486,15 +533,13 @@ impl LpvPlant {
             self.model
                 .weights(rho.airspeed_m_s, rho.rotor_speed_rad_s, EdgePolicy::Clamp)
         {
-            let flap = &mut x[FLAP..FLAP + flap_model::ROTOR_STATES];
-            flap.fill(0.0);
-            for &(k, wk) in &w.nodes {
-                if let Some(f) = &self.model.nodes[k].flap {
-                    for (v, t) in flap.iter_mut().zip(&f.x0) {
-                        *v += wk * t;
-                    }
-                }
-            }
+            let flap = |k: usize| self.model.nodes[k].flap.as_ref();
+            self.model.interpolate_trim(
+                &w,
+                |k| flap(k).map_or(&[], |f| &f.x0),
+                |k, above| flap(k).map_or(&[], |f| f.x0_per_m_s.side(above)),
+                &mut x[FLAP..FLAP + flap_model::ROTOR_STATES],
+            );
         }
     }
 
@@ -663,6 +708,7 @@ pub fn point_derivative(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::aircraft::Aircraft;
     use crate::grid::Grid;
     use crate::integrator::Rk4;
     use crate::linearize::central_differences;
@@ -874,6 +920,49 @@ mod tests {
         assert!(dw < 1e-4, "rates apart by {dw} rad/s");
     }
 
+    /// A built node's one-sided trim slopes predict fresh trims 1 m/s either side (to the trims'
+    /// curvature), and the forward velocity's is cos α of the trim.
+    #[test]
+    fn built_trim_slopes_predict_the_neighbouring_trims() {
+        let p = model();
+        let plant = NonlinearPlant::new(Aircraft::default_aircraft());
+        let n = &p.model.nodes[1];
+        for dv in [-1.0, 1.0] {
+            let cond = crate::trim::TrimCondition {
+                rotor_speed_rad_s: Some(n.rotor_speed_rad_s),
+                ..crate::trim::TrimCondition::level(n.airspeed_m_s + dv)
+            };
+            let t = crate::trim::trim(&plant, &cond, None).unwrap();
+            let z = crate::linearize::rigid_body_point(&plant, &t.state);
+            let slope = n.x0_per_m_s.side(dv > 0.0);
+            for i in [0, 2, 7] {
+                let predicted = n.x0[i] + slope[i] * dv;
+                assert!(
+                    (z[i] - predicted).abs() < 2e-3,
+                    "state {i}: {} vs {predicted}",
+                    z[i]
+                );
+            }
+            let u = t.controls.to_array();
+            let slope = n.u0_per_m_s.side(dv > 0.0);
+            for c in 0..INPUTS {
+                let predicted = n.u0[c] + slope[c] * dv;
+                assert!(
+                    (u[c] - predicted).abs() < 2e-3,
+                    "control {c}: {} vs {predicted}",
+                    u[c]
+                );
+            }
+        }
+        let alpha = n.x0[2].atan2(n.x0[0]);
+        assert!((n.x0_per_m_s.above[0] - alpha.cos()).abs() < 1e-2);
+        assert!(
+            n.flap
+                .as_ref()
+                .is_some_and(|f| f.x0_per_m_s.above.len() == 9)
+        );
+    }
+
     #[test]
     fn an_off_grid_point_interpolates_between_its_neighbours() {
         let p = model9();
@@ -916,12 +1005,25 @@ mod tests {
                 })
                 .collect::<Vec<_>>()
         };
-        let mean_a = mean(STATES, &|n, r, c| n.a[r][c]);
+        // The stitching form: the mean of the corners' A − G(X0), plus G at the interpolated
+        // trim (the gravity and kinematic terms are exact there).
+        let g = |x0: &[f64]| gravity_kinematic_jacobian(&SVector::from_column_slice(x0));
+        let g_here = g(&x0);
+        let mean_a: Vec<Vec<f64>> = mean(STATES, &|n, r, c| n.a[r][c] - g(&n.x0)[(r, c)])
+            .into_iter()
+            .enumerate()
+            .map(|(r, row)| {
+                row.iter()
+                    .enumerate()
+                    .map(|(c, v)| v + g_here[(r, c)])
+                    .collect()
+            })
+            .collect();
         let mean_b = mean(INPUTS, &|n, r, c| n.b[r][c]);
-        // The gravity terms are exact at the interpolated attitude, not the mean of the
-        // corners': compare the rows that carry no gravity exactly, the rest loosely.
-        let err = row_relative_difference(&mean_a, &mean_b, &a, &b);
-        assert!(err < 1e-3, "{err}");
+        // The body accelerations' rows (the attitude rows are the exact Euler kinematics at the
+        // interpolated attitude).
+        let err = row_relative_difference(&mean_a[..6], &mean_b[..6], &a, &b);
+        assert!(err < 1e-6, "{err}");
         for r in 3..STATES {
             for c in 0..INPUTS {
                 assert!((mean_b[r][c] - b[(r, c)]).abs() < 1e-6 * mean_b[r][c].abs().max(1.0));
