@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_compound-sitl"))
@@ -14,6 +15,27 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+/// One LPV model file for the tests that fly the LPV plant: building the default model in every
+/// process would be most of this file's time. The envelope test flies without a file, so the
+/// default model is built there as a user without one would have it built.
+fn lpv_model() -> &'static str {
+    static FILE: OnceLock<String> = OnceLock::new();
+    FILE.get_or_init(|| {
+        let file = scratch("lpv-model").join("x3.lpv.json");
+        let out = bin()
+            .args(["lpv", "build", "-o"])
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        file.to_str().unwrap().to_owned()
+    })
 }
 
 fn summary(dir: &Path, stem: &str) -> serde_json::Value {
@@ -89,7 +111,15 @@ fn a_seeded_turbulent_flight_is_byte_identical_and_the_seed_matters() {
         let out = bin()
             .args(["scenario"])
             .arg(&file)
-            .args(["--plant", "lpv", "--seed", seed, "--out"])
+            .args([
+                "--plant",
+                "lpv",
+                "--lpv",
+                lpv_model(),
+                "--seed",
+                seed,
+                "--out",
+            ])
             .arg(&out_dir)
             .output()
             .unwrap();
@@ -118,7 +148,7 @@ fn an_unmet_criterion_fails_the_command() {
     let out = bin()
         .args(["scenario"])
         .arg(&file)
-        .args(["--plant", "lpv", "--out"])
+        .args(["--plant", "lpv", "--lpv", lpv_model(), "--out"])
         .arg(&dir)
         .output()
         .unwrap();
@@ -167,7 +197,16 @@ fn batch_shards_together_are_the_whole_campaign() {
     let dir = scratch("batch");
     let file = dir.join("hop.toml");
     std::fs::write(&file, GUSTY_HOP).unwrap();
-    let common = ["--plant", "lpv", "--seeds", "3", "--jobs", "2"];
+    let common = [
+        "--plant",
+        "lpv",
+        "--lpv",
+        lpv_model(),
+        "--seeds",
+        "3",
+        "--jobs",
+        "2",
+    ];
     let all = batch_lines(&common, &file);
     assert_eq!(all.len(), 3);
     let seeds: Vec<u64> = all.iter().map(|v| v["seed"].as_u64().unwrap()).collect();
@@ -215,13 +254,12 @@ heading_error_max_deg = 5.0
     )
     .unwrap();
     for plant in ["nonlinear", "lpv"] {
-        let out = bin()
-            .args(["scenario"])
-            .arg(&file)
-            .args(["--plant", plant, "--out"])
-            .arg(&dir)
-            .output()
-            .unwrap();
+        let mut cmd = bin();
+        cmd.args(["scenario"]).arg(&file).args(["--plant", plant]);
+        if plant == "lpv" {
+            cmd.args(["--lpv", lpv_model()]);
+        }
+        let out = cmd.args(["--out"]).arg(&dir).output().unwrap();
         assert!(
             out.status.success(),
             "{plant}: {}\n{}",
