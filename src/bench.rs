@@ -18,11 +18,6 @@
 //! simulated time and its histogram, which makes start-up costs and scheduling jitter visible.
 
 use crate::aircraft_arg;
-
-/// The LPV plant is timed over this many times `--seconds` of simulated time, so that its run
-/// lasts about as long in wall time as the nonlinear plant's (it is thousands of times faster
-/// than real time).
-const LPV_SECONDS_FACTOR: f64 = 500.0;
 use crate::cli::BenchArgs;
 use crate::plot::{self, Panel, PanelKind, Series};
 use anyhow::{Result, bail};
@@ -38,6 +33,11 @@ use sim::rigid_body::RigidBodyState;
 use sim::trim::TrimCondition;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// The LPV plant is timed over this many times `--seconds` of simulated time, so that its run
+/// lasts about as long in wall time as the nonlinear plant's (it is thousands of times faster
+/// than real time).
+const LPV_SECONDS_FACTOR: f64 = 500.0;
 
 /// Number of histogram bins of the step-time figure.
 const HISTOGRAM_BINS: usize = 60;

@@ -459,21 +459,12 @@ fn trimmed_start(
             (t.state.clone(), t.controls)
         }
         PlantModel::Lpv(p) => {
-            let omega = p.aircraft.drivetrain.reference_rad_s(airspeed_m_s);
-            let i = p
-                .model
-                .interpolate(airspeed_m_s, omega, sim::lpv::EdgePolicy::Refuse)
-                .with_context(|| format!("LPV trim at {airspeed_m_s} m/s for the start"))?;
-            let mut z = [0.0; sim::lpv::STATES];
-            z.copy_from_slice(i.x0.as_slice());
-            let mut u = [0.0; sim::lpv::INPUTS];
-            u.copy_from_slice(i.u0.as_slice());
-            let c = Controls::from_array(u);
             let rho = sim::plant::Schedule {
                 airspeed_m_s,
-                rotor_speed_rad_s: omega,
+                rotor_speed_rad_s: p.aircraft.drivetrain.reference_rad_s(airspeed_m_s),
             };
-            (p.state_from_point(&z, &c, &rho), c)
+            p.trim_at(&rho, sim::lpv::EdgePolicy::Refuse)
+                .with_context(|| format!("LPV trim at {airspeed_m_s} m/s for the start"))?
         }
     };
     if height_m.is_nan() || height_m <= 0.0 {

@@ -11,7 +11,6 @@ use crate::{aircraft_arg, progress};
 use anyhow::{Context, Result, bail};
 use nalgebra::{Complex, DMatrix};
 use sim::aircraft::{Aircraft, BUILTIN};
-use sim::controls::Controls;
 use sim::grid::Grid;
 use sim::linearize::{LinearizeOptions, central_differences};
 use sim::lpv::{EdgePolicy, INPUTS, LpvModel, Provenance, STATES};
@@ -469,19 +468,15 @@ pub fn check_model(
 pub fn real_time_factor(lpv: &LpvPlant, node: usize, seconds: f64) -> (f64, f64) {
     use sim::plant::Plant;
     let n = &lpv.model.nodes[node];
-    let mut z = [0.0; STATES];
-    z.copy_from_slice(&n.x0);
-    let mut u = [0.0; INPUTS];
-    u.copy_from_slice(&n.u0);
-    let controls = Controls::from_array(u);
-    let mut x = lpv.state_from_point(
-        &z,
-        &controls,
-        &sim::plant::Schedule {
-            airspeed_m_s: n.airspeed_m_s,
-            rotor_speed_rad_s: n.rotor_speed_rad_s,
-        },
-    );
+    let (mut x, controls) = lpv
+        .trim_at(
+            &sim::plant::Schedule {
+                airspeed_m_s: n.airspeed_m_s,
+                rotor_speed_rad_s: n.rotor_speed_rad_s,
+            },
+            EdgePolicy::Clamp,
+        )
+        .expect("a grid node lies on the grid");
     let env = Environment {
         rotor_speed_reference_rad_s: Some(n.rotor_speed_rad_s),
         ..Environment::free_air()

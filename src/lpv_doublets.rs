@@ -16,7 +16,7 @@
 use anyhow::{Context, Result};
 use sim::controls::Controls;
 use sim::integrator::Rk4;
-use sim::lpv::{EdgePolicy, INPUTS, STATES};
+use sim::lpv::EdgePolicy;
 use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};
@@ -136,20 +136,13 @@ fn at_speed(
     let omega = env
         .rotor_speed_reference_rad_s
         .unwrap_or_else(|| plant.aircraft.drivetrain.reference_rad_s(v.abs()));
-    let i = lpv.model.interpolate(v, omega, EdgePolicy::Clamp)?;
-    let mut z = [0.0; STATES];
-    z.copy_from_slice(i.x0.as_slice());
-    let mut u0 = [0.0; INPUTS];
-    u0.copy_from_slice(i.u0.as_slice());
-    let lpv_trim = Controls::from_array(u0);
-    let lpv_x0 = lpv.state_from_point(
-        &z,
-        &lpv_trim,
+    let (lpv_x0, lpv_trim) = lpv.trim_at(
         &sim::plant::Schedule {
             airspeed_m_s: v,
             rotor_speed_rad_s: omega,
         },
-    );
+        EdgePolicy::Clamp,
+    )?;
     let lpv_env = Environment {
         rotor_speed_reference_rad_s: Some(omega),
         ..env

@@ -516,9 +516,9 @@ mod tests {
         );
     }
 
-    #[tokio::test]
-    async fn round_trip_over_loopback_v1_in_v2_out() {
-        let mut links = Links::open(
+    /// The links of one unsigned `--listen` endpoint on a free loopback port, and its address.
+    async fn one_loopback_link() -> (Links, SocketAddr) {
+        let links = Links::open(
             &[EndpointSpec::Listen("127.0.0.1:0".parse().unwrap())],
             1,
             1,
@@ -526,7 +526,13 @@ mod tests {
         )
         .await
         .unwrap();
-        let vehicle_addr = links.local_addrs()[0];
+        let addr = links.local_addrs()[0];
+        (links, addr)
+    }
+
+    #[tokio::test]
+    async fn round_trip_over_loopback_v1_in_v2_out() {
+        let (mut links, vehicle_addr) = one_loopback_link().await;
         let gcs = UdpSocket::bind("127.0.0.1:0").await.unwrap();
         // a MAVLink 1 heartbeat and a MAVLink 2 system time in one datagram
         let mut bytes = Vec::new();
@@ -679,15 +685,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_flood_fills_the_bounded_inbound_queue_and_the_excess_is_counted() {
-        let mut links = Links::open(
-            &[EndpointSpec::Listen("127.0.0.1:0".parse().unwrap())],
-            1,
-            1,
-            None,
-        )
-        .await
-        .unwrap();
-        let vehicle_addr = links.local_addrs()[0];
+        let (mut links, vehicle_addr) = one_loopback_link().await;
         let flooder = UdpSocket::bind("127.0.0.1:0").await.unwrap();
         let sent = 3 * INBOUND_QUEUE;
         for _ in 0..sent {

@@ -90,14 +90,15 @@ const BODY_ROWS: usize = 6;
 /// Flap angles β0, β1c, β1s: their rows are the exact kinematics dβ/dt = β̇, not tabulated.
 const FLAP_ANGLES: usize = 3;
 const FLAP_ROWS: usize = BODY_ROWS + flap_model::ROTOR_STATES - FLAP_ANGLES;
-/// Largest flat node: with flap.
-const MAX_NODE_LEN: usize = node_len(FLAP_POINT_STATES, FLAP_ROWS);
+/// Largest interpolated table: with flap.
+const MAX_TABLE_LEN: usize = table_len(FLAP_POINT_STATES, FLAP_ROWS);
 
-/// Length of a node's flat data for `n` point states and `rows` used rows: X0 (n), U0 (6),
-/// then the used rows of A − G(X0) (rows × n) and of B (rows × 6), column-major, then the trim
-/// slopes ∂X0/∂V (n) and ∂U0/∂V (6) above the node and below it (zero when the model has none).
-const fn node_len(n: usize, rows: usize) -> usize {
-    trim_len(n) + rows * (n + INPUTS) + 2 * trim_len(n)
+/// Length of a node's tables for `n` point states and `rows` used rows: X0 (n), U0 (6), then
+/// the used rows of A − G(X0) (rows × n) and of B (rows × 6), column-major. A node's flat data
+/// ([`PlantNode`]) follows them with the trim slopes ∂X0/∂V (n) and ∂U0/∂V (6) above the node
+/// and below it (zero when the model has none).
+const fn table_len(n: usize, rows: usize) -> usize {
+    trim_len(n) + rows * (n + INPUTS)
 }
 
 /// Length of a node's trim, X0 and U0, for `n` point states.
@@ -106,7 +107,7 @@ const fn trim_len(n: usize) -> usize {
 }
 
 /// One node with the gravity/kinematic Jacobian removed from its A, flat so that the weighted
-/// sum of four nodes is one vectorised loop (it is most of a derivative's cost).
+/// sum of the nodes (made once a step, [`Plant::advance`]) is one vectorised loop.
 #[derive(Debug, Clone)]
 struct PlantNode {
     data: Vec<f64>,
@@ -127,7 +128,7 @@ impl PlantNode {
         let rows: Vec<usize> = (0..BODY_ROWS)
             .chain((STATES + FLAP_ANGLES).min(n)..n)
             .collect();
-        let mut data = Vec::with_capacity(node_len(n, rows.len()));
+        let mut data = Vec::with_capacity(table_len(n, rows.len()) + 2 * trim_len(n));
         data.extend_from_slice(&x0);
         data.extend_from_slice(&node.u0);
         for col in residual.column_iter() {
@@ -149,17 +150,17 @@ impl PlantNode {
     }
 }
 
-/// The node data interpolated at one ρ (as [`PlantNode`]) and the trim's gravity and kinematic
-/// term g(X0), both fixed while ρ is.
+/// The node tables interpolated at one ρ (as [`table_len`]) and the trim's gravity and
+/// kinematic term g(X0), both fixed while ρ is.
 struct Interpolated {
-    data: [f64; MAX_NODE_LEN],
+    data: [f64; MAX_TABLE_LEN],
     g0: Vector3<f64>,
 }
 
 impl Interpolated {
     fn new() -> Self {
         Self {
-            data: [0.0; MAX_NODE_LEN],
+            data: [0.0; MAX_TABLE_LEN],
             g0: Vector3::zeros(),
         }
     }
@@ -306,21 +307,12 @@ impl LpvPlant {
         }
     }
 
-    /// The scheduling parameters of a state (see the module documentation for V).
+    /// The scheduling parameters of a state: V the horizontal air speed signed by the nose's
+    /// horizontal direction (see the module documentation), Ω the reference (or the governor's
+    /// schedule at the true airspeed, as the nonlinear plant's).
     pub fn schedule_of(&self, x: &[f64], env: &Environment) -> Schedule {
         let rb = RigidBodyState::from_slice(x);
-        self.schedule_from(&rb, &(rb.vel_body - env.wind_body(&rb)), env)
-    }
-
-    /// The scheduling parameters of a rigid body with air-relative body velocity `vel_air`
-    /// (m/s): V the horizontal air speed signed by the nose's horizontal direction, Ω the
-    /// reference (or the governor's schedule at the true airspeed, as the nonlinear plant's).
-    fn schedule_from(
-        &self,
-        rb: &RigidBodyState,
-        vel_air: &Vector3<f64>,
-        env: &Environment,
-    ) -> Schedule {
+        let vel_air = rb.vel_body - env.wind_body(&rb);
         let air_ned = rb.ned_from_body * vel_air;
         let nose_ned = rb.ned_from_body * Vector3::x();
         let horizontal = air_ned.x.hypot(air_ned.y);
@@ -357,9 +349,12 @@ impl LpvPlant {
         rho: &Schedule,
         dx: &mut [f64],
     ) {
-        let rb = RigidBodyState::from_slice(x);
-        let vel_air = rb.vel_body - env.wind_body(&rb);
-        self.derivative_with(x, &rb, &vel_air, u, env, rho, dx);
+        let mut node = Interpolated::new();
+        if self.interpolate_into(rho, &mut node) {
+            self.derivative_from(x, u, env, &node, dx);
+        } else {
+            dx.fill(f64::NAN);
+        }
     }
 
     /// Writes the node data (X0, U0 and the used rows of A − G and B, as [`PlantNode`])
@@ -372,21 +367,13 @@ impl LpvPlant {
             return false;
         };
         // The matrices: Σ w_k·node_k over the nodes of nonzero weight (one at a node, two along
-        // an edge); the trim by the model's trim interpolation (Hermite in V with slopes).
+        // an edge; `out` starts at zero); the trim by the model's trim interpolation (Hermite
+        // in V with slopes).
         let len = self.nodes[0].data.len();
         let trim = trim_len(self.point_states());
         let matrices = trim..len - 2 * trim;
-        let sum = &mut out.data[..len];
-        let mut weighted = w.nodes.iter().filter(|(_, wk)| *wk != 0.0);
-        if let Some(&(k, wk)) = weighted.next() {
-            for (s, v) in sum[matrices.clone()]
-                .iter_mut()
-                .zip(&self.nodes[k].data[matrices.clone()])
-            {
-                *s = wk * v;
-            }
-        }
-        for &(k, wk) in weighted {
+        let sum = &mut out.data[..len - 2 * trim];
+        for &(k, wk) in w.nodes.iter().filter(|(_, wk)| *wk != 0.0) {
             for (s, v) in sum[matrices.clone()]
                 .iter_mut()
                 .zip(&self.nodes[k].data[matrices.clone()])
@@ -408,39 +395,18 @@ impl LpvPlant {
         true
     }
 
-    /// The derivative of state `x` (whose rigid body is `rb`, air-relative body velocity
-    /// `vel_air`) at ρ.
-    #[allow(clippy::too_many_arguments)]
-    fn derivative_with(
-        &self,
-        x: &[f64],
-        rb: &RigidBodyState,
-        vel_air: &Vector3<f64>,
-        u: &Controls,
-        env: &Environment,
-        rho: &Schedule,
-        dx: &mut [f64],
-    ) {
-        let mut node = Interpolated::new();
-        if self.interpolate_into(rho, &mut node) {
-            self.derivative_from(x, rb, vel_air, u, env, &node, dx);
-        } else {
-            dx.fill(f64::NAN);
-        }
-    }
-
-    /// The derivative of state `x` with the node data `node` (from [`LpvPlant::interpolate_into`]).
-    #[allow(clippy::too_many_arguments)]
+    /// The derivative of state `x` with the node data `interpolated` (from
+    /// [`LpvPlant::interpolate_into`]).
     fn derivative_from(
         &self,
         x: &[f64],
-        rb: &RigidBodyState,
-        vel_air: &Vector3<f64>,
         u: &Controls,
         env: &Environment,
         interpolated: &Interpolated,
         dx: &mut [f64],
     ) {
+        let rb = RigidBodyState::from_slice(x);
+        let vel_air = rb.vel_body - env.wind_body(&rb);
         let node = &interpolated.data[..];
         // Roll and pitch from the gravity direction in body axes (no heading needed).
         let gravity = rb.gravity_body(STANDARD_GRAVITY_M_S2);
@@ -490,7 +456,7 @@ impl LpvPlant {
             + gear.force_body / mass.mass_kg;
         let w_dot = Vector3::new(acc[3], acc[4], acc[5]) + self.inverse_inertia * gear.moment_body;
 
-        rigid_body::kinematics(x, rb, dx);
+        rigid_body::kinematics(x, &rb, dx);
         dx[3..6].copy_from_slice(v_dot.as_slice());
         dx[10..13].copy_from_slice(w_dot.as_slice());
         let act_dot = self
@@ -508,7 +474,7 @@ impl LpvPlant {
         }
     }
 
-    /// Point states of the tables the plant flies: 9, or 15 with flap.
+    /// Point states of the tables the plant flies: 9, or 18 with flap.
     pub fn point_states(&self) -> usize {
         if self.flap { FLAP_POINT_STATES } else { STATES }
     }
@@ -550,6 +516,23 @@ impl LpvPlant {
         let mut x = self.body_state_from_point(z, controls);
         self.set_rotor_from_point(&mut x, z, rho);
         x
+    }
+
+    /// The state at the model's trim at ρ (interpolated, rotor states at their trim, at the
+    /// NED origin) and the trim controls.
+    pub fn trim_at(
+        &self,
+        rho: &Schedule,
+        policy: EdgePolicy,
+    ) -> Result<(Vec<f64>, Controls), crate::lpv::LpvError> {
+        let i = self
+            .model
+            .interpolate(rho.airspeed_m_s, rho.rotor_speed_rad_s, policy)?;
+        let controls = Controls::from_array(i.u0.into());
+        Ok((
+            self.state_from_point(i.x0.as_slice(), &controls, rho),
+            controls,
+        ))
     }
 
     /// [`LpvPlant::state_from_point`] without the rotor states (left at zero).
@@ -601,10 +584,7 @@ impl Plant for LpvPlant {
     }
 
     fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]) {
-        let rb = RigidBodyState::from_slice(x);
-        let vel_air = rb.vel_body - env.wind_body(&rb);
-        let rho = self.schedule_from(&rb, &vel_air, env);
-        self.derivative_with(x, &rb, &vel_air, u, env, &rho, dx);
+        self.derivative_at(x, u, env, &self.schedule_of(x, env), dx);
     }
 
     fn rigid_body(&self, x: &[f64]) -> RigidBodyState {
@@ -661,15 +641,7 @@ impl Plant for LpvPlant {
             x.fill(f64::NAN);
             return;
         }
-        rk4.step_with(
-            |x, dx| {
-                let rb = RigidBodyState::from_slice(x);
-                let vel_air = rb.vel_body - env.wind_body(&rb);
-                self.derivative_from(x, &rb, &vel_air, u, env, &node, dx);
-            },
-            x,
-            dt_s,
-        );
+        rk4.step_with(|x, dx| self.derivative_from(x, u, env, &node, dx), x, dt_s);
     }
 }
 

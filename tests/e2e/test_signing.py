@@ -85,6 +85,15 @@ def param_value(gcs, name=PARAM):
     return m.param_value
 
 
+def sent_and_captured(gcs, value):
+    """A signed PARAM_SET of PARAM to `value`, sent once and seen acted on; its frame, to replay."""
+    ts, tc = gcs.conn.target_system, gcs.conn.target_component
+    frame = gcs.mav.param_set_encode(ts, tc, PARAM.encode(), value, REAL32).pack(gcs.mav)
+    gcs.conn.write(frame)
+    assert gcs.recv("PARAM_VALUE", 5, lambda m: m.param_value == value) is not None
+    return frame
+
+
 def stop_and_log(sitl):
     sitl.stop()
     return sitl.log.read_text()
@@ -134,10 +143,7 @@ def test_a_replayed_frame_is_not_acted_on_twice(tmp_path):
     sitl = start_signed(tmp_path)
     try:
         gcs = sitl.connect(signing_key=KEY)
-        ts, tc = gcs.conn.target_system, gcs.conn.target_component
-        captured = gcs.mav.param_set_encode(ts, tc, PARAM.encode(), 21.0, REAL32).pack(gcs.mav)
-        gcs.conn.write(captured)
-        assert gcs.recv("PARAM_VALUE", 5, lambda m: m.param_value == 21.0) is not None
+        captured = sent_and_captured(gcs, 21.0)
         assert gcs.param_set(PARAM, 22.0).param_value == 22.0
         gcs.conn.write(captured)
         assert gcs.recv("PARAM_VALUE", 1.5, lambda m: m.param_value == 21.0) is None
@@ -205,10 +211,7 @@ def test_a_replay_from_before_a_restart_is_refused(tmp_path):
     sitl = start_signed(tmp_path)
     try:
         gcs = sitl.connect(signing_key=KEY)
-        ts, tc = gcs.conn.target_system, gcs.conn.target_component
-        captured = gcs.mav.param_set_encode(ts, tc, PARAM.encode(), 27.0, REAL32).pack(gcs.mav)
-        gcs.conn.write(captured)
-        assert gcs.recv("PARAM_VALUE", 5, lambda m: m.param_value == 27.0) is not None
+        captured = sent_and_captured(gcs, 27.0)
         assert gcs.param_set(PARAM, 28.0).param_value == 28.0
         gcs.close()
     finally:
