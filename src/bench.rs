@@ -4,7 +4,9 @@
 //! default grid, from its trim at the hover node, at the plant's own step in the air
 //! (`lpv_step_s`, the step every flight uses there; near the ground it takes the nonlinear
 //! plant's); `lpv_over_nonlinear` is the ratio of the two factors (target ≥ 100). The
-//! `_top_speed` figures are the same from the fastest node, where the inflow shortens the step.
+//! `_top_speed` figures are the same from the fastest node, where an inflow harmonic decays at
+//! ≈ 400 1/s (integrated exactly, so the step stays 10 ms). Every real-time factor is the
+//! median of five runs, printed with their range (`_range`): single runs vary by ±10 %.
 //!
 //! `envelope_<plant>_wall_s` (with the analysis figures): wall time of the built-in `envelope`
 //! scenario flown headless on each plant (target: under 1 s on the nonlinear plant).
@@ -37,7 +39,10 @@ use std::time::Instant;
 /// The LPV plant is timed over this many times `--seconds` of simulated time, so that its run
 /// lasts about as long in wall time as the nonlinear plant's (it is thousands of times faster
 /// than real time).
-const LPV_SECONDS_FACTOR: f64 = 500.0;
+const LPV_SECONDS_FACTOR: f64 = 100.0;
+/// Every real-time factor is the median of this many runs, and printed with their range: one
+/// run of either plant varies by ±10 % on a shared machine.
+const REPEATS: usize = 5;
 
 /// Number of histogram bins of the step-time figure.
 const HISTOGRAM_BINS: usize = 60;
@@ -63,28 +68,32 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         pd_rad: 5f64.to_radians(),
         ..Default::default()
     };
-    let mut x = plant.initial_state(&RigidBodyState::default(), &controls, &env);
     let mut rk = Rk4::new(plant.state_len());
     let steps = (args.seconds / args.dt).round() as usize;
     let mut step_wall_s = Vec::with_capacity(if args.plot.is_some() { steps } else { 0 });
-    let start = Instant::now();
-    if args.plot.is_some() {
-        for _ in 0..steps {
-            let t0 = Instant::now();
-            rk.step(&plant, &mut x, &controls, &env, args.dt);
-            step_wall_s.push(t0.elapsed().as_secs_f64());
+    // The first run times every step when a figure is asked for.
+    let mut x = Vec::new();
+    let runs = repeat(|run| {
+        x = plant.initial_state(&RigidBodyState::default(), &controls, &env);
+        let start = Instant::now();
+        if run == 0 && args.plot.is_some() {
+            for _ in 0..steps {
+                let t0 = Instant::now();
+                rk.step(&plant, &mut x, &controls, &env, args.dt);
+                step_wall_s.push(t0.elapsed().as_secs_f64());
+            }
+        } else {
+            for _ in 0..steps {
+                rk.step(&plant, &mut x, &controls, &env, args.dt);
+            }
         }
-    } else {
-        for _ in 0..steps {
-            rk.step(&plant, &mut x, &controls, &env, args.dt);
-        }
-    }
-    let wall = start.elapsed().as_secs_f64();
+        steps as f64 * args.dt / start.elapsed().as_secs_f64()
+    });
     let figures = match &args.plot {
         Some(dir) => step_time_figure(dir, &plant.aircraft.name, args.dt, &step_wall_s)?,
         None => Vec::new(),
     };
-    let rtf = steps as f64 * args.dt / wall;
+    let rtf = runs.median;
     let blades: usize = plant.aircraft.rotors.iter().map(|r| r.blades).sum();
     let mut out = json!({
         "aircraft": plant.aircraft.name,
@@ -92,7 +101,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         "blades_flapping": blades,
         "states": plant.state_len(),
         "nonlinear_real_time_factor": rtf,
-        "nonlinear_step_us": wall / steps as f64 * 1e6,
+        "nonlinear_real_time_factor_range": runs.range,
+        "nonlinear_step_us": 1e6 * args.dt / rtf,
         "final_state_finite": x.iter().all(|v| v.is_finite()),
     });
     if !figures.is_empty() {
@@ -140,11 +150,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             .position(|n| n.airspeed_m_s >= 0.0)
             .unwrap_or(0);
         for (suffix, node) in [("", hover), ("_top_speed", nodes.len() - 1)] {
-            let (lpv_rtf, lpv_step_s) =
-                crate::lpv::real_time_factor(&lpv, node, LPV_SECONDS_FACTOR * args.seconds);
+            let mut lpv_step_s = 0.0;
+            let lpv_runs = repeat(|_| {
+                let (f, h) =
+                    crate::lpv::real_time_factor(&lpv, node, LPV_SECONDS_FACTOR * args.seconds);
+                lpv_step_s = h;
+                f
+            });
             out[format!("lpv_step_s{suffix}")] = json!(lpv_step_s);
-            out[format!("lpv_real_time_factor{suffix}")] = json!(lpv_rtf);
-            out[format!("lpv_over_nonlinear{suffix}")] = json!(lpv_rtf / rtf);
+            out[format!("lpv_real_time_factor{suffix}")] = json!(lpv_runs.median);
+            out[format!("lpv_real_time_factor{suffix}_range")] = json!(lpv_runs.range);
+            out[format!("lpv_over_nonlinear{suffix}")] = json!(lpv_runs.median / rtf);
         }
         // The envelope scenario on each plant (the LPV model built above is reused).
         let envelope = crate::scenario::load("envelope")?;
@@ -171,6 +187,22 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The median and the range of [`REPEATS`] measurements.
+struct Runs {
+    median: f64,
+    range: [f64; 2],
+}
+
+/// Measures `REPEATS` times (`measure` gets the run's index).
+fn repeat(mut measure: impl FnMut(usize) -> f64) -> Runs {
+    let mut v: Vec<f64> = (0..REPEATS).map(&mut measure).collect();
+    v.sort_by(f64::total_cmp);
+    Runs {
+        median: v[REPEATS / 2],
+        range: [v[0], v[REPEATS - 1]],
+    }
 }
 
 /// Counts of `values` in `bins` equal bins over [lo, hi]; values outside are not counted.

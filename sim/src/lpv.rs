@@ -27,6 +27,7 @@ use crate::controls::Controls;
 use crate::flap_model::{self, ROTOR_STATE_NAMES, ROTOR_STATES};
 use crate::grid::Grid;
 use crate::linearize::{self, LinearizeOptions, ModelOrder, RIGID_BODY_STATE_NAMES};
+use crate::lpv_plant;
 use crate::nonlinear::NonlinearPlant;
 use crate::point_model::{self, PointModel, PointModelError};
 use crate::table;
@@ -248,6 +249,10 @@ pub struct Weights {
 /// trims' curvature (the tightest bends, where a surface leaves the wake or stalls, span a few
 /// m/s), large against their Newton residual.
 pub const TRIM_SLOPE_STEP_M_S: f64 = 0.25;
+/// Largest accepted difference (1/s²) of an attitude column of a node's A from gravity's
+/// ([`lpv_plant::attitude_columns`]): some fifteen times the point models' finite-difference
+/// noise there (6.5e-6 1/s² on the default grid).
+pub const ATTITUDE_COLUMN_TOLERANCE: f64 = 1e-4;
 
 /// A grid node from its point model: the 9-state tables, the 18-state flap tables, and the
 /// one-sided trim slopes ∂X0/∂V, ∂U0/∂V and of the rotor trims, from trims at
@@ -310,6 +315,15 @@ fn node_of(
         below: below[r.clone()].to_vec(),
         above: above[r].to_vec(),
     };
+    // The attitude columns as the plant flies them: gravity's (the point models' differ by
+    // their finite differences' noise).
+    let exact_attitude = |a: &nalgebra::DMatrix<f64>, x0: &[f64]| {
+        let mut a = a.clone();
+        for (r, c, g) in lpv_plant::attitude_columns(x0) {
+            a[(r, c)] = g;
+        }
+        rows(&a)
+    };
     Ok(Node {
         airspeed_m_s: v,
         rotor_speed_rad_s: w,
@@ -317,12 +331,12 @@ fn node_of(
         u0: m.u0.to_array().to_vec(),
         x0_per_m_s: part(0..STATES),
         u0_per_m_s: part(STATES..STATES + INPUTS),
-        a: rows(&m.a),
+        a: exact_attitude(&m.a, &m.x0),
         b: rows(&m.b),
         flap: Some(FlapTables {
             x0: flap.x0[STATES..].to_vec(),
             x0_per_m_s: part(STATES + INPUTS..STATES + INPUTS + ROTOR_STATES),
-            a: rows(&flap.a),
+            a: exact_attitude(&flap.a, &flap.x0),
             b: rows(&flap.b),
         }),
     })
@@ -470,6 +484,23 @@ impl LpvModel {
                     "node {k} (V {} m/s) has wrong sizes or non-finite values",
                     n.airspeed_m_s
                 ));
+            }
+            let mut tables = vec![("a", n.x0.clone(), &n.a)];
+            if let Some(f) = &n.flap {
+                tables.push(("flap.a", [&n.x0[..], &f.x0].concat(), &f.a));
+            }
+            for (name, x0, a) in tables {
+                for (r, c, g) in lpv_plant::attitude_columns(&x0) {
+                    if (a[r][c] - g).abs() > ATTITUDE_COLUMN_TOLERANCE {
+                        return shape(format!(
+                            "node {k} (V {} m/s): {name}[{r}][{c}] = {}, the derivative by an \
+                             attitude angle, must be gravity's, {g} (within \
+                             {ATTITUDE_COLUMN_TOLERANCE} 1/s²): the plant carries the attitude \
+                             through gravity only; rebuild the model with `lpv build`",
+                            n.airspeed_m_s, a[r][c]
+                        ));
+                    }
+                }
             }
         }
         if self
@@ -670,6 +701,12 @@ pub(crate) mod tests {
                 });
             }
         }
+        // The attitude columns as a model of the plant has them (gravity's).
+        for n in &mut nodes {
+            for (r, c, g) in lpv_plant::attitude_columns(&n.x0) {
+                n.a[r][c] = g;
+            }
+        }
         LpvModel {
             provenance: Provenance::new("test", "aircraft text", "2024-01-01"),
             airspeed_m_s: airspeeds,
@@ -824,6 +861,13 @@ pub(crate) mod tests {
             Err(LpvError::Shape { .. })
         ));
         assert!(matches!(LpvModel::from_json("{"), Err(LpvError::Json(_))));
+        // A force depending on the attitude other than by gravity: refused, naming the entry.
+        let mut bad = m.clone();
+        bad.nodes[2].a[1][6] += 1e-3;
+        match LpvModel::from_json(&bad.to_json()) {
+            Err(LpvError::Shape { what }) => assert!(what.contains("a[1][6]"), "{what}"),
+            other => panic!("expected a refusal, got {other:?}"),
+        }
     }
 
     #[test]

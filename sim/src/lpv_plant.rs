@@ -26,8 +26,10 @@
 //!
 //! which is zero at (X0, U0): the trim's force balance (aerodynamic forces = −m g(X0)) is
 //! implied, not tabulated noise. In x − X0 the velocities are air-relative (wind and gust
-//! enter there); the heading is not perturbed (flat earth, free air: nothing depends on ψ), so
-//! any heading flies the same. Position and quaternion kinematics are exact
+//! enter there). The attitude is not perturbed either: in free air the loads do not depend on
+//! φ, θ or ψ but through gravity, so the tables' attitude columns are G(X0)'s
+//! ([`attitude_columns`]; the build writes them so, a file where they differ is refused) and
+//! the plant needs no Euler angles; any heading flies the same. Position and quaternion kinematics are exact
 //! ([`rigid_body::kinematics`]); gear loads ([`ground::gear_loads`]) are added divided by mass
 //! and inertia; actuators are those of the aircraft. Outside the grid the tables are clamped
 //! ([`LpvPlant::outside`] says when).
@@ -39,7 +41,12 @@
 //! stages; the attitude, gravity and kinematics still follow every stage. The scheduling thus
 //! lags the state by at most one step: from 25 m/s accelerating by 1.8 m/s in 3 s the held
 //! tables end 0.3 % of that change (5.8 mm/s) from RK4 with ρ following every stage, and the
-//! `lpv check` doublets are the same to the 0.1 % printed. [`Plant::derivative`] itself is the
+//! `lpv check` doublets are the same to the 0.1 % printed. A rotor row whose diagonal entry
+//! decays faster than RK4 at the step can follow (h d < −[`EXPONENTIAL_MIN_DECAY`]; above
+//! ≈ 30 m/s the inflow's λ1s, whose Pitt–Peters gain vanishes as the wake flattens) takes the
+//! exponential step (ETDRK4), exact on that decay: the step stays 10 ms at 68 m/s, where RK4
+//! needed 5 ms, and a doublet there follows one flown at 0.5 ms within 3e-4 of its peak (at
+//! hover RK4 at 10 ms is within 3e-3, mostly the lag of ρ). [`Plant::derivative`] itself is the
 //! exact function (ρ from its state) that linearisation and the checks differentiate.
 //!
 //! ρ = [V, Ω] with V the horizontal air-relative speed, signed by the nose's horizontal
@@ -65,13 +72,18 @@ pub const ACTUATORS: usize = RIGID_BODY_STATES;
 pub const STATE_LEN: usize = RIGID_BODY_STATES + Controls::COUNT;
 
 /// Longest integration step in the air (s), the autopilot's control period: the actuators
-/// (τ = 0.05 s) and the body modes leave RK4 accurate there. Nodes whose fastest mode is
-/// faster (the inflow at speed, |λ| up to ≈ 400 1/s at 68 m/s) get a shorter step:
-/// [`STABLE_LAMBDA_H`] / |λ|max.
+/// (τ = 0.05 s) and the body modes leave RK4 accurate there. A rotor state whose own decay is
+/// faster than RK4 can follow (the inflow harmonic λ1s at speed, ≈ −400 1/s at 68 m/s; see
+/// [`EXPONENTIAL_MIN_DECAY`]) is integrated exactly ([`Rk4::step_exponential`]); a node whose
+/// other modes are faster gets a shorter step, [`STABLE_LAMBDA_H`] / |λ|max (none on the default
+/// grid).
 pub const AIR_STEP_S: f64 = 0.01;
 /// |λ| h kept by the step of a node's fastest mode: within RK4's stability bound (2.78 on the
 /// real axis, 2.83 on the imaginary) with margin for its accuracy.
 pub const STABLE_LAMBDA_H: f64 = 2.0;
+/// −h d beyond which a rotor state's own decay d (its diagonal entry of A, d < 0) is
+/// integrated exactly ([`Rk4::step_exponential`]) rather than by RK4.
+pub const EXPONENTIAL_MIN_DECAY: f64 = 1.0;
 /// Integration step near the ground (s): gear friction, μ·N·tanh(|v|/v_ε), makes the lateral and
 /// roll contact motion a stiff mode (a few hundred 1/s) that a 10 ms step would not resolve.
 pub const GROUND_STEP_S: f64 = 0.002;
@@ -92,13 +104,56 @@ const FLAP_ANGLES: usize = 3;
 const FLAP_ROWS: usize = BODY_ROWS + flap_model::ROTOR_STATES - FLAP_ANGLES;
 /// Largest interpolated table: with flap.
 const MAX_TABLE_LEN: usize = table_len(FLAP_POINT_STATES, FLAP_ROWS);
+/// Columns of the attitude φ, θ, ψ in the point states.
+const ATTITUDE: std::ops::Range<usize> = 6..9;
+
+/// Whether a diagonal entry d (1/s) of A is a decay too fast for RK4 at step `h_s`.
+fn is_stiff(d: f64, h_s: f64) -> bool {
+    d * h_s < -EXPONENTIAL_MIN_DECAY
+}
+
+/// |λ|max (1/s) of a point model's A, or with `without_stiff` of A less the stiff diagonal
+/// entries of its rotor rows (those [`Plant::advance`] integrates exactly at the air step).
+fn fastest_mode(a: &[Vec<f64>], without_stiff: bool) -> f64 {
+    let n = a.len();
+    let stiff = |r: usize, c: usize| {
+        without_stiff && r == c && r >= STATES + FLAP_ANGLES && is_stiff(a[r][r], AIR_STEP_S)
+    };
+    DMatrix::from_fn(n, n, |r, c| if stiff(r, c) { 0.0 } else { a[r][c] })
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max)
+}
+
+/// Rows of an `n`-state point model the plant tabulates (see [`BODY_ROWS`]).
+fn tabulated_rows(n: usize) -> impl Iterator<Item = usize> + Clone {
+    (0..BODY_ROWS).chain((STATES + FLAP_ANGLES).min(n)..n)
+}
+
+/// (row, column, value) of the attitude columns of the rows the plant tabulates, for the
+/// point model with trim state `x0` (9 or 18 states): the gravity term's derivatives G(X0),
+/// zero in the rotational and rotor rows. The plant carries the attitude through the exact
+/// gravity term only, which is the whole of it in free air; a point model's own values there
+/// differ by its finite differences' noise (below 1e-5 1/s² on the default grid).
+pub fn attitude_columns(x0: &[f64]) -> impl Iterator<Item = (usize, usize, f64)> {
+    let g = gravity_kinematic_jacobian(&SVector::from_column_slice(&x0[..STATES]));
+    tabulated_rows(x0.len())
+        .flat_map(move |r| ATTITUDE.map(move |c| (r, c, if r < STATES { g[(r, c)] } else { 0.0 })))
+}
 
 /// Length of a node's tables for `n` point states and `rows` used rows: X0 (n), U0 (6), then
-/// the used rows of A − G(X0) (rows × n) and of B (rows × 6), column-major. A node's flat data
-/// ([`PlantNode`]) follows them with the trim slopes ∂X0/∂V (n) and ∂U0/∂V (6) above the node
-/// and below it (zero when the model has none).
+/// the used rows of A − G(X0) (rows × [`columns`]: its attitude columns, zero, are left out)
+/// and of B (rows × 6), column-major. A node's flat data ([`PlantNode`]) follows them with the
+/// trim slopes ∂X0/∂V (n) and ∂U0/∂V (6) above the node and below it (zero when the model has
+/// none).
 const fn table_len(n: usize, rows: usize) -> usize {
-    trim_len(n) + rows * (n + INPUTS)
+    trim_len(n) + rows * (columns(n) + INPUTS)
+}
+
+/// Columns of A − G the plant keeps for `n` point states: all but the attitude's.
+const fn columns(n: usize) -> usize {
+    n - (ATTITUDE.end - ATTITUDE.start)
 }
 
 /// Length of a node's trim, X0 and U0, for `n` point states.
@@ -125,14 +180,14 @@ impl PlantNode {
                 residual[(r, c)] -= g[(r, c)];
             }
         }
-        let rows: Vec<usize> = (0..BODY_ROWS)
-            .chain((STATES + FLAP_ANGLES).min(n)..n)
-            .collect();
+        let rows: Vec<usize> = tabulated_rows(n).collect();
         let mut data = Vec::with_capacity(table_len(n, rows.len()) + 2 * trim_len(n));
         data.extend_from_slice(&x0);
         data.extend_from_slice(&node.u0);
-        for col in residual.column_iter() {
-            data.extend(rows.iter().map(|&r| col[r]));
+        for (c, col) in residual.column_iter().enumerate() {
+            if !ATTITUDE.contains(&c) {
+                data.extend(rows.iter().map(|&r| col[r]));
+            }
         }
         let b = DMatrix::from_fn(n, INPUTS, |r, c| b[r][c]);
         for col in b.column_iter() {
@@ -189,16 +244,17 @@ fn flown_tables(node: &Node, flap: bool) -> (Vec<f64>, &[Vec<f64>], &[Vec<f64>])
     }
 }
 
-/// rows-vector A·dz + B·du of a flat node's matrices (R rows, N point states).
-fn affine<const R: usize, const N: usize>(
+/// rows-vector A·dz + B·du of a flat node's matrices (R rows, C kept columns, see
+/// [`table_len`]), which start at `at`.
+fn affine<const R: usize, const C: usize>(
     node: &[f64],
+    at: usize,
     dz: &[f64],
     du: &[f64],
 ) -> [f64; FLAP_ROWS] {
-    let at = N + INPUTS;
-    let a = SMatrixView::<f64, R, N>::from_slice(&node[at..at + R * N]);
-    let b = SMatrixView::<f64, R, INPUTS>::from_slice(&node[at + R * N..at + R * (N + INPUTS)]);
-    let acc = a * SVectorView::<f64, N>::from_slice(&dz[..N])
+    let a = SMatrixView::<f64, R, C>::from_slice(&node[at..at + R * C]);
+    let b = SMatrixView::<f64, R, INPUTS>::from_slice(&node[at + R * C..at + R * (C + INPUTS)]);
+    let acc = a * SVectorView::<f64, C>::from_slice(&dz[..C])
         + b * SVectorView::<f64, INPUTS>::from_slice(du);
     let mut out = [0.0; FLAP_ROWS];
     out[..R].copy_from_slice(acc.as_slice());
@@ -277,13 +333,7 @@ impl LpvPlant {
             .iter()
             .map(|node| {
                 let (_, a, _) = flown_tables(node, flap);
-                let n = a.len();
-                let fastest = DMatrix::from_fn(n, n, |r, c| a[r][c])
-                    .complex_eigenvalues()
-                    .iter()
-                    .map(|l| l.norm())
-                    .fold(0.0, f64::max);
-                (STABLE_LAMBDA_H / fastest).min(AIR_STEP_S)
+                (STABLE_LAMBDA_H / fastest_mode(a, true)).min(AIR_STEP_S)
             })
             .collect();
         let inverse_inertia = aircraft
@@ -408,32 +458,30 @@ impl LpvPlant {
         let rb = RigidBodyState::from_slice(x);
         let vel_air = rb.vel_body - env.wind_body(&rb);
         let node = &interpolated.data[..];
-        // Roll and pitch from the gravity direction in body axes (no heading needed).
         let gravity = rb.gravity_body(STANDARD_GRAVITY_M_S2);
-        let theta = (-gravity.x / STANDARD_GRAVITY_M_S2).clamp(-1.0, 1.0).asin();
-        let phi = gravity.y.atan2(gravity.z);
         let act = self.actuator_positions(x);
         let n = self.point_states();
         let w = rb.omega_body;
-        let body = [
-            vel_air.x, vel_air.y, vel_air.z, w.x, w.y, w.z, phi, theta, 0.0,
-        ];
-        let mut dz = [0.0; FLAP_POINT_STATES];
-        for i in 0..STATES - 1 {
+        // The perturbation of the kept columns: the attitude's are zero in A − G (see
+        // `attitude_columns`), so the attitude needs no Euler angles.
+        let body = [vel_air.x, vel_air.y, vel_air.z, w.x, w.y, w.z];
+        let mut dz = [0.0; columns(FLAP_POINT_STATES)];
+        for i in 0..ATTITUDE.start {
             dz[i] = body[i] - node[i];
         }
         for i in STATES..n {
-            dz[i] = x[FLAP + i - STATES] - node[i];
+            dz[columns(i)] = x[FLAP + i - STATES] - node[i];
         }
         let act = act.to_array();
         let mut du = [0.0; INPUTS];
         for i in 0..INPUTS {
             du[i] = act[i] - node[n + i];
         }
+        let at = trim_len(n);
         let acc = if self.flap {
-            affine::<FLAP_ROWS, FLAP_POINT_STATES>(node, &dz, &du)
+            affine::<FLAP_ROWS, { columns(FLAP_POINT_STATES) }>(node, at, &dz, &du)
         } else {
-            affine::<BODY_ROWS, STATES>(node, &dz, &du)
+            affine::<BODY_ROWS, { columns(STATES) }>(node, at, &dz, &du)
         };
 
         let mass = &self.aircraft.mass;
@@ -641,7 +689,26 @@ impl Plant for LpvPlant {
             x.fill(f64::NAN);
             return;
         }
-        rk4.step_with(|x, dx| self.derivative_from(x, u, env, &node, dx), x, dt_s);
+        let f = |x: &[f64], dx: &mut [f64]| self.derivative_from(x, u, env, &node, dx);
+        let mut diag = [0.0; STATE_LEN + flap_model::ROTOR_STATES];
+        let mut any = false;
+        if self.flap {
+            let n = FLAP_POINT_STATES;
+            let at = trim_len(n);
+            for (k, p) in (STATES + FLAP_ANGLES..n).enumerate() {
+                // Row p (after the body rows) of kept column p of the flat A − G.
+                let d = node.data[at + columns(p) * FLAP_ROWS + BODY_ROWS + k];
+                if is_stiff(d, dt_s) {
+                    diag[FLAP + p - STATES] = d;
+                    any = true;
+                }
+            }
+        }
+        if any {
+            rk4.step_exponential(f, &diag[..x.len()], x, dt_s);
+        } else {
+            rk4.step_with(f, x, dt_s);
+        }
     }
 }
 
@@ -1107,34 +1174,69 @@ mod tests {
         }
     }
 
+    /// The air step keeps RK4 within its stability on every node's modes but the stiff rotor
+    /// decays, which the exponential step integrates exactly. At 40 m/s the inflow (|λ| ≈ 200
+    /// 1/s) is stiff: the step is the cap, and even at 25 ms (h|λ| ≈ 5, where RK4 diverges) a
+    /// collective doublet follows the one flown at a step twenty times shorter (measured: within
+    /// 3e-4 of the heave peak).
     #[test]
-    fn the_air_step_resolves_every_nodes_fastest_mode() {
+    fn the_air_step_resolves_every_nodes_modes_but_the_stiff_decays() {
         let p = model();
         for (k, n) in p.model.nodes.iter().enumerate() {
             let (_, a, _) = p.node_tables(k);
-            let m = a.len();
-            let fastest = DMatrix::from_fn(m, m, |r, c| a[r][c])
-                .complex_eigenvalues()
-                .iter()
-                .map(|l| l.norm())
-                .fold(0.0, f64::max);
             let rho = Schedule {
                 airspeed_m_s: n.airspeed_m_s,
                 rotor_speed_rad_s: n.rotor_speed_rad_s,
             };
-            let mut u = [0.0; INPUTS];
-            u.copy_from_slice(&n.u0);
-            let x = p.state_from_point(&n.x0, &Controls::from_array(u), &rho);
-            let h = p.step_s(&x, &env_at(n.rotor_speed_rad_s));
+            let (x, trim) = p.trim_at(&rho, EdgePolicy::Refuse).unwrap();
+            let env = env_at(n.rotor_speed_rad_s);
+            let h = p.step_s(&x, &env);
+            let rest = fastest_mode(&a, true);
             assert!(
-                h <= AIR_STEP_S && h * fastest <= STABLE_LAMBDA_H + 1e-9,
-                "V {}: h {h}, |λ| {fastest}",
+                h <= AIR_STEP_S && h * rest <= STABLE_LAMBDA_H + 1e-9,
+                "V {}: h {h}, |λ| {rest}",
                 n.airspeed_m_s
             );
-            // The inflow at 40 m/s is fast (|λ| ≈ 200 1/s): the bound, not the cap, decides.
-            if n.airspeed_m_s > 30.0 {
-                assert!(fastest > 150.0, "{fastest}");
+            if n.airspeed_m_s < 30.0 {
+                continue;
             }
+            assert!(fastest_mode(&a, false) > 150.0 && h == AIR_STEP_S);
+            let doublet = |h: f64| {
+                let mut x = x.clone();
+                let mut rk = Rk4::new(x.len());
+                let steps = (3.0 / h).round() as usize;
+                let every = (0.25 / h).round() as usize;
+                let mut w = Vec::new();
+                for i in 0..steps {
+                    let t = i as f64 * h;
+                    let mut u = trim.to_array();
+                    u[3] += 1f64.to_radians()
+                        * if t < 1.0 {
+                            1.0
+                        } else if t < 2.0 {
+                            -1.0
+                        } else {
+                            0.0
+                        };
+                    p.advance(&mut rk, &mut x, &Controls::from_array(u), &env, h);
+                    if (i + 1) % every == 0 {
+                        w.push(p.rigid_body(&x).vel_body.z);
+                    }
+                }
+                w
+            };
+            let (coarse, fine) = (doublet(0.025), doublet(0.025 / 20.0));
+            let peak = fine.iter().map(|w| (w - x[5]).abs()).fold(0.0, f64::max);
+            let err = coarse
+                .iter()
+                .zip(&fine)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                peak > 0.5 && err < 1e-3 * peak,
+                "V {}: heave peak {peak} m/s, error {err}",
+                n.airspeed_m_s
+            );
         }
     }
 }
