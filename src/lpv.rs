@@ -2,7 +2,10 @@
 //! the scheduling grid and writes the tables as JSON with provenance; `check` measures the
 //! model: at the grid nodes the qLPV plant's own Jacobian against the tabulated point models,
 //! and every 1 m/s from −10 to 68 m/s the interpolated trim (X0, U0) against fresh nonlinear
-//! trims and the eigenvalues of the interpolated A against fresh point models. It prints the
+//! trims and the eigenvalues of the interpolated A against fresh point models — and, for scale,
+//! the point models' own change across each speed (the eigenvalues either side, one against the
+//! other): where the modes reorganise within a cell (a lift curve's corner at stall, the kink
+//! of the wake skew at hover) no interpolation of the matrices follows them. It prints the
 //! numbers, writes `lpv_check.csv` and a figure, and fails when a threshold is exceeded.
 
 use crate::cli::{LpvBuildArgs, LpvCheckArgs};
@@ -114,6 +117,13 @@ struct OffGrid {
     nonlinear: [f64; 8],
     eigen_error: f64,
     eigen_worst: Complex<f64>,
+    /// Eigenvalues of the fresh point model (empty when they did not converge).
+    eigenvalues: Vec<Complex<f64>>,
+    /// The point models' own change across this speed, by the same measure: the eigenvalues at
+    /// the sweep's speeds either side, one against the other (1 m/s either side in the default
+    /// sweep). Where the modes reorganise that fast, interpolated matrices cannot follow them.
+    /// None at the sweep's ends or without both neighbours' eigenvalues.
+    eigen_change: Option<(f64, f64, f64)>,
 }
 
 const TRIM_NAMES: [&str; 8] = ["phi", "theta", "a1", "b1", "pd", "theta0", "pa", "delta_r"];
@@ -249,8 +259,8 @@ pub fn check_model(
         let ev_lpv =
             sim::linearize::eigenvalues(&DMatrix::from_fn(STATES, STATES, |r, c| i.a[(r, c)]));
         let ev_nl = pm.model.eigenvalues();
-        let (eigen_error, eigen_worst) = match (ev_nl, ev_lpv) {
-            (Some(a), Some(b)) => eigen_error(&a, &b),
+        let (eigen_error, eigen_worst) = match (&ev_nl, ev_lpv) {
+            (Some(a), Some(b)) => eigen_error(a, &b),
             _ => (f64::INFINITY, Complex::new(f64::NAN, f64::NAN)),
         };
         rows.push(OffGrid {
@@ -260,10 +270,19 @@ pub fn check_model(
             nonlinear: nl,
             eigen_error,
             eigen_worst,
+            eigenvalues: ev_nl.unwrap_or_default(),
+            eigen_change: None,
         });
     }
+    for i in 1..rows.len().saturating_sub(1) {
+        let (below, above) = (&rows[i - 1], &rows[i + 1]);
+        if !below.eigenvalues.is_empty() && !above.eigenvalues.is_empty() {
+            let change = eigen_error(&below.eigenvalues, &above.eigenvalues).0;
+            rows[i].eigen_change = Some((change, below.airspeed_m_s, above.airspeed_m_s));
+        }
+    }
     let mut worst_trim = (0.0, 0.0, "");
-    let mut worst_eigen = (0.0, 0.0, Complex::new(0.0, 0.0));
+    let mut worst_eigen = (0.0, 0.0, Complex::new(0.0, 0.0), None);
     for r in &rows {
         for ((name, l), n) in TRIM_NAMES.iter().zip(&r.lpv).zip(&r.nonlinear) {
             let e = (l - n).abs().to_degrees();
@@ -272,13 +291,19 @@ pub fn check_model(
             }
         }
         if r.eigen_error > worst_eigen.0 {
-            worst_eigen = (r.eigen_error, r.airspeed_m_s, r.eigen_worst);
+            worst_eigen = (r.eigen_error, r.airspeed_m_s, r.eigen_worst, r.eigen_change);
         }
     }
+    let change = worst_eigen.3.map_or(String::new(), |(c, below, above)| {
+        format!(
+            "; the point models at {below} and {above} m/s differ by {:.1} % by the same measure",
+            100.0 * c
+        )
+    });
     writeln!(
         report,
         "off grid ({} speeds): worst trim error {:.3}° ({} at {} m/s); worst eigenvalue error \
-         {:.1} % (λ = {:.3} at {} m/s)",
+         {:.1} % (λ = {:.3} at {} m/s{change})",
         rows.len(),
         worst_trim.0,
         worst_trim.2,
@@ -366,6 +391,7 @@ pub fn check_model(
             header.push(format!("{n}_nonlinear_deg"));
         }
         header.push("eigenvalue_error".into());
+        header.push("eigenvalue_change_across_neighbours".into());
         w.write_record(&header)?;
         for r in &rows {
             let mut rec = vec![r.airspeed_m_s.to_string(), r.rotor_speed_rad_s.to_string()];
@@ -374,6 +400,7 @@ pub fn check_model(
                 rec.push(r.nonlinear[k].to_degrees().to_string());
             }
             rec.push(r.eigen_error.to_string());
+            rec.push(r.eigen_change.map_or(String::new(), |c| c.0.to_string()));
             w.write_record(&rec)?;
         }
         w.flush()?;
@@ -403,11 +430,26 @@ pub fn check_model(
             title: "Worst eigenvalue error".into(),
             x_label: "airspeed (m/s)".into(),
             y_label: "|Δλ| / max(|λ|, 0.1 1/s) (%)".into(),
-            series: vec![Series {
-                label: "LPV vs fresh point model".into(),
-                x: speeds.clone(),
-                y: rows.iter().map(|r| 100.0 * r.eigen_error).collect(),
-            }],
+            series: vec![
+                Series {
+                    label: "LPV vs fresh point model".into(),
+                    x: speeds.clone(),
+                    y: rows.iter().map(|r| 100.0 * r.eigen_error).collect(),
+                },
+                Series {
+                    label: "point models either side, one against the other".into(),
+                    x: rows
+                        .iter()
+                        .filter(|r| r.eigen_change.is_some())
+                        .map(|r| r.airspeed_m_s)
+                        .collect(),
+                    y: rows
+                        .iter()
+                        .filter_map(|r| r.eigen_change)
+                        .map(|c| 100.0 * c.0)
+                        .collect(),
+                },
+            ],
             kind: PanelKind::Lines,
         });
         let figures = plot::write_figure(
@@ -558,6 +600,20 @@ mod tests {
             Some(&dir),
         )
         .unwrap();
+        // The eigenvalue columns: the LPV's error at every speed, the point models' own change
+        // across it at every speed but the sweep's ends.
+        let mut csv = csv::Reader::from_path(dir.join("lpv_check.csv")).unwrap();
+        let rows: Vec<csv::StringRecord> = csv.records().map(|r| r.unwrap()).collect();
+        assert_eq!(rows.len(), speeds.len());
+        for (i, r) in rows.iter().enumerate() {
+            let change = &r[r.len() - 1];
+            let end = i == 0 || i == rows.len() - 1;
+            assert_eq!(change.is_empty(), end, "row {i}: {change:?}");
+            if !end {
+                assert!(change.parse::<f64>().unwrap() > 0.0, "row {i}: {change}");
+            }
+            assert!(r[r.len() - 2].parse::<f64>().unwrap() >= 0.0);
+        }
         // The tables and one figure of doublet time histories per speed.
         for f in [
             "lpv_check.csv",
