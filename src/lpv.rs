@@ -325,13 +325,13 @@ pub fn check_model(
     for d in &doublets {
         writeln!(
             report,
-            "  V = {:>5.1} m/s  {:<8} → {}  peak {:>9.4}  error {:>6.1} %{}",
+            "  V = {:>5.1} m/s  {:<8} → {}  peak {:>9.4}  error {:>8}{}",
             d.airspeed_m_s,
             d.control,
             d.response,
             d.peak,
-            100.0 * d.error,
-            if d.judged { "" } else { "  (not judged)" }
+            d.error_text().0,
+            d.error_text().1
         )?;
         if d.judged && d.error > worst_doublet.0 {
             worst_doublet = (d.error, d.airspeed_m_s, d.control, d.response);

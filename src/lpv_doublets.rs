@@ -38,6 +38,9 @@ pub const WINDOW_S: f64 = 5.0;
 /// On-axis peaks below this (m/s or rad/s, per degree of doublet) mean the control has no
 /// authority at that speed (the rudder in hover): such a doublet is reported but not judged.
 const AUTHORITY_FLOOR: f64 = 0.005;
+/// On-axis peaks below this (SI) are round-off (the rudder in hover): their error, a ratio of
+/// round-off, is not printed.
+const ROUND_OFF_PEAK: f64 = 1e-9;
 /// Integration step (s).
 const STEP_S: f64 = 0.002;
 
@@ -64,6 +67,9 @@ pub struct Doublet {
     pub error: f64,
     /// Whether the error counts against the threshold.
     pub judged: bool,
+    /// The control moves its on-axis response at this speed (peak at least [`AUTHORITY_FLOOR`]
+    /// per degree).
+    pub authority: bool,
     /// Sample times (s) of the histories, every [`HISTORY_EVERY`] steps.
     pub time_s: Vec<f64>,
     /// On-axis perturbation of the nonlinear and the LPV plant at those times (SI).
@@ -178,12 +184,30 @@ fn at_speed(
                 f64::INFINITY
             },
             judged: judged && peak >= AUTHORITY_FLOOR * amplitude_deg,
+            authority: peak >= AUTHORITY_FLOOR * amplitude_deg,
             time_s,
             nonlinear,
             lpv: lpv_history,
         });
     }
     Ok(out)
+}
+
+impl Doublet {
+    /// The error as printed (a percentage, "—" when the peak is round-off) and its remark
+    /// (why it is not judged, if it is not).
+    pub fn error_text(&self) -> (String, &'static str) {
+        let remark = match (self.judged, self.authority) {
+            (true, _) => "",
+            (false, true) => " (not judged)",
+            (false, false) => " (no authority, not judged)",
+        };
+        if self.peak < ROUND_OFF_PEAK {
+            ("—".into(), remark)
+        } else {
+            (format!("{:.1} %", 100.0 * self.error), remark)
+        }
+    }
 }
 
 /// One figure per speed of `doublets` in `dir`, `lpv_doublets_<V>_m_s.png` / `.svg`: the
@@ -215,13 +239,10 @@ pub fn write_figures(
                     y: y.iter().map(|v| v * scale).collect(),
                 };
                 Panel {
-                    title: format!(
-                        "{} → {}: error {:.1} %{}",
-                        d.control,
-                        d.response,
-                        100.0 * d.error,
-                        if d.judged { "" } else { " (not judged)" }
-                    ),
+                    title: {
+                        let (error, remark) = d.error_text();
+                        format!("{} → {}: error {error}{remark}", d.control, d.response)
+                    },
                     x_label: "time (s)".into(),
                     y_label: format!("Δ{} ({unit})", d.response),
                     series: vec![series("nonlinear", &d.nonlinear), series("LPV", &d.lpv)],
@@ -275,5 +296,31 @@ mod tests {
         assert_eq!(doublet(DOUBLET_START_S + 0.5 * PULSE_S, a), a);
         assert_eq!(doublet(DOUBLET_START_S + 1.5 * PULSE_S, a), -a);
         assert_eq!(doublet(DOUBLET_START_S + 2.5 * PULSE_S, a), 0.0);
+    }
+
+    #[test]
+    fn an_error_of_a_round_off_peak_is_not_printed_and_unjudged_ones_say_why() {
+        let mut d = Doublet {
+            airspeed_m_s: 0.0,
+            control: "delta_r",
+            response: "r",
+            peak: 1e-12,
+            error: 1.5e6,
+            judged: false,
+            authority: false,
+            time_s: Vec::new(),
+            nonlinear: Vec::new(),
+            lpv: Vec::new(),
+        };
+        assert_eq!(d.error_text(), ("—".into(), " (no authority, not judged)"));
+        (d.peak, d.error) = (0.001, 0.009);
+        assert_eq!(
+            d.error_text(),
+            ("0.9 %".into(), " (no authority, not judged)")
+        );
+        d.authority = true;
+        assert_eq!(d.error_text(), ("0.9 %".into(), " (not judged)"));
+        d.judged = true;
+        assert_eq!(d.error_text(), ("0.9 %".into(), ""));
     }
 }
