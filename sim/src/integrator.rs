@@ -33,7 +33,7 @@ struct Etd {
 impl Etd {
     fn new(d: f64, h: f64) -> Self {
         if d == 0.0 {
-            // RK4's weights.
+            // RK4's weights: what the general case gives at z = 0, without its arithmetic.
             return Self {
                 e: 1.0,
                 e_half: 1.0,

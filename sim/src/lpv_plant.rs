@@ -29,10 +29,10 @@
 //! enter there). The attitude is not perturbed either: in free air the loads do not depend on
 //! φ, θ or ψ but through gravity, so the tables' attitude columns are G(X0)'s
 //! ([`attitude_columns`]; the build writes them so, a file where they differ is refused) and
-//! the plant needs no Euler angles; any heading flies the same. Position and quaternion kinematics are exact
-//! ([`rigid_body::kinematics`]); gear loads ([`ground::gear_loads`]) are added divided by mass
-//! and inertia; actuators are those of the aircraft. Outside the grid the tables are clamped
-//! ([`LpvPlant::outside`] says when).
+//! the plant needs no Euler angles; any heading flies the same. Position and quaternion
+//! kinematics are exact ([`rigid_body::kinematics`]); gear loads ([`ground::gear_loads`]) are
+//! added divided by mass and inertia; actuators are those of the aircraft. Outside the grid the
+//! tables are clamped ([`LpvPlant::outside`] says when).
 //!
 //! # Integration
 //! [`Plant::advance`] holds ρ and the tables interpolated there over each RK4 step (10 ms in
