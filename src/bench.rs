@@ -142,8 +142,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let t0 = Instant::now();
         let lpv = crate::lpv::plant_for(&args.aircraft.aircraft, None)?;
         out["lpv_build_s"] = json!(t0.elapsed().as_secs_f64());
-        // From the hover node (the first at 0 m/s) and from the fastest one, whose inflow
-        // needs the shortest step.
+        // From the hover node (the first at 0 m/s) and from the fastest one, where the inflow's
+        // stiff decay takes the exponential step.
         let nodes = &lpv.model.nodes;
         let hover = nodes
             .iter()

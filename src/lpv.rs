@@ -123,7 +123,16 @@ struct OffGrid {
     /// the sweep's speeds either side, one against the other (1 m/s either side in the default
     /// sweep). Where the modes reorganise that fast, interpolated matrices cannot follow them.
     /// None at the sweep's ends or without both neighbours' eigenvalues.
-    eigen_change: Option<(f64, f64, f64)>,
+    eigen_change: Option<EigenChange>,
+}
+
+/// The point models' eigenvalue change across a swept speed: [`eigen_error`] of the models at
+/// the speeds either side, one against the other.
+#[derive(Debug, Clone, Copy)]
+struct EigenChange {
+    fraction: f64,
+    below_m_s: f64,
+    above_m_s: f64,
 }
 
 const TRIM_NAMES: [&str; 8] = ["phi", "theta", "a1", "b1", "pd", "theta0", "pa", "delta_r"];
@@ -277,8 +286,11 @@ pub fn check_model(
     for i in 1..rows.len().saturating_sub(1) {
         let (below, above) = (&rows[i - 1], &rows[i + 1]);
         if !below.eigenvalues.is_empty() && !above.eigenvalues.is_empty() {
-            let change = eigen_error(&below.eigenvalues, &above.eigenvalues).0;
-            rows[i].eigen_change = Some((change, below.airspeed_m_s, above.airspeed_m_s));
+            rows[i].eigen_change = Some(EigenChange {
+                fraction: eigen_error(&below.eigenvalues, &above.eigenvalues).0,
+                below_m_s: below.airspeed_m_s,
+                above_m_s: above.airspeed_m_s,
+            });
         }
     }
     let mut worst_trim = (0.0, 0.0, "");
@@ -294,10 +306,12 @@ pub fn check_model(
             worst_eigen = (r.eigen_error, r.airspeed_m_s, r.eigen_worst, r.eigen_change);
         }
     }
-    let change = worst_eigen.3.map_or(String::new(), |(c, below, above)| {
+    let change = worst_eigen.3.map_or(String::new(), |c| {
         format!(
-            "; the point models at {below} and {above} m/s differ by {:.1} % by the same measure",
-            100.0 * c
+            "; the point models at {} and {} m/s differ by {:.1} % by the same measure",
+            c.below_m_s,
+            c.above_m_s,
+            100.0 * c.fraction
         )
     });
     writeln!(
@@ -323,15 +337,11 @@ pub fn check_model(
         crate::lpv_doublets::WINDOW_S
     )?;
     for d in &doublets {
+        let (error, remark) = d.error_text();
         writeln!(
             report,
-            "  V = {:>5.1} m/s  {:<8} → {}  peak {:>9.4}  error {:>8}{}",
-            d.airspeed_m_s,
-            d.control,
-            d.response,
-            d.peak,
-            d.error_text().0,
-            d.error_text().1
+            "  V = {:>5.1} m/s  {:<8} → {}  peak {:>9.4}  error {error:>8}{remark}",
+            d.airspeed_m_s, d.control, d.response, d.peak,
         )?;
         if d.judged && d.error > worst_doublet.0 {
             worst_doublet = (d.error, d.airspeed_m_s, d.control, d.response);
@@ -400,7 +410,10 @@ pub fn check_model(
                 rec.push(r.nonlinear[k].to_degrees().to_string());
             }
             rec.push(r.eigen_error.to_string());
-            rec.push(r.eigen_change.map_or(String::new(), |c| c.0.to_string()));
+            rec.push(
+                r.eigen_change
+                    .map_or(String::new(), |c| c.fraction.to_string()),
+            );
             w.write_record(&rec)?;
         }
         w.flush()?;
@@ -446,7 +459,7 @@ pub fn check_model(
                     y: rows
                         .iter()
                         .filter_map(|r| r.eigen_change)
-                        .map(|c| 100.0 * c.0)
+                        .map(|c| 100.0 * c.fraction)
                         .collect(),
                 },
             ],

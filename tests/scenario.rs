@@ -3,7 +3,7 @@
 //! byte.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 fn bin() -> Command {
@@ -17,6 +17,18 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// Runs `cmd` and asserts that it succeeded (printing its output, labelled `what`, if not).
+fn run_ok(cmd: &mut Command, what: &str) -> Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{what}: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// One LPV model file for the tests that fly the LPV plant: building the default model in every
 /// process would be most of this file's time. The envelope test flies without a file, so the
 /// default model is built there as a user without one would have it built.
@@ -24,16 +36,7 @@ fn lpv_model() -> &'static str {
     static FILE: OnceLock<String> = OnceLock::new();
     FILE.get_or_init(|| {
         let file = scratch("lpv-model").join("x3.lpv.json");
-        let out = bin()
-            .args(["lpv", "build", "-o"])
-            .arg(&file)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        run_ok(bin().args(["lpv", "build", "-o"]).arg(&file), "lpv build");
         file.to_str().unwrap().to_owned()
     })
 }
@@ -48,17 +51,13 @@ fn summary(dir: &Path, stem: &str) -> serde_json::Value {
 #[test]
 fn the_envelope_passes_on_both_plants() {
     let dir = scratch("envelope");
-    let out = bin()
-        .args(["scenario", "envelope", "--compare-plants", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = run_ok(
+        bin()
+            .args(["scenario", "envelope", "--compare-plants", "--out"])
+            .arg(&dir),
+        "envelope",
     );
+    let stdout = String::from_utf8_lossy(&out.stdout);
     println!("{stdout}");
     for plant in ["nonlinear", "lpv"] {
         let s = summary(&dir, &format!("envelope_{plant}"));
@@ -108,26 +107,21 @@ fn a_seeded_turbulent_flight_is_byte_identical_and_the_seed_matters() {
     std::fs::write(&file, GUSTY_HOP).unwrap();
     let fly = |seed: &str, sub: &str| {
         let out_dir = dir.join(sub);
-        let out = bin()
-            .args(["scenario"])
-            .arg(&file)
-            .args([
-                "--plant",
-                "lpv",
-                "--lpv",
-                lpv_model(),
-                "--seed",
-                seed,
-                "--out",
-            ])
-            .arg(&out_dir)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}\n{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
+        run_ok(
+            bin()
+                .args(["scenario"])
+                .arg(&file)
+                .args([
+                    "--plant",
+                    "lpv",
+                    "--lpv",
+                    lpv_model(),
+                    "--seed",
+                    seed,
+                    "--out",
+                ])
+                .arg(&out_dir),
+            "seeded flight",
         );
         std::fs::read(out_dir.join("gusty_hop_lpv.csv")).unwrap()
     };
@@ -176,12 +170,7 @@ fn a_bad_scenario_file_is_refused_naming_the_key() {
 
 /// The JSON lines of a batch without their wall times (the only field that varies).
 fn batch_lines(args: &[&str], file: &Path) -> Vec<serde_json::Value> {
-    let out = bin().arg("batch").arg(file).args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_ok(bin().arg("batch").arg(file).args(args), "batch");
     String::from_utf8_lossy(&out.stdout)
         .lines()
         .map(|l| {
@@ -259,13 +248,7 @@ heading_error_max_deg = 5.0
         if plant == "lpv" {
             cmd.args(["--lpv", lpv_model()]);
         }
-        let out = cmd.args(["--out"]).arg(&dir).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{plant}: {}\n{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
+        run_ok(cmd.args(["--out"]).arg(&dir), plant);
         let s = summary(&dir, &format!("cruise_stop_{plant}"));
         let f = &s["figures"];
         assert!(
