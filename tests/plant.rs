@@ -1,5 +1,5 @@
-//! Whole-plant checks of the default aircraft: hover trim in the published sanity range, and
-//! the aircraft at rest on its gear.
+//! Whole-plant checks of the default aircraft: hover trim in the published sanity range, cold
+//! trims over the cruise speeds, and the aircraft at rest on its gear.
 
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
@@ -78,6 +78,21 @@ fn x3_hover_trim_is_in_the_sanity_range() {
         r.propellers[0].thrust_n,
         r.propellers[1].thrust_n
     );
+}
+
+/// Every speed of the envelope trims from a cold start, not only at the end of a warm-started
+/// chain: above 65 m/s Newton from Pa = 0 found the windmilling propellers' post-stall branch
+/// and did not converge (with CLmax no longer rising with Mach, the propeller sections stall
+/// earlier), so `trim --speed 68` and the doublets' trims failed.
+#[test]
+fn x3_trims_cold_at_every_cruise_speed() {
+    let plant = x3();
+    for v in [50.0, 60.0, 66.0, 68.0] {
+        let t = trim::trim(&plant, &TrimCondition::level(v), None)
+            .unwrap_or_else(|e| panic!("cold trim at {v} m/s: {e}"));
+        let pa = t.controls.pa_rad.to_degrees();
+        assert!((15.0..35.0).contains(&pa), "Pa {pa} deg at {v} m/s");
+    }
 }
 
 #[test]

@@ -58,9 +58,9 @@ fn summary(dir: &Path, stem: &str) -> serde_json::Value {
 /// is −7.9 1/s² per rad at 26–28 m/s (−0.3 at 18 m/s, −2.1 at 34 m/s). Over the deceleration's
 /// 10° of Pa the nonlinear thrusts change alike (−4.8 kN left, −4.9 kN right), so the
 /// nonlinear plant needs about 2° more Pd; the LPV plant, linear in its inputs, asks for 9°
-/// more and the left propeller's mixed pitch reaches −20.7° against the paper's −15° stop.
+/// more and the left propeller's mixed pitch reaches −19.2° against the paper's −15° stop.
 /// That is the LPV model's validity at large input amplitude, not the SCAS: the nonlinear plant
-/// flies the same gains to −11.6°.
+/// flies the same gains to −12.5°.
 const LPV_KNOWN_LIMIT: (&str, f64) = ("propeller_pitch_min_deg", -25.0);
 
 /// The envelope: take-off, 68 m/s, back and land within 1 m of the start, on both plants; the

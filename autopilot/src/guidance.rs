@@ -3,15 +3,19 @@
 //!
 //! # Horizontal
 //! Every goal yields a *target* horizontal ground velocity (NED): toward a go-to or hold point
-//! along a braking curve v = min(v_cruise, √(v_exit² + 2·a_brake·d), k_p·d) (the square-root
-//! profile of constant deceleration, with a linear end so that the approach converges), or the
-//! commanded velocity. The *reference* velocity follows the target through a jerk-limited,
-//! acceleration-limited second-order filter: the planned acceleration moves toward
-//! (v_target − v_ref)/τ clipped to `accel_m_s2`, at no more than `jerk_m_s3`. So a new
-//! cruise speed or a new waypoint never steps the speed reference (the kick of the mean
-//! propeller pitch Pa in the paper's Fig. 6), and the planned acceleration is handed to the
-//! SCAS as a feed-forward. The braking curve uses `brake_fraction` of the acceleration limit
-//! so that the filter's lag fits under it.
+//! along a braking curve, the square-root profile of constant deceleration a_brake,
+//! v = √(v_exit² + 2·a_brake·d), or for a stop v = √(2·a_brake·(d − d_lin/2)) joined at
+//! d_lin = a_brake/k_p² to a linear end v = k_p·d (speed and slope agree there, so the
+//! deceleration does not jump; the form of ArduPilot's square-root controller), capped at the
+//! cruise speed; or the commanded velocity. The *reference* velocity follows the target
+//! through a jerk-limited, acceleration-limited second-order filter: the planned acceleration
+//! moves toward (v_target − v_ref)/τ + v̇_target, clipped to `accel_m_s2`, at no more than
+//! `jerk_m_s3`, where v̇_target is the target field's rate of change along the reference
+//! velocity (the curve's own deceleration; without it the reference lags the curve by τ·a and
+//! overruns a stop). So a new cruise speed or a new waypoint never steps the speed reference
+//! (the kick of the mean propeller pitch Pa in the paper's Fig. 6), and the planned
+//! acceleration is handed to the SCAS as a feed-forward. The braking curve uses
+//! `brake_fraction` of the acceleration limit so that the jerk-limited onset can catch up.
 //!
 //! # Heading
 //! Above `align_speed_m_s` the heading follows the direction of the reference velocity (no
@@ -105,6 +109,11 @@ impl Default for GuidanceLimits {
         }
     }
 }
+
+/// Look-ahead time of the finite difference that takes the target field's rate of change along
+/// the reference velocity (s): a few millimetres at approach speeds, where the field (the
+/// braking curve, its linear end) is smooth.
+const FEED_FORWARD_STEP_S: f64 = 0.01;
 
 /// Gain of the heading reference's final approach, heading rate per radian of heading error
 /// (1/s).
@@ -285,23 +294,31 @@ impl Guidance {
         }
 
         let l = self.limits;
-        // Horizontal target velocity, target point and the heading the goal asks for.
-        let (target_vel, target_point, exit_speed, goal_heading) = match self.goal {
-            Goal::Takeoff { .. } | Goal::Land { .. } => (
-                self.approach(&self.anchor.xy(), &pos.xy(), l.speed_max_m_s, 0.0),
-                Some(self.anchor),
-                0.0,
-                None,
-            ),
+        // Horizontal target velocity, its rate of change along the reference's motion (the
+        // braking curve's own deceleration, fed forward so that the reference follows the curve
+        // instead of lagging it by τ·a), the target point and the heading the goal asks for.
+        let approach_to = |point: &Vector3<f64>, cruise: f64, exit: f64| {
+            let here = self.approach(&point.xy(), &pos.xy(), cruise, exit);
+            let ahead = self.approach(
+                &point.xy(),
+                &(pos.xy() + self.vel_ref * FEED_FORWARD_STEP_S),
+                cruise,
+                exit,
+            );
+            (here, (ahead - here) / FEED_FORWARD_STEP_S)
+        };
+        let (target_vel, target_rate, target_point, exit_speed, goal_heading) = match self.goal {
+            Goal::Takeoff { .. } | Goal::Land { .. } => {
+                let (v, rate) = approach_to(&self.anchor, l.speed_max_m_s, 0.0);
+                (v, rate, Some(self.anchor), 0.0, None)
+            }
             Goal::Hold {
                 position_ned_m,
                 heading_rad,
-            } => (
-                self.approach(&position_ned_m.xy(), &pos.xy(), l.speed_max_m_s, 0.0),
-                Some(position_ned_m),
-                0.0,
-                heading_rad,
-            ),
+            } => {
+                let (v, rate) = approach_to(&position_ned_m, l.speed_max_m_s, 0.0);
+                (v, rate, Some(position_ned_m), 0.0, heading_rad)
+            }
             Goal::GoTo {
                 position_ned_m,
                 cruise_speed_m_s,
@@ -310,12 +327,8 @@ impl Guidance {
             } => {
                 let cruise = cruise_speed_m_s.clamp(0.0, l.speed_max_m_s);
                 let exit = exit_speed_m_s.clamp(0.0, cruise);
-                (
-                    self.approach(&position_ned_m.xy(), &pos.xy(), cruise, exit),
-                    Some(position_ned_m),
-                    exit,
-                    heading_rad,
-                )
+                let (v, rate) = approach_to(&position_ned_m, cruise, exit);
+                (v, rate, Some(position_ned_m), exit, heading_rad)
             }
             Goal::Velocity {
                 velocity_ned_m_s,
@@ -328,23 +341,24 @@ impl Guidance {
                 } else {
                     v
                 };
-                (capped, None, 0.0, heading_rad)
+                (capped, Vector2::zeros(), None, 0.0, heading_rad)
             }
             Goal::Idle => unreachable!("idle is handled above"),
         };
 
         // Nose first: a target behind the nose waits at low speed until the heading follows.
-        let mut target_vel = target_vel;
+        let (mut target_vel, mut target_rate) = (target_vel, target_rate);
         let target_speed = target_vel.norm();
         if target_speed > l.align_speed_m_s && goal_heading.is_none() {
             let bearing = target_vel.y.atan2(target_vel.x);
             if wrap_pi(bearing - self.heading_ref).abs() > 25f64.to_radians() {
                 target_vel *= l.align_speed_m_s / target_speed;
+                target_rate = Vector2::zeros();
             }
         }
 
         // Jerk- and acceleration-limited reference velocity.
-        let mut acc_des = (target_vel - self.vel_ref) / l.velocity_time_constant_s;
+        let mut acc_des = (target_vel - self.vel_ref) / l.velocity_time_constant_s + target_rate;
         let a = acc_des.norm();
         if a > l.accel_m_s2 {
             acc_des *= l.accel_m_s2 / a;
@@ -493,12 +507,21 @@ impl Guidance {
         if dist < 1e-9 {
             return Vector2::zeros();
         }
-        let brake = (exit * exit + 2.0 * l.brake_fraction * l.accel_m_s2 * dist).sqrt();
-        let mut speed = cruise.min(brake);
-        if exit == 0.0 {
-            speed = speed.min(l.position_gain_1_s * dist);
-        }
-        d * (speed / dist)
+        let a = l.brake_fraction * l.accel_m_s2;
+        let brake = if exit > 0.0 {
+            (exit * exit + 2.0 * a * dist).sqrt()
+        } else {
+            // The linear end, joined to the square root where both the speed and its slope
+            // (so the deceleration, a) agree: at d = a/k², v = a/k.
+            let k = l.position_gain_1_s;
+            let linear_m = a / (k * k);
+            if dist < linear_m {
+                k * dist
+            } else {
+                (2.0 * a * (dist - 0.5 * linear_m)).sqrt()
+            }
+        };
+        d * (cruise.min(brake) / dist)
     }
 
     /// Climb-rate target toward a NED down coordinate: proportional, square-root shaped so that
@@ -634,6 +657,49 @@ mod tests {
             (s.pos_ned_m.x - 6000.0).abs() < 2.0,
             "stopped at {}",
             s.pos_ned_m.x
+        );
+    }
+
+    /// The stop from cruise follows the braking curve: the reference never passes the point
+    /// (without the curve's rate fed forward it lagged by τ·a and overran a 68 m/s stop by
+    /// 9.5 m), and the last 20 m brake no harder than the curve plans (its linear end joins
+    /// the square root at equal deceleration, instead of doubling it there).
+    #[test]
+    fn a_stop_from_cruise_does_not_overrun_the_point() {
+        let l = GuidanceLimits::default();
+        let mut g = Guidance::new(l);
+        let mut s = state_at(Vector3::new(0.0, 0.0, -30.0), Vector3::zeros(), 0.0, false);
+        g.set_goal(
+            Goal::GoTo {
+                position_ned_m: Vector3::new(3000.0, 0.0, -30.0),
+                cruise_speed_m_s: 68.0,
+                exit_speed_m_s: 0.0,
+                heading_rad: None,
+            },
+            &s,
+        );
+        let mut furthest: f64 = 0.0;
+        let mut hardest_end_braking: f64 = 0.0;
+        let mut last_speed = 0.0;
+        for _ in 0..16_000 {
+            let r = fly(&mut g, &mut s, 0.01)[0];
+            furthest = furthest.max(s.pos_ned_m.x);
+            if s.pos_ned_m.x > 2980.0 {
+                hardest_end_braking =
+                    hardest_end_braking.max((last_speed - r.forward_speed_m_s) / 0.01);
+            }
+            last_speed = r.forward_speed_m_s;
+        }
+        assert!(furthest < 3000.0 + 1e-3, "passed the point to {furthest}");
+        assert!(
+            (s.pos_ned_m.x - 3000.0).abs() < 0.2,
+            "stopped at {}",
+            s.pos_ned_m.x
+        );
+        let planned = l.brake_fraction * l.accel_m_s2;
+        assert!(
+            hardest_end_braking <= 1.02 * planned,
+            "braked at {hardest_end_braking} m/s2 in the last 20 m, planned {planned}"
         );
     }
 

@@ -4,8 +4,9 @@
 //! An aerofoil is either given as tables in the aircraft file, or generated from a few
 //! published section properties (`kind = "parametric"`):
 //!
-//! - attached flow, |α| ≤ α_stall: CL = a·α/β with the Prandtl–Glauert factor
-//!   β = √(1 − M²) (β floored at 0.44, i.e. M ≥ 0.9 is treated as M = 0.9), and
+//! - attached flow, |α| ≤ α_stall = CLmax·β/a: CL = a·α/β with the Prandtl–Glauert factor
+//!   β = √(1 − M²) (β floored at 0.44, i.e. M ≥ 0.9 is treated as M = 0.9; the slope rises
+//!   with Mach, CLmax does not, so the section stalls earlier), and
 //!   CD = δ0 + δ2·CL² + ΔCD(M) (Helisim's profile-drag form, Padfield ch. 3);
 //! - compressibility drag rise by Lock's fourth-power law, ΔCD = 20 (M − M_crit)⁴ above
 //!   M_crit = M_dd − (0.1/80)^(1/3) (Mason, *Configuration Aerodynamics*, ch. 7);
@@ -228,7 +229,7 @@ impl Parametric {
             1.0
         };
         let slope = self.a0 / beta;
-        let alpha_stall = self.cl_max / self.a0; // CLmax is taken as incompressible
+        let alpha_stall = self.cl_max / slope; // compressibility steepens the slope, not CLmax
         let m_crit = self.mdd - (0.1f64 / 80.0).cbrt();
         let drag_rise = if mach > m_crit {
             20.0 * (mach - m_crit).powi(4)
@@ -289,6 +290,28 @@ mod tests {
             max_relative = 1e-9
         );
         assert_relative_eq!(f.coefficients(0.0, 0.3).1, 0.008, max_relative = 1e-9);
+    }
+
+    /// Compressibility steepens the lift slope but does not raise CLmax: the section stalls
+    /// earlier at Mach 0.6 (the earlier form kept the incompressible stall angle and reached
+    /// CL 1.2/0.8 = 1.5 there).
+    #[test]
+    fn clmax_does_not_rise_with_mach() {
+        let f = naca0012();
+        let peak = |mach: f64| {
+            (0..300)
+                .map(|i| f.coefficients((0.1 * i as f64).to_radians(), mach).0)
+                .fold(f64::MIN, f64::max)
+        };
+        // The stored grid is 1° wide: the peak lies within a degree's slope of CLmax.
+        let grid_step = 5.73 / 0.64f64.sqrt() * 1f64.to_radians();
+        for mach in [0.0, 0.3, 0.6] {
+            let p = peak(mach);
+            assert!(
+                p <= 1.2 + 1e-9 && p > 1.2 - grid_step,
+                "CLmax {p} at M {mach}"
+            );
+        }
     }
 
     #[test]
