@@ -3,8 +3,9 @@
 
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
+use sim::failures::{EngineFailure, Failures};
 use sim::integrator::Rk4;
-use sim::nonlinear::NonlinearPlant;
+use sim::nonlinear::{NonlinearPlant, Report};
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::RigidBodyState;
 use sim::table::Table1;
@@ -93,6 +94,111 @@ fn x3_trims_cold_at_every_cruise_speed() {
         let pa = t.controls.pa_rad.to_degrees();
         assert!((15.0..35.0).contains(&pa), "Pa {pa} deg at {v} m/s");
     }
+}
+
+/// A lost propeller at 30 m/s: stopped, its blades a drag, and its drive torque gone, so that
+/// at the same state the rotor-speed derivative rises by exactly gear·Q_prop/J; the other
+/// propeller and the rotor are untouched at that instant.
+#[test]
+fn a_lost_propeller_stops_drags_and_unloads_the_drive() {
+    let plant = x3();
+    let t = trim::trim(&plant, &TrimCondition::level(30.0), None).expect("30 m/s trims");
+    let right = plant
+        .aircraft
+        .propellers
+        .iter()
+        .position(|p| p.name == "right")
+        .unwrap();
+    let lost = Environment {
+        failures: Failures {
+            lost_propellers: 1 << right,
+            ..Failures::NONE
+        },
+        ..t.environment
+    };
+    let n = plant.state_len();
+    let (mut dx_healthy, mut dx_lost) = (vec![0.0; n], vec![0.0; n]);
+    let (mut healthy, mut failed) = (Report::default(), Report::default());
+    plant.evaluate(
+        &t.state,
+        &t.controls,
+        &t.environment,
+        &mut dx_healthy,
+        Some(&mut healthy),
+    );
+    plant.evaluate(
+        &t.state,
+        &t.controls,
+        &lost,
+        &mut dx_lost,
+        Some(&mut failed),
+    );
+    let (before, after) = (&healthy.propellers[right], &failed.propellers[right]);
+    assert!(
+        before.thrust_n > 1000.0,
+        "healthy thrust {}",
+        before.thrust_n
+    );
+    assert_eq!(after.speed_rad_s, 0.0);
+    assert!(
+        after.thrust_n < 0.0 && after.thrust_n > -before.thrust_n,
+        "stopped propeller's axial force {} N",
+        after.thrust_n
+    );
+    let other = 1 - right;
+    assert_eq!(
+        failed.propellers[other].thrust_n,
+        healthy.propellers[other].thrust_n
+    );
+    let omega_dot = plant.layout.drivetrain + 1;
+    let expected = plant.aircraft.propellers[right].gear_ratio * before.torque_n_m
+        / plant.aircraft.drivetrain.inertia_kg_m2();
+    let got = dx_lost[omega_dot] - dx_healthy[omega_dot];
+    assert!(
+        (got - expected).abs() <= 1e-9 * expected.abs(),
+        "rotor acceleration rose by {got}, expected {expected}"
+    );
+}
+
+/// Total power loss in a 30 m/s trim: the engine torque starts to fall at once (its command is
+/// zero) and the rotor decelerates; one engine out at the same trim changes nothing at once
+/// (the trim needs less than half the power).
+#[test]
+fn engine_failures_reach_the_drivetrain() {
+    let plant = x3();
+    let t = trim::trim(&plant, &TrimCondition::level(30.0), None).expect("30 m/s trims");
+    let with = |engine| {
+        let env = Environment {
+            failures: Failures {
+                engine,
+                ..Failures::NONE
+            },
+            ..t.environment
+        };
+        let mut dx = vec![0.0; plant.state_len()];
+        plant.evaluate(&t.state, &t.controls, &env, &mut dx, None);
+        let d = plant.layout.drivetrain;
+        (dx[d + 1], dx[d + 2])
+    };
+    let (omega_dot, _) = with(EngineFailure::None);
+    assert!(omega_dot.abs() < 1e-3, "trimmed: {omega_dot}");
+    let q_e = plant.drivetrain_state(&t.state).engine_torque_n_m;
+    let (omega_dot, torque_dot) = with(EngineFailure::Total);
+    // The file's engine_lag_s is 0.1 s.
+    let lag = -q_e / torque_dot;
+    assert!(
+        (lag - 0.1).abs() < 1e-9,
+        "engine torque falls at QE/τe: τe {lag} s"
+    );
+    assert!(
+        omega_dot.abs() < 1e-3,
+        "the rotor feels it through the lag: {omega_dot}"
+    );
+    let (omega_dot, _) = with(EngineFailure::OneEngineOut);
+    assert!(
+        omega_dot.abs() < 1e-3,
+        "one engine out at 30 m/s: {omega_dot}"
+    );
 }
 
 #[test]

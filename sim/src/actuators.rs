@@ -16,6 +16,7 @@
 //! `time_constant_s`, `min_deg`, `max_deg` and `rate_limit_deg_s`.
 
 use crate::controls::Controls;
+use crate::failures::ActuatorFault;
 use crate::validate::{self, ConfigError};
 use serde::Deserialize;
 
@@ -137,16 +138,30 @@ impl Actuators {
         Controls::from_array(c)
     }
 
-    /// Rates of the actuator positions (rad/s) for the current `position` and `command`.
+    /// Rates of the actuator positions (rad/s) for the current `position` and `command`, with
+    /// each channel's fault (see [`crate::failures`]): a jammed actuator does not move, a
+    /// runaway one is driven to its limit whatever it is commanded (the same lag toward the
+    /// limit, so at its rate limit until within rate·τ of it).
     ///
     /// A NaN command gives a NaN rate: check [`Controls::is_finite`] on commands from outside.
-    pub fn derivative(&self, position: &Controls, command: &Controls) -> Controls {
+    pub fn derivative(
+        &self,
+        position: &Controls,
+        command: &Controls,
+        faults: &[ActuatorFault; Controls::COUNT],
+    ) -> Controls {
         let target = self.clamp_command(command).to_array();
         let x = position.to_array();
         let mut rate = [0.0; 6];
         for (i, p) in self.channels.iter().enumerate() {
-            rate[i] = ((target[i] - x[i]) / p.time_constant_s)
-                .clamp(-p.rate_limit_rad_s, p.rate_limit_rad_s);
+            let goal = match faults[i] {
+                ActuatorFault::None => target[i],
+                ActuatorFault::Jammed => x[i],
+                ActuatorFault::Runaway { toward_max: true } => p.max_rad,
+                ActuatorFault::Runaway { toward_max: false } => p.min_rad,
+            };
+            rate[i] =
+                ((goal - x[i]) / p.time_constant_s).clamp(-p.rate_limit_rad_s, p.rate_limit_rad_s);
         }
         Controls::from_array(rate)
     }
@@ -203,18 +218,32 @@ mod tests {
         Actuators::from_raw("actuators", &raw()).unwrap()
     }
 
+    const HEALTHY: [ActuatorFault; 6] = [ActuatorFault::None; 6];
+
     /// Integrates the actuators with RK4 for `t_s` at `dt_s`, holding `command`.
     fn run(a: &Actuators, start: Controls, command: Controls, t_s: f64, dt_s: f64) -> Controls {
+        run_with(a, start, command, t_s, dt_s, &HEALTHY)
+    }
+
+    /// As [`run`], with faults.
+    fn run_with(
+        a: &Actuators,
+        start: Controls,
+        command: Controls,
+        t_s: f64,
+        dt_s: f64,
+        faults: &[ActuatorFault; 6],
+    ) -> Controls {
         let add = |x: &Controls, d: &Controls, h: f64| {
             let (x, d) = (x.to_array(), d.to_array());
             Controls::from_array(std::array::from_fn(|i| x[i] + h * d[i]))
         };
         let mut x = start;
         for _ in 0..(t_s / dt_s).round() as usize {
-            let k1 = a.derivative(&x, &command);
-            let k2 = a.derivative(&add(&x, &k1, dt_s / 2.0), &command);
-            let k3 = a.derivative(&add(&x, &k2, dt_s / 2.0), &command);
-            let k4 = a.derivative(&add(&x, &k3, dt_s), &command);
+            let k1 = a.derivative(&x, &command, faults);
+            let k2 = a.derivative(&add(&x, &k1, dt_s / 2.0), &command, faults);
+            let k3 = a.derivative(&add(&x, &k2, dt_s / 2.0), &command, faults);
+            let k4 = a.derivative(&add(&x, &k3, dt_s), &command, faults);
             let sum: [f64; 6] = std::array::from_fn(|i| {
                 k1.to_array()[i]
                     + 2.0 * k2.to_array()[i]
@@ -261,7 +290,7 @@ mod tests {
             delta_r_rad: 20f64.to_radians(),
             ..Controls::default()
         };
-        let rate = a.derivative(&Controls::default(), &cmd);
+        let rate = a.derivative(&Controls::default(), &cmd, &HEALTHY);
         assert_relative_eq!(rate.delta_r_rad, 60f64.to_radians());
         // After 0.1 s at 60°/s the rudder is at 6° (far from the 20° target, so still limited).
         let x = run(&a, Controls::default(), cmd, 0.1, 0.002);
@@ -287,7 +316,39 @@ mod tests {
             b1_rad: 13f64.to_radians(),
             ..Controls::default()
         };
-        assert!(a.derivative(&past, &cmd).b1_rad < 0.0);
+        assert!(a.derivative(&past, &cmd, &HEALTHY).b1_rad < 0.0);
+    }
+
+    /// A jammed Pa stays at 10° under any command; a runaway rudder reaches its 25° limit at
+    /// its 60°/s rate (from 0° in 25/60 s plus the lag's last part) against a command of −20°,
+    /// and one running the other way reaches −25°; the healthy channels still follow.
+    #[test]
+    fn jammed_and_runaway_actuators() {
+        let a = actuators();
+        let start = Controls {
+            pa_rad: 10f64.to_radians(),
+            ..Controls::default()
+        };
+        let cmd = Controls {
+            pa_rad: 30f64.to_radians(),
+            delta_r_rad: -20f64.to_radians(),
+            a1_rad: 2f64.to_radians(),
+            ..Controls::default()
+        };
+        let mut faults = HEALTHY;
+        faults[4] = ActuatorFault::Jammed;
+        faults[5] = ActuatorFault::Runaway { toward_max: true };
+        let x = run_with(&a, start, cmd, 0.2, 0.002, &faults);
+        assert_eq!(x.pa_rad, 10f64.to_radians());
+        // Rate-limited all the way so far: 0.2 s at 60°/s.
+        assert_relative_eq!(x.delta_r_rad, 12f64.to_radians(), max_relative = 1e-9);
+        let x = run_with(&a, x, cmd, 1.0, 0.002, &faults);
+        assert_eq!(x.pa_rad, 10f64.to_radians());
+        assert_relative_eq!(x.delta_r_rad, 25f64.to_radians(), max_relative = 1e-6);
+        assert_relative_eq!(x.a1_rad, 2f64.to_radians(), max_relative = 1e-6);
+        faults[5] = ActuatorFault::Runaway { toward_max: false };
+        let x = run_with(&a, Controls::default(), cmd, 2.0, 0.002, &faults);
+        assert_relative_eq!(x.delta_r_rad, -25f64.to_radians(), max_relative = 1e-6);
     }
 
     #[test]

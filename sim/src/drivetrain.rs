@@ -211,18 +211,21 @@ impl Drivetrain {
     }
 
     /// Time derivatives of the states (a pure function of its arguments), for the governor
-    /// reference `reference_rad_s` and the aerodynamic load torque at the main-rotor shaft.
+    /// reference `reference_rad_s`, the aerodynamic load torque at the main-rotor shaft and
+    /// the fraction of the maximum power the engines can give (1 healthy, 0.5 one engine out,
+    /// 0 total power loss: see [`crate::failures::EngineFailure`]).
     pub fn derivative(
         &self,
         s: &DrivetrainState,
         reference_rad_s: f64,
         load_torque_n_m: f64,
+        power_fraction: f64,
     ) -> (DrivetrainState, DrivetrainOutput) {
         let omega = s.rotor_speed_rad_s;
         let error = reference_rad_s - omega;
         let limit = self.integral_limit_rad;
         let integral = s.governor_integral_rad.clamp(-limit, limit);
-        let torque_max = self.power_max_w / omega.max(POWER_LIMIT_SPEED_MIN_RAD_S);
+        let torque_max = power_fraction * self.power_max_w / omega.max(POWER_LIMIT_SPEED_MIN_RAD_S);
         let unsaturated = self.feedforward * load_torque_n_m / self.efficiency
             + self.kp_n_m_s_per_rad * error
             + self.ki_n_m_per_rad * integral;
@@ -297,19 +300,32 @@ mod tests {
         Drivetrain::from_raw("drivetrain", raw).unwrap()
     }
 
-    /// RK4 over `time_s` with a load that may depend on rotor speed.
+    /// RK4 over `time_s` with a load that may depend on rotor speed, engines healthy.
     fn run(
+        d: &Drivetrain,
+        s: DrivetrainState,
+        reference: f64,
+        load: &dyn Fn(f64) -> f64,
+        time_s: f64,
+        each: impl FnMut(&DrivetrainState, &DrivetrainOutput),
+    ) -> DrivetrainState {
+        run_at(d, s, reference, load, time_s, 1.0, each)
+    }
+
+    /// As [`run`], with a fraction of the maximum power available.
+    fn run_at(
         d: &Drivetrain,
         mut s: DrivetrainState,
         reference: f64,
         load: &dyn Fn(f64) -> f64,
         time_s: f64,
+        power_fraction: f64,
         mut each: impl FnMut(&DrivetrainState, &DrivetrainOutput),
     ) -> DrivetrainState {
         let h = 1e-3;
         let n = (time_s / h).round() as usize;
         let f = |s: &DrivetrainState| {
-            let (ds, _) = d.derivative(s, reference, load(s.rotor_speed_rad_s));
+            let (ds, _) = d.derivative(s, reference, load(s.rotor_speed_rad_s), power_fraction);
             ds.to_array()
         };
         for _ in 0..n {
@@ -324,7 +340,7 @@ mod tests {
             s = DrivetrainState::from_array(std::array::from_fn(|i| {
                 x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             }));
-            let (_, out) = d.derivative(&s, reference, load(s.rotor_speed_rad_s));
+            let (_, out) = d.derivative(&s, reference, load(s.rotor_speed_rad_s), power_fraction);
             each(&s, &out);
         }
         s
@@ -342,7 +358,7 @@ mod tests {
             rotor_speed_rad_s: OMEGA,
             ..Default::default()
         };
-        let (_, out) = d.derivative(&s0, OMEGA, load);
+        let (_, out) = d.derivative(&s0, OMEGA, load, 1.0);
         assert_relative_eq!(out.commanded_torque_n_m, load / 0.97, max_relative = 1e-12);
         let s = run(&d, s0, OMEGA, &|_| load, 0.1, |_, _| {});
         let fraction = s.engine_torque_n_m / out.commanded_torque_n_m;
@@ -396,6 +412,50 @@ mod tests {
         assert!(s.governor_integral_rad <= 200_000.0 / 100_000.0 + 1e-12);
     }
 
+    /// Total power loss: the governor's command is capped at zero, so the engine torque decays
+    /// as QE0·e^(−t/τe) and the rotor, still loaded by Q, decelerates as
+    /// Ω(t) = Ω0 + (η·QE0·τe·(1 − e^(−t/τe)) − Q·t)/J.
+    #[test]
+    fn total_power_loss_spools_the_engine_down_and_the_rotor_slows() {
+        let d = dt(&raw());
+        let load = 50_000.0;
+        let s0 = d.trimmed_state(OMEGA, load);
+        let (tau, j, eta) = (d.engine_lag_s, d.inertia_kg_m2, d.efficiency);
+        let q0 = s0.engine_torque_n_m;
+        let t = 0.3;
+        let s = run_at(&d, s0, OMEGA, &|_| load, t, 0.0, |_, out| {
+            assert_eq!(out.commanded_torque_n_m, 0.0)
+        });
+        assert_relative_eq!(
+            s.engine_torque_n_m,
+            q0 * (-t / tau).exp(),
+            max_relative = 1e-6
+        );
+        let omega = OMEGA + (eta * q0 * tau * (1.0 - (-t / tau).exp()) - load * t) / j;
+        assert_relative_eq!(s.rotor_speed_rad_s, omega, max_relative = 1e-9);
+    }
+
+    /// One engine out: the power limit is half, and under a load that needs more the rotor
+    /// settles where η·Pmax/2 = load(Ω)·Ω.
+    #[test]
+    fn one_engine_out_halves_the_power_limit() {
+        let d = dt(&raw());
+        let p_max = 3_386_000.0;
+        let c = 0.8 * p_max * 0.97 / OMEGA.powi(3);
+        let load = move |w: f64| c * w * w;
+        let s0 = d.trimmed_state(OMEGA, load(OMEGA));
+        let s = run_at(&d, s0, OMEGA, &load, 20.0, 0.5, |s, _| {
+            assert!(s.engine_torque_n_m * s.rotor_speed_rad_s <= 0.8 * p_max * (1.0 + 1e-9));
+        });
+        let expected = (0.97 * 0.5 * p_max / c).cbrt();
+        assert_relative_eq!(s.rotor_speed_rad_s, expected, max_relative = 1e-3);
+        assert_relative_eq!(
+            s.engine_torque_n_m * s.rotor_speed_rad_s,
+            0.5 * p_max,
+            max_relative = 1e-3
+        );
+    }
+
     #[test]
     fn proportional_governor_droop_law() {
         let mut r = raw();
@@ -423,7 +483,7 @@ mod tests {
         let d = dt(&raw());
         for load in [0.0, 25_000.0, 70_000.0] {
             let s = d.trimmed_state(OMEGA, load);
-            let (ds, out) = d.derivative(&s, OMEGA, load);
+            let (ds, out) = d.derivative(&s, OMEGA, load, 1.0);
             assert!(!out.power_limited);
             for v in ds.to_array() {
                 assert!(v.abs() < 1e-9, "{ds:?}");

@@ -11,6 +11,7 @@ pub mod aircraft;
 pub mod atmosphere;
 pub mod controls;
 pub mod drivetrain;
+pub mod failures;
 pub mod fastmath;
 pub mod flap_model;
 pub mod fuselage;

@@ -57,6 +57,7 @@
 
 use crate::aircraft::Aircraft;
 use crate::controls::Controls;
+use crate::failures::{EngineFailure, Failures};
 use crate::flap_model;
 use crate::ground;
 use crate::integrator::Rk4;
@@ -509,10 +510,11 @@ impl LpvPlant {
         rigid_body::kinematics(x, &rb, dx);
         dx[3..6].copy_from_slice(v_dot.as_slice());
         dx[10..13].copy_from_slice(w_dot.as_slice());
-        let act_dot = self
-            .aircraft
-            .actuators
-            .derivative(&Controls::from_array(act), u);
+        let act_dot = self.aircraft.actuators.derivative(
+            &Controls::from_array(act),
+            u,
+            &env.failures.actuators,
+        );
         dx[ACTUATORS..STATE_LEN].copy_from_slice(&act_dot.to_array());
         if self.flap {
             // dβ/dt = β̇ (the trim's rates are zero), then the tabulated rotor rows.
@@ -653,6 +655,22 @@ impl Plant for LpvPlant {
 
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule {
         self.schedule_of(x, env)
+    }
+
+    /// The LPV plant holds the rotor speed at its scheduled value and has no propeller of its
+    /// own (their loads are in the tables): it flies actuator faults only.
+    fn unmodelled_failure(&self, failures: &Failures) -> Option<&'static str> {
+        if failures.engine != EngineFailure::None {
+            Some(
+                "the LPV plant has no engine or rotor-speed dynamics: fly engine failures on the nonlinear plant",
+            )
+        } else if failures.lost_propellers != 0 {
+            Some(
+                "the LPV plant's propeller loads are tabulated, not modelled: fly a lost propeller on the nonlinear plant",
+            )
+        } else {
+            None
+        }
     }
 
     fn step_s(&self, x: &[f64], env: &Environment) -> f64 {

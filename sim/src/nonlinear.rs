@@ -426,11 +426,15 @@ impl NonlinearPlant {
         air.wake = rotor_out[0].wake;
 
         // Propellers.
-        for (prop, &ix) in ac.propellers.iter().zip(&lay.propellers) {
+        for (i, (prop, &ix)) in ac.propellers.iter().zip(&lay.propellers).enumerate() {
             let pitch = prop.pitch_rad(act.pa_rad, act.pd_rad);
-            let out = prop.evaluate(&air, omega, pitch, x[ix]);
+            // A lost propeller is disconnected and stopped: the drag of its blades, no drive.
+            let lost = env.failures.propeller_lost(i);
+            let out = prop.evaluate(&air, if lost { 0.0 } else { omega }, pitch, x[ix]);
             total += out.loads;
-            load_torque += prop.gear_ratio * out.torque_n_m;
+            if !lost {
+                load_torque += prop.gear_ratio * out.torque_n_m;
+            }
             dx[ix] = out.inflow_rate_per_s;
             if let Some(r) = report.as_deref_mut() {
                 r.propellers.push(PropellerReport {
@@ -475,8 +479,12 @@ impl NonlinearPlant {
         let reference = env
             .rotor_speed_reference_rad_s
             .unwrap_or_else(|| ac.drivetrain.reference_rad_s(airspeed));
-        let (dt_dot, dt_out): (DrivetrainState, DrivetrainOutput) =
-            ac.drivetrain.derivative(&dt_state, reference, load_torque);
+        let (dt_dot, dt_out): (DrivetrainState, DrivetrainOutput) = ac.drivetrain.derivative(
+            &dt_state,
+            reference,
+            load_torque,
+            env.failures.engine.power_fraction(),
+        );
         let main = &ac.rotors[0];
         let spin_body = main.body_from_hub * Vector3::new(0.0, 0.0, -main.sense);
         let drive_reaction =
@@ -518,7 +526,7 @@ impl NonlinearPlant {
             }
             dx[start + 2 * nb..start + 2 * nb + 3].copy_from_slice(&out.inflow_rates);
         }
-        let act_dot = ac.actuators.derivative(&act, u);
+        let act_dot = ac.actuators.derivative(&act, u, &env.failures.actuators);
         dx[lay.actuators..lay.actuators + Controls::COUNT].copy_from_slice(&act_dot.to_array());
 
         if let Some(r) = report {

@@ -6,11 +6,13 @@
 //! and the MAVLink vehicle.
 
 use crate::controls::Controls;
+use crate::failures::Failures;
 use crate::integrator::Rk4;
 use crate::rigid_body::RigidBodyState;
 use nalgebra::Vector3;
 
-/// What the world supplies to the plant at one instant (held constant over a step).
+/// What the world supplies to the plant at one instant (held constant over a step), and the
+/// failures done to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Environment {
     /// Steady wind: velocity of the air mass in NED (m/s).
@@ -25,6 +27,8 @@ pub struct Environment {
     pub temperature_offset_k: f64,
     /// When set, the governor holds this rotor speed instead of its airspeed schedule (rad/s).
     pub rotor_speed_reference_rad_s: Option<f64>,
+    /// Failures injected into the aircraft ([`Failures::NONE`]: healthy).
+    pub failures: Failures,
 }
 
 impl Default for Environment {
@@ -36,6 +40,7 @@ impl Default for Environment {
             origin_altitude_m: 0.0,
             temperature_offset_k: 0.0,
             rotor_speed_reference_rad_s: None,
+            failures: Failures::NONE,
         }
     }
 }
@@ -83,6 +88,12 @@ pub trait Plant {
     /// The largest fixed RK4 step (s) that integrates this plant accurately from this state:
     /// its fastest dynamics there (blade azimuth, gear contact) set it.
     fn step_s(&self, x: &[f64], env: &Environment) -> f64;
+    /// Why this plant cannot fly `failures`, if it cannot: a plant models only the failures
+    /// its equations hold (the default: every one).
+    fn unmodelled_failure(&self, failures: &Failures) -> Option<&'static str> {
+        let _ = failures;
+        None
+    }
     /// Advances `x` by one RK4 step of `dt_s`, commands and environment held over it. By
     /// default the classical step of [`Plant::derivative`]; a plant may also hold its slowly
     /// varying data over the step (the LPV plant holds ρ and its interpolated tables).
