@@ -7,9 +7,9 @@
 //! every run is there once.
 
 use crate::cli::{BatchArgs, BatchMergeArgs};
-use crate::progress;
-use crate::scenario::{self, Scenario, command};
+use crate::{progress, scenario_command, scenario_output};
 use anyhow::{Context, Result, bail};
+use compound_sitl::scenario::{self, Scenario};
 use std::io::Write;
 use std::time::Instant;
 
@@ -78,7 +78,7 @@ pub fn run(args: &BatchArgs) -> Result<()> {
         .map(|s| scenario::load(s))
         .collect::<Result<Vec<_>>>()?;
     // One setup per distinct (aircraft, plant): the LPV model is built or read once.
-    let mut keys: Vec<(String, crate::flight::PlantKind)> = Vec::new();
+    let mut keys: Vec<(String, compound_sitl::flight::PlantKind)> = Vec::new();
     let mut setups = Vec::new();
     let mut jobs: Vec<Job> = Vec::new();
     for (index, (scenario, seed)) in campaign(&scenarios, args.seeds).into_iter().enumerate() {
@@ -86,13 +86,13 @@ pub fn run(args: &BatchArgs) -> Result<()> {
             continue;
         }
         let key = (
-            command::aircraft_name(&args.plant, &scenario),
+            scenario_command::aircraft_name(&args.plant, &scenario),
             args.plant.plant.unwrap_or(scenario.plant),
         );
         let setup = match keys.iter().position(|k| *k == key) {
             Some(i) => i,
             None => {
-                setups.push(command::prepare(&args.plant, &scenario, 0)?);
+                setups.push(scenario_command::prepare(&args.plant, &scenario, 0)?);
                 keys.push(key);
                 setups.len() - 1
             }
@@ -240,7 +240,7 @@ fn run_one(setup: &scenario::RunSetup, job: &Job) -> (bool, String) {
     let result = scenario::run(&job.scenario, setup);
     let wall = start.elapsed().as_secs_f64();
     let mut value = match &result {
-        Ok(run) => scenario::output::summary(run, wall),
+        Ok(run) => scenario_output::summary(run, wall),
         Err(e) => serde_json::json!({
             "scenario": job.scenario.name,
             "seed": job.seed,

@@ -164,17 +164,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             out[format!("lpv_over_nonlinear{suffix}")] = json!(lpv_runs.median / rtf);
         }
         // The envelope scenario on each plant (the LPV model built above is reused).
-        let envelope = crate::scenario::load("envelope")?;
+        let envelope = compound_sitl::scenario::load("envelope")?;
         let gains = crate::plant_arg::gains(&args.aircraft.aircraft, None)?;
         for (name, model) in [("nonlinear", None), ("lpv", Some(lpv.model.clone()))] {
-            let setup = crate::scenario::RunSetup {
+            let setup = compound_sitl::scenario::RunSetup {
                 aircraft: plant.aircraft.clone(),
                 gains: gains.clone(),
                 lpv: model,
                 seed: envelope.seed,
             };
             let t0 = Instant::now();
-            let run = crate::scenario::run(&envelope, setup)?;
+            let run = compound_sitl::scenario::run(&envelope, setup)?;
             out[format!("envelope_{name}_wall_s")] = json!(t0.elapsed().as_secs_f64());
             out[format!("envelope_{name}_passed")] = json!(run.verdict.passed);
             out[format!("envelope_{name}_simulated_s")] = json!(run.verdict.figures.flight_time_s);

@@ -63,7 +63,7 @@ pub struct PlantArgs {
     pub aircraft: Option<String>,
     /// Plant to fly; default: a scenario's, else the nonlinear plant.
     #[arg(long, value_enum)]
-    pub plant: Option<crate::flight::PlantKind>,
+    pub plant: Option<compound_sitl::flight::PlantKind>,
     /// LPV model file (from `lpv build`) for the LPV plant; default: built on the default grid.
     #[arg(long)]
     pub lpv: Option<PathBuf>,

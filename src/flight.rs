@@ -1,8 +1,8 @@
 //! The simulated aircraft flown by its autopilot: a plant (nonlinear or LPV) integrated by RK4
 //! in fixed steps, wind and seeded turbulence, and the autopilot (guidance, SCAS) run every
 //! control period on the measured state. Simulation time only; the same setup, seed and goal
-//! sequence give the same flight, bit for bit. The scenario runner and the MAVLink vehicle
-//! both fly this ([`mission::flight::FlightSystem`]).
+//! sequence give the same flight, bit for bit. The scenario runner ([`crate::scenario`]), the
+//! MAVLink vehicle ([`mission::flight::FlightSystem`]) and the closed-loop tests all fly this.
 
 use anyhow::{Context, Result, bail};
 use autopilot::gains::{CHANNELS, GainSchedule};
@@ -55,6 +55,15 @@ impl PlantModel {
         match self {
             PlantModel::Nonlinear(p) => p.as_ref(),
             PlantModel::Lpv(p) => p.as_ref(),
+        }
+    }
+
+    /// Puts the actuators of the plant state `x` at `controls` (rad).
+    fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls) {
+        match self {
+            PlantModel::Nonlinear(p) => p.set_actuator_positions(x, controls),
+            PlantModel::Lpv(_) => x[sim::lpv_plant::ACTUATORS..sim::lpv_plant::STATE_LEN]
+                .copy_from_slice(&controls.to_array()),
         }
     }
 }
@@ -138,8 +147,7 @@ impl Flight {
                     PlantModel::Lpv(p) => {
                         let mut x = vec![0.0; p.state_len()];
                         p.set_rigid_body(&mut x, &rb);
-                        x[sim::lpv_plant::ACTUATORS..sim::lpv_plant::STATE_LEN]
-                            .copy_from_slice(&ground_controls.to_array());
+                        model.set_actuator_positions(&mut x, &ground_controls);
                         // The flap at its hover trim; it settles at the ground controls at once.
                         let rho = p.schedule(&x, &env);
                         p.set_flap_trim(&mut x, &rho);
@@ -201,10 +209,30 @@ impl Flight {
                 heading_rad: None,
             };
             flight.guidance.set_goal(goal, &flight.state);
-            flight.scas.reset(&flight.state);
-            flight.engaged = true;
+            flight.engage_scas();
         }
         Ok(flight)
+    }
+
+    /// Upsets the aircraft where it is: `f` changes its rigid-body state (CG position NED, m;
+    /// body-axis velocity, m/s; attitude; body rates, rad/s) and its actuator positions (rad)
+    /// in place. The measured state follows at once; guidance and the SCAS meet the upset at
+    /// the next period, as they would a disturbance.
+    pub fn upset(&mut self, f: impl FnOnce(&mut RigidBodyState, &mut Controls)) {
+        let plant = self.model.plant();
+        let mut rb = plant.rigid_body(&self.x);
+        let mut controls = plant.actuator_positions(&self.x);
+        f(&mut rb, &mut controls);
+        plant.set_rigid_body(&mut self.x, &rb);
+        self.model.set_actuator_positions(&mut self.x, &controls);
+        self.state = self.measure();
+    }
+
+    /// Engages the SCAS afresh at the measured state: bumpless from the actuators' positions
+    /// in the air, from the law itself on the ground (as a lift-off and a trimmed start do).
+    pub fn engage_scas(&mut self) {
+        self.scas.reset(&self.state);
+        self.engaged = true;
     }
 
     /// The actuator commands of the last period (rad).
@@ -298,8 +326,7 @@ impl FlightSystem for Flight {
         match output {
             Output::Fly(reference) => {
                 if !self.engaged {
-                    self.scas.reset(&state);
-                    self.engaged = true;
+                    self.engage_scas();
                 }
                 self.commands = self.scas.update(CONTROL_PERIOD_S, &reference, &state);
                 self.reference = Some(reference);

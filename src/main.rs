@@ -9,7 +9,6 @@ mod batch;
 mod bench;
 mod cli;
 mod design_gains;
-mod flight;
 mod linearize;
 mod loads;
 mod lpv;
@@ -21,7 +20,8 @@ mod plot;
 mod progress;
 mod rotor_speed_arg;
 mod scas_check;
-mod scenario;
+mod scenario_command;
+mod scenario_output;
 mod sitl;
 mod sweep_arg;
 mod trim;
@@ -45,7 +45,7 @@ fn main() -> ExitCode {
         cli::Command::Bench(args) => bench::run(&args),
         cli::Command::DesignGains(args) => design_gains::run(&args),
         cli::Command::Scas(cli::ScasCommand::Check(args)) => scas_check::run(&args),
-        cli::Command::Scenario(args) => scenario::command::run(&args),
+        cli::Command::Scenario(args) => scenario_command::run(&args),
         cli::Command::Batch(args) => match &args.command {
             Some(cli::BatchCommand::Merge(m)) => batch::merge(m),
             None => batch::run(&args),

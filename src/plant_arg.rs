@@ -2,10 +2,10 @@
 //! batch, sitl) into the aircraft, its gains and, for the LPV plant, the LPV model.
 
 use crate::cli::PlantArgs;
-use crate::flight::PlantKind;
 use crate::{aircraft_arg, lpv};
 use anyhow::{Context, Result};
 use autopilot::gains::GainSchedule;
+use compound_sitl::flight::PlantKind;
 use sim::aircraft::{Aircraft, BUILTIN};
 use sim::lpv::LpvModel;
 use std::path::Path;

@@ -5,9 +5,9 @@
 //! SIGTERM.
 
 use crate::cli::{PlantArgs, SitlArgs};
-use crate::flight::{Flight, FlightSetup, PlantKind, Start};
 use anyhow::{Context, bail};
 use autopilot::guidance::GuidanceLimits;
+use compound_sitl::flight::{Flight, FlightSetup, PlantKind, Start};
 use mission::endpoint::{EndpointSpec, Links, parse_udp};
 use mission::flight::FlightSystem;
 use mission::geo::{GeoOrigin, Geodetic};

@@ -1,20 +1,24 @@
 //! The SCAS on the default aircraft: the committed gains are what the design produces, the
 //! frozen-point closed loop meets the issue's thresholds at hover, 30 and 68 m/s on the LPV
-//! model, and the SCAS holds a hover on the nonlinear plant.
+//! model, and, flown by the production runner ([`Flight`]), the SCAS holds a hover on the
+//! nonlinear plant and engages off trim and accelerates on the LPV plant.
 
 use autopilot::closed_loop::{self, Thresholds};
 use autopilot::design;
 use autopilot::gains::GainSchedule;
-use autopilot::reference::Reference;
-use autopilot::scas::Scas;
+use autopilot::goal::Goal;
+use autopilot::guidance::GuidanceLimits;
 use autopilot::state::VehicleState;
+use compound_sitl::flight::{Flight, FlightSetup, Start};
+use mission::flight::FlightSystem;
+use nalgebra::Vector3;
 use sim::aircraft::{Aircraft, BUILTIN};
+use sim::controls::Controls;
 use sim::grid::Grid;
-use sim::integrator::Rk4;
 use sim::lpv::{EdgePolicy, LpvModel, Provenance};
 use sim::nonlinear::NonlinearPlant;
-use sim::plant::Plant;
-use sim::trim::{self, TrimCondition};
+use sim::rigid_body::ned_from_body_euler;
+use sim::wind::WindConfig;
 use std::sync::OnceLock;
 
 /// The default LPV model (built once per test binary).
@@ -78,51 +82,58 @@ fn closed_loop_meets_the_thresholds_at_hover_30_and_68_m_s() {
     }
 }
 
-/// The vehicle state the SCAS sees of a plant state (perfect sensors, free air).
-fn vehicle_state<P: Plant>(
-    plant: &P,
-    x: &[f64],
-    env: &sim::plant::Environment,
-    t: f64,
-) -> VehicleState {
-    let rb = plant.rigid_body(x);
-    let vel_ned = rb.vel_ned();
-    VehicleState {
-        time_s: t,
-        pos_ned_m: rb.pos_ned,
-        vel_ned_m_s: vel_ned,
-        air_vel_body_m_s: rb.vel_body - env.wind_body(&rb),
-        ned_from_body: rb.ned_from_body,
-        omega_body_rad_s: rb.omega_body,
-        rotor_speed_rad_s: plant.schedule(x, env).rotor_speed_rad_s,
-        power_fraction: 0.5,
-        height_agl_m: env.ground_down_m - rb.pos_ned.z,
-        on_ground: false,
-        controls: plant.actuator_positions(x),
+/// Height of the hover starts above the ground (m): out of ground effect.
+const HOVER_HEIGHT_M: f64 = 100.0;
+
+/// The production flight runner on the default aircraft with the built-in gains, started in the
+/// hover trim `HOVER_HEIGHT_M` above the ground, heading north, in still air, with the SCAS
+/// engaged; the LPV plant flies when `lpv` is given, else the nonlinear one.
+fn hover_flight(lpv: Option<LpvModel>, guidance: GuidanceLimits) -> Flight {
+    Flight::new(FlightSetup {
+        aircraft: Aircraft::default_aircraft(),
+        lpv,
+        gains: GainSchedule::builtin("x3").unwrap(),
+        guidance,
+        wind: WindConfig::default(),
+        seed: 0,
+        start: Start::Trimmed {
+            airspeed_m_s: 0.0,
+            height_m: HOVER_HEIGHT_M,
+            heading_rad: 0.0,
+        },
+    })
+    .expect("the hover start trims")
+}
+
+/// Guidance's goal of a hover: no velocity, the heading `heading_rad`.
+fn hover_goal(heading_rad: f64) -> Goal {
+    Goal::Velocity {
+        velocity_ned_m_s: Vector3::zeros(),
+        heading_rad: Some(heading_rad),
     }
 }
 
-/// Hover on the nonlinear plant (RK4 at 2 ms, SCAS at 10 ms): engaged at the trim, then upset
-/// by 1 m/s of sideslip, 0.5 m/s of forward speed and 2° of roll.
+/// One control period of `flight`, which must not fault nor command anything non-finite.
+fn step(flight: &mut Flight) {
+    flight.step();
+    if let Some(fault) = flight.fault() {
+        panic!("flight fault: {fault}");
+    }
+    assert!(flight.commands().is_finite(), "{:?}", flight.commands());
+}
+
+/// Hover on the nonlinear plant, flown by the production runner (the plant's own step, guidance
+/// and the SCAS every 10 ms on the measured state, the ground below): engaged at the trim,
+/// holding it, then upset by 1 m/s of sideslip, 0.5 m/s of forward speed and 2° of roll.
 #[test]
 fn scas_recovers_and_holds_a_hover_on_the_nonlinear_plant() {
-    let aircraft = Aircraft::default_aircraft();
-    let plant = NonlinearPlant::new(aircraft.clone());
-    let t = trim::trim(&plant, &TrimCondition::level(0.0), None).expect("hover trims");
-    let env = t.environment;
-    let mut x = t.state.clone();
-    let mut scas = Scas::new(&aircraft, GainSchedule::builtin("x3").unwrap()).unwrap();
-    let s0 = vehicle_state(&plant, &x, &env, 0.0);
-    scas.reset(&s0);
-    let reference = Reference::hover(s0.euler_rad().2);
-    let (phi0, theta0, psi0) = s0.euler_rad();
-    let mut rb = plant.rigid_body(&x);
-    rb.vel_body += nalgebra::Vector3::new(0.5, 1.0, 0.0);
-    rb.ned_from_body = sim::rigid_body::ned_from_body_euler(phi0 + 2f64.to_radians(), theta0, psi0);
-    plant.set_rigid_body(&mut x, &rb);
-    let mut rk = Rk4::new(plant.state_len());
-    let (dt, control_every) = (0.002, 5);
-    let mut command = s0.controls;
+    let mut flight = hover_flight(None, GuidanceLimits::default());
+    let (phi0, theta0, psi0) = flight.state().euler_rad();
+    flight.set_goal(hover_goal(psi0));
+    flight.upset(|rb, _| {
+        rb.vel_body += Vector3::new(0.5, 1.0, 0.0);
+        rb.ned_from_body = ned_from_body_euler(phi0 + 2f64.to_radians(), theta0, psi0);
+    });
     let (mut peak_speed, mut peak_angle) = (0.0_f64, 0.0_f64);
     let deviation = |s: &VehicleState| {
         let (phi, theta, psi) = s.euler_rad();
@@ -131,19 +142,14 @@ fn scas_recovers_and_holds_a_hover_on_the_nonlinear_plant() {
             .fold(0.0_f64, |m, e| m.max(e.abs().to_degrees()));
         (s.vel_ned_m_s.norm(), angle)
     };
-    for k in 0..2500 {
-        let time = k as f64 * dt;
-        if k % control_every == 0 {
-            let s = vehicle_state(&plant, &x, &env, time);
-            command = scas.update(dt * control_every as f64, &reference, &s);
-            assert!(command.is_finite());
-            let (speed, angle) = deviation(&s);
-            peak_speed = peak_speed.max(speed);
-            peak_angle = peak_angle.max(angle);
-        }
-        rk.step(&plant, &mut x, &command, &env, dt);
+    let periods = (5.0 / flight.period_s()).round() as usize;
+    for _ in 0..periods {
+        let (speed, angle) = deviation(&flight.state());
+        peak_speed = peak_speed.max(speed);
+        peak_angle = peak_angle.max(angle);
+        step(&mut flight);
     }
-    let (speed, angle) = deviation(&vehicle_state(&plant, &x, &env, 5.0));
+    let (speed, angle) = deviation(&flight.state());
     eprintln!(
         "nonlinear hover upset: peak {peak_speed:.3} m/s, {peak_angle:.3}°; after 5 s {speed:.3} \
          m/s, {angle:.3}°"
@@ -156,52 +162,29 @@ fn scas_recovers_and_holds_a_hover_on_the_nonlinear_plant() {
     assert!(angle < 1.0, "attitude after 5 s: {angle}° from trim");
 }
 
-/// Flies the SCAS on the LPV plant from the hover trim with the actuators offset from the trim
-/// controls by `offset_rad` (engaged there), for `seconds` with the reference `reference(t)`
-/// (RK4 at 5 ms, SCAS at 10 ms); the final state and the peak forward speed.
+/// Flies the LPV plant with the production runner from the hover trim, the actuators offset
+/// from the trim controls by `offset_rad` (rad) and the SCAS engaged there, for `seconds` after
+/// `goal` with the guidance `limits`; the final state and the peak forward ground speed (m/s).
 fn fly_lpv(
     offset_rad: [f64; 6],
     seconds: f64,
-    reference: impl Fn(f64) -> Reference,
+    goal: Goal,
+    limits: GuidanceLimits,
 ) -> (VehicleState, f64) {
-    use sim::lpv_plant::LpvPlant;
-    let aircraft = Aircraft::default_aircraft();
-    let plant = LpvPlant::new(lpv().clone(), aircraft.clone());
-    let env = sim::plant::Environment::free_air();
-    let omega = aircraft.drivetrain.reference_rad_s(0.0);
-    let hover = lpv().interpolate(0.0, omega, EdgePolicy::Clamp).unwrap();
-    let mut z = [0.0; 9];
-    z.copy_from_slice(hover.x0.as_slice());
-    let mut u = [0.0; 6];
-    for (i, v) in u.iter_mut().enumerate() {
-        *v = hover.u0[i] + offset_rad[i];
-    }
-    let rho = sim::plant::Schedule {
-        airspeed_m_s: 0.0,
-        rotor_speed_rad_s: omega,
-    };
-    let mut x = plant.state_from_point(&z, &sim::controls::Controls::from_array(u), &rho);
-    let mut scas = Scas::new(&aircraft, GainSchedule::builtin("x3").unwrap()).unwrap();
-    let s0 = vehicle_state(&plant, &x, &env, 0.0);
-    scas.reset(&s0);
-    let mut rk = Rk4::new(plant.state_len());
-    let (dt, control_every) = (0.005, 2);
-    let mut command = s0.controls;
+    let mut flight = hover_flight(Some(lpv().clone()), limits);
+    flight.set_goal(goal);
+    flight.upset(|_, controls| {
+        let trim = controls.to_array();
+        *controls = Controls::from_array(std::array::from_fn(|i| trim[i] + offset_rad[i]));
+    });
+    flight.engage_scas();
     let mut peak_speed = 0.0_f64;
-    let steps = (seconds / dt) as usize;
-    for k in 0..steps {
-        let time = k as f64 * dt;
-        if k % control_every == 0 {
-            let s = vehicle_state(&plant, &x, &env, time);
-            command = scas.update(dt * control_every as f64, &reference(time), &s);
-            peak_speed = peak_speed.max(s.heading_frame_velocity_m_s().x);
-        }
-        rk.step(&plant, &mut x, &command, &env, dt);
+    let periods = (seconds / flight.period_s()).round() as usize;
+    for _ in 0..periods {
+        peak_speed = peak_speed.max(flight.state().heading_frame_velocity_m_s().x);
+        step(&mut flight);
     }
-    (
-        vehicle_state(&plant, &x, &env, steps as f64 * dt),
-        peak_speed,
-    )
+    (flight.state(), peak_speed)
 }
 
 /// Engaged with the cyclic, yaw and collective away from trim: the offsets wash out and the
@@ -211,7 +194,7 @@ fn scas_engaged_off_trim_returns_to_the_schedule_on_the_lpv_plant() {
     let aircraft = Aircraft::default_aircraft();
     let deg = f64::to_radians;
     let offset = [deg(1.0), deg(-1.5), deg(2.0), deg(0.5), deg(1.0), 0.0];
-    let (s, _) = fly_lpv(offset, 30.0, |_| Reference::hover(0.0));
+    let (s, _) = fly_lpv(offset, 30.0, hover_goal(0.0), GuidanceLimits::default());
     let v = s.heading_frame_velocity_m_s();
     let (phi, theta, psi) = s.euler_rad();
     let theta_trim = aircraft.trim.pitch_rad.as_ref().unwrap().at(0.0);
@@ -230,21 +213,36 @@ fn scas_engaged_off_trim_returns_to_the_schedule_on_the_lpv_plant() {
     assert!(psi.abs().to_degrees() < 0.5, "ψ {psi}");
 }
 
+/// From hover to 20 m/s north, guidance's velocity reference at up to 1 m/s², on the LPV plant:
+/// the speed settles within 0.5 m/s of it, overshooting by less than 2 m/s, level, wings and
+/// heading held, on the pitch schedule.
 #[test]
 fn scas_accelerates_from_hover_to_20_m_s_on_the_lpv_plant() {
     let aircraft = Aircraft::default_aircraft();
     let (target, accel) = (20.0, 1.0);
-    let (s, peak_speed) = fly_lpv([0.0; 6], 45.0, |time| {
-        let ramping = time * accel < target;
-        Reference {
-            forward_speed_m_s: (time * accel).min(target),
-            forward_accel_m_s2: if ramping { accel } else { 0.0 },
-            ..Reference::hover(0.0)
-        }
-    });
+    let goal = Goal::Velocity {
+        velocity_ned_m_s: Vector3::new(target, 0.0, 0.0),
+        heading_rad: Some(0.0),
+    };
+    let limits = GuidanceLimits {
+        accel_m_s2: accel,
+        ..GuidanceLimits::default()
+    };
+    let (s, peak_speed) = fly_lpv([0.0; 6], 45.0, goal, limits);
     let v = s.heading_frame_velocity_m_s();
     let (phi, theta, psi) = s.euler_rad();
     let theta_trim = aircraft.trim.pitch_rad.as_ref().unwrap().at(target);
+    eprintln!(
+        "lpv acceleration: forward {:.3} m/s, lateral {:.3}, climb {:.3}, peak {:.3}, φ {:.3}°, \
+         θ−θtrim {:.3}°, ψ {:.3}°",
+        v.x,
+        v.y,
+        v.z,
+        peak_speed,
+        phi.to_degrees(),
+        (theta - theta_trim).to_degrees(),
+        psi.to_degrees()
+    );
     assert!((v.x - target).abs() < 0.5, "forward speed {} m/s", v.x);
     assert!(
         v.y.abs() < 0.5 && v.z.abs() < 0.3,
@@ -262,16 +260,5 @@ fn scas_accelerates_from_hover_to_20_m_s_on_the_lpv_plant() {
         "pitch {}° vs trim {}°",
         theta.to_degrees(),
         theta_trim.to_degrees()
-    );
-    eprintln!(
-        "lpv acceleration: forward {:.3} m/s, lateral {:.3}, climb {:.3}, peak {:.3}, φ {:.3}°, \
-         θ−θtrim {:.3}°, ψ {:.3}°",
-        v.x,
-        v.y,
-        v.z,
-        peak_speed,
-        phi.to_degrees(),
-        (theta - theta_trim).to_degrees(),
-        psi.to_degrees()
     );
 }

@@ -1,6 +1,7 @@
 //! What the vehicle drives: a simulated aircraft with its autopilot, advanced in fixed steps of
-//! simulation time. The binary implements it over the nonlinear or the LPV plant; the vehicle
-//! protocol and the SITL loop are written against this trait only.
+//! simulation time. The root package's flight runner (`compound_sitl::flight::Flight`)
+//! implements it over the nonlinear or the LPV plant; the vehicle protocol and the SITL loop
+//! are written against this trait only.
 
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;

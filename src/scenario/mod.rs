@@ -1,18 +1,16 @@
 //! Scripted flight tests: a scenario file (TOML) holds the start, plant, wind and seed, a
-//! timeline of guidance goals and the pass/fail criteria; [`run`] flies it headless as fast as
-//! the plant integrates and returns the time history and the verdict; the `scenario` command
-//! writes the CSV, the summary JSON and the paper's Fig. 6 figures.
+//! timeline of guidance goals and the pass/fail criteria; [`run`] flies it headless on a
+//! [`Flight`] as fast as the plant integrates and returns the time history and the verdict.
+//! The binary's `scenario` command writes the CSV, the summary JSON and the paper's Fig. 6
+//! figures of a run.
 //!
 //! Built-in scenarios live in `src/scenario/*.toml`; `envelope` is the paper's profile.
 
-pub mod command;
 mod criteria;
 mod file;
-pub mod output;
 
 pub use criteria::Verdict;
 pub use file::{Scenario, Step, StepGoal};
-pub use output::write_outputs;
 
 use crate::flight::{Flight, FlightSetup, PlantKind, Start};
 use anyhow::{Context, Result, bail};

@@ -1,11 +1,11 @@
 //! `compound-sitl scenario FILE|NAME`: resolves the aircraft, gains and plant of a scenario,
 //! flies it, prints the verdict, writes the outputs and fails (exit 1) when it fails.
 
-use super::{Run, RunSetup, Scenario};
 use crate::cli::{PlantArgs, ScenarioArgs};
-use crate::flight::PlantKind;
-use crate::plant_arg;
+use crate::{plant_arg, scenario_output};
 use anyhow::{Result, bail};
+use compound_sitl::flight::PlantKind;
+use compound_sitl::scenario::{self, Run, RunSetup, Scenario};
 use std::time::Instant;
 
 /// The aircraft name or file a scenario flies: the command line's, else the file's, else the
@@ -32,7 +32,7 @@ pub fn print_verdict(run: &Run, wall_time_s: f64) {
     println!(
         "{} on the {} plant (seed {}): {} in {:.1} s simulated, {:.2} s wall",
         run.scenario.name,
-        super::output::plant_name(run),
+        scenario_output::plant_name(run),
         run.seed,
         if v.passed { "PASSED" } else { "FAILED" },
         v.figures.flight_time_s,
@@ -111,17 +111,17 @@ fn fly_and_write(
 ) -> Result<Run> {
     let setup = prepare(plant, scenario, seed)?;
     let start = Instant::now();
-    let run = super::run(scenario, setup)?;
+    let run = scenario::run(scenario, setup)?;
     let wall = start.elapsed().as_secs_f64();
     print_verdict(&run, wall);
-    for p in super::write_outputs(&run, &args.out, wall)? {
+    for p in scenario_output::write_outputs(&run, &args.out, wall)? {
         eprintln!("wrote {}", p.display());
     }
     Ok(run)
 }
 
 pub fn run(args: &ScenarioArgs) -> Result<()> {
-    let scenario = super::load(&args.scenario)?;
+    let scenario = scenario::load(&args.scenario)?;
     let seed = args.seed.unwrap_or(scenario.seed);
     let runs = if args.compare_plants {
         let on = |kind| PlantArgs {

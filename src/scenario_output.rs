@@ -2,9 +2,10 @@
 //! and the paper's Fig. 6 figures (longitudinal and lateral-directional time histories, the
 //! propeller pitches PL/PR).
 
-use super::Run;
 use crate::plot::{self, Panel, PanelKind, Series};
 use anyhow::{Context, Result};
+use compound_sitl::flight::PlantKind;
+use compound_sitl::scenario::Run;
 use serde_json::json;
 use sim::drivetrain::RAD_S_PER_RPM;
 use std::path::{Path, PathBuf};
@@ -135,8 +136,8 @@ pub fn write_outputs(run: &Run, dir: &Path, wall_time_s: f64) -> Result<Vec<Path
 /// The plant's name as the files and JSON spell it.
 pub fn plant_name(run: &Run) -> &'static str {
     match run.plant {
-        crate::flight::PlantKind::Nonlinear => "nonlinear",
-        crate::flight::PlantKind::Lpv => "lpv",
+        PlantKind::Nonlinear => "nonlinear",
+        PlantKind::Lpv => "lpv",
     }
 }
 
