@@ -5,6 +5,8 @@
 //! MAVLink vehicle ([`mission::flight::FlightSystem`]) and the closed-loop tests all fly this.
 
 use anyhow::{Context, Result, bail};
+use autopilot::autorotation::{AutorotationLimits, CollectiveLaw};
+use autopilot::failsafe::{Detected, Monitor};
 use autopilot::gains::{CHANNELS, GainSchedule};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::guidance::{Guidance, GuidanceLimits, Output};
@@ -16,6 +18,7 @@ use nalgebra::Vector3;
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
 use sim::drivetrain::RAD_S_PER_RPM;
+use sim::failures::{ActuatorFault, EngineFailure, Failures};
 use sim::integrator::Rk4;
 use sim::lpv::LpvModel;
 use sim::lpv_plant::LpvPlant;
@@ -121,6 +124,11 @@ pub struct Flight {
     /// Height of the CG above the ground when the aircraft stands level on its extended gear
     /// (m): the reported position is the CG lowered by it (see [`Flight::measure`]).
     rest_height_m: f64,
+    /// The failure monitors and what they have reported, in order.
+    monitor: Monitor,
+    detected: Vec<Detected>,
+    /// The collective and propellers in an autorotation.
+    autorotation: CollectiveLaw,
 }
 
 impl Flight {
@@ -133,7 +141,7 @@ impl Flight {
             Some(m) => PlantModel::Lpv(Box::new(LpvPlant::new(m, aircraft.clone()))),
             None => PlantModel::Nonlinear(Box::new(NonlinearPlant::new(aircraft.clone()))),
         };
-        let ground_controls = flat_pitch(&aircraft);
+        let ground_controls = aircraft.flat_pitch();
         let env = Environment::default();
         let (x, commands) = match setup.start {
             Start::OnGround { heading_rad } => {
@@ -197,6 +205,9 @@ impl Flight {
             fault: None,
             time_s: 0.0,
             rest_height_m: rest_height_m(&aircraft),
+            monitor: Monitor::new(aircraft.actuators, commands),
+            detected: Vec::new(),
+            autorotation: CollectiveLaw::new(&aircraft, AutorotationLimits::default()),
             model,
             aircraft,
         };
@@ -331,6 +342,16 @@ impl FlightSystem for Flight {
                 self.commands = self.scas.update(CONTROL_PERIOD_S, &reference, &state);
                 self.reference = Some(reference);
             }
+            Output::Autorotate(reference, phase) => {
+                if !self.engaged {
+                    self.engage_scas();
+                }
+                let scas = self.scas.update(CONTROL_PERIOD_S, &reference, &state);
+                self.commands = self
+                    .autorotation
+                    .shape(CONTROL_PERIOD_S, phase, &state, scas);
+                self.reference = Some(reference);
+            }
             Output::Ground => {
                 self.engaged = false;
                 self.commands = self.ground_controls;
@@ -354,6 +375,25 @@ impl FlightSystem for Flight {
             return;
         }
         self.state = self.measure();
+        let failures = self.env.failures;
+        for kind in self.monitor.update(
+            CONTROL_PERIOD_S,
+            &failures,
+            &self.commands,
+            &self.state.controls,
+        ) {
+            let names: Vec<String> = self
+                .aircraft
+                .propellers
+                .iter()
+                .map(|p| p.name.clone())
+                .collect();
+            self.detected.push(Detected {
+                time_s: self.time_s,
+                kind,
+                description: kind.describe(&names),
+            });
+        }
         if let Some(what) = self.diverged() {
             self.fault = Some(format!("t = {:.2} s: {what}", self.time_s));
         }
@@ -364,6 +404,10 @@ impl FlightSystem for Flight {
     }
 
     fn set_goal(&mut self, goal: Goal) {
+        if matches!(goal, Goal::Autorotate { .. }) {
+            // A fresh rotor-speed loop, bumpless from the collective's position.
+            self.autorotation = CollectiveLaw::new(&self.aircraft, AutorotationLimits::default());
+        }
         self.guidance.set_goal(goal, &self.state);
         // The last status belongs to the previous goal.
         self.status.reached = false;
@@ -397,6 +441,7 @@ impl FlightSystem for Flight {
                 value,
                 min,
                 max,
+                persist: true,
             })
             .collect();
         for (channel, k) in self.scas.gain_scale().iter().enumerate() {
@@ -405,6 +450,7 @@ impl FlightSystem for Flight {
                 value: *k,
                 min: k_lo,
                 max: k_hi,
+                persist: true,
             });
         }
         t.push(Tunable {
@@ -415,7 +461,49 @@ impl FlightSystem for Flight {
                 .map_or(0.0, |w| w / RAD_S_PER_RPM),
             min: 0.0,
             max: ROTOR_RPM_MAX,
+            persist: true,
         });
+        let f = self.env.failures;
+        let jammed = f.actuators.iter().position(|a| *a == ActuatorFault::Jammed);
+        let runaway = f.actuators.iter().enumerate().find_map(|(i, a)| match a {
+            ActuatorFault::Runaway { toward_max } => {
+                Some(if *toward_max { 1.0 } else { -1.0 } * (i + 1) as f64)
+            }
+            _ => None,
+        });
+        let failure = |name: &str, value: f64, min: f64, max: f64| Tunable {
+            name: name.to_string(),
+            value,
+            min,
+            max,
+            persist: false,
+        };
+        t.push(failure(
+            ENG_FAIL_KNOB,
+            match f.engine {
+                EngineFailure::None => 0.0,
+                EngineFailure::Total => 1.0,
+                EngineFailure::OneEngineOut => 2.0,
+            },
+            0.0,
+            2.0,
+        ));
+        t.push(failure(
+            PROP_FAIL_KNOB,
+            (0..self.aircraft.propellers.len())
+                .find(|&i| f.propeller_lost(i))
+                .map_or(0.0, |i| (i + 1) as f64),
+            0.0,
+            self.aircraft.propellers.len() as f64,
+        ));
+        let n = Controls::COUNT as f64;
+        t.push(failure(
+            ACT_JAM_KNOB,
+            jammed.map_or(0.0, |i| (i + 1) as f64),
+            0.0,
+            n,
+        ));
+        t.push(failure(ACT_RUNAWAY_KNOB, runaway.unwrap_or(0.0), -n, n));
         t
     }
 
@@ -436,9 +524,115 @@ impl FlightSystem for Flight {
             self.env.rotor_speed_reference_rad_s = Some(value * RAD_S_PER_RPM);
             return Ok(());
         }
+        if [
+            ENG_FAIL_KNOB,
+            PROP_FAIL_KNOB,
+            ACT_JAM_KNOB,
+            ACT_RUNAWAY_KNOB,
+        ]
+        .contains(&name)
+        {
+            return self.set_failure_knob(name, value);
+        }
         self.guidance.limits_mut().set(name, value)
     }
+
+    fn failures(&self) -> Failures {
+        self.env.failures
+    }
+
+    fn set_failures(&mut self, failures: Failures) -> Result<(), String> {
+        if let Some(why) = self.model.plant().unmodelled_failure(&failures) {
+            return Err(why.to_string());
+        }
+        self.env.failures = failures;
+        Ok(())
+    }
+
+    fn detected_failures(&self) -> &[Detected] {
+        &self.detected
+    }
 }
+
+impl Flight {
+    /// Applies one failure parameter (`SIM_ENG_FAIL` and the others).
+    fn set_failure_knob(&mut self, name: &str, value: f64) -> Result<(), String> {
+        let whole = value.round();
+        if !value.is_finite() || (value - whole).abs() > 1e-9 {
+            return Err(format!("{name} = {value} must be a whole number"));
+        }
+        let index = whole.abs() as usize;
+        let mut f = self.env.failures;
+        match name {
+            ENG_FAIL_KNOB => {
+                f.engine = match index {
+                    0 => EngineFailure::None,
+                    1 => EngineFailure::Total,
+                    2 => EngineFailure::OneEngineOut,
+                    _ => {
+                        return Err(format!(
+                            "{name} = {value} must be 0 (none), 1 (total power loss) or 2 (one engine out)"
+                        ));
+                    }
+                }
+            }
+            PROP_FAIL_KNOB => {
+                let n = self.aircraft.propellers.len();
+                if index > n {
+                    return Err(format!(
+                        "{name} = {value} must be 0 (none) or a propeller 1…{n}"
+                    ));
+                }
+                f.lost_propellers = if index == 0 { 0 } else { 1 << (index - 1) };
+            }
+            ACT_JAM_KNOB | ACT_RUNAWAY_KNOB => {
+                if index > Controls::COUNT || (name == ACT_JAM_KNOB && whole < 0.0) {
+                    return Err(format!(
+                        "{name} = {value} must be 0 (none) or an actuator 1…6 (A1, B1, Pd, θ0, Pa, δr){}",
+                        if name == ACT_RUNAWAY_KNOB {
+                            ", negative to run to the lower limit"
+                        } else {
+                            ""
+                        }
+                    ));
+                }
+                let kind = |a: &ActuatorFault| match a {
+                    ActuatorFault::Jammed => name == ACT_JAM_KNOB,
+                    ActuatorFault::Runaway { .. } => name == ACT_RUNAWAY_KNOB,
+                    ActuatorFault::None => false,
+                };
+                for a in f.actuators.iter_mut().filter(|a| kind(a)) {
+                    *a = ActuatorFault::None;
+                }
+                if index > 0 {
+                    if f.actuators[index - 1] != ActuatorFault::None {
+                        return Err(format!(
+                            "{name} = {value}: actuator {} has failed already ({:?})",
+                            Controls::NAMES[index - 1],
+                            f.actuators[index - 1]
+                        ));
+                    }
+                    f.actuators[index - 1] = if name == ACT_JAM_KNOB {
+                        ActuatorFault::Jammed
+                    } else {
+                        ActuatorFault::Runaway {
+                            toward_max: whole > 0.0,
+                        }
+                    };
+                }
+            }
+            _ => unreachable!("not a failure parameter: {name}"),
+        }
+        self.set_failures(f)
+    }
+}
+
+/// The failure parameters (see [`mission::params::names`]): they take effect when set and
+/// are not persisted unless `SIM_FAIL_SAVE` asks.
+const ENG_FAIL_KNOB: &str = mission::params::names::SIM_ENG_FAIL;
+const PROP_FAIL_KNOB: &str = mission::params::names::SIM_PROP_FAIL;
+const ACT_JAM_KNOB: &str = mission::params::names::SIM_ACT_JAM;
+const ACT_RUNAWAY_KNOB: &str = mission::params::names::SIM_ACT_RUNAWAY;
 
 /// Parameter name of a SCAS channel's gain factor (`SCAS_K_B1`, …).
 fn scas_knob(channel: usize) -> String {
@@ -452,18 +646,6 @@ const ROTOR_RPM_KNOB: &str = "GOV_RPM_REF";
 /// LPV model clamps outside its grid).
 const ROTOR_RPM_MIN: f64 = 250.0;
 const ROTOR_RPM_MAX: f64 = 340.0;
-
-/// The controls on the ground: cyclic, propellers and rudder centred, collective at flat
-/// pitch — the collective that puts the blade at zero pitch at 75 % radius (the thrust-
-/// weighted station of a linearly twisted blade), θ0 = −0.75·θtw, inside the actuator range.
-pub fn flat_pitch(aircraft: &Aircraft) -> Controls {
-    let twist = aircraft.rotors.first().map_or(0.0, |r| r.twist_rad);
-    let range = &aircraft.actuators.channels[3];
-    Controls {
-        theta0_rad: (-0.75 * twist).clamp(range.min_rad, range.max_rad),
-        ..Controls::default()
-    }
-}
 
 /// CG height above the ground with the lowest gear contact point just touching, level (m):
 /// the offset between the CG and the reported position (0 without gear).
@@ -608,16 +790,6 @@ mod tests {
         }))
         .unwrap_err();
         assert!(e.to_string().contains("start.height_m"), "{e}");
-    }
-
-    #[test]
-    fn flat_pitch_zeroes_the_blade_pitch_at_three_quarter_radius() {
-        let a = Aircraft::default_aircraft();
-        let c = flat_pitch(&a);
-        let twist = a.rotors[0].twist_rad;
-        assert!((c.theta0_rad + 0.75 * twist).abs() < 1e-12);
-        assert_eq!(c.a1_rad, 0.0);
-        assert_eq!(c.pa_rad, 0.0);
     }
 
     #[test]

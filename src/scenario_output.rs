@@ -11,7 +11,7 @@ use sim::drivetrain::RAD_S_PER_RPM;
 use std::path::{Path, PathBuf};
 
 /// The CSV columns, in order.
-const COLUMNS: [&str; 35] = [
+const COLUMNS: [&str; 36] = [
     "time_s",
     "step",
     "north_m",
@@ -47,10 +47,11 @@ const COLUMNS: [&str; 35] = [
     "power_fraction",
     "on_ground",
     "gear_height_m",
+    "failures_detected",
 ];
 
 /// The rows of the CSV (in the order of [`COLUMNS`]).
-fn rows(run: &Run) -> Vec<[f64; 35]> {
+fn rows(run: &Run) -> Vec<[f64; 36]> {
     run.samples
         .iter()
         .map(|s| {
@@ -98,6 +99,7 @@ fn rows(run: &Run) -> Vec<[f64; 35]> {
                 st.power_fraction,
                 f64::from(u8::from(st.on_ground)),
                 st.height_agl_m,
+                s.failures_detected as f64,
             ]
         })
         .collect()
@@ -151,6 +153,10 @@ pub fn summary(run: &Run, wall_time_s: f64) -> serde_json::Value {
         "aborted": run.aborted,
         "checks": run.verdict.checks,
         "figures": run.verdict.figures,
+        "failures": run.failures.iter().map(|d| json!({
+            "time_s": d.time_s,
+            "what": d.description,
+        })).collect::<Vec<_>>(),
         "wall_time_s": wall_time_s,
     })
 }
@@ -175,7 +181,7 @@ fn unwrap_deg(values: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-fn figures(run: &Run, table: &[[f64; 35]], dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
+fn figures(run: &Run, table: &[[f64; 36]], dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
     let col = |name: &str| {
         let i = COLUMNS
             .iter()

@@ -122,6 +122,96 @@ fn the_envelope_flies_on_both_plants_within_the_known_lpv_limit() {
     assert!(stdout.contains("LPV against nonlinear"), "{stdout}");
 }
 
+/// The built-in failure scenarios through the binary: each failure is reported (the summary
+/// lists it with its time, the CSV counts it from then on) and every criterion is met but the
+/// known limits below, each held to its bound and required to still fail.
+///
+/// `engine_failure_60`: the autorotation's flare ends in a run-on touch-down at about 22 m/s
+/// over the ground against the 8 m/s asked (vertical 2.4 m/s within 2.5, rotor speed never
+/// below 0.947 of its reference, |pitch| at most 21.8°).
+const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 1] = [(
+    "engine_failure_60",
+    "touchdown_horizontal_speed_max_m_s",
+    25.0,
+)];
+
+#[test]
+fn the_failure_scenarios_respond_and_meet_their_criteria() {
+    let dir = scratch("failures");
+    for (name, failure) in [
+        ("engine_failure_60", "total power loss"),
+        ("one_engine_out_68", "one engine out"),
+        ("jam_delta_r_40", "delta_r not following"),
+    ] {
+        let out = bin()
+            .args(["scenario", name, "--plant", "nonlinear", "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let s = summary(&dir, &format!("{name}_nonlinear"));
+        let failures = s["failures"].as_array().unwrap();
+        assert!(
+            failures.len() == 1 && failures[0]["what"].as_str().unwrap().contains(failure),
+            "{name}: {failures:?}"
+        );
+        let limit = FAILURE_KNOWN_LIMITS.iter().find(|l| l.0 == name);
+        for check in s["checks"].as_array().unwrap() {
+            let check_name = check["name"].as_str().unwrap();
+            match limit {
+                Some((_, known, bound)) if *known == check_name => {
+                    let v = check["value"].as_f64().unwrap();
+                    assert!(
+                        check["passed"] == false && v <= *bound,
+                        "{name} {check_name} = {v}: beyond the known limit, or passing (tighten this test)"
+                    );
+                }
+                _ => assert_eq!(check["passed"], true, "{name}: {check}\n{stdout}"),
+            }
+        }
+        assert!(s["figures"]["ended_landed"].as_bool().unwrap(), "{name}");
+        assert_eq!(
+            out.status.code(),
+            Some(if limit.is_some() { 1 } else { 0 }),
+            "{name}"
+        );
+        // The CSV counts the failure from its time on.
+        let csv = std::fs::read_to_string(dir.join(format!("{name}_nonlinear.csv"))).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = header
+            .iter()
+            .position(|h| *h == "failures_detected")
+            .unwrap();
+        let counts: Vec<f64> = lines
+            .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+            .collect();
+        let at = failures[0]["time_s"].as_f64().unwrap();
+        assert_eq!(counts[0], 0.0, "{name}: counted before the failure");
+        assert_eq!(*counts.last().unwrap(), 1.0, "{name}");
+        assert!(at > 0.0, "{name}: {at}");
+    }
+}
+
+/// A failure naming a part the aircraft does not have is refused before anything flies.
+#[test]
+fn a_failure_of_a_missing_part_is_refused() {
+    let dir = scratch("bad-failure");
+    let file = dir.join("bad.toml");
+    std::fs::write(
+        &file,
+        "name = \"bad\"\nduration_s = 10\n[[step]]\ngoal = \"takeoff\"\nheight_m = 5\nfail = \"propeller:middle\"\n",
+    )
+    .unwrap();
+    let out = bin().arg("scenario").arg(&file).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("propeller:middle") && stderr.contains("left, right"),
+        "{stderr}"
+    );
+}
+
 const GUSTY_HOP: &str = r#"
 name = "gusty_hop"
 duration_s = 90

@@ -32,9 +32,15 @@ pub enum Goal {
         heading_rad: Option<f64>,
     },
     /// Descend to touch-down at a horizontal position (NED, m; its down component is not
-    /// used), or where the aircraft is when `None`. A mission's `NAV_LAND` at a location lands
-    /// there, as ArduPilot's does, not wherever its acceptance circle was entered.
+    /// used), or when `None` where the braking curve stops the aircraft from its ground
+    /// velocity (where it is, at rest; ahead at speed, not back where LAND was asked). A
+    /// mission's `NAV_LAND` at a location lands there, as ArduPilot's does, not wherever its
+    /// acceptance circle was entered.
     Land { at_ned_m: Option<Vector3<f64>> },
+    /// Autorotate to a landing after a total power loss: glide toward a point (NED, m; home)
+    /// or straight ahead when `None`, flare, cushion, touch down (see
+    /// [`crate::autorotation`]).
+    Autorotate { toward_ned_m: Option<Vector3<f64>> },
 }
 
 /// What guidance reports after every update.

@@ -37,6 +37,7 @@
 //! ≈ 0.15 g, is a comfortable transport-category acceleration; 25° bank; 3 m/s climb,
 //! 2 m/s descent), checked in flight by the scenario runner.
 
+use crate::autorotation::{AutorotationLimits, Glide, Phase};
 use crate::goal::{Goal, GuidanceStatus};
 use crate::reference::Reference;
 use crate::state::VehicleState;
@@ -174,6 +175,9 @@ impl GuidanceLimits {
 pub enum Output {
     /// Fly: the SCAS tracks this reference.
     Fly(Reference),
+    /// Autorotate: the SCAS tracks this reference, and the collective and the propellers are
+    /// flown by [`crate::autorotation::CollectiveLaw`] for this phase.
+    Autorotate(Reference, Phase),
     /// On the ground: no flight control, the rotor at flat pitch.
     Ground,
 }
@@ -202,6 +206,10 @@ pub struct Guidance {
     landed: bool,
     /// The goal asked for flight since the last ground phase.
     flying: bool,
+    /// Tuning of autorotations.
+    autorotation: AutorotationLimits,
+    /// The autorotation under way (goal [`Goal::Autorotate`]).
+    glide: Option<Glide>,
 }
 
 impl Guidance {
@@ -220,6 +228,8 @@ impl Guidance {
             time_on_gear_s: 0.0,
             landed: true,
             flying: false,
+            autorotation: AutorotationLimits::default(),
+            glide: None,
         }
     }
 
@@ -248,16 +258,25 @@ impl Guidance {
                 self.takeoff_down_m = state.pos_ned_m.z + state.height_agl_m - height_m;
             }
             Goal::Land { at_ned_m } => {
-                // Down at the given point, else here; the height stays the current one.
-                self.anchor = at_ned_m.map_or(state.pos_ned_m, |p| {
-                    Vector3::new(p.x, p.y, state.pos_ned_m.z)
-                });
+                // Down at the given point, else where the braking curve stops the aircraft
+                // from its present ground velocity (at rest: here); the height stays.
+                let v = state.vel_ned_m_s.xy();
+                let a = self.limits.brake_fraction * self.limits.accel_m_s2;
+                let stop = state.pos_ned_m.xy() + v * (v.norm() / (2.0 * a));
+                self.anchor = at_ned_m
+                    .map_or(Vector3::new(stop.x, stop.y, state.pos_ned_m.z), |p| {
+                        Vector3::new(p.x, p.y, state.pos_ned_m.z)
+                    });
                 self.time_on_gear_s = 0.0;
             }
             _ => {}
         }
-        let stays_down =
-            matches!(goal, Goal::Idle) || (self.landed && matches!(goal, Goal::Land { .. }));
+        let stays_down = matches!(goal, Goal::Idle)
+            || (self.landed && matches!(goal, Goal::Land { .. } | Goal::Autorotate { .. }));
+        self.glide = match goal {
+            Goal::Autorotate { .. } => Some(Glide::new(self.autorotation, state)),
+            _ => None,
+        };
         self.flying = !stays_down;
         if self.flying && !was_flying {
             // Engaging from the ground: start every reference from the measured state.
@@ -293,6 +312,9 @@ impl Guidance {
             return (Output::Ground, status);
         }
 
+        if let Goal::Autorotate { toward_ned_m } = self.goal {
+            return self.autorotate(dt_s, state, toward_ned_m);
+        }
         let l = self.limits;
         // Horizontal target velocity, its rate of change along the reference's motion (the
         // braking curve's own deceleration, fed forward so that the reference follows the curve
@@ -343,7 +365,7 @@ impl Guidance {
                 };
                 (capped, Vector2::zeros(), None, 0.0, heading_rad)
             }
-            Goal::Idle => unreachable!("idle is handled above"),
+            Goal::Idle | Goal::Autorotate { .. } => unreachable!("handled above"),
         };
 
         // Nose first: a target behind the nose waits at low speed until the heading follows.
@@ -469,7 +491,7 @@ impl Guidance {
                     && (pos.z - position_ned_m.z).abs() < 1.5
                     && state.ground_speed_m_s() < 1.0
             }
-            Goal::Velocity { .. } | Goal::Idle => false,
+            Goal::Velocity { .. } | Goal::Idle | Goal::Autorotate { .. } => false,
         };
         let reference = Reference {
             forward_speed_m_s: forward,
@@ -478,6 +500,7 @@ impl Guidance {
             climb_rate_m_s: self.climb_ref,
             heading_rad: self.heading_ref,
             turn_rate_rad_s: turn_rate,
+            pitch_offset_rad: 0.0,
         };
         let status = GuidanceStatus {
             reached,
@@ -490,6 +513,51 @@ impl Guidance {
             return (Output::Ground, status);
         }
         (Output::Fly(reference), status)
+    }
+
+    /// One period of an autorotation: the glide's reference and phase, the landing detector
+    /// (on the gear for `touchdown_time_s` and below 0.5 m/s), and the ordinary references
+    /// kept on the measured motion, so that a later goal continues from it.
+    fn autorotate(
+        &mut self,
+        dt_s: f64,
+        state: &VehicleState,
+        toward: Option<Vector3<f64>>,
+    ) -> (Output, GuidanceStatus) {
+        let autorotation = self.autorotation;
+        let glide = self
+            .glide
+            .get_or_insert_with(|| Glide::new(autorotation, state));
+        let (phase, reference) = glide.update(dt_s, state, toward);
+        if state.on_ground && state.ground_speed_m_s() < 0.5 {
+            self.time_on_gear_s += dt_s;
+            if self.time_on_gear_s >= self.limits.touchdown_time_s {
+                self.landed = true;
+            }
+        } else {
+            self.time_on_gear_s = 0.0;
+        }
+        self.vel_ref = state.vel_ned_m_s.xy();
+        self.acc_ref = Vector2::zeros();
+        self.climb_ref = -state.vel_ned_m_s.z;
+        self.heading_ref = reference.heading_rad;
+        self.heading_rate = reference.turn_rate_rad_s;
+        let pos = state.pos_ned_m;
+        let (distance, bearing) = toward.map_or((0.0, reference.heading_rad), |p| {
+            let d = p.xy() - pos.xy();
+            (d.norm(), d.y.atan2(d.x))
+        });
+        let status = GuidanceStatus {
+            reached: self.landed,
+            landed: self.landed,
+            distance_to_target_m: distance,
+            target_bearing_rad: bearing,
+            speed_reference_m_s: state.ground_speed_m_s(),
+        };
+        if self.landed {
+            return (Output::Ground, status);
+        }
+        (Output::Autorotate(reference, phase), status)
     }
 
     /// Target horizontal velocity toward `target` from `pos`: the braking curve to `exit`
@@ -735,6 +803,32 @@ mod tests {
             "speed {}",
             last.forward_speed_m_s
         );
+    }
+
+    /// LAND asked at 30 m/s stops ahead, on the braking curve (v²/2a = 428.6 m), and lands
+    /// there without turning back (it anchored where it was asked and came back 430 m).
+    #[test]
+    fn land_at_speed_lands_at_the_stopping_point_ahead() {
+        let l = GuidanceLimits::default();
+        let mut g = Guidance::new(l);
+        let mut s = state_at(
+            Vector3::new(0.0, 0.0, -50.0),
+            Vector3::new(30.0, 0.0, 0.0),
+            0.0,
+            false,
+        );
+        g.set_goal(Goal::Takeoff { height_m: 50.0 }, &s);
+        g.set_goal(Goal::Land { at_ned_m: None }, &s);
+        let refs = fly(&mut g, &mut s, 200.0);
+        let stop = 30.0 * 30.0 / (2.0 * l.brake_fraction * l.accel_m_s2);
+        assert!(
+            (s.pos_ned_m.x - stop).abs() < 0.01 * stop,
+            "landed at {} m, stop {stop}",
+            s.pos_ned_m.x
+        );
+        let backwards = refs.iter().map(|r| r.forward_speed_m_s).fold(0.0, f64::min);
+        assert!(backwards > -0.5, "flew back at {backwards} m/s");
+        assert!(s.on_ground);
     }
 
     /// Landing at a point 1.8 m from where the landing starts (a mission's NAV_LAND entered at

@@ -19,6 +19,9 @@ pub struct Reference {
     pub heading_rad: f64,
     /// Planned turn rate ψ̇ (rad/s), a feed-forward (coordinated turns at speed).
     pub turn_rate_rad_s: f64,
+    /// Pitch attitude to hold above the scheduled θ_trim(V) (rad, nose up): 0 but in an
+    /// autorotation, whose speed is held by the attitude.
+    pub pitch_offset_rad: f64,
 }
 
 impl Reference {
@@ -31,6 +34,7 @@ impl Reference {
             climb_rate_m_s: 0.0,
             heading_rad,
             turn_rate_rad_s: 0.0,
+            pitch_offset_rad: 0.0,
         }
     }
 
@@ -43,6 +47,7 @@ impl Reference {
             self.climb_rate_m_s,
             self.heading_rad,
             self.turn_rate_rad_s,
+            self.pitch_offset_rad,
         ]
         .iter()
         .all(|v| v.is_finite())

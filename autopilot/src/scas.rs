@@ -199,6 +199,7 @@ impl Scas {
             climb_rate_m_s: v.z,
             heading_rad: psi,
             turn_rate_rad_s: 0.0,
+            pitch_offset_rad: 0.0,
         };
         let law = self.law(&hold, state);
         let actual = state.controls.to_array();
@@ -260,7 +261,7 @@ impl Scas {
         let turn = reference.turn_rate_rad_s;
         let phi_t =
             s.trim_state[6] + (reference.forward_speed_m_s * turn / STANDARD_GRAVITY_M_S2).atan();
-        let theta_t = s.trim_state[7];
+        let theta_t = s.trim_state[7] + reference.pitch_offset_rad;
         // Body rates of a steady turn at the current attitude.
         let rates_t = Vector3::new(
             -turn * theta.sin(),
@@ -382,6 +383,7 @@ mod tests {
             climb_rate_m_s: v.z,
             heading_rad: s.euler_rad().2,
             turn_rate_rad_s: 0.0,
+            pitch_offset_rad: 0.0,
         };
         let c = scas.update(0.01, &hold, &s).to_array();
         for (i, (c, p)) in c.iter().zip(s.controls.to_array()).enumerate() {
@@ -496,6 +498,7 @@ mod tests {
                 climb_rate_m_s: 5.0 * lcg(&mut seed),
                 heading_rad: 4.0 * lcg(&mut seed),
                 turn_rate_rad_s: 0.3 * lcg(&mut seed),
+                pitch_offset_rad: 0.0,
             };
             let out = scas.update(0.01, &r, &s).to_array();
             for (i, (v, ch)) in out.iter().zip(&a.actuators.channels).enumerate() {

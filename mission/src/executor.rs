@@ -718,7 +718,9 @@ mod tests {
                 Goal::Hold { position_ned_m, .. } | Goal::GoTo { position_ned_m, .. } => {
                     position_ned_m
                 }
-                Goal::Velocity { .. } => unreachable!("the executor flies no velocities"),
+                Goal::Velocity { .. } | Goal::Autorotate { .. } => {
+                    unreachable!("the executor flies no velocities or autorotations")
+                }
                 Goal::Land { .. } => Vector3::new(p.x, p.y, 0.0),
             };
             let d = target - p;

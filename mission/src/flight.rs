@@ -3,9 +3,11 @@
 //! implements it over the nonlinear or the LPV plant; the vehicle protocol and the SITL loop
 //! are written against this trait only.
 
+use autopilot::failsafe::Detected;
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
 use nalgebra::Vector3;
+use sim::failures::Failures;
 
 /// A tuning knob of the flight (SCAS, guidance, simulation) exposed as a parameter.
 #[derive(Debug, Clone, PartialEq)]
@@ -15,6 +17,9 @@ pub struct Tunable {
     pub value: f64,
     pub min: f64,
     pub max: f64,
+    /// Written to the state directory when set (the failure injections are not, unless the
+    /// user asks: `SIM_FAIL_SAVE`).
+    pub persist: bool,
 }
 
 /// A simulated aircraft flown by its autopilot.
@@ -41,4 +46,11 @@ pub trait FlightSystem {
     /// Sets one tunable; refuses an unknown name or a value outside its range (the value is
     /// then unchanged).
     fn set_tunable(&mut self, name: &str, value: f64) -> Result<(), String>;
+    /// The failures done to the aircraft now.
+    fn failures(&self) -> Failures;
+    /// Replaces the failures done to the aircraft; refused, nothing changed, when the plant
+    /// cannot fly them (saying why).
+    fn set_failures(&mut self, failures: Failures) -> Result<(), String>;
+    /// The failures the aircraft's monitors have reported since the start, in order.
+    fn detected_failures(&self) -> &[Detected];
 }

@@ -60,6 +60,22 @@ pub mod names {
     /// Farthest a mission's waypoint may lie from home over the ground (m); an upload with
     /// an item beyond it is refused.
     pub const MIS_MAX_DIST: &str = "MIS_MAX_DIST";
+    /// Autorotation after a total power loss: 1 (the default) enters AUTOROTATE, 0 lands.
+    pub const AROT_ENABLE: &str = "AROT_ENABLE";
+    /// After a lost propeller: 0 (the default) lands where it is, 1 returns to launch.
+    pub const FS_PROP_ACTION: &str = "FS_PROP_ACTION";
+    /// 1 persists the failure injections below like every other parameter; 0 (the default)
+    /// keeps them for this run only.
+    pub const SIM_FAIL_SAVE: &str = "SIM_FAIL_SAVE";
+    /// Failure injections, flight tunables taking effect when set: 0 none, 1 total power
+    /// loss, 2 one engine out.
+    pub const SIM_ENG_FAIL: &str = "SIM_ENG_FAIL";
+    /// 0 none, i: the aircraft file's i-th propeller lost (the X3-class: 1 left, 2 right).
+    pub const SIM_PROP_FAIL: &str = "SIM_PROP_FAIL";
+    /// 0 none, 1–6: A1, B1, Pd, θ0, Pa, δr jammed where it is.
+    pub const SIM_ACT_JAM: &str = "SIM_ACT_JAM";
+    /// 0 none, ±1–6: the same actuators running away to their upper (+) or lower (−) limit.
+    pub const SIM_ACT_RUNAWAY: &str = "SIM_ACT_RUNAWAY";
 }
 
 /// The type of a parameter on the wire and in `param.pck`.
@@ -76,7 +92,14 @@ impl ParamKind {
     /// other parameter (the flight's tunables included) a 32-bit float.
     pub fn of(name: &str) -> Self {
         match name {
-            names::FS_GCS_ENABLE => ParamKind::Int8,
+            names::FS_GCS_ENABLE
+            | names::AROT_ENABLE
+            | names::FS_PROP_ACTION
+            | names::SIM_FAIL_SAVE
+            | names::SIM_ENG_FAIL
+            | names::SIM_PROP_FAIL
+            | names::SIM_ACT_JAM
+            | names::SIM_ACT_RUNAWAY => ParamKind::Int8,
             names::SYSID_THISMAV => ParamKind::Int16,
             names::ARMING_CHECK => ParamKind::Int32,
             _ => ParamKind::Real32,
@@ -133,7 +156,7 @@ struct VehicleParam {
     max: f64,
 }
 
-const VEHICLE_PARAMS: [VehicleParam; 14] = [
+const VEHICLE_PARAMS: [VehicleParam; 17] = [
     VehicleParam {
         name: names::CRUISE_SPEED,
         default: 20.0,
@@ -218,6 +241,24 @@ const VEHICLE_PARAMS: [VehicleParam; 14] = [
         min: 100.0,
         max: 1_000_000.0,
     },
+    VehicleParam {
+        name: names::AROT_ENABLE,
+        default: 1.0,
+        min: 0.0,
+        max: 1.0,
+    },
+    VehicleParam {
+        name: names::FS_PROP_ACTION,
+        default: 0.0,
+        min: 0.0,
+        max: 1.0,
+    },
+    VehicleParam {
+        name: names::SIM_FAIL_SAVE,
+        default: 0.0,
+        min: 0.0,
+        max: 1.0,
+    },
 ];
 
 /// Who applies a parameter.
@@ -241,6 +282,8 @@ struct Param {
     min: f64,
     max: f64,
     owner: Owner,
+    /// Saved to the state directory (a failure injection only with `SIM_FAIL_SAVE` = 1).
+    persist: bool,
 }
 
 /// Why a value was not taken.
@@ -290,6 +333,7 @@ impl Params {
                 min: p.min,
                 max: p.max,
                 owner: Owner::Vehicle,
+                persist: true,
             })
             .collect();
         for t in tunables {
@@ -305,6 +349,7 @@ impl Params {
                 min: t.min,
                 max: t.max,
                 owner: Owner::Flight,
+                persist: t.persist,
             });
         }
         Self {
@@ -457,9 +502,11 @@ impl Params {
         let Some(path) = &self.file else {
             return Ok(());
         };
+        let all = self.vehicle(names::SIM_FAIL_SAVE) == 1.0;
         let map: BTreeMap<&str, f64> = self
             .params
             .iter()
+            .filter(|p| p.persist || all)
             .map(|p| (p.name.as_str(), p.persisted.unwrap_or(p.value)))
             .collect();
         let mut text = serde_json::to_string_pretty(&map).expect("a map of numbers serialises");
@@ -604,6 +651,31 @@ fn param_name(id: &[u8]) -> String {
 mod tests {
     use super::*;
     use crate::testing::PointMass;
+
+    /// A tunable marked not to persist (the failure injections) stays out of params.json
+    /// unless SIM_FAIL_SAVE = 1; the others are saved as always.
+    #[test]
+    fn failure_injections_persist_only_when_asked() {
+        let dir = std::env::temp_dir().join(format!("params-failures-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut f = PointMass::new();
+        let mut tunables = f.tunables();
+        tunables.push(Tunable {
+            name: "TEST_GAIN2".into(),
+            value: 1.0,
+            min: 0.0,
+            max: 10.0,
+            persist: false,
+        });
+        let mut p = Params::new(tunables, Some(&dir));
+        p.set("TEST_GAIN", 3.0, &mut f).unwrap();
+        let stored = || std::fs::read_to_string(dir.join(PARAMS_FILE)).unwrap();
+        assert!(stored().contains("TEST_GAIN") && !stored().contains("TEST_GAIN2"));
+        p.set(names::SIM_FAIL_SAVE, 1.0, &mut f).unwrap();
+        assert!(stored().contains("TEST_GAIN2"), "{}", stored());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn command_line_overrides_are_not_persisted() {

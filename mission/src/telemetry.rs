@@ -21,6 +21,7 @@
 
 use crate::dialect::*;
 use crate::geo::{GeoOrigin, Geodetic};
+use autopilot::failsafe::FailureKind;
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
 use mavlink::MessageData;
@@ -39,11 +40,14 @@ pub enum FlightMode {
     Land,
     PosHold,
     Brake,
+    /// Entered by the vehicle on a total power loss (as ArduPilot's traditional helicopters
+    /// do), not on request.
+    Autorotate,
 }
 
 impl FlightMode {
     /// Every mode, for documentation and tests.
-    pub const ALL: [FlightMode; 9] = [
+    pub const ALL: [FlightMode; 10] = [
         FlightMode::Stabilize,
         FlightMode::AltHold,
         FlightMode::Auto,
@@ -53,6 +57,7 @@ impl FlightMode {
         FlightMode::Land,
         FlightMode::PosHold,
         FlightMode::Brake,
+        FlightMode::Autorotate,
     ];
 
     /// The ArduCopter custom-mode number.
@@ -67,6 +72,7 @@ impl FlightMode {
             FlightMode::Land => 9,
             FlightMode::PosHold => 16,
             FlightMode::Brake => 17,
+            FlightMode::Autorotate => 26,
         }
     }
 
@@ -87,6 +93,7 @@ impl FlightMode {
             FlightMode::Land => "LAND",
             FlightMode::PosHold => "POSHOLD",
             FlightMode::Brake => "BRAKE",
+            FlightMode::Autorotate => "AUTOROTATE",
         }
     }
 }
@@ -126,6 +133,8 @@ pub struct Snapshot<'a> {
     pub armable: bool,
     /// The flight has stopped on a plant fault.
     pub faulted: bool,
+    /// The failures the aircraft's monitors have reported (engine, propeller, actuator).
+    pub failures: &'a [FailureKind],
     pub mission: MissionProgress,
     /// Wall-clock UNIX time of the start of the run (µs); SYSTEM_TIME adds simulation time.
     pub start_unix_us: u64,
@@ -176,7 +185,10 @@ impl Snapshot<'_> {
         }
         base |= MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED
             | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
-        let system_status = if self.faulted {
+        let system_status = if self.failures.contains(&FailureKind::EnginesOut) {
+            // No power: going down (MAVLink's "mayday").
+            MavState::MAV_STATE_EMERGENCY
+        } else if self.faulted || !self.failures.is_empty() {
             MavState::MAV_STATE_CRITICAL
         } else if self.armed {
             MavState::MAV_STATE_ACTIVE
@@ -194,8 +206,9 @@ impl Snapshot<'_> {
     }
 
     /// SYS_STATUS: perfect sensors and controllers present, enabled and healthy (unhealthy
-    /// after a plant fault); PREARM_CHECK healthy when arming would be accepted; the absent
-    /// geofence healthy (not breached).
+    /// after a plant fault); propulsion (engines and propellers) unhealthy after an engine or
+    /// propeller failure, the motor outputs after an actuator failure; PREARM_CHECK healthy
+    /// when arming would be accepted; the absent geofence healthy (not breached).
     pub fn sys_status(&self) -> MavMessage {
         let sensors = MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_GYRO
             | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_3D_ACCEL
@@ -208,6 +221,7 @@ impl Snapshot<'_> {
             | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
             | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
             | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+            | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_PROPULSION
             | MavSysStatusSensor::MAV_SYS_STATUS_AHRS;
         let present = sensors | MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
         let mut health = if self.faulted {
@@ -215,6 +229,14 @@ impl Snapshot<'_> {
         } else {
             sensors
         };
+        for f in self.failures {
+            health.remove(match f {
+                FailureKind::ActuatorFailed(_) => {
+                    MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+                }
+                _ => MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_PROPULSION,
+            });
+        }
         if self.armable {
             health |= MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK;
         }
@@ -1011,6 +1033,7 @@ mod tests {
             armed: false,
             armable: true,
             faulted: false,
+            failures: &[],
             mission: MissionProgress {
                 current_seq: 0,
                 count: 0,

@@ -3,10 +3,12 @@
 //! the goal with fixed speed limits; nothing of it is a flight model.
 
 use crate::flight::{FlightSystem, Tunable};
+use autopilot::failsafe::{Detected, FailureKind};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
 use nalgebra::{UnitQuaternion, Vector3};
 use sim::controls::Controls;
+use sim::failures::{EngineFailure, Failures};
 
 /// Climb and descent rate of the double (m/s).
 const VERTICAL_SPEED_M_S: f64 = 3.0;
@@ -27,6 +29,9 @@ pub struct PointMass {
     pub goals_set: Vec<Goal>,
     /// Wall time each step burns, to stand in for an expensive plant.
     pub busy_per_step: std::time::Duration,
+    pub failures: Failures,
+    /// What set_failures reported, at once (the double has no monitors to wait for).
+    pub detected: Vec<Detected>,
 }
 
 impl PointMass {
@@ -43,6 +48,8 @@ impl PointMass {
             gain: 1.0,
             goals_set: Vec::new(),
             busy_per_step: std::time::Duration::ZERO,
+            failures: Failures::NONE,
+            detected: Vec::new(),
         }
     }
 
@@ -99,7 +106,7 @@ impl FlightSystem for PointMass {
                 self.pos_ned_m.z = self.pos_ned_m.z.min(0.0);
                 false
             }
-            Goal::Land { .. } => {
+            Goal::Land { .. } | Goal::Autorotate { .. } => {
                 let down = self.move_to(Vector3::new(here.x, here.y, 0.0), VERTICAL_SPEED_M_S, dt);
                 if down {
                     self.pos_ned_m.z = 0.0;
@@ -156,6 +163,7 @@ impl FlightSystem for PointMass {
             value: self.gain,
             min: 0.0,
             max: 10.0,
+            persist: true,
         }]
     }
 
@@ -168,5 +176,29 @@ impl FlightSystem for PointMass {
         }
         self.gain = value;
         Ok(())
+    }
+
+    fn failures(&self) -> Failures {
+        self.failures
+    }
+
+    fn set_failures(&mut self, failures: Failures) -> Result<(), String> {
+        if failures.engine != EngineFailure::None && self.failures.engine == EngineFailure::None {
+            let kind = match failures.engine {
+                EngineFailure::Total => FailureKind::EnginesOut,
+                _ => FailureKind::OneEngineOut,
+            };
+            self.detected.push(Detected {
+                time_s: self.time_s,
+                kind,
+                description: kind.describe(&[]),
+            });
+        }
+        self.failures = failures;
+        Ok(())
+    }
+
+    fn detected_failures(&self) -> &[Detected] {
+        &self.detected
     }
 }

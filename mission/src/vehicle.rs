@@ -21,7 +21,10 @@
 //! - LAND: descend where it is; RTL: climb to RTL_HEIGHT above home (or stay higher), fly home
 //!   at the cruise speed, land;
 //! - AUTO: the mission executor's goals;
-//! - touch-down in LAND, RTL or at a mission's landing disarms.
+//! - touch-down in LAND, RTL, AUTOROTATE or at a mission's landing disarms;
+//! - a failure the flight's monitors report is announced (a CRITICAL STATUSTEXT; SYS_STATUS and
+//!   HEARTBEAT follow it) and, armed in the air, answered by [`failsafe::response`]: AUTOROTATE
+//!   (26, entered on a total power loss only), RTL or LAND.
 //!
 //! Commands for equipment the vehicle does not have (DO_SET_SERVO, DO_SET_RELAY, the fence,
 //! camera, mount, gripper, parachute, winch) are refused with a STATUSTEXT saying why.
@@ -49,6 +52,7 @@ use crate::plan::Mission;
 use crate::store;
 use crate::telemetry::{self, FlightMode, Home, MissionProgress, Scheduler, Snapshot};
 use crate::transfer::{Handled, MissionContext, MissionTransfer};
+use autopilot::failsafe::{self, Detected, FailureKind, Response};
 use autopilot::goal::Goal;
 use mavlink::MessageData;
 use nalgebra::Vector3;
@@ -121,6 +125,8 @@ pub struct Vehicle {
     velocity_until_link_s: Option<f64>,
     rtl: Option<Rtl>,
     fault_reported: bool,
+    /// The failures reported by the aircraft's monitors and announced, in order.
+    failures_seen: Vec<FailureKind>,
     /// The stored mission (item 0 is home).
     mission: Mission,
     transfer: MissionTransfer,
@@ -212,6 +218,7 @@ impl Vehicle {
             velocity_until_link_s: None,
             rtl: None,
             fault_reported: false,
+            failures_seen: Vec::new(),
             mission: Mission::default(),
             transfer: MissionTransfer::new(Address {
                 system_id: config.system_id,
@@ -350,6 +357,7 @@ impl Vehicle {
                 && (state.on_ground || !self.arming_checks())
                 && ARMABLE_MODES.contains(&self.mode),
             faulted,
+            failures: &self.failures_seen,
             mission: MissionProgress {
                 current_seq: self.executor.current(),
                 count: self.mission.len(),
@@ -1150,6 +1158,9 @@ impl Vehicle {
                 denied("RTL refused: not flying")
             }
             FlightMode::Auto if !self.has_mission() => denied("AUTO refused: no mission"),
+            FlightMode::Autorotate => {
+                denied("AUTOROTATE is entered by the vehicle on a total power loss only")
+            }
             FlightMode::Auto => {
                 self.start_mission(self.executor.current().max(1), flight);
                 accepted()
@@ -1178,6 +1189,12 @@ impl Vehicle {
                 let goal = self.rtl_goal(flight);
                 self.set_goal(flight, goal);
             }
+            FlightMode::Autorotate if flying => self.set_goal(
+                flight,
+                Goal::Autorotate {
+                    toward_ned_m: Some(self.home.pos_ned_m),
+                },
+            ),
             _ if flying => self.hold_here(flight),
             _ => {}
         }
@@ -1682,6 +1699,7 @@ impl Vehicle {
                 &format!("plant fault: {fault}"),
             ));
         }
+        self.failure_check(flight, &mut out);
         if !self.armed {
             return out;
         }
@@ -1701,7 +1719,7 @@ impl Vehicle {
                 self.rtl = Some(Rtl::Landing);
                 self.set_goal(flight, Goal::Land { at_ned_m: None });
             }
-            Goal::Land { .. } if status.landed => {
+            Goal::Land { .. } | Goal::Autorotate { .. } if status.landed => {
                 self.disarm(flight);
                 out.extend(self.info("Landed: disarmed"));
             }
@@ -1709,6 +1727,49 @@ impl Vehicle {
         }
         self.steer_heading(flight);
         out
+    }
+
+    /// Announces each failure the aircraft's monitors report (a CRITICAL STATUSTEXT naming
+    /// it; SYS_STATUS and HEARTBEAT follow from `failures_seen`) and, armed in the air, takes
+    /// the response of [`failsafe::response`]: AUTOROTATE on a total power loss (with
+    /// AROT_ENABLE), RTL after a lost propeller with FS_PROP_ACTION = 1, else LAND. An
+    /// autorotation is never given up for a later, lesser failure.
+    fn failure_check(&mut self, flight: &mut dyn FlightSystem, out: &mut Vec<Outgoing>) {
+        let new: Vec<Detected> = flight.detected_failures()[self.failures_seen.len()..].to_vec();
+        for d in new {
+            self.failures_seen.push(d.kind);
+            out.extend(self.text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                &format!("{} at {:.1} s", d.description, d.time_s),
+            ));
+            let state = flight.state();
+            if !self.armed || state.on_ground || self.mode == FlightMode::Autorotate {
+                continue;
+            }
+            let response = failsafe::response(
+                d.kind,
+                self.params.vehicle(names::AROT_ENABLE) >= 0.5,
+                self.params.vehicle(names::FS_PROP_ACTION) >= 0.5,
+            );
+            let (mode, what) = match response {
+                Response::Autorotate => (FlightMode::Autorotate, "autorotating toward home"),
+                Response::ReturnToLaunch => (FlightMode::Rtl, "returning to launch"),
+                Response::Land => (FlightMode::Land, "precautionary landing"),
+            };
+            let could_not = match d.kind {
+                FailureKind::ActuatorFailed(i) => format!(
+                    "; {} held by the SCAS's other channels only",
+                    ["roll", "pitch", "yaw", "climb", "speed", "yaw"][i]
+                ),
+                FailureKind::PropellerLost(_) => "; yaw and speed by what is left".to_string(),
+                _ => String::new(),
+            };
+            self.enter_mode(mode, flight);
+            out.extend(self.text(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                &format!("{}: {what}{could_not}", mode.name()),
+            ));
+        }
     }
 
     /// Link-time work: the velocity-setpoint watchdog and the telemetry due at `link_s`.
@@ -1834,6 +1895,7 @@ fn broadcast(message: MavMessage) -> Outgoing {
 mod tests {
     use super::*;
     use crate::testing::PointMass;
+    use sim::failures::{EngineFailure, Failures};
 
     const GCS: Address = Address {
         system_id: 255,
@@ -1978,6 +2040,64 @@ mod tests {
             mavlink_version: 3,
         });
         v.handle(0.0, GCS, &hb, f)
+    }
+
+    /// A total power loss in the air: announced at CRITICAL, AUTOROTATE (26) toward home,
+    /// HEARTBEAT in EMERGENCY and SYS_STATUS's propulsion unhealthy; landed, disarmed.
+    /// AUTOROTATE is not a mode to ask for; with AROT_ENABLE = 0 the vehicle lands instead.
+    #[test]
+    fn a_power_loss_autorotates_announces_and_disarms_on_the_ground() {
+        let (mut v, mut f) = airborne();
+        assert_eq!(
+            set_mode(&mut v, &mut f, FlightMode::Autorotate),
+            MavResult::MAV_RESULT_DENIED
+        );
+        f.set_failures(Failures {
+            engine: EngineFailure::Total,
+            ..Failures::NONE
+        })
+        .unwrap();
+        let texts = fly(&mut v, &mut f, 0.05);
+        assert!(
+            texts.iter().any(|t| t.contains("total power loss")),
+            "{texts:?}"
+        );
+        assert!(texts.iter().any(|t| t.contains("AUTOROTATE")), "{texts:?}");
+        assert_eq!(v.mode, FlightMode::Autorotate);
+        assert!(matches!(
+            f.goal,
+            Goal::Autorotate {
+                toward_ned_m: Some(_)
+            }
+        ));
+        let hb = heartbeat(&mut v, &mut f, 100.0);
+        assert_eq!(hb.custom_mode, 26);
+        assert_eq!(hb.system_status, MavState::MAV_STATE_EMERGENCY);
+        let state = f.state();
+        let status = f.status();
+        let goal = f.goal();
+        let MavMessage::SYS_STATUS(sys) = v.snapshot(&f, &state, &status, &goal).sys_status()
+        else {
+            unreachable!()
+        };
+        let propulsion = MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_PROPULSION;
+        assert!(sys.onboard_control_sensors_present.contains(propulsion));
+        assert!(!sys.onboard_control_sensors_health.contains(propulsion));
+        let texts = fly(&mut v, &mut f, 10.0);
+        assert!(!v.armed, "{texts:?}");
+        assert!(texts.iter().any(|t| t.contains("disarmed")), "{texts:?}");
+
+        let (mut v, mut f) = airborne();
+        v.params
+            .set_transient(names::AROT_ENABLE, 0.0, &mut f)
+            .unwrap();
+        f.set_failures(Failures {
+            engine: EngineFailure::Total,
+            ..Failures::NONE
+        })
+        .unwrap();
+        fly(&mut v, &mut f, 0.05);
+        assert_eq!(v.mode, FlightMode::Land);
     }
 
     #[test]

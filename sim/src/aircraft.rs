@@ -8,6 +8,7 @@
 
 use crate::actuators::{Actuators, RawActuators};
 use crate::aerofoil::{Aerofoil, RawAerofoil};
+use crate::controls::Controls;
 use crate::drivetrain::{Drivetrain, RawDrivetrain};
 use crate::fuselage::{Fuselage, RawFuselage};
 use crate::ground::{self, GearLeg, RawGearLeg};
@@ -80,6 +81,19 @@ pub struct Aircraft {
 }
 
 impl Aircraft {
+    /// The controls on the ground: cyclic, propellers and rudder centred, collective at flat
+    /// pitch — the collective that puts the blade at zero pitch at 75 % radius (the thrust-
+    /// weighted station of a linearly twisted blade), θ0 = −0.75·θtw, inside the actuator
+    /// range.
+    pub fn flat_pitch(&self) -> Controls {
+        let twist = self.rotors.first().map_or(0.0, |r| r.twist_rad);
+        let range = &self.actuators.channels[3];
+        Controls {
+            theta0_rad: (-0.75 * twist).clamp(range.min_rad, range.max_rad),
+            ..Controls::default()
+        }
+    }
+
     /// The mass of the whole aircraft: the airframe's (`[mass]`, without the lifting rotors'
     /// blades) and every blade's (kg).
     pub fn total_mass_kg(&self) -> f64 {

@@ -119,6 +119,32 @@ fn default_true() -> bool {
     true
 }
 
+/// The mean propeller pitch Pa at which the 0.75 R sections of the Pa-driven propellers meet
+/// the axial flow of `airspeed_m_s` at zero angle of attack, pitch = atan(V / (Ωp·0.75 R)),
+/// with Ωp the propeller's geared speed at main-rotor speed `rotor_speed_rad_s`: about zero
+/// thrust and so about no power drawn from the drive (rad). The mean over the propellers that
+/// Pa drives; 0 when there are none.
+pub fn zero_thrust_pa_rad(
+    propellers: &[Propeller],
+    airspeed_m_s: f64,
+    rotor_speed_rad_s: f64,
+) -> f64 {
+    let driven: Vec<f64> = propellers
+        .iter()
+        .filter(|p| p.pitch_from_pa != 0.0)
+        .map(|p| {
+            let axial_m_s = airspeed_m_s * p.thrust_axis_body.x;
+            let section_m_s = p.gear_ratio * rotor_speed_rad_s * 0.75 * p.radius_m;
+            (axial_m_s.atan2(section_m_s) - p.pitch_bias_rad) / p.pitch_from_pa
+        })
+        .collect();
+    if driven.is_empty() {
+        0.0
+    } else {
+        driven.iter().sum::<f64>() / driven.len() as f64
+    }
+}
+
 /// One radial strip of a blade, with its constants precomputed.
 #[derive(Debug, Clone, PartialEq)]
 struct Element {

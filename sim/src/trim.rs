@@ -20,11 +20,11 @@
 //! that cannot be trimmed within the actuator, propeller-pitch or power limits is reported with
 //! the limiting quantity, never returned as a trim.
 
-use crate::aircraft::Aircraft;
 use crate::controls::Controls;
 use crate::nonlinear::{NonlinearPlant, Report};
 use crate::periodic::{self, PeriodicOptions};
 use crate::plant::{Environment, Plant};
+use crate::propeller::zero_thrust_pa_rad;
 use crate::rigid_body::{RigidBodyState, ned_from_body_euler};
 use crate::table::Table1;
 use crate::validate::{self, ConfigError};
@@ -314,29 +314,6 @@ impl Unknowns<'_> {
     }
 }
 
-/// A cold start for Pa: the mean propeller pitch at which the 0.75 R sections meet the axial
-/// flow of `airspeed_m_s` at zero angle of attack (pitch = atan(V / (Ω_p·0.75 R))). Starting
-/// from Pa = 0 at high speed puts the windmilling propellers' sections past their negative
-/// stall, where the thrust falls as the pitch rises, and Newton there walks the wrong way
-/// (above 65 m/s the X3-class trim did not converge from it). 0 without Pa-driven propellers.
-fn windmill_free_pa_rad(ac: &Aircraft, airspeed_m_s: f64, rotor_speed_rad_s: f64) -> f64 {
-    let driven: Vec<f64> = ac
-        .propellers
-        .iter()
-        .filter(|p| p.pitch_from_pa != 0.0)
-        .map(|p| {
-            let axial_m_s = airspeed_m_s * p.thrust_axis_body.x;
-            let section_m_s = p.gear_ratio * rotor_speed_rad_s * 0.75 * p.radius_m;
-            (axial_m_s.atan2(section_m_s) - p.pitch_bias_rad) / p.pitch_from_pa
-        })
-        .collect();
-    if driven.is_empty() {
-        0.0
-    } else {
-        driven.iter().sum::<f64>() / driven.len() as f64
-    }
-}
-
 /// Trims `plant` for `cond`, starting from `guess` (the unknowns of a neighbouring trim, see
 /// [`Trim::unknowns`]) or a hover-like default.
 pub fn trim(
@@ -397,7 +374,10 @@ pub fn trim(
         0.0,
         0.0,
         match ac.trim.pitch_rad {
-            Some(_) => windmill_free_pa_rad(ac, cond.airspeed_m_s, omega),
+            // A cold start at the propellers' zero-thrust pitch: from Pa = 0 at high speed
+            // their sections sit past negative stall, where the thrust falls as the pitch
+            // rises, and Newton walked the wrong way (above 65 m/s it did not converge).
+            Some(_) => zero_thrust_pa_rad(&ac.propellers, cond.airspeed_m_s, omega),
             None => 0.0,
         },
         0.0,

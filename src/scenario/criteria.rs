@@ -37,10 +37,16 @@ pub struct Figures {
     pub max_pitch_deviation_deg: f64,
     pub propeller_pitch_range_deg: [f64; 2],
     pub rotor_speed_range_rpm: [f64; 2],
-    /// Descent rate at the last touch-down (m/s); NaN if the flight never landed.
+    /// Descent rate at the hardest touch-down (m/s); NaN if the flight never landed.
     pub touchdown_speed_m_s: f64,
     /// Horizontal distance of the last touch-down from the start (m); NaN without one.
     pub landing_distance_m: f64,
+    /// Horizontal ground speed at the hardest touch-down (m/s); NaN without one.
+    pub touchdown_horizontal_speed_m_s: f64,
+    /// Lowest rotor speed over its reference while airborne (1).
+    pub rotor_speed_min_fraction: f64,
+    /// Largest |θ| while airborne (deg).
+    pub max_abs_pitch_deg: f64,
     pub ended_landed: bool,
     pub flight_time_s: f64,
 }
@@ -114,22 +120,38 @@ pub fn judge(
             [lo.min(w), hi.max(w)]
         });
 
-    // The last touch-down: the first on-ground sample after the last airborne one.
+    // Touch-downs: every sample on the gear after one off it. The descent rate of each is the
+    // fastest between the two samples; the run's is the hardest of them (a bounce's gentler
+    // second contact does not hide the first), with its horizontal speed; the landing
+    // distance is that of the first on-ground sample after the last airborne one.
     let mut touchdown_speed = f64::NAN;
+    let mut touchdown_horizontal = f64::NAN;
+    for w in samples.windows(2) {
+        if !w[0].state.on_ground && w[1].state.on_ground {
+            let sink = w[0]
+                .state
+                .vel_ned_m_s
+                .z
+                .max(w[1].state.vel_ned_m_s.z)
+                .max(0.0);
+            if touchdown_speed.is_nan() || sink > touchdown_speed {
+                touchdown_speed = sink;
+                touchdown_horizontal = w[0].state.ground_speed_m_s();
+            }
+        }
+    }
     let mut landing_distance = f64::NAN;
     if let Some(last_air) = samples
         .iter()
         .rposition(|s| !s.state.on_ground && s.state.height_agl_m > AIRBORNE_HEIGHT_M)
         && let Some(td) = samples[last_air..].iter().find(|s| s.state.on_ground)
     {
-        // The fastest descent between the last airborne sample and the touch-down.
-        touchdown_speed = samples[last_air..]
-            .iter()
-            .take_while(|s| s.time_s <= td.time_s)
-            .map(|s| s.state.vel_ned_m_s.z)
-            .fold(0.0, f64::max);
         landing_distance = (td.state.pos_ned_m.xy() - home.xy()).norm();
     }
+    let rotor_fraction = airborne
+        .iter()
+        .map(|s| s.state.rotor_speed_rad_s / s.rotor_speed_reference_rad_s)
+        .fold(f64::INFINITY, f64::min);
     let last = samples.last();
     let ended_landed = last.is_some_and(|s| s.state.on_ground) && !airborne.is_empty();
     let figures = Figures {
@@ -150,6 +172,9 @@ pub fn judge(
         rotor_speed_range_rpm: rotor_range,
         touchdown_speed_m_s: touchdown_speed,
         landing_distance_m: landing_distance,
+        touchdown_horizontal_speed_m_s: touchdown_horizontal,
+        rotor_speed_min_fraction: rotor_fraction,
+        max_abs_pitch_deg: max_of(&|s| Some(deg(s.state.euler_rad().1).abs())),
         ended_landed,
         flight_time_s: last.map_or(0.0, |s| s.time_s),
     };
@@ -203,6 +228,12 @@ pub fn judge(
         landing_distance,
         c.landing_distance_max_m,
     );
+    at_most(
+        "touchdown_horizontal_speed_max_m_s",
+        touchdown_horizontal,
+        c.touchdown_horizontal_speed_max_m_s,
+    );
+    at_most("pitch_max_deg", figures.max_abs_pitch_deg, c.pitch_max_deg);
     let mut at_least = |name: &str, value: f64, limit: Option<f64>| {
         if let Some(limit) = limit {
             checks.push(Check {
@@ -224,6 +255,11 @@ pub fn judge(
         c.propeller_pitch_min_deg,
     );
     at_least("rotor_speed_min_rpm", rotor_range[0], c.rotor_speed_min_rpm);
+    at_least(
+        "rotor_speed_min_fraction",
+        rotor_fraction,
+        c.rotor_speed_min_fraction,
+    );
     if c.must_land {
         checks.push(Check {
             name: "must_land".into(),

@@ -86,6 +86,96 @@ pub struct Step {
     pub dwell_s: f64,
     /// Longest time the step may take to be reached (s); exceeding it fails the run.
     pub timeout_s: Option<f64>,
+    /// A failure injected when the step starts.
+    pub fail: Option<FailureSpec>,
+}
+
+/// A failure a scenario injects, as written: `engine` (total power loss), `one_engine_out`,
+/// `propeller:<name>` (a propeller of the aircraft file lost), `jam:<control>` (A1, B1, Pd,
+/// θ0, Pa, δr as `a1 b1 pd theta0 pa delta_r`), `runaway:<control>` (to its upper limit) or
+/// `runaway:<control>:down`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum FailureSpec {
+    Engine,
+    OneEngineOut,
+    Propeller(String),
+    Jam(usize),
+    Runaway { control: usize, toward_max: bool },
+}
+
+impl FailureSpec {
+    /// Reads the written form (see the type's docs).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let control = |name: &str| {
+            sim::controls::Controls::NAMES
+                .iter()
+                .position(|n| *n == name)
+                .ok_or_else(|| {
+                    format!(
+                        "fail = \"{text}\": no control {name:?} (one of {})",
+                        sim::controls::Controls::NAMES.join(", ")
+                    )
+                })
+        };
+        let parts: Vec<&str> = text.split(':').collect();
+        match parts.as_slice() {
+            ["engine"] => Ok(Self::Engine),
+            ["one_engine_out"] => Ok(Self::OneEngineOut),
+            ["propeller", name] if !name.is_empty() => Ok(Self::Propeller(name.to_string())),
+            ["jam", c] => Ok(Self::Jam(control(c)?)),
+            ["runaway", c] => Ok(Self::Runaway {
+                control: control(c)?,
+                toward_max: true,
+            }),
+            ["runaway", c, "down"] => Ok(Self::Runaway {
+                control: control(c)?,
+                toward_max: false,
+            }),
+            _ => Err(format!(
+                "fail = \"{text}\" is not one of engine, one_engine_out, propeller:<name>, \
+                 jam:<control>, runaway:<control>[:down]"
+            )),
+        }
+    }
+
+    /// `failures` with this one added, for an aircraft (its propellers by name).
+    pub fn apply(
+        &self,
+        failures: sim::failures::Failures,
+        aircraft: &sim::aircraft::Aircraft,
+    ) -> Result<sim::failures::Failures> {
+        use sim::failures::{ActuatorFault, EngineFailure};
+        let mut f = failures;
+        match self {
+            Self::Engine => f.engine = EngineFailure::Total,
+            Self::OneEngineOut => f.engine = EngineFailure::OneEngineOut,
+            Self::Propeller(name) => {
+                let names: Vec<&str> = aircraft
+                    .propellers
+                    .iter()
+                    .map(|p| p.name.as_str())
+                    .collect();
+                let Some(i) = names.iter().position(|n| n == name) else {
+                    bail!(
+                        "fail = \"propeller:{name}\": {} has no propeller {name:?} ({})",
+                        aircraft.name,
+                        names.join(", ")
+                    );
+                };
+                f.lost_propellers |= 1 << i;
+            }
+            Self::Jam(c) => f.actuators[*c] = ActuatorFault::Jammed,
+            Self::Runaway {
+                control,
+                toward_max,
+            } => {
+                f.actuators[*control] = ActuatorFault::Runaway {
+                    toward_max: *toward_max,
+                }
+            }
+        }
+        Ok(f)
+    }
 }
 
 /// A step as written: `goal` names the kind, the other keys are its values.
@@ -101,6 +191,7 @@ struct RawStep {
     heading_deg: Option<f64>,
     dwell_s: Option<f64>,
     timeout_s: Option<f64>,
+    fail: Option<String>,
 }
 
 impl TryFrom<RawStep> for Step {
@@ -164,6 +255,7 @@ impl TryFrom<RawStep> for Step {
             heading_deg: r.heading_deg,
             dwell_s: r.dwell_s.unwrap_or(0.0),
             timeout_s: r.timeout_s,
+            fail: r.fail.as_deref().map(FailureSpec::parse).transpose()?,
         })
     }
 }
@@ -226,6 +318,12 @@ pub struct Criteria {
     /// Rotor speed band (rpm), judged while airborne.
     pub rotor_speed_min_rpm: Option<f64>,
     pub rotor_speed_max_rpm: Option<f64>,
+    /// Lowest rotor speed over the governor's reference at the airspeed, while airborne (1).
+    pub rotor_speed_min_fraction: Option<f64>,
+    /// Largest |θ| while airborne (deg).
+    pub pitch_max_deg: Option<f64>,
+    /// Largest horizontal ground speed at touch-down (m/s).
+    pub touchdown_horizontal_speed_max_m_s: Option<f64>,
     /// Largest descent rate at touch-down (m/s).
     pub touchdown_speed_max_m_s: Option<f64>,
     /// Largest horizontal distance of the final touch-down from the start (m).
@@ -333,6 +431,19 @@ impl Scenario {
             ),
             ("rotor_speed_min_rpm", c.rotor_speed_min_rpm, 0.0, 10_000.0),
             ("rotor_speed_max_rpm", c.rotor_speed_max_rpm, 0.0, 10_000.0),
+            (
+                "rotor_speed_min_fraction",
+                c.rotor_speed_min_fraction,
+                0.0,
+                1.5,
+            ),
+            ("pitch_max_deg", c.pitch_max_deg, 0.0, 90.0),
+            (
+                "touchdown_horizontal_speed_max_m_s",
+                c.touchdown_horizontal_speed_max_m_s,
+                0.0,
+                100.0,
+            ),
             (
                 "touchdown_speed_max_m_s",
                 c.touchdown_speed_max_m_s,

@@ -4,7 +4,8 @@
 //! The binary's `scenario` command writes the CSV, the summary JSON and the paper's Fig. 6
 //! figures of a run.
 //!
-//! Built-in scenarios live in `src/scenario/*.toml`; `envelope` is the paper's profile.
+//! Built-in scenarios live in `src/scenario/*.toml`; `envelope` is the paper's profile, the
+//! others fly a failure (an engine, an actuator) and the response to it.
 
 mod criteria;
 mod file;
@@ -14,6 +15,7 @@ pub use file::{Scenario, Step, StepGoal};
 
 use crate::flight::{Flight, FlightSetup, PlantKind, Start};
 use anyhow::{Context, Result, bail};
+use autopilot::failsafe::{self, Detected, Response};
 use autopilot::gains::GainSchedule;
 use autopilot::goal::Goal;
 use autopilot::guidance::GuidanceLimits;
@@ -23,7 +25,12 @@ use sim::aircraft::Aircraft;
 use sim::lpv::LpvModel;
 
 /// Built-in scenarios: name and file text.
-pub const BUILTIN: [(&str, &str); 1] = [("envelope", include_str!("envelope.toml"))];
+pub const BUILTIN: [(&str, &str); 4] = [
+    ("envelope", include_str!("envelope.toml")),
+    ("engine_failure_60", include_str!("engine_failure_60.toml")),
+    ("one_engine_out_68", include_str!("one_engine_out_68.toml")),
+    ("jam_delta_r_40", include_str!("jam_delta_r_40.toml")),
+];
 
 /// Every how many control periods a row is logged (10 Hz at the 100 Hz control rate).
 const LOG_DECIMATION: usize = 10;
@@ -41,6 +48,10 @@ pub struct Sample {
     pub pitch_trim_rad: Option<f64>,
     /// Propeller blade pitches at 0.75 R from the applied Pa, Pd (rad), in file order.
     pub propeller_pitch_rad: [f64; 2],
+    /// The governor's rotor-speed reference at the airspeed (rad/s).
+    pub rotor_speed_reference_rad_s: f64,
+    /// How many failures the aircraft's monitors have reported so far.
+    pub failures_detected: usize,
 }
 
 /// A finished run.
@@ -53,6 +64,9 @@ pub struct Run {
     pub verdict: Verdict,
     /// The flight ended early: a plant fault, a step timeout, or the time limit.
     pub aborted: Option<String>,
+    /// The failures the monitors reported, with their times; the timeline gave way to the
+    /// response to the first ([`autopilot::failsafe::response`]).
+    pub failures: Vec<Detected>,
 }
 
 /// Reads a scenario by built-in name or file path.
@@ -97,6 +111,14 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
         },
     };
     let aircraft = setup.aircraft;
+    // Every failure names a part of this aircraft: refused before anything flies.
+    for (i, step) in scenario.steps.iter().enumerate() {
+        if let Some(spec) = &step.fail {
+            spec.apply(sim::failures::Failures::NONE, &aircraft)
+                .with_context(|| format!("step[{}]", i + 1))?;
+        }
+    }
+    let drivetrain = aircraft.drivetrain.clone();
     let pitch_table = aircraft.trim.pitch_rad.clone();
     let propellers = aircraft.propellers.clone();
     if propellers.len() != 2 {
@@ -106,6 +128,7 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
             propellers.len()
         );
     }
+    let fail_aircraft = aircraft.clone();
     let mut flight = Flight::new(FlightSetup {
         aircraft,
         lpv: setup.lpv,
@@ -125,8 +148,21 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
     let mut reached_at: Option<f64> = None;
     let mut aborted = None;
     let mut done = false;
-    if let Some(step) = scenario.steps.first() {
+    // Set once a failure has been responded to: the timeline is over, the response flies on
+    // until the aircraft is down.
+    let mut responding = false;
+    let begin_step = |flight: &mut Flight, step: &Step| -> Result<()> {
         flight.set_goal(step.goal(&flight.state()));
+        if let Some(spec) = &step.fail {
+            let f = spec.apply(flight.failures(), &fail_aircraft)?;
+            flight
+                .set_failures(f)
+                .map_err(|why| anyhow::anyhow!("{why}"))?;
+        }
+        Ok(())
+    };
+    if let Some(step) = scenario.steps.first() {
+        begin_step(&mut flight, step)?;
     }
     for k in 0..=max_periods {
         let state = flight.state();
@@ -144,6 +180,8 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
                     propellers[0].mixed_pitch_rad(c.pa_rad, c.pd_rad),
                     propellers[1].mixed_pitch_rad(c.pa_rad, c.pd_rad),
                 ],
+                rotor_speed_reference_rad_s: drivetrain.reference_rad_s(v.abs()),
+                failures_detected: flight.detected_failures().len(),
             });
         }
         if done {
@@ -153,10 +191,39 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
             aborted = Some(format!("plant fault: {fault}"));
             break;
         }
+        // A failure reported: the response replaces the timeline (as the vehicle's failsafe
+        // does: AROT_ENABLE on, a lost propeller lands).
+        let status = flight.status();
+        if !responding && let Some(first) = flight.detected_failures().first() {
+            responding = true;
+            if !state.on_ground {
+                let goal = match failsafe::response(first.kind, true, false) {
+                    Response::Autorotate => Goal::Autorotate {
+                        toward_ned_m: Some(home),
+                    },
+                    Response::Land | Response::ReturnToLaunch => Goal::Land { at_ned_m: None },
+                };
+                flight.set_goal(goal);
+            }
+        }
+        if responding {
+            if status.landed {
+                done = true;
+                continue;
+            }
+            if k == max_periods {
+                aborted = Some(format!(
+                    "time limit duration_s = {} s reached before the landing after the failure",
+                    scenario.duration_s
+                ));
+                break;
+            }
+            flight.step();
+            continue;
+        }
         // Timeline.
         let step = &scenario.steps[step_index];
         let t = state.time_s;
-        let status = flight.status();
         if reached_at.is_none() && status.reached {
             reached_at = Some(t);
         }
@@ -172,7 +239,7 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
                 done = true;
                 continue;
             }
-            flight.set_goal(scenario.steps[step_index].goal(&state));
+            begin_step(&mut flight, &scenario.steps[step_index])?;
         } else if let Some(limit) = step.timeout_s
             && t - step_started_s > limit
         {
@@ -202,6 +269,7 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
         samples,
         verdict,
         aborted,
+        failures: flight.detected_failures().to_vec(),
     })
 }
 

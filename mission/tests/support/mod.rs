@@ -49,8 +49,12 @@ pub fn vehicle(flight: &mut PointMass) -> Vehicle {
 /// Whether every number in a goal is finite.
 pub fn goal_is_finite(goal: &Goal) -> bool {
     let heading = |h: &Option<f64>| h.is_none_or(f64::is_finite);
+    let point =
+        |p: &Option<nalgebra::Vector3<f64>>| p.is_none_or(|p| p.iter().all(|c| c.is_finite()));
     match goal {
-        Goal::Idle | Goal::Land { .. } => true,
+        Goal::Idle => true,
+        Goal::Land { at_ned_m } => point(at_ned_m),
+        Goal::Autorotate { toward_ned_m } => point(toward_ned_m),
         Goal::Takeoff { height_m } => height_m.is_finite(),
         Goal::Hold {
             position_ned_m,

@@ -1,0 +1,416 @@
+//! Autorotation after a total power loss: what guidance asks of the SCAS, and how the
+//! collective and the propellers are flown instead of the SCAS's climb-rate and speed
+//! channels.
+//!
+//! With no power the rotor must be driven by the air: the collective holds the rotor speed
+//! (lowered at once, as a pilot does), the propellers go to the pitch at which they neither
+//! push nor take power from the drive (their 0.75 R sections at zero angle of attack in the
+//! axial flow; the differential pitch Pd still trims yaw), and the speed is held by the pitch
+//! attitude, as in any helicopter's glide. Phases, by height above the ground:
+//!
+//! - **glide** (above `flare_height_m`): toward a point (home) or straight ahead at
+//!   `glide_speed_m_s`; the flight path is what the power balance gives;
+//! - **flare** (down to `cushion_height_m`): the speed target falls linearly with height to
+//!   `touchdown_speed_m_s`, nose up: the aircraft's kinetic energy goes into the rotor and the
+//!   sink slows;
+//! - **cushion** (below `cushion_height_m`): the collective rises to hold a touch-down sink of
+//!   `cushion_sink_m_s`, spending the rotor's energy (its speed may fall now);
+//! - on the gear: collective down (flat pitch), the landing detector of guidance disarms.
+//!
+//! The speed loop: a pitch-attitude offset from the SCAS's scheduled attitude, PI on the
+//! forward-speed error, clamped to `pitch_offset_max_deg`. The SCAS is given the measured
+//! forward speed and climb rate as its references, so that its own speed and climb channels,
+//! whose actuators (Pa, θ0) are flown here instead, see no error and their integrators rest.
+//!
+//! The rotor-speed loop: θ0 = θ0_i + kp·(Ω − Ω_ref), θ̇0_i = ki·(Ω − Ω_ref), started at the
+//! collective's position at entry; Ω_ref is the governor's schedule at the airspeed. Its gains
+//! are tuning values: kp = 0.03 rad per rad/s gives a closed-loop pole of about
+//! kp·(∂Q/∂θ0)/J ≈ 0.03 × 140 kN m/rad / 4000 kg m² ≈ 1 1/s for the default aircraft in the
+//! glide.
+
+use crate::reference::Reference;
+use crate::state::VehicleState;
+use nalgebra::{Vector2, Vector3};
+use sim::aircraft::Aircraft;
+use sim::controls::Controls;
+use sim::propeller::zero_thrust_pa_rad;
+
+/// The phase of an autorotation (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Glide,
+    Flare,
+    Cushion,
+    /// On the gear.
+    Ground,
+}
+
+/// Tuning of the autorotation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutorotationLimits {
+    /// Forward speed of the glide (m/s).
+    pub glide_speed_m_s: f64,
+    /// Height above the ground at which the flare starts (m).
+    pub flare_height_m: f64,
+    /// Height above the ground below which the collective cushions the touch-down (m).
+    pub cushion_height_m: f64,
+    /// The cushion starts earlier when the ground is nearer than this at the present sink
+    /// rate (s).
+    pub cushion_time_s: f64,
+    /// Forward speed the flare brings the aircraft to at the cushion height (m/s).
+    pub touchdown_speed_m_s: f64,
+    /// Sink rate the cushion holds (m/s, positive down).
+    pub cushion_sink_m_s: f64,
+    /// Largest pitch-attitude offset of the speed loop in the flare, either way (deg).
+    pub pitch_offset_max_deg: f64,
+    /// Largest pitch-attitude offset in the glide (deg): a gentle entry that does not zoom
+    /// (a hard pull-up from cruise stalls the rotor speed at the top).
+    pub glide_pitch_offset_max_deg: f64,
+}
+
+impl Default for AutorotationLimits {
+    fn default() -> Self {
+        Self {
+            glide_speed_m_s: 35.0,
+            flare_height_m: 25.0,
+            cushion_height_m: 6.0,
+            cushion_time_s: 1.0,
+            touchdown_speed_m_s: 5.0,
+            cushion_sink_m_s: 1.5,
+            pitch_offset_max_deg: 18.0,
+            glide_pitch_offset_max_deg: 8.0,
+        }
+    }
+}
+
+/// Speed loop: pitch offset per m/s of forward-speed excess (rad per m/s), proportional.
+const SPEED_KP_RAD_PER_M_S: f64 = 0.04;
+/// Speed loop: integral (rad per m).
+const SPEED_KI_RAD_PER_M: f64 = 0.004;
+/// Rotor-speed loop: collective per rad/s of rotor overspeed (rad per rad/s).
+const ROTOR_KP: f64 = 0.03;
+/// Rotor-speed loop: integral (rad per rad).
+const ROTOR_KI: f64 = 0.01;
+/// Cushion: collective per m/s of sink in excess of the target (rad per m/s).
+const CUSHION_KP: f64 = 0.03;
+/// Fastest change of the pitch-attitude offset (rad/s): 10°/s.
+const PITCH_OFFSET_RATE_RAD_S: f64 = 0.1745;
+/// Bank of the glide's turn toward its point (deg).
+const GLIDE_BANK_DEG: f64 = 15.0;
+/// The glide turns toward its point only when it lies within this of the heading (deg);
+/// farther round, it glides straight ahead (a turn back costs height it may not have).
+const TURN_WITHIN_DEG: f64 = 90.0;
+/// Heading gain toward the glide's point (1/s).
+const HEADING_GAIN_1_S: f64 = 0.3;
+/// Below this distance the glide stops turning toward its point and flies straight (m).
+const STRAIGHT_WITHIN_M: f64 = 200.0;
+
+/// The guidance side: phase, heading and the SCAS reference.
+#[derive(Debug, Clone)]
+pub struct Glide {
+    limits: AutorotationLimits,
+    phase: Phase,
+    heading_rad: f64,
+    speed_integral_rad: f64,
+    /// The pitch-attitude offset asked of the SCAS (rad), rate-limited.
+    pitch_offset_rad: f64,
+}
+
+impl Glide {
+    /// An autorotation entered now, holding the present heading.
+    pub fn new(limits: AutorotationLimits, state: &VehicleState) -> Self {
+        Self {
+            limits,
+            phase: Phase::Glide,
+            heading_rad: state.euler_rad().2,
+            speed_integral_rad: 0.0,
+            pitch_offset_rad: 0.0,
+        }
+    }
+
+    /// The limits in use.
+    pub fn limits(&self) -> &AutorotationLimits {
+        &self.limits
+    }
+
+    /// The phase of the last update.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// One guidance period: the phase and the SCAS reference, gliding toward `toward`
+    /// (NED, m) when given, else straight ahead.
+    pub fn update(
+        &mut self,
+        dt_s: f64,
+        state: &VehicleState,
+        toward: Option<Vector3<f64>>,
+    ) -> (Phase, Reference) {
+        let l = self.limits;
+        let h = state.height_agl_m;
+        self.phase = if state.on_ground {
+            Phase::Ground
+        } else if self.phase == Phase::Cushion
+            || h < l.cushion_height_m
+            || (self.phase == Phase::Flare && h < state.vel_ned_m_s.z * l.cushion_time_s)
+        {
+            Phase::Cushion
+        } else if h < l.flare_height_m || self.phase == Phase::Flare {
+            Phase::Flare
+        } else {
+            Phase::Glide
+        };
+        let hv = state.heading_frame_velocity_m_s();
+        let speed_target = match self.phase {
+            Phase::Glide => l.glide_speed_m_s,
+            Phase::Flare => {
+                let f = ((h - l.cushion_height_m) / (l.flare_height_m - l.cushion_height_m))
+                    .clamp(0.0, 1.0);
+                l.touchdown_speed_m_s + f * (l.glide_speed_m_s - l.touchdown_speed_m_s)
+            }
+            Phase::Cushion | Phase::Ground => l.touchdown_speed_m_s.min(hv.x.max(0.0)),
+        };
+        // Faster than the target: nose up.
+        let excess = hv.x - speed_target;
+        let max = match self.phase {
+            Phase::Glide => l.glide_pitch_offset_max_deg,
+            _ => l.pitch_offset_max_deg,
+        }
+        .to_radians();
+        let p = SPEED_KP_RAD_PER_M_S * excess;
+        if (p + self.speed_integral_rad).abs() < max || excess * self.speed_integral_rad < 0.0 {
+            self.speed_integral_rad += SPEED_KI_RAD_PER_M * excess * dt_s;
+        }
+        let target = (p + self.speed_integral_rad).clamp(-max, max);
+        let step = PITCH_OFFSET_RATE_RAD_S * dt_s;
+        self.pitch_offset_rad += (target - self.pitch_offset_rad).clamp(-step, step);
+        let pitch_offset = self.pitch_offset_rad;
+
+        // Heading: toward the point while it is far and the aircraft is gliding.
+        let mut turn_rate = 0.0;
+        if let (Some(t), Phase::Glide) = (toward, self.phase) {
+            let d: Vector2<f64> = t.xy() - state.pos_ned_m.xy();
+            let err = crate::guidance::wrap_pi(d.y.atan2(d.x) - self.heading_rad);
+            if d.norm() > STRAIGHT_WITHIN_M && err.abs() < TURN_WITHIN_DEG.to_radians() {
+                let speed = hv.x.max(1.0);
+                let max_rate = sim::rigid_body::STANDARD_GRAVITY_M_S2
+                    * GLIDE_BANK_DEG.to_radians().tan()
+                    / speed;
+                turn_rate = (HEADING_GAIN_1_S * err).clamp(-max_rate, max_rate);
+            }
+        }
+        self.heading_rad = crate::guidance::wrap_pi(self.heading_rad + turn_rate * dt_s);
+        let reference = Reference {
+            forward_speed_m_s: hv.x,
+            forward_accel_m_s2: 0.0,
+            lateral_speed_m_s: 0.0,
+            climb_rate_m_s: hv.z,
+            heading_rad: self.heading_rad,
+            turn_rate_rad_s: turn_rate,
+            pitch_offset_rad: pitch_offset,
+        };
+        (self.phase, reference)
+    }
+}
+
+/// The control side: θ0 and Pa flown instead of the SCAS's commands.
+#[derive(Debug, Clone)]
+pub struct CollectiveLaw {
+    aircraft: Aircraft,
+    limits: AutorotationLimits,
+    /// The rotor-speed loop's integral part (rad); `None` until the first update.
+    theta0_integral_rad: Option<f64>,
+    /// The collective when the cushion began (rad).
+    cushion_start_rad: Option<f64>,
+}
+
+impl CollectiveLaw {
+    pub fn new(aircraft: &Aircraft, limits: AutorotationLimits) -> Self {
+        Self {
+            aircraft: aircraft.clone(),
+            limits,
+            theta0_integral_rad: None,
+            cushion_start_rad: None,
+        }
+    }
+
+    /// The rotor speed the law holds at this airspeed (rad/s): the governor's schedule.
+    pub fn rotor_speed_reference_rad_s(&self, state: &VehicleState) -> f64 {
+        self.aircraft
+            .drivetrain
+            .reference_rad_s(state.scheduling_airspeed_m_s().abs())
+    }
+
+    /// The SCAS's `command` with θ0 and Pa replaced for this phase.
+    pub fn shape(
+        &mut self,
+        dt_s: f64,
+        phase: Phase,
+        state: &VehicleState,
+        command: Controls,
+    ) -> Controls {
+        let range = &self.aircraft.actuators.channels[3];
+        let error = state.rotor_speed_rad_s - self.rotor_speed_reference_rad_s(state);
+        let integral = self
+            .theta0_integral_rad
+            .get_or_insert(state.controls.theta0_rad - ROTOR_KP * error);
+        let theta0 = match phase {
+            Phase::Glide | Phase::Flare => {
+                let t = *integral + ROTOR_KP * error;
+                // Conditional integration: not further past a collective limit.
+                let past =
+                    (t <= range.min_rad && error < 0.0) || (t >= range.max_rad && error > 0.0);
+                if !past {
+                    *integral += ROTOR_KI * error * dt_s;
+                }
+                t
+            }
+            Phase::Cushion => {
+                let start = *self
+                    .cushion_start_rad
+                    .get_or_insert(state.controls.theta0_rad);
+                // Sink (positive down) above the target raises the collective.
+                start + CUSHION_KP * (state.vel_ned_m_s.z - self.limits.cushion_sink_m_s)
+            }
+            Phase::Ground => self.aircraft.flat_pitch().theta0_rad,
+        }
+        .clamp(range.min_rad, range.max_rad);
+        let airspeed = state.airspeed_m_s();
+        let pa = zero_thrust_pa_rad(&self.aircraft.propellers, airspeed, state.rotor_speed_rad_s);
+        let pa_range = &self.aircraft.actuators.channels[4];
+        Controls {
+            theta0_rad: theta0,
+            pa_rad: pa.clamp(pa_range.min_rad, pa_range.max_rad),
+            ..command
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::rigid_body::ned_from_body_euler;
+
+    /// Level flight north at `speed` (air = ground), `height` m up, rotor at `omega`.
+    fn state(speed: f64, height: f64, omega: f64) -> VehicleState {
+        VehicleState {
+            time_s: 0.0,
+            pos_ned_m: Vector3::new(0.0, 0.0, -height),
+            vel_ned_m_s: Vector3::new(speed, 0.0, 8.0),
+            air_vel_body_m_s: Vector3::new(speed, 0.0, 0.0),
+            ned_from_body: ned_from_body_euler(0.0, 0.0, 0.0),
+            omega_body_rad_s: Vector3::zeros(),
+            rotor_speed_rad_s: omega,
+            power_fraction: 0.0,
+            height_agl_m: height,
+            on_ground: false,
+            controls: Controls {
+                theta0_rad: 0.2,
+                ..Controls::default()
+            },
+        }
+    }
+
+    #[test]
+    fn phases_by_height_and_the_speed_loop_pitches_up_when_fast() {
+        let l = AutorotationLimits::default();
+        let mut g = Glide::new(l, &state(36.0, 300.0, 30.0));
+        let (phase, r) = g.update(0.01, &state(36.0, 300.0, 30.0), None);
+        assert_eq!(phase, Phase::Glide);
+        // 1 m/s too fast: nose up, at first by the rate limit's step.
+        assert!((r.pitch_offset_rad - PITCH_OFFSET_RATE_RAD_S * 0.01).abs() < 1e-12);
+        // The SCAS sees no speed or climb error.
+        assert_eq!(r.forward_speed_m_s, 36.0);
+        assert_eq!(r.climb_rate_m_s, -8.0);
+        // After 1 s: kp·1 m/s plus ki·1 m/s·1 s.
+        let mut r = r;
+        for _ in 0..99 {
+            r = g.update(0.01, &state(36.0, 300.0, 30.0), None).1;
+        }
+        let expected = SPEED_KP_RAD_PER_M_S + SPEED_KI_RAD_PER_M;
+        assert!(
+            (r.pitch_offset_rad - expected).abs() < 1e-3,
+            "{}",
+            r.pitch_offset_rad
+        );
+        for _ in 0..100 {
+            r = g.update(0.01, &state(20.0, 300.0, 30.0), None).1;
+        }
+        assert!(
+            r.pitch_offset_rad < 0.0,
+            "slow: nose down {}",
+            r.pitch_offset_rad
+        );
+        // In the glide the offset stays within its gentler cap.
+        assert!(r.pitch_offset_rad >= -l.glide_pitch_offset_max_deg.to_radians() - 1e-12);
+        assert_eq!(
+            g.update(0.01, &state(35.0, 20.0, 30.0), None).0,
+            Phase::Flare
+        );
+        // Once flaring, a balloon above the flare height does not restart the glide.
+        assert_eq!(
+            g.update(0.01, &state(35.0, 30.0, 30.0), None).0,
+            Phase::Flare
+        );
+        assert_eq!(
+            g.update(0.01, &state(10.0, 3.0, 30.0), None).0,
+            Phase::Cushion
+        );
+        let mut s = state(5.0, 0.0, 30.0);
+        s.on_ground = true;
+        assert_eq!(g.update(0.01, &s, None).0, Phase::Ground);
+    }
+
+    #[test]
+    fn glide_turns_toward_a_point_ahead_within_the_bank_limit_and_not_back() {
+        let l = AutorotationLimits::default();
+        let s = state(35.0, 300.0, 30.0);
+        let mut g = Glide::new(l, &s);
+        // Home 2 km to the north-east: turn right (positive yaw rate), within the bank.
+        let (_, r) = g.update(0.01, &s, Some(Vector3::new(2000.0, 2000.0, 0.0)));
+        let max = sim::rigid_body::STANDARD_GRAVITY_M_S2 * GLIDE_BANK_DEG.to_radians().tan() / 35.0;
+        assert!(r.turn_rate_rad_s > 0.0 && r.turn_rate_rad_s <= max + 1e-12);
+        // Home behind: straight ahead.
+        let mut g = Glide::new(l, &s);
+        let (_, r) = g.update(0.01, &s, Some(Vector3::new(-2000.0, 100.0, 0.0)));
+        assert_eq!(r.turn_rate_rad_s, 0.0);
+    }
+
+    #[test]
+    fn the_collective_holds_rotor_speed_and_the_propellers_go_to_zero_thrust() {
+        let ac = Aircraft::default_aircraft();
+        let l = AutorotationLimits::default();
+        let reference = ac.drivetrain.reference_rad_s(35.0);
+        let mut law = CollectiveLaw::new(&ac, l);
+        // Bumpless: the first command is the collective's position.
+        let first = law.shape(
+            0.01,
+            Phase::Glide,
+            &state(35.0, 300.0, reference),
+            Controls::default(),
+        );
+        assert_eq!(first.theta0_rad, 0.2);
+        // Overspeed by 2 rad/s: more collective (load the rotor), kp·2.
+        let fast = law.shape(
+            0.01,
+            Phase::Glide,
+            &state(35.0, 300.0, reference + 2.0),
+            Controls::default(),
+        );
+        assert!((fast.theta0_rad - 0.2 - ROTOR_KP * 2.0).abs() < 1e-12);
+        let pa = zero_thrust_pa_rad(&ac.propellers, 35.0, reference + 2.0);
+        assert_eq!(fast.pa_rad, pa);
+        assert!(
+            pa > 0.0,
+            "forward flight: the zero-thrust pitch is positive, {pa}"
+        );
+        // On the gear: flat pitch.
+        let ground = law.shape(
+            0.01,
+            Phase::Ground,
+            &state(0.0, 0.0, reference),
+            Controls::default(),
+        );
+        assert_eq!(ground.theta0_rad, ac.flat_pitch().theta0_rad);
+    }
+}

@@ -1,0 +1,235 @@
+//! Failures as the aircraft's monitors see them, and what the autopilot does about each: one
+//! policy for the MAVLink vehicle and the scenario runner alike.
+//!
+//! Detection ([`Monitor`]): the engines' control units and the propellers' shaft-speed sensors
+//! report a flame-out, a lost engine or a stopped propeller within one control period (the
+//! monitor reads the failure the plant was given, as such a unit reads its engine). A servo is
+//! judged from outside, as a servo monitor does: a model of the healthy actuator (the aircraft
+//! file's lag, rate and position limits) is driven by the same commands, and the servo counts
+//! as failed once its measured position has stayed more than [`ACTUATOR_MISMATCH_DEG`] from
+//! the model's for [`ACTUATOR_MISMATCH_S`]. So an actuator that jams where it is commanded to
+//! stay goes unnoticed until the command moves, as on an aircraft.
+//!
+//! Response ([`response`]): a total power loss → autorotation (when enabled, else a landing
+//! under what power is left, i.e. none); one engine out → a landing within the remaining
+//! power; a lost propeller → a precautionary landing or return (a parameter); a failed
+//! actuator → a precautionary landing, the SCAS flying on with the others.
+
+use sim::actuators::Actuators;
+use sim::controls::Controls;
+use sim::failures::{ActuatorFault, EngineFailure, Failures};
+
+/// Command–position difference beyond which a servo monitor counts (deg).
+pub const ACTUATOR_MISMATCH_DEG: f64 = 1.0;
+/// How long the difference must last (s).
+pub const ACTUATOR_MISMATCH_S: f64 = 0.3;
+
+/// A failure as reported.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureKind {
+    /// Total power loss.
+    EnginesOut,
+    /// One of two engines out.
+    OneEngineOut,
+    /// Propeller `index` (of the aircraft file's list) lost.
+    PropellerLost(usize),
+    /// Actuator `index` (in [`Controls::NAMES`] order) does not follow its command.
+    ActuatorFailed(usize),
+}
+
+impl FailureKind {
+    /// A one-line description naming the part (`propeller_names` from the aircraft file).
+    pub fn describe(&self, propeller_names: &[String]) -> String {
+        match self {
+            Self::EnginesOut => "engine failure: total power loss".to_string(),
+            Self::OneEngineOut => "engine failure: one engine out, half power".to_string(),
+            Self::PropellerLost(i) => format!(
+                "propeller {} lost",
+                propeller_names.get(*i).map_or("?", String::as_str)
+            ),
+            Self::ActuatorFailed(i) => format!(
+                "actuator {} not following its command",
+                Controls::NAMES.get(*i).copied().unwrap_or("?")
+            ),
+        }
+    }
+}
+
+/// A failure, the simulated time it was detected, and its description naming the part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detected {
+    pub time_s: f64,
+    pub kind: FailureKind,
+    pub description: String,
+}
+
+/// The monitors (see the module docs).
+#[derive(Debug, Clone)]
+pub struct Monitor {
+    actuators: Actuators,
+    /// The healthy actuators' positions by the model (rad).
+    model: Controls,
+    reported: Vec<FailureKind>,
+    /// How long each actuator has been off the model (s).
+    mismatch_s: [f64; Controls::COUNT],
+}
+
+/// Euler sub-steps of the actuator model per control period (its lags are ≥ 0.05 s in the
+/// built-in aircraft, the period 0.01 s).
+const MODEL_SUBSTEPS: usize = 10;
+
+impl Monitor {
+    /// Monitors for an aircraft's actuators, standing at `positions`.
+    pub fn new(actuators: Actuators, positions: Controls) -> Self {
+        Self {
+            actuators,
+            model: positions,
+            reported: Vec::new(),
+            mismatch_s: [0.0; Controls::COUNT],
+        }
+    }
+
+    /// One control period: the failures newly detected, given the failures done to the
+    /// aircraft, the commands applied over the period and the actuators' positions at its end.
+    pub fn update(
+        &mut self,
+        dt_s: f64,
+        failures: &Failures,
+        commands: &Controls,
+        positions: &Controls,
+    ) -> Vec<FailureKind> {
+        let mut seen = Vec::new();
+        match failures.engine {
+            EngineFailure::None => {}
+            EngineFailure::Total => seen.push(FailureKind::EnginesOut),
+            EngineFailure::OneEngineOut => seen.push(FailureKind::OneEngineOut),
+        }
+        for i in 0..8 {
+            if failures.propeller_lost(i) {
+                seen.push(FailureKind::PropellerLost(i));
+            }
+        }
+        let h = dt_s / MODEL_SUBSTEPS as f64;
+        let healthy = [ActuatorFault::None; Controls::COUNT];
+        for _ in 0..MODEL_SUBSTEPS {
+            let rate = self.actuators.derivative(&self.model, commands, &healthy);
+            let (m, r) = (self.model.to_array(), rate.to_array());
+            self.model = Controls::from_array(std::array::from_fn(|i| m[i] + h * r[i]));
+        }
+        let (m, p) = (self.model.to_array(), positions.to_array());
+        for i in 0..Controls::COUNT {
+            let off = (m[i] - p[i]).abs() > ACTUATOR_MISMATCH_DEG.to_radians();
+            self.mismatch_s[i] = if off { self.mismatch_s[i] + dt_s } else { 0.0 };
+            if self.mismatch_s[i] >= ACTUATOR_MISMATCH_S - 1e-9 {
+                seen.push(FailureKind::ActuatorFailed(i));
+            }
+        }
+        seen.retain(|k| !self.reported.contains(k));
+        self.reported.extend_from_slice(&seen);
+        seen
+    }
+}
+
+/// What the autopilot does about a failure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Response {
+    Autorotate,
+    Land,
+    ReturnToLaunch,
+}
+
+/// The response to `kind`: `autorotation` is `AROT_ENABLE`, `return_on_propeller_loss` the
+/// choice of RTL over LAND after a lost propeller.
+pub fn response(kind: FailureKind, autorotation: bool, return_on_propeller_loss: bool) -> Response {
+    match kind {
+        FailureKind::EnginesOut if autorotation => Response::Autorotate,
+        FailureKind::PropellerLost(_) if return_on_propeller_loss => Response::ReturnToLaunch,
+        _ => Response::Land,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn monitor() -> Monitor {
+        Monitor::new(
+            sim::aircraft::Aircraft::default_aircraft().actuators,
+            Controls::default(),
+        )
+    }
+
+    #[test]
+    fn engines_and_propellers_are_reported_once_at_once() {
+        let mut m = monitor();
+        let f = Failures {
+            engine: EngineFailure::Total,
+            lost_propellers: 0b01,
+            ..Failures::NONE
+        };
+        let c = Controls::default();
+        assert_eq!(
+            m.update(0.01, &f, &c, &c),
+            vec![FailureKind::EnginesOut, FailureKind::PropellerLost(0)]
+        );
+        assert!(m.update(0.01, &f, &c, &c).is_empty());
+    }
+
+    /// The servo monitor against the plant's own actuators: a healthy Pa following a 2° step
+    /// is never reported; a jammed one is, 0.3 s after the model has left it by 1°, and not
+    /// while it is commanded where it is stuck.
+    #[test]
+    fn a_jam_is_seen_only_when_the_command_moves_away_for_long_enough() {
+        let actuators = sim::aircraft::Aircraft::default_aircraft().actuators;
+        let fly = |fault: ActuatorFault, step_at: usize| {
+            let mut m = Monitor::new(actuators, Controls::default());
+            let mut f = Failures::NONE;
+            f.actuators[4] = fault;
+            let mut position = Controls::default();
+            for k in 0..200 {
+                let command = Controls {
+                    pa_rad: if k >= step_at { 2f64.to_radians() } else { 0.0 },
+                    ..Controls::default()
+                };
+                // The plant's actuator, integrated finely.
+                for _ in 0..100 {
+                    let r = actuators.derivative(&position, &command, &f.actuators);
+                    position.pa_rad += 1e-4 * r.pa_rad;
+                }
+                if !m.update(0.01, &f, &command, &position).is_empty() {
+                    return Some(k);
+                }
+            }
+            None
+        };
+        assert_eq!(fly(ActuatorFault::None, 50), None);
+        assert_eq!(fly(ActuatorFault::Jammed, 500), None);
+        let k = fly(ActuatorFault::Jammed, 50).expect("detected");
+        // Pa's model needs about 0.05 s (lag 0.1 s, 2° step) to be 1° away, then 0.3 s.
+        assert!((80..=90).contains(&k), "after {k} periods");
+    }
+
+    #[test]
+    fn responses() {
+        assert_eq!(
+            response(FailureKind::EnginesOut, true, false),
+            Response::Autorotate
+        );
+        assert_eq!(
+            response(FailureKind::EnginesOut, false, false),
+            Response::Land
+        );
+        assert_eq!(
+            response(FailureKind::OneEngineOut, true, true),
+            Response::Land
+        );
+        assert_eq!(
+            response(FailureKind::PropellerLost(1), true, true),
+            Response::ReturnToLaunch
+        );
+        assert_eq!(
+            response(FailureKind::ActuatorFailed(3), true, true),
+            Response::Land
+        );
+    }
+}
