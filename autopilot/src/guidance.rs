@@ -673,6 +673,23 @@ mod tests {
         refs
     }
 
+    /// Guidance in a hover at 30 m at the origin, going `north_m` north at up to 68 m/s to a
+    /// stop, and the hovering state.
+    fn go_to_at_68_m_s(north_m: f64) -> (Guidance, VehicleState) {
+        let mut g = Guidance::new(GuidanceLimits::default());
+        let s = state_at(Vector3::new(0.0, 0.0, -30.0), Vector3::zeros(), 0.0, false);
+        g.set_goal(
+            Goal::GoTo {
+                position_ned_m: Vector3::new(north_m, 0.0, -30.0),
+                cruise_speed_m_s: 68.0,
+                exit_speed_m_s: 0.0,
+                heading_rad: None,
+            },
+            &s,
+        );
+        (g, s)
+    }
+
     #[test]
     fn wrap_keeps_angles_in_the_half_open_interval() {
         assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-12);
@@ -693,17 +710,7 @@ mod tests {
     #[test]
     fn go_to_at_cruise_speed_has_a_smooth_bounded_speed_reference_and_stops_at_the_target() {
         let l = GuidanceLimits::default();
-        let mut g = Guidance::new(l);
-        let mut s = state_at(Vector3::new(0.0, 0.0, -30.0), Vector3::zeros(), 0.0, false);
-        g.set_goal(
-            Goal::GoTo {
-                position_ned_m: Vector3::new(6000.0, 0.0, -30.0),
-                cruise_speed_m_s: 68.0,
-                exit_speed_m_s: 0.0,
-                heading_rad: None,
-            },
-            &s,
-        );
+        let (mut g, mut s) = go_to_at_68_m_s(6000.0);
         let refs = fly(&mut g, &mut s, 260.0);
         let peak = refs.iter().map(|r| r.forward_speed_m_s).fold(0.0, f64::max);
         assert!(peak > 67.0 && peak <= 68.0 + 1e-9, "peak speed {peak}");
@@ -735,17 +742,7 @@ mod tests {
     #[test]
     fn a_stop_from_cruise_does_not_overrun_the_point() {
         let l = GuidanceLimits::default();
-        let mut g = Guidance::new(l);
-        let mut s = state_at(Vector3::new(0.0, 0.0, -30.0), Vector3::zeros(), 0.0, false);
-        g.set_goal(
-            Goal::GoTo {
-                position_ned_m: Vector3::new(3000.0, 0.0, -30.0),
-                cruise_speed_m_s: 68.0,
-                exit_speed_m_s: 0.0,
-                heading_rad: None,
-            },
-            &s,
-        );
+        let (mut g, mut s) = go_to_at_68_m_s(3000.0);
         let mut furthest: f64 = 0.0;
         let mut hardest_end_braking: f64 = 0.0;
         let mut last_speed = 0.0;
