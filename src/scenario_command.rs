@@ -85,7 +85,7 @@ pub fn difference(a: &Run, b: &Run) -> RunDifference {
             xs.height_agl_m - ys.height_agl_m,
             (xe.0 - ye.0).to_degrees(),
             (xe.1 - ye.1).to_degrees(),
-            autopilot::guidance::wrap_pi(xe.2 - ye.2).to_degrees(),
+            sim::angle::wrap_pi(xe.2 - ye.2).to_degrees(),
         ];
         for (s, v) in sums.iter_mut().zip(d) {
             *s += v * v;

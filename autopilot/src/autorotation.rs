@@ -32,6 +32,7 @@ use crate::reference::Reference;
 use crate::state::VehicleState;
 use nalgebra::{Vector2, Vector3};
 use sim::aircraft::Aircraft;
+use sim::angle::wrap_pi;
 use sim::controls::Controls;
 use sim::propeller::zero_thrust_pa_rad;
 
@@ -190,7 +191,7 @@ impl Glide {
         let mut turn_rate = 0.0;
         if let (Some(t), Phase::Glide) = (toward, self.phase) {
             let d: Vector2<f64> = t.xy() - state.pos_ned_m.xy();
-            let err = crate::guidance::wrap_pi(d.y.atan2(d.x) - self.heading_rad);
+            let err = wrap_pi(d.y.atan2(d.x) - self.heading_rad);
             if d.norm() > STRAIGHT_WITHIN_M && err.abs() < TURN_WITHIN_DEG.to_radians() {
                 let speed = hv.x.max(1.0);
                 let max_rate = sim::rigid_body::STANDARD_GRAVITY_M_S2
@@ -199,7 +200,7 @@ impl Glide {
                 turn_rate = (HEADING_GAIN_1_S * err).clamp(-max_rate, max_rate);
             }
         }
-        self.heading_rad = crate::guidance::wrap_pi(self.heading_rad + turn_rate * dt_s);
+        self.heading_rad = wrap_pi(self.heading_rad + turn_rate * dt_s);
         let reference = Reference {
             forward_speed_m_s: hv.x,
             forward_accel_m_s2: 0.0,

@@ -42,8 +42,8 @@ use crate::goal::{Goal, GuidanceStatus};
 use crate::reference::Reference;
 use crate::state::VehicleState;
 use nalgebra::{Vector2, Vector3};
+use sim::angle::wrap_pi;
 use sim::rigid_body::STANDARD_GRAVITY_M_S2;
-use std::f64::consts::PI;
 
 /// The guidance's tuning values and limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,6 +120,10 @@ const FEED_FORWARD_STEP_S: f64 = 0.01;
 /// (1/s).
 const HEADING_GAIN_1_S: f64 = 1.0;
 
+/// Parameter name of the bank limit of coordinated turns (deg), which a mission's turns are
+/// also planned with.
+pub const BANK_MAX_TUNABLE: &str = "GD_BANK_MAX";
+
 /// The guidance values exposed as parameters (MAVLink param_id, ≤ 16 characters) with their
 /// allowed ranges.
 const KNOBS: [(&str, f64, f64); 7] = [
@@ -128,7 +132,7 @@ const KNOBS: [(&str, f64, f64); 7] = [
     ("GD_JERK", 0.1, 4.0),
     ("GD_CLIMB_RATE", 0.5, 8.0),
     ("GD_DESCENT_RATE", 0.5, 5.0),
-    ("GD_BANK_MAX", 5.0, 35.0),
+    (BANK_MAX_TUNABLE, 5.0, 35.0),
     ("GD_ACCEPT_RAD", 0.5, 50.0),
 ];
 
@@ -140,7 +144,7 @@ impl GuidanceLimits {
             "GD_JERK" => &mut self.jerk_m_s3,
             "GD_CLIMB_RATE" => &mut self.climb_rate_m_s,
             "GD_DESCENT_RATE" => &mut self.descent_rate_m_s,
-            "GD_BANK_MAX" => &mut self.bank_max_deg,
+            BANK_MAX_TUNABLE => &mut self.bank_max_deg,
             "GD_ACCEPT_RAD" => &mut self.acceptance_radius_m,
             _ => return None,
         })
@@ -603,15 +607,6 @@ impl Guidance {
     }
 }
 
-/// An angle wrapped into (−π, π].
-pub fn wrap_pi(a: f64) -> f64 {
-    let mut x = (a + PI).rem_euclid(2.0 * PI) - PI;
-    if x <= -PI {
-        x += 2.0 * PI;
-    }
-    x
-}
-
 /// 0 below `lo`, 1 above `hi`, a C¹ cubic between.
 fn smoothstep(lo: f64, hi: f64, x: f64) -> f64 {
     let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
@@ -624,6 +619,7 @@ mod tests {
     use nalgebra::UnitQuaternion;
     use sim::controls::Controls;
     use sim::rigid_body::ned_from_body_euler;
+    use std::f64::consts::PI;
 
     fn state_at(
         pos: Vector3<f64>,
@@ -688,14 +684,6 @@ mod tests {
             &s,
         );
         (g, s)
-    }
-
-    #[test]
-    fn wrap_keeps_angles_in_the_half_open_interval() {
-        assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_pi(-PI) - PI).abs() < 1e-12);
-        assert!((wrap_pi(0.5) - 0.5).abs() < 1e-15);
-        assert!((wrap_pi(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-12);
     }
 
     #[test]

@@ -42,12 +42,12 @@ use crate::design::{command_mix, yaw_split};
 use crate::gains::{
     CHANNEL_COUNT, CHANNELS, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT,
 };
-use crate::guidance::wrap_pi;
 use crate::reference::Reference;
 use crate::state::VehicleState;
 use nalgebra::{Rotation3, SVector, Vector3};
 use sim::actuators::Actuators;
 use sim::aircraft::Aircraft;
+use sim::angle::wrap_pi;
 use sim::controls::Controls;
 use sim::lpv::{INPUTS, STATES};
 use sim::rigid_body::STANDARD_GRAVITY_M_S2;

@@ -9,7 +9,8 @@
 //!   `DO_CHANGE_SPEED`). It stops there (exit speed 0) when it holds (p1 > 0), when the next
 //!   navigation item is not a waypoint with a position, or when it is the last; otherwise it
 //!   passes through at the speed that lets the turn onto the next leg be flown inside the
-//!   acceptance circle with a lateral acceleration of g·tan 30° (≈ 5.7 m/s²): a turn of angle θ
+//!   acceptance circle at the bank guidance flies (its `GD_BANK_MAX`, 25° by default:
+//!   a = g·tan 25° ≈ 4.6 m/s²): a turn of angle θ
 //!   on a circle of radius r tangent to both legs starts r·tan(θ/2) before the corner, so
 //!   v = √(a·D / tan(θ/2)) with D the acceptance radius. The acceptance radius is p2 when
 //!   given; otherwise 2 m for a stop and, passing through, one second of cruise (2…100 m),
@@ -43,14 +44,13 @@ use crate::plan::{Mission, MissionItem};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
 use nalgebra::Vector3;
+use sim::rigid_body::STANDARD_GRAVITY_M_S2;
 use std::collections::BTreeMap;
 
 /// Lowest height above home a return to launch flies at (m).
 pub const RTL_MIN_HEIGHT_M: f64 = 15.0;
 /// Acceptance radius of a waypoint the aircraft stops at, when the item gives none (m).
 pub const STOP_RADIUS_M: f64 = 2.0;
-/// Lateral acceleration a pass-through turn is planned with: g·tan 30° (m/s²).
-pub const TURN_ACCEL_M_S2: f64 = 9.806_65 * 0.577_350_269_189_625_8;
 /// Below this exit speed (m/s) a waypoint is flown as a stop.
 const MIN_PASS_SPEED_M_S: f64 = 0.5;
 /// Items completed at once (DO items, jumps) processed in one update at most; the rest wait
@@ -204,7 +204,9 @@ impl Executor {
 
     /// Called every control period while in AUTO: the goal to fly when it changes, and the
     /// events of this period. `origin` is the NED frame's origin (and home unless one was
-    /// set); `cruise_speed_m_s` the vehicle's cruise speed, until a `DO_CHANGE_SPEED`.
+    /// set); `cruise_speed_m_s` the vehicle's cruise speed, until a `DO_CHANGE_SPEED`;
+    /// `bank_max_deg` the bank guidance flies turns at (its `GD_BANK_MAX`), with which
+    /// pass-through turns are planned.
     pub fn update(
         &mut self,
         mission: &Mission,
@@ -212,6 +214,7 @@ impl Executor {
         status: &GuidanceStatus,
         origin: &GeoOrigin,
         cruise_speed_m_s: f64,
+        bank_max_deg: f64,
     ) -> (Option<Goal>, Vec<ExecutorEvent>) {
         let mut goal = None;
         let mut events = Vec::new();
@@ -224,6 +227,7 @@ impl Executor {
             status,
             origin,
             cruise_m_s: cruise_speed_m_s,
+            turn_accel_m_s2: STANDARD_GRAVITY_M_S2 * bank_max_deg.to_radians().tan(),
         };
         for _ in 0..MAX_ITEMS_PER_UPDATE {
             match self.step(&ctx, &mut goal, &mut events) {
@@ -412,6 +416,7 @@ impl Executor {
                         next_target,
                         cruise.min(next_cruise),
                         given_radius,
+                        ctx.turn_accel_m_s2,
                     ),
                     None => (
                         0.0,
@@ -598,6 +603,8 @@ struct Context<'a> {
     status: &'a GuidanceStatus,
     origin: &'a GeoOrigin,
     cruise_m_s: f64,
+    /// Lateral acceleration pass-through turns are planned with, g·tan(bank) (m/s²).
+    turn_accel_m_s2: f64,
 }
 
 /// Exit speed (m/s) and acceptance radius (m) passing through `corner` from `from` onto the
@@ -608,6 +615,7 @@ fn pass_through(
     next: Vector3<f64>,
     cruise_m_s: f64,
     given_radius_m: f64,
+    turn_accel_m_s2: f64,
 ) -> (f64, f64) {
     let leg_in = (corner - from).xy();
     let leg_out = (next - corner).xy();
@@ -626,7 +634,7 @@ fn pass_through(
     let exit = if half_tan < 1e-9 {
         cruise_m_s
     } else {
-        (TURN_ACCEL_M_S2 * radius / half_tan).sqrt().min(cruise_m_s)
+        (turn_accel_m_s2 * radius / half_tan).sqrt().min(cruise_m_s)
     };
     if exit < MIN_PASS_SPEED_M_S {
         // A near reversal: stop there instead.
@@ -754,7 +762,7 @@ mod tests {
         ex.start(mission, 0);
         let (mut goals, mut events) = (Vec::new(), Vec::new());
         while f.state.time_s < max_s && ex.running() {
-            let (g, ev) = ex.update(mission, &f.state, &f.status, &origin(), cruise_m_s);
+            let (g, ev) = ex.update(mission, &f.state, &f.status, &origin(), cruise_m_s, 25.0);
             if let Some(g) = g {
                 f.goal = g;
                 goals.push(g);
@@ -808,9 +816,9 @@ mod tests {
             "{wp1}"
         );
         assert_eq!((cruise_speed_m_s, heading_rad), (12.0, None));
-        // A 90° turn with a 12 m acceptance circle at 30° of bank: √(g tan 30° · 12 / tan 45°)
-        // = √(5.6618 · 12) = 8.243 m/s.
-        let want = 8.243;
+        // A 90° turn with a 12 m acceptance circle at guidance's 25° of bank:
+        // √(g tan 25° · 12 / tan 45°) = √(4.5728 · 12) = 7.408 m/s.
+        let want = 7.408;
         assert!(
             (exit_speed_m_s - want).abs() < 0.05,
             "exit {exit_speed_m_s} vs {want}"
@@ -910,7 +918,7 @@ mod tests {
         let mut ex = Executor::new();
         ex.start(&m, 1);
         let f = FakeFlight::new();
-        let (_, ev) = ex.update(&m, &f.state, &f.status, &origin(), 10.0);
+        let (_, ev) = ex.update(&m, &f.state, &f.status, &origin(), 10.0, 25.0);
         assert_eq!(
             ev,
             vec![
@@ -1066,22 +1074,47 @@ mod tests {
         assert!(Executor::new().set_current(&Mission::default(), 1).is_err());
     }
 
+    /// g·tan 25° (m/s²), written out: guidance's default bank.
+    const G_TAN_25: f64 = 9.806_65 * 0.466_307_658_154_998_8;
+
     #[test]
     fn pass_through_speed_follows_the_turn() {
         let o = Vector3::zeros();
         let corner = Vector3::new(200.0, 0.0, 0.0);
         // Straight on: full speed; reversal: stop; 90° with a given radius of 30 m.
         assert_eq!(
-            pass_through(o, corner, Vector3::new(400.0, 0.0, 0.0), 40.0, 0.0).0,
+            pass_through(
+                o,
+                corner,
+                Vector3::new(400.0, 0.0, 0.0),
+                40.0,
+                0.0,
+                G_TAN_25
+            )
+            .0,
             40.0
         );
-        assert!(pass_through(o, corner, Vector3::new(0.0, 0.0, 0.0), 40.0, 0.0).0 < 1e-6);
-        let (v, r) = pass_through(o, corner, Vector3::new(200.0, 200.0, 0.0), 40.0, 30.0);
+        assert!(pass_through(o, corner, Vector3::new(0.0, 0.0, 0.0), 40.0, 0.0, G_TAN_25).0 < 1e-6);
+        let (v, r) = pass_through(
+            o,
+            corner,
+            Vector3::new(200.0, 200.0, 0.0),
+            40.0,
+            30.0,
+            G_TAN_25,
+        );
         assert_eq!(r, 30.0);
-        // √(5.6618 · 30) = 13.033 m/s.
-        assert!((v - 13.033).abs() < 1e-3, "{v}");
+        // √(4.5728 · 30) = 11.713 m/s.
+        assert!((v - 11.713).abs() < 1e-3, "{v}");
         // The radius never exceeds half the shorter leg.
-        let (_, r) = pass_through(o, corner, Vector3::new(210.0, 10.0, 0.0), 40.0, 0.0);
+        let (_, r) = pass_through(
+            o,
+            corner,
+            Vector3::new(210.0, 10.0, 0.0),
+            40.0,
+            0.0,
+            G_TAN_25,
+        );
         assert!((r - 0.5 * 200f64.sqrt()).abs() < 1e-9, "{r}");
     }
 
@@ -1091,7 +1124,7 @@ mod tests {
         let mut ex = Executor::new();
         ex.start(&m, 0);
         let f = FakeFlight::new();
-        let (g, ev) = ex.update(&m, &f.state, &f.status, &origin(), 10.0);
+        let (g, ev) = ex.update(&m, &f.state, &f.status, &origin(), 10.0, 25.0);
         assert_eq!(g, None);
         assert_eq!(
             ev,

@@ -54,9 +54,11 @@ use crate::telemetry::{self, FlightMode, Home, MissionProgress, Scheduler, Snaps
 use crate::transfer::{Handled, MissionContext, MissionTransfer};
 use autopilot::failsafe::{self, Detected, FailureKind, Response};
 use autopilot::goal::Goal;
+use autopilot::guidance::{BANK_MAX_TUNABLE, GuidanceLimits};
 use mavlink::MessageData;
 use nalgebra::Vector3;
 use sim::actuators::Actuators;
+use sim::angle::wrap_pi;
 use std::cell::{Cell, RefCell};
 use std::path::PathBuf;
 
@@ -603,12 +605,19 @@ impl Vehicle {
     fn run_executor(&mut self, flight: &mut dyn FlightSystem, out: &mut Vec<Outgoing>) {
         let state = flight.state();
         let status = flight.status();
+        // Turns are planned at the bank guidance flies them (a flight without the tunable:
+        // guidance's default).
+        let bank_max_deg = self
+            .params
+            .get(BANK_MAX_TUNABLE)
+            .unwrap_or(GuidanceLimits::default().bank_max_deg);
         let (goal, events) = self.executor.update(
             &self.mission,
             &state,
             &status,
             &self.config.origin,
             self.cruise_speed_m_s,
+            bank_max_deg,
         );
         if let Some(goal) = goal {
             self.set_goal(flight, goal);
@@ -1872,16 +1881,6 @@ fn absent_equipment(command: MavCmd) -> Option<&'static str> {
 fn command_name(command: MavCmd) -> String {
     let name = format!("{command:?}");
     name.strip_prefix("MAV_CMD_").unwrap_or(&name).to_string()
-}
-
-/// An angle in (−π, π].
-fn wrap_pi(a: f64) -> f64 {
-    let w = a.rem_euclid(std::f64::consts::TAU);
-    if w > std::f64::consts::PI {
-        w - std::f64::consts::TAU
-    } else {
-        w
-    }
 }
 
 fn broadcast(message: MavMessage) -> Outgoing {

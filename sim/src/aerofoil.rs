@@ -19,6 +19,7 @@
 //! model. A table given in the file is resampled onto that grid at load by bilinear
 //! interpolation of its own breakpoints; values at breakpoints on the grid are kept exactly.
 
+use crate::angle::wrap_pi;
 use crate::table::Table2;
 
 /// Grid of the stored table: α step (deg), Mach step, and their counts.
@@ -91,16 +92,6 @@ pub struct Aerofoil {
     pub name: String,
     /// (CL, CD) at α = −180° + i·1°, M = j·0.05, row-major in α.
     grid: Vec<[f64; 2]>,
-}
-
-/// Wraps an angle to [−π, π].
-#[inline]
-pub fn wrap_pi(a: f64) -> f64 {
-    if (-PI..=PI).contains(&a) {
-        a
-    } else {
-        a - 2.0 * PI * (a / (2.0 * PI)).round()
-    }
 }
 
 impl Aerofoil {

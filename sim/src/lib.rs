@@ -8,6 +8,7 @@
 pub mod actuators;
 pub mod aerofoil;
 pub mod aircraft;
+pub mod angle;
 pub mod atmosphere;
 pub mod controls;
 pub mod drivetrain;

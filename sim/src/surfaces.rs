@@ -78,7 +78,7 @@
 //! effectiveness = 0.45
 //! ```
 
-use crate::aerofoil::wrap_pi;
+use crate::angle::wrap_pi;
 use crate::loads::{AirData, Loads};
 use crate::rotor_wash;
 use crate::table::Table1;

@@ -3,9 +3,9 @@
 
 use super::Sample;
 use super::file::Criteria;
-use autopilot::guidance::wrap_pi;
 use nalgebra::Vector3;
 use serde::Serialize;
+use sim::angle::wrap_pi;
 use sim::drivetrain::RAD_S_PER_RPM;
 
 /// Gear height above which the aircraft counts as airborne for the judging (m).
