@@ -5,7 +5,7 @@
 //! MAVLink vehicle ([`mission::flight::FlightSystem`]) and the closed-loop tests all fly this.
 
 use anyhow::{Context, Result, bail};
-use autopilot::autorotation::{AutorotationLimits, CollectiveLaw};
+use autopilot::autorotation::CollectiveLaw;
 use autopilot::failsafe::{Detected, Monitor};
 use autopilot::gains::{CHANNELS, GainSchedule};
 use autopilot::goal::{Goal, GuidanceStatus};
@@ -207,7 +207,7 @@ impl Flight {
             rest_height_m: rest_height_m(&aircraft),
             monitor: Monitor::new(aircraft.actuators, commands),
             detected: Vec::new(),
-            autorotation: CollectiveLaw::new(&aircraft, AutorotationLimits::default()),
+            autorotation: CollectiveLaw::default(),
             model,
             aircraft,
         };
@@ -347,9 +347,14 @@ impl FlightSystem for Flight {
                     self.engage_scas();
                 }
                 let scas = self.scas.update(CONTROL_PERIOD_S, &reference, &state);
-                self.commands = self
-                    .autorotation
-                    .shape(CONTROL_PERIOD_S, phase, &state, scas);
+                self.commands = self.autorotation.shape(
+                    &self.aircraft,
+                    self.guidance.autorotation_limits(),
+                    CONTROL_PERIOD_S,
+                    phase,
+                    &state,
+                    scas,
+                );
                 self.reference = Some(reference);
             }
             Output::Ground => {
@@ -406,7 +411,7 @@ impl FlightSystem for Flight {
     fn set_goal(&mut self, goal: Goal) {
         if matches!(goal, Goal::Autorotate { .. }) {
             // A fresh rotor-speed loop, bumpless from the collective's position.
-            self.autorotation = CollectiveLaw::new(&self.aircraft, AutorotationLimits::default());
+            self.autorotation = CollectiveLaw::default();
         }
         self.guidance.set_goal(goal, &self.state);
         // The last status belongs to the previous goal.

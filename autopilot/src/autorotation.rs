@@ -129,16 +129,6 @@ impl Glide {
         }
     }
 
-    /// The limits in use.
-    pub fn limits(&self) -> &AutorotationLimits {
-        &self.limits
-    }
-
-    /// The phase of the last update.
-    pub fn phase(&self) -> Phase {
-        self.phase
-    }
-
     /// One guidance period: the phase and the SCAS reference, gliding toward `toward`
     /// (NED, m) when given, else straight ahead.
     pub fn update(
@@ -214,11 +204,10 @@ impl Glide {
     }
 }
 
-/// The control side: θ0 and Pa flown instead of the SCAS's commands.
-#[derive(Debug, Clone)]
+/// The control side: θ0 and Pa flown instead of the SCAS's commands. Its state is that of
+/// one autorotation (the default: none begun).
+#[derive(Debug, Clone, Default)]
 pub struct CollectiveLaw {
-    aircraft: Aircraft,
-    limits: AutorotationLimits,
     /// The rotor-speed loop's integral part (rad); `None` until the first update.
     theta0_integral_rad: Option<f64>,
     /// The collective when the cushion began (rad).
@@ -226,32 +215,23 @@ pub struct CollectiveLaw {
 }
 
 impl CollectiveLaw {
-    pub fn new(aircraft: &Aircraft, limits: AutorotationLimits) -> Self {
-        Self {
-            aircraft: aircraft.clone(),
-            limits,
-            theta0_integral_rad: None,
-            cushion_start_rad: None,
-        }
-    }
-
-    /// The rotor speed the law holds at this airspeed (rad/s): the governor's schedule.
-    pub fn rotor_speed_reference_rad_s(&self, state: &VehicleState) -> f64 {
-        self.aircraft
-            .drivetrain
-            .reference_rad_s(state.scheduling_airspeed_m_s().abs())
-    }
-
-    /// The SCAS's `command` with θ0 and Pa replaced for this phase.
+    /// The SCAS's `command` with θ0 and Pa replaced for this phase, for `aircraft` (its
+    /// governor schedule, collective and Pa ranges, propellers) and the autorotation's
+    /// `limits`. The rotor speed held is the governor's schedule at the airspeed.
     pub fn shape(
         &mut self,
+        aircraft: &Aircraft,
+        limits: &AutorotationLimits,
         dt_s: f64,
         phase: Phase,
         state: &VehicleState,
         command: Controls,
     ) -> Controls {
-        let range = &self.aircraft.actuators.channels[3];
-        let error = state.rotor_speed_rad_s - self.rotor_speed_reference_rad_s(state);
+        let range = &aircraft.actuators.channels[3];
+        let reference = aircraft
+            .drivetrain
+            .reference_rad_s(state.scheduling_airspeed_m_s().abs());
+        let error = state.rotor_speed_rad_s - reference;
         let integral = self
             .theta0_integral_rad
             .get_or_insert(state.controls.theta0_rad - ROTOR_KP * error);
@@ -271,14 +251,14 @@ impl CollectiveLaw {
                     .cushion_start_rad
                     .get_or_insert(state.controls.theta0_rad);
                 // Sink (positive down) above the target raises the collective.
-                start + CUSHION_KP * (state.vel_ned_m_s.z - self.limits.cushion_sink_m_s)
+                start + CUSHION_KP * (state.vel_ned_m_s.z - limits.cushion_sink_m_s)
             }
-            Phase::Ground => self.aircraft.flat_pitch().theta0_rad,
+            Phase::Ground => aircraft.flat_pitch().theta0_rad,
         }
         .clamp(range.min_rad, range.max_rad);
         let airspeed = state.airspeed_m_s();
-        let pa = zero_thrust_pa_rad(&self.aircraft.propellers, airspeed, state.rotor_speed_rad_s);
-        let pa_range = &self.aircraft.actuators.channels[4];
+        let pa = zero_thrust_pa_rad(&aircraft.propellers, airspeed, state.rotor_speed_rad_s);
+        let pa_range = &aircraft.actuators.channels[4];
         Controls {
             theta0_rad: theta0,
             pa_rad: pa.clamp(pa_range.min_rad, pa_range.max_rad),
@@ -382,9 +362,11 @@ mod tests {
         let ac = Aircraft::default_aircraft();
         let l = AutorotationLimits::default();
         let reference = ac.drivetrain.reference_rad_s(35.0);
-        let mut law = CollectiveLaw::new(&ac, l);
+        let mut law = CollectiveLaw::default();
         // Bumpless: the first command is the collective's position.
         let first = law.shape(
+            &ac,
+            &l,
             0.01,
             Phase::Glide,
             &state(35.0, 300.0, reference),
@@ -393,6 +375,8 @@ mod tests {
         assert_eq!(first.theta0_rad, 0.2);
         // Overspeed by 2 rad/s: more collective (load the rotor), kp·2.
         let fast = law.shape(
+            &ac,
+            &l,
             0.01,
             Phase::Glide,
             &state(35.0, 300.0, reference + 2.0),
@@ -407,6 +391,8 @@ mod tests {
         );
         // On the gear: flat pitch.
         let ground = law.shape(
+            &ac,
+            &l,
             0.01,
             Phase::Ground,
             &state(0.0, 0.0, reference),

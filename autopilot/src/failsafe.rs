@@ -104,7 +104,7 @@ impl Monitor {
             EngineFailure::Total => seen.push(FailureKind::EnginesOut),
             EngineFailure::OneEngineOut => seen.push(FailureKind::OneEngineOut),
         }
-        for i in 0..8 {
+        for i in 0..u8::BITS as usize {
             if failures.propeller_lost(i) {
                 seen.push(FailureKind::PropellerLost(i));
             }

@@ -242,6 +242,11 @@ impl Guidance {
         &self.limits
     }
 
+    /// The tuning of autorotations.
+    pub fn autorotation_limits(&self) -> &AutorotationLimits {
+        &self.autorotation
+    }
+
     /// Mutable access to the limits (parameters).
     pub fn limits_mut(&mut self) -> &mut GuidanceLimits {
         &mut self.limits

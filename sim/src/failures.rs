@@ -78,12 +78,23 @@ impl Failures {
 
     /// Whether propeller `index` (of the aircraft file's list) is lost.
     pub fn propeller_lost(&self, index: usize) -> bool {
-        index < 8 && self.lost_propellers & (1 << index) != 0
+        index < u8::BITS as usize && self.lost_propellers & (1 << index) != 0
     }
 
-    /// Whether anything has failed.
-    pub fn any(&self) -> bool {
-        *self != Self::NONE
+    /// These failures and `more` besides: `more`'s engine state and actuator faults where it
+    /// has them, the lost propellers of both.
+    pub fn with(self, more: Failures) -> Failures {
+        Failures {
+            engine: match more.engine {
+                EngineFailure::None => self.engine,
+                e => e,
+            },
+            lost_propellers: self.lost_propellers | more.lost_propellers,
+            actuators: std::array::from_fn(|i| match more.actuators[i] {
+                ActuatorFault::None => self.actuators[i],
+                a => a,
+            }),
+        }
     }
 }
 
@@ -101,7 +112,17 @@ mod tests {
             ..Failures::NONE
         };
         assert!(!f.propeller_lost(0) && f.propeller_lost(1) && !f.propeller_lost(9));
-        assert!(f.any() && !Failures::NONE.any());
         assert_eq!(Failures::default(), Failures::NONE);
+        // Adding failures keeps the earlier ones.
+        let mut jam = Failures::NONE;
+        jam.actuators[4] = ActuatorFault::Jammed;
+        let both = f.with(jam).with(Failures {
+            engine: EngineFailure::Total,
+            lost_propellers: 0b01,
+            ..Failures::NONE
+        });
+        assert_eq!(both.lost_propellers, 0b11);
+        assert_eq!(both.engine, EngineFailure::Total);
+        assert_eq!(both.actuators[4], ActuatorFault::Jammed);
     }
 }

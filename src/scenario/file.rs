@@ -138,14 +138,10 @@ impl FailureSpec {
         }
     }
 
-    /// `failures` with this one added, for an aircraft (its propellers by name).
-    pub fn apply(
-        &self,
-        failures: sim::failures::Failures,
-        aircraft: &sim::aircraft::Aircraft,
-    ) -> Result<sim::failures::Failures> {
-        use sim::failures::{ActuatorFault, EngineFailure};
-        let mut f = failures;
+    /// This failure for an aircraft (its propellers by name), on its own.
+    pub fn resolve(&self, aircraft: &sim::aircraft::Aircraft) -> Result<sim::failures::Failures> {
+        use sim::failures::{ActuatorFault, EngineFailure, Failures};
+        let mut f = Failures::NONE;
         match self {
             Self::Engine => f.engine = EngineFailure::Total,
             Self::OneEngineOut => f.engine = EngineFailure::OneEngineOut,
@@ -162,7 +158,7 @@ impl FailureSpec {
                         names.join(", ")
                     );
                 };
-                f.lost_propellers |= 1 << i;
+                f.lost_propellers = 1 << i;
             }
             Self::Jam(c) => f.actuators[*c] = ActuatorFault::Jammed,
             Self::Runaway {

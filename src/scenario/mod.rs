@@ -111,13 +111,19 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
         },
     };
     let aircraft = setup.aircraft;
-    // Every failure names a part of this aircraft: refused before anything flies.
-    for (i, step) in scenario.steps.iter().enumerate() {
-        if let Some(spec) = &step.fail {
-            spec.apply(sim::failures::Failures::NONE, &aircraft)
-                .with_context(|| format!("step[{}]", i + 1))?;
-        }
-    }
+    // Every failure names a part of this aircraft: resolved, or refused, before anything flies.
+    let step_failures = scenario
+        .steps
+        .iter()
+        .enumerate()
+        .map(|(i, step)| {
+            step.fail
+                .as_ref()
+                .map(|spec| spec.resolve(&aircraft))
+                .transpose()
+                .with_context(|| format!("step[{}]", i + 1))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let drivetrain = aircraft.drivetrain.clone();
     let pitch_table = aircraft.trim.pitch_rad.clone();
     let propellers = aircraft.propellers.clone();
@@ -128,7 +134,6 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
             propellers.len()
         );
     }
-    let fail_aircraft = aircraft.clone();
     let mut flight = Flight::new(FlightSetup {
         aircraft,
         lpv: setup.lpv,
@@ -151,18 +156,17 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
     // Set once a failure has been responded to: the timeline is over, the response flies on
     // until the aircraft is down.
     let mut responding = false;
-    let begin_step = |flight: &mut Flight, step: &Step| -> Result<()> {
-        flight.set_goal(step.goal(&flight.state()));
-        if let Some(spec) = &step.fail {
-            let f = spec.apply(flight.failures(), &fail_aircraft)?;
+    let begin_step = |flight: &mut Flight, index: usize| -> Result<()> {
+        flight.set_goal(scenario.steps[index].goal(&flight.state()));
+        if let Some(f) = step_failures[index] {
             flight
-                .set_failures(f)
+                .set_failures(flight.failures().with(f))
                 .map_err(|why| anyhow::anyhow!("{why}"))?;
         }
         Ok(())
     };
-    if let Some(step) = scenario.steps.first() {
-        begin_step(&mut flight, step)?;
+    if !scenario.steps.is_empty() {
+        begin_step(&mut flight, 0)?;
     }
     for k in 0..=max_periods {
         let state = flight.state();
@@ -211,52 +215,51 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
                 done = true;
                 continue;
             }
-            if k == max_periods {
+        } else {
+            // Timeline.
+            let step = &scenario.steps[step_index];
+            let t = state.time_s;
+            if reached_at.is_none() && status.reached {
+                reached_at = Some(t);
+            }
+            let finished = match reached_at {
+                Some(at) => t - at >= step.dwell_s,
+                None => false,
+            };
+            if finished {
+                step_index += 1;
+                reached_at = None;
+                step_started_s = t;
+                if step_index == scenario.steps.len() {
+                    done = true;
+                    continue;
+                }
+                begin_step(&mut flight, step_index)?;
+            } else if let Some(limit) = step.timeout_s
+                && t - step_started_s > limit
+            {
                 aborted = Some(format!(
-                    "time limit duration_s = {} s reached before the landing after the failure",
-                    scenario.duration_s
+                    "step {} ({}) not reached within its timeout of {limit} s",
+                    step_index + 1,
+                    step.goal.name()
                 ));
                 break;
             }
-            flight.step();
-            continue;
-        }
-        // Timeline.
-        let step = &scenario.steps[step_index];
-        let t = state.time_s;
-        if reached_at.is_none() && status.reached {
-            reached_at = Some(t);
-        }
-        let finished = match reached_at {
-            Some(at) => t - at >= step.dwell_s,
-            None => false,
-        };
-        if finished {
-            step_index += 1;
-            reached_at = None;
-            step_started_s = t;
-            if step_index == scenario.steps.len() {
-                done = true;
-                continue;
-            }
-            begin_step(&mut flight, &scenario.steps[step_index])?;
-        } else if let Some(limit) = step.timeout_s
-            && t - step_started_s > limit
-        {
-            aborted = Some(format!(
-                "step {} ({}) not reached within its timeout of {limit} s",
-                step_index + 1,
-                step.goal.name()
-            ));
-            break;
         }
         if k == max_periods {
-            aborted = Some(format!(
-                "time limit duration_s = {} s reached in step {} ({})",
-                scenario.duration_s,
-                step_index + 1,
-                step.goal.name()
-            ));
+            aborted = Some(if responding {
+                format!(
+                    "time limit duration_s = {} s reached before the landing after the failure",
+                    scenario.duration_s
+                )
+            } else {
+                format!(
+                    "time limit duration_s = {} s reached in step {} ({})",
+                    scenario.duration_s,
+                    step_index + 1,
+                    scenario.steps[step_index].goal.name()
+                )
+            });
             break;
         }
         flight.step();
