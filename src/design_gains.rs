@@ -14,8 +14,14 @@ pub fn run(args: &DesignGainsArgs) -> Result<()> {
     let model = lpv::plant_for(&args.aircraft.aircraft, args.lpv.as_deref())?.model;
     let model_s = start.elapsed().as_secs_f64();
     let start = Instant::now();
-    let gains = design::design(&model, &aircraft, &design::default_weights())?;
+    let (gains, refused) = design::design(&model, &aircraft, &design::default_weights())?;
     let design_s = start.elapsed().as_secs_f64();
+    for (lost, why) in &refused {
+        eprintln!(
+            "no re-allocated schedule without {}: {why}",
+            sim::controls::Controls::NAMES[*lost]
+        );
+    }
     let text = gains.to_toml_string();
     std::fs::write(&args.output, &text)
         .with_context(|| format!("writing {}", args.output.display()))?;
@@ -34,6 +40,19 @@ pub fn run(args: &DesignGainsArgs) -> Result<()> {
          {worst_residual:.2e}, slowest design pole Re λ = {slowest:.4} 1/s",
         gains.nodes().len()
     );
+    for r in gains.reallocations() {
+        let slowest = r
+            .node
+            .iter()
+            .map(|n| n.closed_loop_abscissa_per_s)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let worst_residual = r.node.iter().map(|n| n.care_residual).fold(0.0, f64::max);
+        println!(
+            "  re-allocated without {}: worst CARE residual {worst_residual:.2e}, slowest design \
+             pole Re λ = {slowest:.4} 1/s",
+            r.lost
+        );
+    }
     eprintln!(
         "wrote the gains ({} bytes) to {}",
         text.len(),

@@ -6,7 +6,7 @@
 
 use anyhow::{Context, Result, bail};
 use autopilot::autorotation::CollectiveLaw;
-use autopilot::failsafe::{Detected, Monitor};
+use autopilot::failsafe::{self, Detected, FailureKind, Monitor};
 use autopilot::gains::{CHANNELS, GainSchedule};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::guidance::{Guidance, GuidanceLimits, Output};
@@ -393,10 +393,15 @@ impl FlightSystem for Flight {
                 .iter()
                 .map(|p| p.name.clone())
                 .collect();
+            let mut description = kind.describe(&names);
+            if let FailureKind::ActuatorFailed(lost) = kind {
+                let designed = self.scas.reallocate(lost, &self.state);
+                description.push_str(&failsafe::reallocation_note(lost, designed));
+            }
             self.detected.push(Detected {
                 time_s: self.time_s,
                 kind,
-                description: kind.describe(&names),
+                description,
             });
         }
         if let Some(what) = self.diverged() {

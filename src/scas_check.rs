@@ -2,17 +2,20 @@
 //! 68 m/s, on the LPV model (interpolated A, B, trim) and on fresh nonlinear trims and
 //! linearisations: closed-loop eigenvalues (all stable, oscillatory modes ζ ≥ 0.35) and the
 //! broken-loop gain and phase margins of every command channel (≥ 6 dB, ≥ 45°) with the
-//! actuator lags ([`autopilot::closed_loop`]). Prints the worst cases and where, writes
-//! `scas_check.csv` and figures, and fails when a threshold does.
+//! actuator lags ([`autopilot::closed_loop`]); and each re-allocated schedule of the gain file
+//! on the LPV model with its actuator lost (`lpv without pd`, ...). Prints the worst cases and
+//! where, writes `scas_check.csv` (every point, the `model` column naming the schedule) and
+//! figures (the nominal schedule), and fails when a threshold does.
 
 use crate::cli::ScasCheckArgs;
 use crate::plot::{self, Panel, PanelKind, Series};
 use crate::{aircraft_arg, lpv, progress};
 use anyhow::{Context, Result, bail};
-use autopilot::closed_loop::{self, ClosedLoop, Thresholds};
+use autopilot::closed_loop::{self, ClosedLoop, FrozenPoint, Thresholds};
 use autopilot::gains::{CHANNELS, GainSchedule};
 use nalgebra::{SMatrix, SVector};
 use sim::aircraft::Aircraft;
+use sim::controls::Controls;
 use sim::linearize::LinearizeOptions;
 use sim::lpv::{EdgePolicy, INPUTS, LpvModel, STATES};
 use sim::nonlinear::NonlinearPlant;
@@ -27,7 +30,9 @@ const PLOT_PHASE_MARGIN_CAP_DEG: f64 = 180.0;
 
 /// One analysed point.
 struct Point {
-    source: &'static str,
+    /// The model and schedule: `lpv`, `nonlinear`, or `lpv without <actuator>` for a
+    /// re-allocated schedule.
+    source: String,
     airspeed_m_s: f64,
     rotor_speed_rad_s: f64,
     result: ClosedLoop,
@@ -39,50 +44,55 @@ fn speeds(step: f64) -> Vec<f64> {
     (0..=n).map(|i| lo + step * i as f64).collect()
 }
 
-/// The aircraft and the gains under check.
+/// The aircraft and the gains under check, with every actuator or re-allocated without the
+/// `lost` one.
 #[derive(Clone, Copy)]
 struct Setup<'a> {
     aircraft: &'a Aircraft,
     gains: &'a GainSchedule,
+    lost: Option<usize>,
 }
 
 /// A point model's analysis, or an error naming the point.
 fn analyse(
     setup: Setup,
-    source: &'static str,
+    source: &str,
     a: &SMatrix<f64, STATES, STATES>,
     b: &SMatrix<f64, STATES, INPUTS>,
     x0: &SVector<f64, STATES>,
     v: f64,
     omega: f64,
 ) -> Result<Point> {
-    let result = closed_loop::analyse_point(a, b, x0, setup.aircraft, setup.gains, v, omega)
+    let point = FrozenPoint {
+        a,
+        b,
+        x0,
+        airspeed_m_s: v,
+        rotor_speed_rad_s: omega,
+    };
+    let result = closed_loop::analyse_point(point, setup.aircraft, setup.gains, setup.lost)
         .with_context(|| format!("{source} at {v} m/s: closed-loop eigenvalues not computable"))?;
     Ok(Point {
-        source,
+        source: source.to_string(),
         airspeed_m_s: v,
         rotor_speed_rad_s: omega,
         result,
     })
 }
 
-fn lpv_points(model: &LpvModel, aircraft: &Aircraft, gains: &GainSchedule) -> Result<Vec<Point>> {
+fn lpv_points(model: &LpvModel, setup: Setup) -> Result<Vec<Point>> {
+    let source = match setup.lost {
+        Some(i) => format!("lpv without {}", Controls::NAMES[i]),
+        None => "lpv".to_string(),
+    };
     let vs = speeds(1.0);
     sim::parallel::chunked(&vs, sim::parallel::available_threads(), |chunk| {
         chunk
             .iter()
             .map(|&v| {
-                let omega = aircraft.drivetrain.reference_rad_s(v.abs());
+                let omega = setup.aircraft.drivetrain.reference_rad_s(v.abs());
                 let i = model.interpolate(v, omega, EdgePolicy::Clamp)?;
-                analyse(
-                    Setup { aircraft, gains },
-                    "lpv",
-                    &i.a,
-                    &i.b,
-                    &i.x0,
-                    v,
-                    omega,
-                )
+                analyse(setup, &source, &i.a, &i.b, &i.x0, v, omega)
             })
             .collect()
     })
@@ -112,7 +122,11 @@ fn nonlinear_points(aircraft: &Aircraft, gains: &GainSchedule, step: f64) -> Res
         let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| pm.model.a[(i, j)]);
         let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| pm.model.b[(i, j)]);
         let x0 = SVector::<f64, STATES>::from_column_slice(&pm.model.x0);
-        let setup = Setup { aircraft, gains };
+        let setup = Setup {
+            aircraft,
+            gains,
+            lost: None,
+        };
         out.push(analyse(setup, "nonlinear", &a, &b, &x0, v, omega)?);
     }
     Ok(out)
@@ -179,7 +193,7 @@ fn write_csv(path: &Path, points: &[Point]) -> Result<()> {
     for p in points {
         let r = &p.result;
         let mut rec = vec![
-            p.source.to_string(),
+            p.source.clone(),
             p.airspeed_m_s.to_string(),
             p.rotor_speed_rad_s.to_string(),
             r.spectral_abscissa.to_string(),
@@ -340,14 +354,28 @@ pub fn run(args: &ScasCheckArgs) -> Result<()> {
         );
     }
     let model = lpv::plant_for(&args.aircraft.aircraft, args.lpv.as_deref())?.model;
-    let mut points = lpv_points(&model, &aircraft, &gains)?;
+    let setup = |lost| Setup {
+        aircraft: &aircraft,
+        gains: &gains,
+        lost,
+    };
+    let mut points = lpv_points(&model, setup(None))?;
     if args.nonlinear_step > 0.0 {
         points.extend(nonlinear_points(&aircraft, &gains, args.nonlinear_step)?);
     }
-    let thresholds = Thresholds::default();
-    println!("{}", summary(&points, "lpv"));
+    // Each re-allocated schedule on the LPV model with its actuator lost.
+    let mut sources = vec!["lpv".to_string()];
     if args.nonlinear_step > 0.0 {
-        println!("{}", summary(&points, "nonlinear"));
+        sources.push("nonlinear".to_string());
+    }
+    for lost in (0..INPUTS).filter(|&i| gains.has_reallocation(i)) {
+        let realloc = lpv_points(&model, setup(Some(lost)))?;
+        sources.push(realloc[0].source.clone());
+        points.extend(realloc);
+    }
+    let thresholds = Thresholds::default();
+    for source in &sources {
+        println!("{}", summary(&points, source));
     }
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -3,7 +3,7 @@
 //! model, and, flown by the production runner ([`Flight`]), the SCAS holds a hover on the
 //! nonlinear plant and engages off trim and accelerates on the LPV plant.
 
-use autopilot::closed_loop::{self, Thresholds};
+use autopilot::closed_loop::{self, FrozenPoint, Thresholds};
 use autopilot::design;
 use autopilot::gains::GainSchedule;
 use autopilot::goal::Goal;
@@ -15,7 +15,7 @@ use nalgebra::Vector3;
 use sim::aircraft::{Aircraft, BUILTIN};
 use sim::controls::Controls;
 use sim::grid::Grid;
-use sim::lpv::{EdgePolicy, LpvModel, Provenance};
+use sim::lpv::{EdgePolicy, Interpolated, LpvModel, Provenance};
 use sim::nonlinear::NonlinearPlant;
 use sim::rigid_body::ned_from_body_euler;
 use sim::wind::WindConfig;
@@ -38,11 +38,48 @@ fn lpv() -> &'static LpvModel {
     })
 }
 
+/// The LPV model's point at (V, Ω) as the closed-loop analysis takes it.
+fn frozen(i: &Interpolated, airspeed_m_s: f64, rotor_speed_rad_s: f64) -> FrozenPoint<'_> {
+    FrozenPoint {
+        a: &i.a,
+        b: &i.b,
+        x0: &i.x0,
+        airspeed_m_s,
+        rotor_speed_rad_s,
+    }
+}
+
 #[test]
 fn committed_gains_are_the_design_output() {
     let aircraft = Aircraft::default_aircraft();
-    let designed = design::design(lpv(), &aircraft, &design::default_weights()).unwrap();
+    let (designed, refused) = design::design(lpv(), &aircraft, &design::default_weights()).unwrap();
     let committed = GainSchedule::builtin("x3").unwrap();
+    // Without the lateral cyclic, the longitudinal cyclic or the collective some point of the
+    // envelope keeps a pole on the axis (no other control gives roll at 29 m/s, pitch or
+    // height in hover), so the design ships no schedule without them.
+    let refused: Vec<(&str, String)> = refused
+        .iter()
+        .map(|(i, e)| (Controls::NAMES[*i], e.to_string()))
+        .collect();
+    assert_eq!(
+        refused.iter().map(|r| r.0).collect::<Vec<_>>(),
+        ["a1", "b1", "theta0"],
+        "{refused:?}"
+    );
+    assert!(
+        refused.iter().all(|r| r.1.contains("unstable")),
+        "{refused:?}"
+    );
+    let lost: Vec<&str> = committed
+        .reallocations()
+        .iter()
+        .map(|r| r.lost.as_str())
+        .collect();
+    assert_eq!(lost, ["pd", "pa", "delta_r"]);
+    assert_eq!(
+        designed.reallocations().len(),
+        committed.reallocations().len()
+    );
     assert_eq!(designed.provenance(), committed.provenance());
     assert_eq!(designed.weights(), committed.weights());
     assert_eq!(designed.nodes().len(), committed.nodes().len());
@@ -63,6 +100,64 @@ fn committed_gains_are_the_design_output() {
             assert!(close(*a, *b), "trim control at {v} m/s: {a} vs {b}");
         }
     }
+    for (rd, rc) in designed
+        .reallocations()
+        .iter()
+        .zip(committed.reallocations())
+    {
+        assert_eq!(rd.lost, rc.lost);
+        for (d, c) in rd.node.iter().zip(&rc.node) {
+            let gains = |n: &autopilot::gains::NodeLaw| -> Vec<f64> {
+                n.feedback_gain
+                    .iter()
+                    .chain(&n.integral_gain)
+                    .flatten()
+                    .copied()
+                    .collect()
+            };
+            for (a, b) in gains(d).iter().zip(gains(c)) {
+                assert!(
+                    close(*a, b),
+                    "{} gain at {} m/s: {a} vs {b}",
+                    rd.lost,
+                    d.airspeed_m_s
+                );
+            }
+        }
+    }
+}
+
+/// Each shipped re-allocated schedule, on the LPV model at hover, 30 and 68 m/s with its
+/// actuator lost: stable and within the check's damping and margins, and no loop moves the
+/// lost actuator (its design-model input column is zero).
+#[test]
+fn reallocated_schedules_meet_the_thresholds_without_their_actuator() {
+    let aircraft = Aircraft::default_aircraft();
+    let gains = GainSchedule::builtin("x3").unwrap();
+    for r in gains.reallocations() {
+        let lost = Controls::NAMES.iter().position(|n| *n == r.lost).unwrap();
+        for v in [0.0, 30.0, 68.0] {
+            let omega = aircraft.drivetrain.reference_rad_s(v);
+            let i = lpv().interpolate(v, omega, EdgePolicy::Clamp).unwrap();
+            let cl =
+                closed_loop::analyse_point(frozen(&i, v, omega), &aircraft, &gains, Some(lost))
+                    .expect("eigenvalues");
+            let failures = cl.failures(&Thresholds::default());
+            assert!(
+                failures.is_empty(),
+                "without {} at {v} m/s: {failures:?}",
+                r.lost
+            );
+            let model = design::DesignModel::new(&i.a, &i.b, &i.x0, &aircraft, v, Some(lost));
+            assert!(
+                model
+                    .b
+                    .row(sim::lpv::STATES + lost)
+                    .iter()
+                    .all(|b| *b == 0.0)
+            );
+        }
+    }
 }
 
 #[test]
@@ -72,7 +167,7 @@ fn closed_loop_meets_the_thresholds_at_hover_30_and_68_m_s() {
     for v in [0.0, 30.0, 68.0] {
         let omega = aircraft.drivetrain.reference_rad_s(v);
         let i = lpv().interpolate(v, omega, EdgePolicy::Clamp).unwrap();
-        let cl = closed_loop::analyse_point(&i.a, &i.b, &i.x0, &aircraft, &gains, v, omega)
+        let cl = closed_loop::analyse_point(frozen(&i, v, omega), &aircraft, &gains, None)
             .expect("eigenvalues");
         let failures = cl.failures(&Thresholds::default());
         assert!(failures.is_empty(), "{v} m/s: {failures:?}");

@@ -138,11 +138,15 @@ pub fn damping(l: Complex<f64>) -> f64 {
     if n == 0.0 { 1.0 } else { -l.re / n }
 }
 
-/// Closed-loop eigenvalues and broken-loop margins of `model` under the law v = `g` x.
+/// The closed-loop poles of `model` under the law v = `g` x: the spectral abscissa (1/s) and
+/// the least damped oscillatory pole with its damping (1 and 0 when none is oscillatory).
 /// `None` when the eigenvalues cannot be computed (non-finite entries).
-pub fn analyse(model: &DesignModel, g: &DMatrix<f64>) -> Option<ClosedLoop> {
-    let acl = model.closed(g);
-    let eigenvalues = sim::linearize::eigenvalues(&acl)?;
+pub fn poles(model: &DesignModel, g: &DMatrix<f64>) -> Option<(f64, f64, Complex<f64>)> {
+    let eigenvalues = sim::linearize::eigenvalues(&model.closed(g))?;
+    Some(pole_figures(&eigenvalues))
+}
+
+fn pole_figures(eigenvalues: &[Complex<f64>]) -> (f64, f64, Complex<f64>) {
     let spectral_abscissa = eigenvalues
         .iter()
         .map(|l| l.re)
@@ -155,6 +159,15 @@ pub fn analyse(model: &DesignModel, g: &DMatrix<f64>) -> Option<ClosedLoop> {
             (1.0, Complex::new(0.0, 0.0)),
             |a, b| if b.0 < a.0 { b } else { a },
         );
+    (spectral_abscissa, min_damping, least_damped)
+}
+
+/// Closed-loop eigenvalues and broken-loop margins of `model` under the law v = `g` x.
+/// `None` when the eigenvalues cannot be computed (non-finite entries).
+pub fn analyse(model: &DesignModel, g: &DMatrix<f64>) -> Option<ClosedLoop> {
+    let acl = model.closed(g);
+    let eigenvalues = sim::linearize::eigenvalues(&acl)?;
+    let (spectral_abscissa, min_damping, least_damped) = pole_figures(&eigenvalues);
     let margins = std::array::from_fn(|j| loop_margins(model, g, j));
     Some(ClosedLoop {
         eigenvalues,
@@ -165,18 +178,28 @@ pub fn analyse(model: &DesignModel, g: &DMatrix<f64>) -> Option<ClosedLoop> {
     })
 }
 
-/// The SCAS with `gains` at (V, Ω) on the point model (A, B about the trim x0) of `aircraft`.
+/// A frozen point of the LPV model or of a fresh linearisation: (A, B) about the trim x0 at
+/// (V, Ω).
+#[derive(Debug, Clone, Copy)]
+pub struct FrozenPoint<'a> {
+    pub a: &'a StateMatrix,
+    pub b: &'a InputMatrix,
+    pub x0: &'a SVector<f64, STATES>,
+    pub airspeed_m_s: f64,
+    pub rotor_speed_rad_s: f64,
+}
+
+/// The SCAS with `gains` on a frozen point model of `aircraft`, with every actuator or
+/// re-allocated without the `lost` one.
 pub fn analyse_point(
-    a: &StateMatrix,
-    b: &InputMatrix,
-    x0: &SVector<f64, STATES>,
+    point: FrozenPoint,
     aircraft: &Aircraft,
     gains: &GainSchedule,
-    airspeed_m_s: f64,
-    rotor_speed_rad_s: f64,
+    lost: Option<usize>,
 ) -> Option<ClosedLoop> {
-    let model = DesignModel::new(a, b, x0, aircraft, airspeed_m_s);
-    let s = gains.at(airspeed_m_s, rotor_speed_rad_s);
+    let v = point.airspeed_m_s;
+    let model = DesignModel::new(point.a, point.b, point.x0, aircraft, v, lost);
+    let s = gains.at_without(lost, v, point.rotor_speed_rad_s);
     analyse(&model, &law_matrix(&s.feedback_gain, &s.integral_gain))
 }
 

@@ -30,18 +30,26 @@
 //! are written into the file's provenance. The Riccati equation is solved by [`crate::care`].
 
 use crate::care::{self, CareError};
+use crate::closed_loop::{self, Thresholds};
 use crate::gains::{
     B1, CHANNEL_COUNT, DesignWeights, FEEDBACK, GainNode, GainSchedule, GainsError,
-    GainsProvenance, PA, THETA0, TRACKED_COUNT,
+    GainsProvenance, NodeLaw, PA, Reallocation, THETA0, TRACKED_COUNT,
 };
 use nalgebra::{DMatrix, SMatrix, SVector};
 use sim::aircraft::Aircraft;
-use sim::lpv::{INPUTS, LpvModel, STATES};
+use sim::controls::Controls;
+use sim::lpv::{EdgePolicy, INPUTS, LpvModel, STATES};
 use sim::trim::TrimSchedule;
 use thiserror::Error;
 
 /// States of the design model: point states, actuator positions, integrators.
 pub const DESIGN_STATES: usize = FEEDBACK + TRACKED_COUNT;
+/// Pd and δr in [`Controls::NAMES`] order: the two actuators of the yaw command.
+const PD_INPUT: usize = 2;
+const RUDDER_INPUT: usize = 5;
+/// Longitudinal controls in [`Controls::NAMES`] order: B1, θ0, Pa.
+const LONGITUDINAL_INPUTS: [usize; 3] = [1, 3, 4];
+
 /// The method as written into the file.
 pub const METHOD: &str = "LQR per grid node on the coupled 9-state point model with first-order \
     actuators, the Pd/rudder yaw split and integrators of forward, lateral and climb speed and \
@@ -58,6 +66,15 @@ pub enum DesignError {
     },
     #[error(transparent)]
     Gains(#[from] GainsError),
+    #[error(
+        "the schedule without {lost} fails the frozen-point check at V = {airspeed_m_s} m/s: \
+         {what}"
+    )]
+    Reallocation {
+        lost: &'static str,
+        airspeed_m_s: f64,
+        what: String,
+    },
 }
 
 /// The weights of the shipped design (Bryson's rule: the largest acceptable value of each
@@ -97,15 +114,31 @@ pub fn yaw_split(trim: &TrimSchedule, airspeed_m_s: f64) -> (f64, f64) {
     )
 }
 
-/// Actuator commands [A1 B1 Pd θ0 Pa δr] per channel [A1 B1 c θ0 Pa] (6 × 5).
-pub fn command_mix(k_pd: f64, k_r: f64) -> SMatrix<f64, INPUTS, CHANNEL_COUNT> {
-    let mut m = SMatrix::zeros();
+/// Actuator commands [A1 B1 Pd θ0 Pa δr] per channel [A1 B1 c θ0 Pa] (6 × 5), with every
+/// actuator or without the `lost` one (index in [`Controls::NAMES`] order: jammed or run
+/// away). A lost actuator's row is zero; the yaw command then goes wholly to the yaw control
+/// left (δr without Pd, Pd without δr), and a lost A1, B1, θ0 or Pa leaves its channel with no
+/// actuator, so that the design carries its loops on the others.
+pub fn command_mix(
+    k_pd: f64,
+    k_r: f64,
+    lost: Option<usize>,
+) -> SMatrix<f64, INPUTS, CHANNEL_COUNT> {
+    let (k_pd, k_r) = match lost {
+        Some(PD_INPUT) => (0.0, 1.0),
+        Some(RUDDER_INPUT) => (1.0, 0.0),
+        _ => (k_pd, k_r),
+    };
+    let mut m = SMatrix::<f64, INPUTS, CHANNEL_COUNT>::zeros();
     m[(0, 0)] = 1.0;
     m[(1, 1)] = 1.0;
     m[(2, 2)] = k_pd;
     m[(3, 3)] = 1.0;
     m[(4, 4)] = 1.0;
-    m[(5, 2)] = k_r;
+    m[(RUDDER_INPUT, 2)] = k_r;
+    if let Some(i) = lost {
+        m.row_mut(i).fill(0.0);
+    }
     m
 }
 
@@ -158,16 +191,18 @@ pub struct DesignModel {
 }
 
 impl DesignModel {
-    /// The design model of a point model (A, B about the trim x0) of `aircraft` at airspeed V.
+    /// The design model of a point model (A, B about the trim x0) of `aircraft` at airspeed V,
+    /// flown with every actuator or without the `lost` one ([`command_mix`]).
     pub fn new(
         a: &SMatrix<f64, STATES, STATES>,
         b: &SMatrix<f64, STATES, INPUTS>,
         x0: &SVector<f64, STATES>,
         aircraft: &Aircraft,
         airspeed_m_s: f64,
+        lost: Option<usize>,
     ) -> Self {
         let (k_pd, k_r) = yaw_split(&aircraft.trim, airspeed_m_s);
-        let mix = command_mix(k_pd, k_r);
+        let mix = command_mix(k_pd, k_r, lost);
         let c = tracked_jacobian(x0);
         let mut am = DMatrix::zeros(DESIGN_STATES, DESIGN_STATES);
         let mut bm = DMatrix::zeros(DESIGN_STATES, CHANNEL_COUNT);
@@ -207,18 +242,22 @@ pub fn law_matrix(
 /// The command increment per planned forward acceleration (rad per m/s²): the B1, θ0, Pa
 /// increments whose steady effect is that horizontal acceleration along the heading with no
 /// pitch or heave acceleration (u̇, ẇ, q̇ rows of B at the trim attitude); zero if the three
-/// longitudinal controls cannot produce it.
+/// longitudinal controls cannot produce it, one of them `lost` included (the integrators then
+/// carry the acceleration alone).
 fn forward_accel_gain(
     b: &SMatrix<f64, STATES, INPUTS>,
     x0: &SVector<f64, STATES>,
+    lost: Option<usize>,
 ) -> SVector<f64, CHANNEL_COUNT> {
+    let mut out = SVector::zeros();
+    if lost.is_some_and(|i| LONGITUDINAL_INPUTS.contains(&i)) {
+        return out;
+    }
     let rows = [0, 2, 4];
-    let cols = [1, 3, 4];
-    let lon = nalgebra::Matrix3::from_fn(|i, j| b[(rows[i], cols[j])]);
+    let lon = nalgebra::Matrix3::from_fn(|i, j| b[(rows[i], LONGITUDINAL_INPUTS[j])]);
     let (st, ct) = x0[7].sin_cos();
     // A horizontal acceleration a along the heading, in body axes: (a cθ, ·, a sθ).
     let target = nalgebra::Vector3::new(ct, st, 0.0);
-    let mut out = SVector::zeros();
     if let Some(sol) = lon.lu().solve(&target) {
         out[B1] = sol[0];
         out[THETA0] = sol[1];
@@ -231,12 +270,50 @@ fn bryson(max: &[f64]) -> Vec<f64> {
     max.iter().map(|m| 1.0 / (m * m)).collect()
 }
 
-/// LQR gains at every node of an LPV model for `aircraft`, with the given weights.
+/// The LQR of one node: feedback, integral and forward-acceleration gains (the node's trim is
+/// the LPV model's) for the actuators of `lost` ([`command_mix`]).
+fn design_node(
+    n: &sim::lpv::Node,
+    aircraft: &Aircraft,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    lost: Option<usize>,
+) -> Result<NodeLaw, DesignError> {
+    let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| n.a[i][j]);
+    let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| n.b[i][j]);
+    let x0 = SVector::<f64, STATES>::from_column_slice(&n.x0);
+    let model = DesignModel::new(&a, &b, &x0, aircraft, n.airspeed_m_s, lost);
+    let sol = care::solve(&model.a, &model.b, q, r).map_err(|source| DesignError::Care {
+        airspeed_m_s: n.airspeed_m_s,
+        rotor_speed_rad_s: n.rotor_speed_rad_s,
+        source,
+    })?;
+    let rows = |cols: std::ops::Range<usize>| -> Vec<Vec<f64>> {
+        (0..CHANNEL_COUNT)
+            .map(|c| cols.clone().map(|j| -sol.k[(c, j)]).collect())
+            .collect()
+    };
+    Ok(NodeLaw {
+        airspeed_m_s: n.airspeed_m_s,
+        rotor_speed_rad_s: n.rotor_speed_rad_s,
+        feedback_gain: rows(0..FEEDBACK),
+        integral_gain: rows(FEEDBACK..DESIGN_STATES),
+        forward_accel_gain: forward_accel_gain(&b, &x0, lost).iter().copied().collect(),
+        care_residual: sol.residual,
+        closed_loop_abscissa_per_s: sol.closed_loop_abscissa,
+    })
+}
+
+/// LQR gains at every node of an LPV model for `aircraft`, with the given weights: the
+/// schedule with every actuator and, for each actuator, the re-allocated schedule without it
+/// (the same weights and design with that actuator's commands removed, [`command_mix`]).
+/// An actuator without which some node cannot be stabilised gets no re-allocated schedule;
+/// the reasons are returned beside the schedule, one per such actuator.
 pub fn design(
     lpv: &LpvModel,
     aircraft: &Aircraft,
     weights: &DesignWeights,
-) -> Result<GainSchedule, DesignError> {
+) -> Result<(GainSchedule, Vec<(usize, DesignError)>), DesignError> {
     weights.validate()?;
     let mut q_diag = vec![0.0; DESIGN_STATES];
     q_diag[..STATES].copy_from_slice(&bryson(&weights.state_max()));
@@ -245,33 +322,10 @@ pub fn design(
     let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(bryson(&weights.command_max())));
     let mut nodes = Vec::with_capacity(lpv.nodes.len());
     for n in &lpv.nodes {
-        let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| n.a[i][j]);
-        let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| n.b[i][j]);
-        let x0 = SVector::<f64, STATES>::from_column_slice(&n.x0);
-        let model = DesignModel::new(&a, &b, &x0, aircraft, n.airspeed_m_s);
-        let sol = care::solve(&model.a, &model.b, &q, &r).map_err(|source| DesignError::Care {
-            airspeed_m_s: n.airspeed_m_s,
-            rotor_speed_rad_s: n.rotor_speed_rad_s,
-            source,
-        })?;
-        let rows = |cols: std::ops::Range<usize>| -> Vec<Vec<f64>> {
-            (0..CHANNEL_COUNT)
-                .map(|c| cols.clone().map(|j| -sol.k[(c, j)]).collect())
-                .collect()
-        };
-        nodes.push(GainNode {
-            airspeed_m_s: n.airspeed_m_s,
-            rotor_speed_rad_s: n.rotor_speed_rad_s,
-            trim_state: n.x0.clone(),
-            trim_controls_rad: n.u0.clone(),
-            feedback_gain: rows(0..FEEDBACK),
-            integral_gain: rows(FEEDBACK..DESIGN_STATES),
-            forward_accel_gain: forward_accel_gain(&b, &x0).iter().copied().collect(),
-            care_residual: sol.residual,
-            closed_loop_abscissa_per_s: sol.closed_loop_abscissa,
-        });
+        let law = design_node(n, aircraft, &q, &r, None)?;
+        nodes.push(GainNode::with_law(n.x0.clone(), n.u0.clone(), law));
     }
-    Ok(GainSchedule::new(
+    let nominal = GainSchedule::new(
         GainsProvenance {
             aircraft_name: lpv.provenance.aircraft_name.clone(),
             aircraft_hash: lpv.provenance.aircraft_hash.clone(),
@@ -282,7 +336,74 @@ pub fn design(
         lpv.airspeed_m_s.clone(),
         lpv.rotor_speed_rad_s.clone(),
         nodes,
-    )?)
+    )?;
+    let mut reallocations = Vec::new();
+    let mut refused = Vec::new();
+    for lost in 0..INPUTS {
+        let checked = lpv
+            .nodes
+            .iter()
+            .map(|n| design_node(n, aircraft, &q, &r, Some(lost)))
+            .collect::<Result<Vec<NodeLaw>, DesignError>>()
+            .and_then(|node| {
+                let candidate = Reallocation {
+                    lost: Controls::NAMES[lost].to_string(),
+                    node,
+                };
+                let single = nominal
+                    .clone()
+                    .with_reallocations(vec![candidate.clone()])?;
+                check_reallocation(lpv, aircraft, &single, lost)?;
+                Ok(candidate)
+            });
+        match checked {
+            Ok(candidate) => reallocations.push(candidate),
+            Err(e) => refused.push((lost, e)),
+        }
+    }
+    Ok((nominal.with_reallocations(reallocations)?, refused))
+}
+
+/// The frozen-point closed loop of the schedule re-allocated without `lost`, on the LPV model
+/// at every airspeed node and halfway between neighbours (at the reference rotor speed): it
+/// must be stable with every oscillatory pole damped to the check's threshold
+/// ([`Thresholds`]). A design stabilises its nodes' point models by construction; between
+/// them, a lost control without a substitute at some speed shows as a pole on the axis.
+fn check_reallocation(
+    lpv: &LpvModel,
+    aircraft: &Aircraft,
+    gains: &GainSchedule,
+    lost: usize,
+) -> Result<(), DesignError> {
+    let speeds = &lpv.airspeed_m_s;
+    let midpoints = speeds.windows(2).map(|w| 0.5 * (w[0] + w[1]));
+    let min_damping = Thresholds::default().min_damping;
+    for v in speeds.iter().copied().chain(midpoints) {
+        let refuse = |what: String| DesignError::Reallocation {
+            lost: Controls::NAMES[lost],
+            airspeed_m_s: v,
+            what,
+        };
+        let omega = aircraft.drivetrain.reference_rad_s(v);
+        let point = lpv
+            .interpolate(v, omega, EdgePolicy::Clamp)
+            .map_err(|e| refuse(e.to_string()))?;
+        let model = DesignModel::new(&point.a, &point.b, &point.x0, aircraft, v, Some(lost));
+        let s = gains.at_without(Some(lost), v, omega);
+        let law = law_matrix(&s.feedback_gain, &s.integral_gain);
+        let (abscissa, damping, pole) = closed_loop::poles(&model, &law)
+            .ok_or_else(|| refuse("closed-loop eigenvalues not computable".into()))?;
+        if abscissa.is_nan() || abscissa >= 0.0 {
+            return Err(refuse(format!("unstable: max Re λ = {abscissa:.2e} 1/s")));
+        }
+        if damping.is_nan() || damping < min_damping {
+            return Err(refuse(format!(
+                "damping ζ = {damping:.3} < {min_damping} at λ = {:.3}{:+.3}i",
+                pole.re, pole.im
+            )));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -319,8 +440,27 @@ mod tests {
     }
 
     #[test]
+    fn a_lost_actuator_gets_no_command_and_its_yaw_share_goes_to_the_other() {
+        let v = SVector::<f64, CHANNEL_COUNT>::from_column_slice(&[0.1, 0.2, 1.0, 0.3, 0.4]);
+        // Without Pd the whole yaw command is the rudder's; without the rudder, Pd's.
+        assert_eq!(
+            (command_mix(0.7, 0.3, Some(2)) * v).as_slice(),
+            &[0.1, 0.2, 0.0, 0.3, 0.4, 1.0]
+        );
+        assert_eq!(
+            (command_mix(0.7, 0.3, Some(5)) * v).as_slice(),
+            &[0.1, 0.2, 1.0, 0.3, 0.4, 0.0]
+        );
+        // Without Pa its channel moves nothing; the rest is as with every actuator.
+        assert_eq!(
+            (command_mix(0.7, 0.3, Some(4)) * v).as_slice(),
+            &[0.1, 0.2, 0.7, 0.3, 0.0, 0.3]
+        );
+    }
+
+    #[test]
     fn command_mix_splits_only_the_yaw_channel() {
-        let m = command_mix(0.7, 0.3);
+        let m = command_mix(0.7, 0.3, None);
         let v = SVector::<f64, CHANNEL_COUNT>::from_column_slice(&[0.1, 0.2, 1.0, 0.3, 0.4]);
         let u = m * v;
         assert_eq!(u.as_slice(), &[0.1, 0.2, 0.7, 0.3, 0.4, 0.3]);

@@ -55,6 +55,26 @@ impl FailureKind {
     }
 }
 
+/// What the SCAS re-allocated without actuator `lost` ([`Controls::NAMES`] order) can no
+/// longer do, appended to the failure's description; `designed` says whether the gain file
+/// had a schedule designed without it (else the nominal gains fly on without its row).
+pub fn reallocation_note(lost: usize, designed: bool) -> String {
+    let what = match lost {
+        0 => "no lateral cyclic: roll and lateral speed through the yaw controls' coupling only",
+        1 => "no longitudinal cyclic: pitch attitude by collective and propeller thrust only",
+        2 => "no differential propeller pitch: yaw by the rudder only, none near hover",
+        3 => "no collective: height by pitch attitude and the wing only, no vertical landing",
+        4 => "no mean propeller pitch: speed by pitch attitude only",
+        _ => "no rudder: yaw by differential propeller pitch only",
+    };
+    let gains = if designed {
+        "gains designed without it"
+    } else {
+        "no gains designed without it, the nominal ones without its row"
+    };
+    format!("; SCAS re-allocated ({gains}): {what}")
+}
+
 /// A failure, the simulated time it was detected, and its description naming the part.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Detected {

@@ -18,6 +18,7 @@
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
+use sim::controls::Controls;
 use sim::lpv::{EdgePolicy, INPUTS, LpvModel, Provenance, STATES};
 use thiserror::Error;
 
@@ -224,6 +225,79 @@ pub struct GainNode {
     pub closed_loop_abscissa_per_s: f64,
 }
 
+impl GainNode {
+    /// A node from its trim (X0, U0) and its designed law.
+    pub fn with_law(trim_state: Vec<f64>, trim_controls_rad: Vec<f64>, law: NodeLaw) -> Self {
+        Self {
+            airspeed_m_s: law.airspeed_m_s,
+            rotor_speed_rad_s: law.rotor_speed_rad_s,
+            trim_state,
+            trim_controls_rad,
+            feedback_gain: law.feedback_gain,
+            integral_gain: law.integral_gain,
+            forward_accel_gain: law.forward_accel_gain,
+            care_residual: law.care_residual,
+            closed_loop_abscissa_per_s: law.closed_loop_abscissa_per_s,
+        }
+    }
+
+    fn law(&self) -> LawRef<'_> {
+        LawRef {
+            feedback_gain: &self.feedback_gain,
+            integral_gain: &self.integral_gain,
+            forward_accel_gain: &self.forward_accel_gain,
+            care_residual: self.care_residual,
+            closed_loop_abscissa_per_s: self.closed_loop_abscissa_per_s,
+        }
+    }
+}
+
+/// The designed law of one node without its trim: what a re-allocated schedule holds per node
+/// (its trim is the nominal node's). The fields are those of [`GainNode`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeLaw {
+    pub airspeed_m_s: f64,
+    pub rotor_speed_rad_s: f64,
+    pub feedback_gain: Vec<Vec<f64>>,
+    pub integral_gain: Vec<Vec<f64>>,
+    pub forward_accel_gain: Vec<f64>,
+    pub care_residual: f64,
+    pub closed_loop_abscissa_per_s: f64,
+}
+
+impl NodeLaw {
+    fn law(&self) -> LawRef<'_> {
+        LawRef {
+            feedback_gain: &self.feedback_gain,
+            integral_gain: &self.integral_gain,
+            forward_accel_gain: &self.forward_accel_gain,
+            care_residual: self.care_residual,
+            closed_loop_abscissa_per_s: self.closed_loop_abscissa_per_s,
+        }
+    }
+}
+
+/// A node's law as validation and interpolation read it (nominal or re-allocated).
+struct LawRef<'a> {
+    feedback_gain: &'a [Vec<f64>],
+    integral_gain: &'a [Vec<f64>],
+    forward_accel_gain: &'a [f64],
+    care_residual: f64,
+    closed_loop_abscissa_per_s: f64,
+}
+
+/// The schedule re-designed without one actuator (jammed or run away): the same grid, weights
+/// and design with that actuator's commands removed ([`crate::design::command_mix`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reallocation {
+    /// The lost actuator, a name of [`sim::controls::Controls::NAMES`].
+    pub lost: String,
+    /// One law per grid node, in the nominal nodes' order.
+    pub node: Vec<NodeLaw>,
+}
+
 /// The file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -233,6 +307,10 @@ struct RawSchedule {
     airspeed_m_s: Vec<f64>,
     rotor_speed_rad_s: Vec<f64>,
     node: Vec<GainNode>,
+    /// The re-allocated schedules, at most one per actuator (none: the nominal gains fly on
+    /// after a failure).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    reallocation: Vec<Reallocation>,
 }
 
 /// A validated gain schedule.
@@ -241,6 +319,9 @@ pub struct GainSchedule {
     raw: RawSchedule,
     /// The grid axes, as an LPV model without nodes (for its interpolation weights).
     axes: LpvModel,
+    /// Per actuator ([`sim::controls::Controls::NAMES`] order), the index of its re-allocated
+    /// schedule in `raw.reallocation`.
+    reallocated: [Option<usize>; INPUTS],
 }
 
 /// Gains and trim interpolated at one (V, Ω).
@@ -290,6 +371,29 @@ fn check_rows(field: &str, rows: &[Vec<f64>], cols: usize) -> Result<(), GainsEr
     Ok(())
 }
 
+/// The checks of one node's law; `prefix` names the node (`node[3].`).
+fn check_law(prefix: &str, law: &LawRef) -> Result<(), GainsError> {
+    let f = |name: &str| format!("{prefix}{name}");
+    check_rows(&f("feedback_gain"), law.feedback_gain, FEEDBACK)?;
+    check_rows(&f("integral_gain"), law.integral_gain, TRACKED_COUNT)?;
+    check_len(
+        f("forward_accel_gain"),
+        law.forward_accel_gain.len(),
+        CHANNEL_COUNT,
+    )?;
+    for (i, &x) in law.forward_accel_gain.iter().enumerate() {
+        let name = format!("forward_accel_gain[{i}]");
+        check_range(f(&name), x, -GAIN_LIMIT, GAIN_LIMIT)?;
+    }
+    check_range(f("care_residual"), law.care_residual, 0.0, 1.0)?;
+    check_range(
+        f("closed_loop_abscissa_per_s"),
+        law.closed_loop_abscissa_per_s,
+        f64::MIN,
+        0.0,
+    )
+}
+
 impl GainSchedule {
     /// A schedule from its parts (the design's output), validated.
     pub fn new(
@@ -305,6 +409,7 @@ impl GainSchedule {
             airspeed_m_s,
             rotor_speed_rad_s,
             node: nodes,
+            reallocation: Vec::new(),
         })
     }
 
@@ -383,24 +488,47 @@ impl GainSchedule {
                 let name = format!("trim_controls_rad[{i}]");
                 check_range(f(&name), x, -TRIM_CONTROL_LIMIT_RAD, TRIM_CONTROL_LIMIT_RAD)?;
             }
-            check_rows(&f("feedback_gain"), &n.feedback_gain, FEEDBACK)?;
-            check_rows(&f("integral_gain"), &n.integral_gain, TRACKED_COUNT)?;
-            check_len(
-                f("forward_accel_gain"),
-                n.forward_accel_gain.len(),
-                CHANNEL_COUNT,
-            )?;
-            for (i, &x) in n.forward_accel_gain.iter().enumerate() {
-                let name = format!("forward_accel_gain[{i}]");
-                check_range(f(&name), x, -GAIN_LIMIT, GAIN_LIMIT)?;
+            check_law(&f(""), &n.law())?;
+        }
+        let mut reallocated = [None; INPUTS];
+        for (r, realloc) in raw.reallocation.iter().enumerate() {
+            let field = format!("reallocation[{r}]");
+            let Some(lost) = Controls::NAMES.iter().position(|n| *n == realloc.lost) else {
+                return Err(GainsError::Invalid {
+                    field: format!("{field}.lost"),
+                    what: format!(
+                        "`{}` is not an actuator (allowed: {})",
+                        realloc.lost,
+                        Controls::NAMES.join(", ")
+                    ),
+                });
+            };
+            if reallocated[lost].replace(r).is_some() {
+                return Err(GainsError::Invalid {
+                    field: format!("{field}.lost"),
+                    what: format!("a second re-allocation without `{}`", realloc.lost),
+                });
             }
-            check_range(f("care_residual"), n.care_residual, 0.0, 1.0)?;
-            check_range(
-                f("closed_loop_abscissa_per_s"),
-                n.closed_loop_abscissa_per_s,
-                f64::MIN,
-                0.0,
-            )?;
+            check_len(format!("{field}.node"), realloc.node.len(), raw.node.len())?;
+            for (k, (n, nominal)) in realloc.node.iter().zip(&raw.node).enumerate() {
+                let prefix = format!("{field}.node[{k}].");
+                if n.airspeed_m_s != nominal.airspeed_m_s
+                    || n.rotor_speed_rad_s != nominal.rotor_speed_rad_s
+                {
+                    return Err(GainsError::Invalid {
+                        field: format!("{field}.node[{k}]"),
+                        what: format!(
+                            "at (V {} m/s, Ω {} rad/s), expected node[{k}]'s (V {} m/s, Ω {} \
+                             rad/s)",
+                            n.airspeed_m_s,
+                            n.rotor_speed_rad_s,
+                            nominal.airspeed_m_s,
+                            nominal.rotor_speed_rad_s
+                        ),
+                    });
+                }
+                check_law(&prefix, &n.law())?;
+            }
         }
         let axes = LpvModel {
             provenance: Provenance {
@@ -415,7 +543,29 @@ impl GainSchedule {
             input_names: Vec::new(),
             nodes: Vec::new(),
         };
-        Ok(Self { raw, axes })
+        Ok(Self {
+            raw,
+            axes,
+            reallocated,
+        })
+    }
+
+    /// The schedule with its re-allocated schedules replaced by `reallocations`, validated.
+    pub fn with_reallocations(self, reallocations: Vec<Reallocation>) -> Result<Self, GainsError> {
+        let mut raw = self.raw;
+        raw.reallocation = reallocations;
+        Self::from_raw(raw)
+    }
+
+    /// Whether the schedule holds a re-allocated schedule without actuator `lost`
+    /// ([`Controls::NAMES`] order).
+    pub fn has_reallocation(&self, lost: usize) -> bool {
+        self.reallocated.get(lost).copied().flatten().is_some()
+    }
+
+    /// The re-allocated schedules.
+    pub fn reallocations(&self) -> &[Reallocation] {
+        &self.raw.reallocation
     }
 
     pub fn provenance(&self) -> &GainsProvenance {
@@ -443,6 +593,21 @@ impl GainSchedule {
     /// Gains and trim at (V, Ω), bilinear between nodes, clamped outside the grid. A
     /// non-finite V or Ω is looked up at the grid's first node (and flagged `outside`).
     pub fn at(&self, airspeed_m_s: f64, rotor_speed_rad_s: f64) -> Scheduled {
+        self.at_without(None, airspeed_m_s, rotor_speed_rad_s)
+    }
+
+    /// As [`GainSchedule::at`], with the gains of the schedule re-allocated without actuator
+    /// `lost` where the file has it (else the nominal gains); the trim is always the nominal
+    /// nodes'.
+    pub fn at_without(
+        &self,
+        lost: Option<usize>,
+        airspeed_m_s: f64,
+        rotor_speed_rad_s: f64,
+    ) -> Scheduled {
+        let realloc = lost
+            .and_then(|i| self.reallocated.get(i).copied().flatten())
+            .map(|r| &self.raw.reallocation[r]);
         let weights = self
             .axes
             .weights(airspeed_m_s, rotor_speed_rad_s, EdgePolicy::Clamp)
@@ -471,14 +636,15 @@ impl GainSchedule {
             for i in 0..INPUTS {
                 s.trim_controls_rad[i] += wk * n.trim_controls_rad[i];
             }
+            let law = realloc.map_or_else(|| n.law(), |r| r.node[k].law());
             for c in 0..CHANNEL_COUNT {
                 for j in 0..FEEDBACK {
-                    s.feedback_gain[(c, j)] += wk * n.feedback_gain[c][j];
+                    s.feedback_gain[(c, j)] += wk * law.feedback_gain[c][j];
                 }
                 for j in 0..TRACKED_COUNT {
-                    s.integral_gain[(c, j)] += wk * n.integral_gain[c][j];
+                    s.integral_gain[(c, j)] += wk * law.integral_gain[c][j];
                 }
-                s.forward_accel_gain[c] += wk * n.forward_accel_gain[c];
+                s.forward_accel_gain[c] += wk * law.forward_accel_gain[c];
             }
         }
         s
@@ -630,6 +796,83 @@ pub(crate) mod tests {
         let e = GainSchedule::from_toml_str(&g.to_toml_string()).unwrap_err();
         assert!(
             e.to_string().contains("node[3].trim_controls_rad[4]` = 2"),
+            "{e}"
+        );
+    }
+
+    /// The synthetic schedule with a re-allocation without Pa whose every gain is `gain`.
+    fn with_pa_reallocation(gain: f64) -> GainSchedule {
+        let g = synthetic();
+        let node = g
+            .nodes()
+            .iter()
+            .map(|n| NodeLaw {
+                airspeed_m_s: n.airspeed_m_s,
+                rotor_speed_rad_s: n.rotor_speed_rad_s,
+                feedback_gain: vec![vec![gain; FEEDBACK]; CHANNEL_COUNT],
+                integral_gain: vec![vec![gain; TRACKED_COUNT]; CHANNEL_COUNT],
+                forward_accel_gain: vec![gain; CHANNEL_COUNT],
+                care_residual: 1e-15,
+                closed_loop_abscissa_per_s: -0.1,
+            })
+            .collect();
+        g.with_reallocations(vec![Reallocation {
+            lost: "pa".into(),
+            node,
+        }])
+        .unwrap()
+    }
+
+    #[test]
+    fn a_reallocated_schedule_has_its_own_gains_and_the_nominal_trim() {
+        let g = with_pa_reallocation(0.25);
+        assert!(g.has_reallocation(4) && !g.has_reallocation(2));
+        let (v, w) = (12.5, 27.0);
+        let (nominal, without_pa) = (g.at(v, w), g.at_without(Some(4), v, w));
+        let quarter = |x: f64| (x - 0.25).abs() < 1e-15;
+        assert!(quarter(without_pa.feedback_gain[(3, 11)]));
+        assert!(quarter(without_pa.integral_gain[(0, 2)]));
+        assert!(quarter(without_pa.forward_accel_gain[1]));
+        assert_eq!(without_pa.trim_controls_rad, nominal.trim_controls_rad);
+        assert_eq!(without_pa.trim_state, nominal.trim_state);
+        // No schedule without Pd: the nominal gains.
+        assert_eq!(g.at_without(Some(2), v, w), nominal);
+        let back = GainSchedule::from_toml_str(&g.to_toml_string()).unwrap();
+        assert_eq!(back, g);
+    }
+
+    #[test]
+    fn bad_reallocations_are_refused_naming_the_field() {
+        let text = with_pa_reallocation(0.25).to_toml_string();
+        let e = GainSchedule::from_toml_str(&text.replacen("lost = \"pa\"", "lost = \"px\"", 1))
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "gains file: reallocation[0].lost: `px` is not an actuator (allowed: a1, b1, pd, \
+             theta0, pa, delta_r)"
+        );
+        let mut g = with_pa_reallocation(0.25);
+        let twice = vec![g.raw.reallocation[0].clone(), g.raw.reallocation[0].clone()];
+        let e = g.clone().with_reallocations(twice).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("a second re-allocation without `pa`"),
+            "{e}"
+        );
+        g.raw.reallocation[0].node.pop();
+        let e = GainSchedule::from_toml_str(&g.to_toml_string()).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("`reallocation[0].node` has 7 entries, expected 8"),
+            "{e}"
+        );
+        let at = text.find("[[reallocation").unwrap();
+        let (nominal, realloc) = text.split_at(at);
+        let huge = realloc.replacen("feedback_gain = [[0.25", "feedback_gain = [[2e4", 1);
+        let e = GainSchedule::from_toml_str(&format!("{nominal}{huge}")).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("`reallocation[0].node[0].feedback_gain[0][0]` = 20000"),
             "{e}"
         );
     }

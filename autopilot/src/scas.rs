@@ -90,6 +90,8 @@ pub struct Scas {
     last_command: Controls,
     /// Whether the integrators have been initialised from a state.
     engaged: bool,
+    /// The actuator the law flies without ([`Controls::NAMES`] order), after a failure.
+    lost: Option<usize>,
 }
 
 /// One evaluation of the law without its limits.
@@ -133,6 +135,7 @@ impl Scas {
             gain_scale: [1.0; CHANNEL_COUNT],
             last_command,
             engaged: false,
+            lost: None,
         })
     }
 
@@ -210,6 +213,22 @@ impl Scas {
         self.engaged = true;
     }
 
+    /// Re-allocation after actuator `lost` ([`Controls::NAMES`] order) has jammed or run
+    /// away: from now on the law mixes no command onto it (its yaw share goes to the other yaw
+    /// control), flies the schedule designed without it where the gain file has one (else the
+    /// nominal gains, with the lost actuator's row removed), and engages again bumplessly
+    /// from the current state. Returns whether a re-allocated schedule was found.
+    pub fn reallocate(&mut self, lost: usize, state: &VehicleState) -> bool {
+        self.lost = Some(lost);
+        self.reset(state);
+        self.gains.has_reallocation(lost)
+    }
+
+    /// The actuator the law flies without, if any ([`Controls::NAMES`] order).
+    pub fn lost(&self) -> Option<usize> {
+        self.lost
+    }
+
     /// One control period: commands (rad) within the actuators' position limits, never NaN.
     pub fn update(&mut self, dt_s: f64, reference: &Reference, state: &VehicleState) -> Controls {
         if !(dt_s.is_finite() && dt_s >= 0.0 && reference.is_finite() && state_is_finite(state)) {
@@ -254,9 +273,11 @@ impl Scas {
     /// The law at the current integrators (no limits).
     fn law(&self, reference: &Reference, state: &VehicleState) -> LawOutput {
         let airspeed = state.scheduling_airspeed_m_s();
-        let s: Scheduled = self.gains.at(airspeed, state.rotor_speed_rad_s);
+        let s: Scheduled = self
+            .gains
+            .at_without(self.lost, airspeed, state.rotor_speed_rad_s);
         let (k_pd, k_r) = yaw_split(&self.trim, airspeed);
-        let mix = command_mix(k_pd, k_r);
+        let mix = command_mix(k_pd, k_r, self.lost);
         let (phi, theta, psi) = state.euler_rad();
         let turn = reference.turn_rate_rad_s;
         let phi_t =
@@ -303,6 +324,10 @@ impl Scas {
         for i in 0..INPUTS {
             command[i] = s.trim_controls_rad[i] + increments[i] + self.transfer_rad[i];
         }
+        // A lost actuator is commanded where it is: the law no longer moves it.
+        if let Some(i) = self.lost {
+            command[i] = position[i];
+        }
         let hv = state.heading_frame_velocity_m_s();
         let errors = SVector::<f64, TRACKED_COUNT>::from_column_slice(&[
             hv.x - reference.forward_speed_m_s,
@@ -327,8 +352,8 @@ impl Scas {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gains::PA;
     use crate::gains::tests::synthetic_with;
+    use crate::gains::{PA, YAW};
     use sim::rigid_body::ned_from_body_euler;
     use std::f64::consts::PI;
 
@@ -433,6 +458,43 @@ mod tests {
         assert!(scas.set_gain_scale(PA, f64::NAN).is_err());
         assert!(scas.set_gain_scale(9, 1.0).is_err());
         assert_eq!(scas.gain_scale(), [1.0; CHANNEL_COUNT]);
+    }
+
+    /// After Pd is lost, a heading error moves the rudder alone, by the whole yaw command, and
+    /// Pd is commanded where it stands; before, the two shared it by the aircraft's split.
+    #[test]
+    fn a_reallocated_law_leaves_the_lost_actuator_and_moves_the_other_yaw_control() {
+        let a = aircraft();
+        let gains = one_path(&a, |n| n.feedback_gain[YAW][8] = -0.5);
+        let s = state(mid_controls(&a));
+        let heading = s.euler_rad().2;
+        // dt = 0: neither the integrators nor the transfer offsets move between the calls.
+        let yaw_increment = |scas: &mut Scas| {
+            let mut at = |h: f64| scas.update(0.0, &Reference::hover(h), &s).to_array();
+            let (c0, c1) = (at(heading), at(heading - 0.01));
+            (c1[2] - c0[2], c1[5] - c0[5], c1[2])
+        };
+        let mut scas = Scas::new(&a, gains).unwrap();
+        scas.reset(&s);
+        let (pd, rudder, _) = yaw_increment(&mut scas);
+        let v = s.scheduling_airspeed_m_s();
+        let (k_pd, k_r) = yaw_split(&a.trim, v);
+        // Heading 0.01 rad right of the reference: a yaw command of −0.5 · 0.01 rad.
+        assert!(
+            (pd + 0.005 * k_pd).abs() < 1e-12,
+            "{pd} vs {}",
+            -0.005 * k_pd
+        );
+        assert!((rudder + 0.005 * k_r).abs() < 1e-12, "{rudder}");
+        assert!(
+            !scas.reallocate(2, &s),
+            "the synthetic file has no schedule without Pd"
+        );
+        assert_eq!(scas.lost(), Some(2));
+        let (pd, rudder, pd_command) = yaw_increment(&mut scas);
+        assert_eq!(pd, 0.0);
+        assert_eq!(pd_command, s.controls.pd_rad);
+        assert!((rudder + 0.005).abs() < 1e-12, "{rudder}");
     }
 
     #[test]
