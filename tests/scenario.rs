@@ -126,14 +126,21 @@ fn the_envelope_flies_on_both_plants_within_the_known_lpv_limit() {
 /// lists it with its time, the CSV counts it from then on) and every criterion is met but the
 /// known limits below, each held to its bound and required to still fail.
 ///
-/// `engine_failure_60`: the autorotation's flare ends in a run-on touch-down at about 22 m/s
-/// over the ground against the 8 m/s asked (vertical 2.4 m/s within 2.5, rotor speed never
-/// below 0.947 of its reference, |pitch| at most 21.8°).
-const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 1] = [(
-    "engine_failure_60",
-    "touchdown_horizontal_speed_max_m_s",
-    25.0,
-)];
+/// `engine_failure_60` (light turbulence, seed 0): the autorotation's flare ends in a run-on
+/// touch-down at 15.4 m/s over the ground against the 8 m/s asked (vertical 2.35 m/s within
+/// 2.5, rotor speed never below 0.934 of its reference, |pitch| at most 21.1°; 22.2 m/s in
+/// still air).
+/// `jam_pa_40`: both propellers stuck at their 40 m/s pitch (15.5°) push with about half the
+/// weight at low speed; the rotor balances it tilted back, so the hover before the touch-down
+/// needs 28–29° nose-up and the deceleration peaks at 38.6° against the 25° asked.
+const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 2] = [
+    (
+        "engine_failure_60",
+        "touchdown_horizontal_speed_max_m_s",
+        25.0,
+    ),
+    ("jam_pa_40", "pitch_max_deg", 40.0),
+];
 
 #[test]
 fn the_failure_scenarios_respond_and_meet_their_criteria() {
@@ -142,6 +149,7 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
         ("engine_failure_60", "total power loss"),
         ("one_engine_out_68", "one engine out"),
         ("jam_delta_r_40", "delta_r not following"),
+        ("jam_pa_40", "pa not following"),
     ] {
         let out = bin()
             .args(["scenario", name, "--plant", "nonlinear", "--out"])
@@ -191,6 +199,40 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
         assert_eq!(*counts.last().unwrap(), 1.0, "{name}");
         assert!(at > 0.0, "{name}: {at}");
     }
+}
+
+/// The failure scenarios that meet every criterion in light turbulence do so over a campaign
+/// of turbulence seeds, and the seeds fly different turbulence (no two runs alike).
+#[test]
+fn failure_scenarios_pass_over_turbulence_seeds() {
+    let out = run_ok(
+        bin().args([
+            "batch",
+            "one_engine_out_68",
+            "jam_delta_r_40",
+            "--seeds",
+            "3",
+            "--jobs",
+            "2",
+        ]),
+        "batch",
+    );
+    let runs: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(runs.len(), 6);
+    for r in &runs {
+        assert_eq!(r["passed"], true, "{r}");
+    }
+    let touchdowns: Vec<String> = runs
+        .iter()
+        .map(|r| r["figures"]["touchdown_speed_m_s"].to_string())
+        .collect();
+    let mut distinct = touchdowns.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), runs.len(), "{touchdowns:?}");
 }
 
 /// A failure naming a part the aircraft does not have is refused before anything flies.
