@@ -6,7 +6,7 @@
 
 use anyhow::{Context, Result, bail};
 use autopilot::autorotation::CollectiveLaw;
-use autopilot::failsafe::{self, Detected, FailureKind, Monitor};
+use autopilot::failsafe::{self, Detected, FailureKind, Monitor, YawReserve};
 use autopilot::gains::{CHANNELS, GainSchedule};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::guidance::{Guidance, GuidanceLimits, Output};
@@ -127,6 +127,8 @@ pub struct Flight {
     /// The failure monitors and what they have reported, in order.
     monitor: Monitor,
     detected: Vec<Detected>,
+    /// The remaining yaw control's reserve after the other is lost (run-on landings).
+    yaw_reserve: YawReserve,
     /// The collective and propellers in an autorotation.
     autorotation: CollectiveLaw,
 }
@@ -207,6 +209,7 @@ impl Flight {
             rest_height_m: rest_height_m(&aircraft),
             monitor: Monitor::new(aircraft.actuators, commands),
             detected: Vec::new(),
+            yaw_reserve: YawReserve::default(),
             autorotation: CollectiveLaw::default(),
             model,
             aircraft,
@@ -341,6 +344,20 @@ impl FlightSystem for Flight {
                 }
                 self.commands = self.scas.update(CONTROL_PERIOD_S, &reference, &state);
                 self.reference = Some(reference);
+                // A landing after a yaw control is lost slows down only while the other one
+                // has travel to spare; then it runs on at the speed reached.
+                let reserve_spent = self.yaw_reserve.update(
+                    CONTROL_PERIOD_S,
+                    self.scas.lost(),
+                    &self.commands,
+                    &self.aircraft.actuators,
+                );
+                if reserve_spent
+                    && self.guidance.minimum_speed_m_s() == 0.0
+                    && matches!(self.guidance.goal(), Goal::Land { .. })
+                {
+                    self.guidance.set_minimum_speed(state.ground_speed_m_s());
+                }
             }
             Output::Autorotate(reference, phase) => {
                 if !self.engaged {

@@ -133,13 +133,17 @@ fn the_envelope_flies_on_both_plants_within_the_known_lpv_limit() {
 /// `jam_pa_40`: both propellers stuck at their 40 m/s pitch (15.5°) push with about half the
 /// weight at low speed; the rotor balances it tilted back, so the hover before the touch-down
 /// needs 28–29° nose-up and the deceleration peaks at 38.6° against the 25° asked.
-const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 2] = [
+/// `jam_pd_40`: with Pd stuck at 1.1° (the hover needs 8.7°) yaw is the rudder's alone, which
+/// needs airflow: the landing runs on at the speed where the rudder's reserve is spent, and
+/// touches down at 21.7 m/s over the ground (1.3 m/s vertical, |pitch| at most 12°).
+const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 3] = [
     (
         "engine_failure_60",
         "touchdown_horizontal_speed_max_m_s",
         25.0,
     ),
     ("jam_pa_40", "pitch_max_deg", 40.0),
+    ("jam_pd_40", "touchdown_horizontal_speed_max_m_s", 25.0),
 ];
 
 #[test]
@@ -150,6 +154,7 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
         ("one_engine_out_68", "one engine out"),
         ("jam_delta_r_40", "delta_r not following"),
         ("jam_pa_40", "pa not following"),
+        ("jam_pd_40", "pd not following"),
     ] {
         let out = bin()
             .args(["scenario", name, "--plant", "nonlinear", "--out"])

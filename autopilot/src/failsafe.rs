@@ -62,7 +62,9 @@ pub fn reallocation_note(lost: usize, designed: bool) -> String {
     let what = match lost {
         0 => "no lateral cyclic: roll and lateral speed through the yaw controls' coupling only",
         1 => "no longitudinal cyclic: pitch attitude by collective and propeller thrust only",
-        2 => "no differential propeller pitch: yaw by the rudder only, none near hover",
+        2 => {
+            "no differential propeller pitch: yaw by the rudder only, which needs speed: a landing runs on"
+        }
         3 => "no collective: height by pitch attitude and the wing only, no vertical landing",
         4 => "no mean propeller pitch: speed by pitch attitude only",
         _ => "no rudder: yaw by differential propeller pitch only",
@@ -74,6 +76,55 @@ pub fn reallocation_note(lost: usize, designed: bool) -> String {
     };
     format!("; SCAS re-allocated ({gains}): {what}")
 }
+
+/// Fraction of the remaining yaw control's travel (from zero to its limit on that side)
+/// beyond which a landing stops slowing down.
+pub const YAW_RESERVE_FRACTION: f64 = 0.4;
+/// How long the command must stay beyond that fraction (s): a gust's peak passes.
+pub const YAW_RESERVE_TIME_S: f64 = 1.0;
+
+/// After one of the two yaw controls (Pd, δr) is lost, watches the other one's command: the
+/// rudder's authority falls with the airflow, so a deceleration spends its travel. Once the
+/// command has stayed beyond [`YAW_RESERVE_FRACTION`] of its travel for
+/// [`YAW_RESERVE_TIME_S`], the aircraft is as slow as its yaw control allows with the reserve
+/// a gust needs (the caller then holds that speed: a run-on landing).
+#[derive(Debug, Clone, Default)]
+pub struct YawReserve {
+    over_s: f64,
+}
+
+impl YawReserve {
+    /// One control period: whether the remaining yaw control's reserve is spent now.
+    pub fn update(
+        &mut self,
+        dt_s: f64,
+        lost: Option<usize>,
+        command: &Controls,
+        actuators: &Actuators,
+    ) -> bool {
+        let other = match lost {
+            Some(PD) => RUDDER,
+            Some(RUDDER) => PD,
+            _ => {
+                self.over_s = 0.0;
+                return false;
+            }
+        };
+        let c = command.to_array()[other];
+        let ch = &actuators.channels[other];
+        let travel = if c >= 0.0 { ch.max_rad } else { -ch.min_rad };
+        if travel > 0.0 && c.abs() > YAW_RESERVE_FRACTION * travel {
+            self.over_s += dt_s;
+        } else {
+            self.over_s = 0.0;
+        }
+        self.over_s >= YAW_RESERVE_TIME_S
+    }
+}
+
+/// Pd and δr in [`Controls::NAMES`] order.
+const PD: usize = 2;
+const RUDDER: usize = 5;
 
 /// A failure, the simulated time it was detected, and its description naming the part.
 #[derive(Debug, Clone, PartialEq)]
@@ -227,6 +278,29 @@ mod tests {
         let k = fly(ActuatorFault::Jammed, 50).expect("detected");
         // Pa's model needs about 0.05 s (lag 0.1 s, 2° step) to be 1° away, then 0.3 s.
         assert!((80..=90).contains(&k), "after {k} periods");
+    }
+
+    /// Pd lost: the rudder's command beyond 40 % of its travel (25° in the aircraft file: 10°)
+    /// for a second spends the reserve; a shorter excursion or one within 10° does not; with
+    /// no yaw control lost nothing is watched.
+    #[test]
+    fn the_yaw_reserve_is_spent_only_by_a_lasting_large_command() {
+        let actuators = sim::aircraft::Aircraft::default_aircraft().actuators;
+        let rudder = |deg: f64| Controls {
+            delta_r_rad: deg.to_radians(),
+            ..Controls::default()
+        };
+        let run = |lost: Option<usize>, deg: f64, periods: usize| {
+            let mut r = YawReserve::default();
+            (0..periods).any(|_| r.update(0.01, lost, &rudder(deg), &actuators))
+        };
+        assert_eq!(actuators.channels[5].max_rad, 25f64.to_radians());
+        assert!(run(Some(2), 10.5, 101));
+        assert!(run(Some(2), -10.5, 101));
+        assert!(!run(Some(2), 10.5, 99));
+        assert!(!run(Some(2), 9.5, 1000));
+        assert!(!run(None, 20.0, 1000));
+        assert!(!run(Some(4), 20.0, 1000));
     }
 
     #[test]

@@ -30,7 +30,10 @@
 //! A climb-rate target from the height error (k_h·Δh, clipped to the climb and descent limits,
 //! with the same square-root shaping), rate-limited by `vertical_accel_m_s2`. Landing descends
 //! at the descent limit, slowing linearly to `touchdown_speed_m_s` over the last
-//! `flare_height_m`; touch-down is declared after `touchdown_time_s` on the gear.
+//! `flare_height_m`; touch-down is declared after `touchdown_time_s` on the gear. After a
+//! failure that leaves an axis controllable only at speed, a minimum ground speed
+//! ([`Guidance::set_minimum_speed`]) turns a landing into a run-on landing: that speed along
+//! the track, the same descent, a touch-down running.
 //!
 //! All the numbers are tuning values of the guidance, not aircraft data: their defaults
 //! ([`GuidanceLimits::default`]) are ordinary helicopter-autopilot choices (1.5 m/s²,
@@ -214,6 +217,9 @@ pub struct Guidance {
     autorotation: AutorotationLimits,
     /// The autorotation under way (goal [`Goal::Autorotate`]).
     glide: Option<Glide>,
+    /// The slowest ground speed the aircraft may fly after a failure (m/s; 0: none): a
+    /// landing then runs on at it (see [`Guidance::set_minimum_speed`]).
+    minimum_speed_m_s: f64,
 }
 
 impl Guidance {
@@ -234,6 +240,7 @@ impl Guidance {
             flying: false,
             autorotation: AutorotationLimits::default(),
             glide: None,
+            minimum_speed_m_s: 0.0,
         }
     }
 
@@ -250,6 +257,24 @@ impl Guidance {
     /// Mutable access to the limits (parameters).
     pub fn limits_mut(&mut self) -> &mut GuidanceLimits {
         &mut self.limits
+    }
+
+    /// Sets the slowest ground speed the aircraft may fly (m/s, at least 0; 0 lifts it), for
+    /// a failure that leaves some axis controllable only at speed (a yaw control lost: the
+    /// rudder alone needs airflow). A landing ([`Goal::Land`]) then runs on: it holds this
+    /// speed along the track it was flying (its point is not used), descends on the landing
+    /// profile and touches down running; on the gear the brakes stop it.
+    pub fn set_minimum_speed(&mut self, speed_m_s: f64) {
+        self.minimum_speed_m_s = if speed_m_s.is_finite() {
+            speed_m_s.max(0.0)
+        } else {
+            0.0
+        };
+    }
+
+    /// The slowest ground speed the aircraft may fly (m/s; 0: no limit).
+    pub fn minimum_speed_m_s(&self) -> f64 {
+        self.minimum_speed_m_s
     }
 
     /// The current goal.
@@ -339,6 +364,23 @@ impl Guidance {
             (here, (ahead - here) / FEED_FORWARD_STEP_S)
         };
         let (target_vel, target_rate, target_point, exit_speed, goal_heading) = match self.goal {
+            Goal::Land { .. } if self.minimum_speed_m_s > 0.0 => {
+                // A run-on landing: the minimum speed along the track flown (the nose when
+                // there is hardly any).
+                let speed = self.vel_ref.norm();
+                let along = if speed > 1.0 {
+                    self.vel_ref / speed
+                } else {
+                    Vector2::new(psi.cos(), psi.sin())
+                };
+                (
+                    along * self.minimum_speed_m_s,
+                    Vector2::zeros(),
+                    None,
+                    0.0,
+                    None,
+                )
+            }
             Goal::Takeoff { .. } | Goal::Land { .. } => {
                 let (v, rate) = approach_to(&self.anchor, l.speed_max_m_s, 0.0);
                 (v, rate, Some(self.anchor), 0.0, None)
@@ -819,6 +861,51 @@ mod tests {
         let backwards = refs.iter().map(|r| r.forward_speed_m_s).fold(0.0, f64::min);
         assert!(backwards > -0.5, "flew back at {backwards} m/s");
         assert!(s.on_ground);
+    }
+
+    /// With a minimum speed of 20 m/s, LAND asked at 30 m/s heading east slows to 20 m/s and
+    /// never below, keeps its track, descends on the landing profile (touch-down at
+    /// `touchdown_speed_m_s`) and touches down running, beyond the 428.6 m in which the
+    /// braking curve would have stopped.
+    #[test]
+    fn a_landing_with_a_minimum_speed_runs_on_along_its_track() {
+        let l = GuidanceLimits::default();
+        let mut g = Guidance::new(l);
+        let east = std::f64::consts::FRAC_PI_2;
+        let mut s = state_at(
+            Vector3::new(0.0, 0.0, -50.0),
+            Vector3::new(0.0, 30.0, 0.0),
+            east,
+            false,
+        );
+        g.set_goal(Goal::Takeoff { height_m: 50.0 }, &s);
+        g.set_minimum_speed(20.0);
+        assert_eq!(g.minimum_speed_m_s(), 20.0);
+        g.set_goal(Goal::Land { at_ned_m: None }, &s);
+        let refs = fly(&mut g, &mut s, 200.0);
+        assert!(s.on_ground, "{:?}", s.pos_ned_m);
+        let slowest = refs
+            .iter()
+            .map(|r| r.forward_speed_m_s)
+            .fold(f64::MAX, f64::min);
+        assert!(slowest > 19.9, "slowed to {slowest} m/s");
+        let last = refs.last().unwrap();
+        assert!((last.forward_speed_m_s - 20.0).abs() < 0.01, "{last:?}");
+        assert!(
+            last.climb_rate_m_s > -l.touchdown_speed_m_s - 0.05,
+            "{last:?}"
+        );
+        assert!(
+            s.pos_ned_m.x.abs() < 0.01,
+            "left its track: {:?}",
+            s.pos_ned_m
+        );
+        assert!(s.pos_ned_m.y > 428.6, "stopped at {} m", s.pos_ned_m.y);
+        // NaN or a negative speed lifts the limit.
+        g.set_minimum_speed(f64::NAN);
+        assert_eq!(g.minimum_speed_m_s(), 0.0);
+        g.set_minimum_speed(-3.0);
+        assert_eq!(g.minimum_speed_m_s(), 0.0);
     }
 
     /// Landing at a point 1.8 m from where the landing starts (a mission's NAV_LAND entered at
