@@ -1,4 +1,4 @@
-//! Whole-plant checks of the default aircraft: hover trim in the published sanity range, cold
+//! Whole-plant checks of the default aircraft: hover trim within momentum theory's bounds, cold
 //! trims over the cruise speeds, and the aircraft at rest on its gear.
 
 use sim::aircraft::Aircraft;
@@ -34,13 +34,44 @@ fn x3_hover_trim_is_in_the_sanity_range() {
     );
     let r = t.report(&plant);
     let rotor = &r.rotors[0];
-    // x3-class.md: CT/σ ≈ 0.08, main-rotor power 0.8–1.0 MW, torque ≈ 27 kN m.
-    let power_mw = rotor.power_w / 1e6;
-    assert!((0.8..1.0).contains(&power_mw), "rotor power {power_mw} MW");
+    // Momentum theory with blade-element profile power (Leishman, Principles of Helicopter
+    // Aerodynamics, ch. 2–3): P = κ T^{3/2} / √(2ρA) + ρA(ΩR)³ σ c̄d / 8 (1 − (r_c/R)⁴). The
+    // ideal rotor (κ = 1) with zero-lift profile drag is a lower limit no rotor beats; κ = 1.25,
+    // the top of the measured range of hover induced-power factors (1.1–1.25), with the
+    // section's drag at the mean lift coefficient C̄L = 6 CT/σ, an upper one. The thrust carries
+    // the weight and the fuselage download (at most 10 % of it in hover).
+    let a = &plant.aircraft;
+    let weight = a.total_mass_kg() * 9.80665;
     assert!(
-        (20e3..32e3).contains(&rotor.torque_n_m),
-        "torque {}",
-        rotor.torque_n_m
+        (weight..1.1 * weight).contains(&rotor.thrust_n),
+        "thrust {} against the weight {weight}",
+        rotor.thrust_n
+    );
+    let blade = &a.rotors[0];
+    let (rho, area) = (r.density_kg_m3, blade.disc_area_m2());
+    let tip_speed = blade.gear_ratio * rotor.rotor_speed_rad_s * blade.radius_m;
+    let ct_over_sigma = rotor.thrust_n / (rho * area * tip_speed.powi(2)) / blade.solidity();
+    let lift_slope = blade.aerofoil.coefficients(0.01, 0.0).0 / 0.01;
+    let cd_at = |cl: f64| blade.aerofoil.coefficients(cl / lift_slope, 0.0).1;
+    let profile = |cd: f64| {
+        rho * area * tip_speed.powi(3) * blade.solidity() * cd / 8.0
+            * (1.0 - (blade.root_cutout_m / blade.radius_m).powi(4))
+    };
+    let ideal = rotor.thrust_n.powf(1.5) / (2.0 * rho * area).sqrt();
+    let lower = ideal + profile(cd_at(0.0));
+    let upper = 1.25 * ideal + profile(cd_at(6.0 * ct_over_sigma));
+    assert!(
+        (lower..upper).contains(&rotor.power_w),
+        "rotor power {} W outside momentum theory's {lower}…{upper} W",
+        rotor.power_w
+    );
+    // Shaft torque and power are one figure: Q Ω = P.
+    let shaft_speed = blade.gear_ratio * rotor.rotor_speed_rad_s;
+    assert!(
+        (rotor.torque_n_m * shaft_speed - rotor.power_w).abs() < 0.01 * rotor.power_w,
+        "torque {} at {shaft_speed} rad/s against power {}",
+        rotor.torque_n_m,
+        rotor.power_w
     );
     // Anti-torque: about ±5 kN per propeller, pitches inside −15…40°.
     for p in &r.propellers {

@@ -415,23 +415,70 @@ mod tests {
             .into_owned()
     }
 
-    #[test]
-    fn the_flap_modes_in_hover_are_those_of_a_hinged_blade_in_multiblade_coordinates() {
-        let (plant, t, m) = model_at(0.0);
-        let rotor = &plant.aircraft.rotors[0];
-        let omega = rotor.gear_ratio * t.environment.rotor_speed_reference_rad_s.unwrap();
-        // Body held. In hover coning and both cyclic modes share the damping
-        // γ*Ω/16 (γ* the Lock number reduced by the inflow's response); the rotating frequency
-        // ω_r = √(ν²Ω² − σ²) appears as ω_r (coning), ω_r + Ω (advancing) and |ω_r − Ω|
-        // (regressing) in the fixed frame (Johnson, Rotorcraft Aeromechanics, §15.3).
-        // The flap block with the inflow residualised (its quasi-static response).
-        let (fl, inflow) = (BODY_STATES..BODY_STATES + 6, BODY_STATES + 6..STATES);
-        let block = sub(&m.a, fl.clone(), fl.clone())
-            - sub(&m.a, fl.clone(), inflow.clone())
-                * sub(&m.a, inflow.clone(), inflow.clone())
-                    .try_inverse()
-                    .unwrap()
-                * sub(&m.a, inflow, fl);
+    /// ½ ρ c Ω ∫ a r (r − e)ⁿ dr over the lifting span (root cut-out to B R), sea-level ISA, a
+    /// the section's lift slope at the element's Mach number Ωr/c: the flap damping (n = 2),
+    /// the hinge force per flap rate (n = 1) and the thrust per inflow velocity (n = 0) of one
+    /// blade (midpoint rule, 2000 strips).
+    fn span_integral(rotor: &crate::rotor::Rotor, omega: f64, power: i32) -> f64 {
+        let air = crate::atmosphere::isa(0.0, 0.0);
+        let e = rotor.hinge_offset_m;
+        let slope = |mach: f64| rotor.aerofoil.coefficients(1e-3, mach).0 / 1e-3;
+        let (r0, r1) = (rotor.root_cutout_m, rotor.tip_loss_factor * rotor.radius_m);
+        let n = 2000;
+        let h = (r1 - r0) / n as f64;
+        let integral: f64 = (0..n)
+            .map(|k| {
+                let r = r0 + (k as f64 + 0.5) * h;
+                slope(omega * r / air.sound_speed_m_s) * r * (r - e).powi(power) * h
+            })
+            .sum();
+        0.5 * air.density_kg_m3 * rotor.chord_m * omega * integral
+    }
+
+    /// The hinged blades' flap modes in hover in closed form, from the blade data alone
+    /// (Johnson, *Helicopter Theory*, §5.4 and §12.1; Padfield, *Helicopter Flight Dynamics*,
+    /// §3.2.1), inflow held, hub held in rotation: per blade Iβ β̈ + D β̇ + νβ² Ω² Iβ β = 0 in the
+    /// rotating frame, for a uniform blade of mass m hinged at e (Iβ = m (R − e)²/3,
+    /// Sβ = m (R − e)/2, νβ² = 1 + e Sβ/Iβ = 1 + (3/2) e/(R − e)) with the aerodynamic flap
+    /// damping D = ½ ρ c Ω ∫ a r (r − e)² dr over the lifting span (root cut-out to the
+    /// tip-loss radius B R), a the section's lift slope at the element's Mach number Ωr/c (its
+    /// Prandtl–Glauert factor); for e = 0, a full span and a constant slope,
+    /// D / (2 Iβ) = γΩ/16. The cyclic modes (no net vertical force) are σ ± i(ωr ∓ Ω) with
+    /// σ = −D / (2 Iβ) and ωr = √(νβ²Ω² − σ²). Coning moves the hub vertically against the
+    /// aircraft's mass M: the blades' flap inertia and damping lose what the body carries,
+    /// Iβ − N Sβ²/M and D − N Sβ F/M with F = ½ ρ c Ω ∫ a r (r − e) dr.
+    /// Returns [regressing, coning, advancing], upper members (by frequency in hover).
+    fn hinged_blades_in_hover(aircraft: &Aircraft, omega: f64) -> [nalgebra::Complex<f64>; 3] {
+        let rotor = &aircraft.rotors[0];
+        let (e, radius) = (rotor.hinge_offset_m, rotor.radius_m);
+        let span = radius - e;
+        let (s_beta, i_beta) = (
+            rotor.blade_mass_kg * span / 2.0,
+            rotor.blade_mass_kg * span * span / 3.0,
+        );
+        let nu_sq = 1.0 + 1.5 * e / span;
+        let (damping, force) = (
+            span_integral(rotor, omega, 2),
+            span_integral(rotor, omega, 1),
+        );
+        let mode = |inertia: f64, damping: f64| {
+            let sigma = -damping / (2.0 * inertia);
+            let omega_r = (nu_sq * omega * omega * i_beta / inertia - sigma * sigma).sqrt();
+            (sigma, omega_r)
+        };
+        let carried = rotor.blades as f64 * s_beta / aircraft.total_mass_kg();
+        let (sigma0, omega0) = mode(i_beta - carried * s_beta, damping - carried * force);
+        let (sigma, omega_r) = mode(i_beta, damping);
+        [
+            nalgebra::Complex::new(sigma, (omega_r - omega).abs()),
+            nalgebra::Complex::new(sigma0, omega0),
+            nalgebra::Complex::new(sigma, omega_r + omega),
+        ]
+    }
+
+    /// The flap modes of a 6×6 multiblade flap block (β0, β1c, β1s and rates), upper members,
+    /// by frequency: regressing, coning and advancing in hover.
+    fn flap_modes(block: &DMatrix<f64>) -> Vec<nalgebra::Complex<f64>> {
         let mut eig: Vec<_> = block
             .complex_eigenvalues()
             .iter()
@@ -439,23 +486,97 @@ mod tests {
             .copied()
             .collect();
         eig.sort_by(|a, b| a.im.total_cmp(&b.im));
-        assert_eq!(eig.len(), 3, "{eig:?}");
-        let sigma = eig.iter().map(|c| c.re).sum::<f64>() / 3.0;
-        for c in &eig {
-            assert!((c.re - sigma).abs() < 0.1 * sigma.abs(), "{eig:?}");
-        }
-        let omega_r = (rotor.flap_frequency_ratio_sq(omega) * omega * omega - sigma * sigma).sqrt();
-        let expected = [(omega_r - omega).abs(), omega_r, omega_r + omega];
-        for (c, e) in eig.iter().zip(expected) {
+        eig
+    }
+
+    #[test]
+    fn the_flap_modes_in_hover_are_those_of_a_hinged_blade_in_multiblade_coordinates() {
+        // The hub held in rotation, as the closed form's is: the airframe's inertia ×10⁴ (the
+        // hover trim has no rates and does not depend on it). With the default airframe the
+        // blades' cyclic flap accelerations roll and pitch the body (the blades' share of the
+        // roll inertia is about 0.4, of the pitch inertia 0.1), which splits the regressing
+        // pair into two real roots (−12.25 and −11.68 1/s with the inflow held).
+        let mut aircraft = Aircraft::default_aircraft();
+        aircraft.mass.inertia_body *= 1e4;
+        let plant = NonlinearPlant::new(aircraft);
+        let t = trim(&plant, &TrimCondition::level(0.0), None).unwrap();
+        let m = flap_model(&plant, &t, &LinearizeOptions::default()).unwrap();
+        let omega = plant.aircraft.rotors[0].gear_ratio
+            * t.environment.rotor_speed_reference_rad_s.unwrap();
+        let expected = hinged_blades_in_hover(&plant.aircraft, omega);
+        // Inflow held (the closed form's condition): the flap block alone.
+        let (fl, inflow) = (BODY_STATES..BODY_STATES + 6, BODY_STATES + 6..STATES);
+        let held = flap_modes(&sub(&m.a, fl.clone(), fl.clone()));
+        // The inflow's quasi-static response residualised.
+        let block = sub(&m.a, fl.clone(), fl.clone())
+            - sub(&m.a, fl.clone(), inflow.clone())
+                * sub(&m.a, inflow.clone(), inflow.clone())
+                    .try_inverse()
+                    .unwrap()
+                * sub(&m.a, inflow, fl);
+        let settled = flap_modes(&block);
+        assert_eq!((held.len(), settled.len()), (3, 3), "{held:?} {settled:?}");
+        // Measured: −12.09 ± 0.883i, −12.14 ± 33.14i, −12.09 ± 65.72i against the closed form's
+        // −12.15 ± 0.914i, −12.19 ± 33.12i, −12.15 ± 65.69i (damping 0.5 %, the regressing
+        // frequency, a small difference of two large ones, 3 % of itself).
+        for (i, (got, want)) in held.iter().zip(&expected).enumerate() {
             assert!(
-                (c.im - e).abs() < 0.05 * omega,
-                "{eig:?} against {expected:?}"
+                (got.re - want.re).abs() < 0.02 * want.re.abs(),
+                "mode {i}: {held:?} against {expected:?}"
+            );
+            let tolerance = if i == 0 {
+                0.1 * want.im
+            } else {
+                0.01 * want.im
+            };
+            assert!(
+                (got.im - want.im).abs() < tolerance,
+                "mode {i}: {held:?} against {expected:?}"
             );
         }
-        // Measured: 0.83, 34.3 and 68.3 rad/s against 0.37, 33.7 and 67.0 (within 4 % of Ω);
-        // damping −7.6…−8.2 1/s (γ = 6.6 reduced by the inflow); the closed form
-        // without the inflow's response (γΩ/16 ≈ 13.7) would be far off.
-        assert!(sigma < -5.0 && sigma > -10.0, "{sigma}");
+        // With the inflow's quasi-static response the coning mode's damping is the Lock number
+        // reduced by momentum theory's inflow: a thrust change δT moves λ0 by δT / (4 λ0 ρA(ΩR)²)
+        // (λ0 = √(CT/2), CT from the weight), which gives back part of the flap damping:
+        // D* = D − N ΩR k F² / (1 + N G ΩR k), k = 1 / (4 λ0 ρA(ΩR)²), G = ½ρcΩ∫a r dr.
+        // Measured −8.24 1/s against −8.12.
+        let rotor = &plant.aircraft.rotors[0];
+        let air = crate::atmosphere::isa(0.0, 0.0);
+        let tip_speed = omega * rotor.radius_m;
+        let area = rotor.disc_area_m2();
+        let ct = plant.aircraft.total_mass_kg() * 9.80665
+            / (air.density_kg_m3 * area * tip_speed.powi(2));
+        let k = 1.0 / (4.0 * (ct / 2.0).sqrt() * air.density_kg_m3 * area * tip_speed.powi(2));
+        let nb = rotor.blades as f64;
+        let (d, f, g) = (
+            span_integral(rotor, omega, 2),
+            span_integral(rotor, omega, 1),
+            span_integral(rotor, omega, 0),
+        );
+        let i_beta = rotor.blade_mass_kg * (rotor.radius_m - rotor.hinge_offset_m).powi(2) / 3.0;
+        let d_settled = d - nb * tip_speed * k * f * f / (1.0 + nb * g * tip_speed * k);
+        let sigma0 = -d_settled / (2.0 * i_beta);
+        assert!(
+            (settled[1].re - sigma0).abs() < 0.03 * sigma0.abs(),
+            "coning {:?} against σ = {sigma0}",
+            settled[1]
+        );
+        // The cyclic pair keeps the multiblade structure: one damping, frequencies ωr ∓ Ω and
+        // ωr + Ω of one rotating frequency, whose sum or difference is 2Ω (0.335 and 66.94 rad/s
+        // now that the reduced damping puts ωr above Ω).
+        let (reg, adv) = (settled[0], settled[2]);
+        assert!((reg.re - adv.re).abs() < 0.01 * adv.re.abs(), "{settled:?}");
+        assert!(
+            ((adv.im - reg.im) - 2.0 * omega).abs() < 1e-3 * omega
+                || ((adv.im + reg.im) - 2.0 * omega).abs() < 1e-3 * omega,
+            "{settled:?} against 2Ω = {}",
+            2.0 * omega
+        );
+        // The cyclic inflow's response takes a fifth or more of their flap damping as well
+        // (−7.73 1/s against −12.15 held).
+        assert!(
+            reg.re > 0.8 * expected[1].re,
+            "{settled:?} against {expected:?}"
+        );
     }
 
     #[test]

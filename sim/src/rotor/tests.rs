@@ -165,7 +165,8 @@ fn lock_number_and_flap_frequency_closed_forms() {
         55.0 * span * span / 3.0,
         max_relative = 1e-12
     );
-    // x3-class.md: Iβ ≈ 657 kg m², Lock number ≈ 6.6.
+    // The default aircraft's blade (`sim/aircraft/x3.toml`, `blade_mass_kg`: "gives Iβ about
+    // 657 kg m2 and Lock number about 6.6"): γ = ρ a c R⁴ / Iβ = 1.225 · 5.9 · 0.38 · 6.3⁴ / 656.7.
     assert!((640.0..670.0).contains(&r.flap_inertia_kg_m2));
     let gamma = r.lock_number(RHO, 5.9);
     assert!((6.4..6.9).contains(&gamma), "γ = {gamma}");
