@@ -143,9 +143,10 @@ fn pitch_and_heave_subsidence_merge_into_a_short_period() {
 }
 
 #[test]
-fn trims_converge_and_vary_smoothly_with_speed() {
-    let conditions: Vec<TrimCondition> = (0..=11)
-        .map(|i| TrimCondition::level(6.0 * i as f64))
+fn trims_converge_and_are_continuous_in_speed() {
+    // Every 1.5 m/s from hover to 66 m/s (Fig. 3 spans 0–68 m/s).
+    let conditions: Vec<TrimCondition> = (0..=44)
+        .map(|i| TrimCondition::level(1.5 * i as f64))
         .collect();
     let trims: Vec<_> = trim::sweep_parallel(plant(), &conditions, 2, &|| {})
         .into_iter()
@@ -159,10 +160,17 @@ fn trims_converge_and_vary_smoothly_with_speed() {
             t.residual
         );
     }
-    // No jumps between neighbouring speeds: every control and attitude changes by less than 6°
-    // per 6 m/s, and its change changes by less than 5° (a branch jump shows in both). The
-    // largest bends, about 4° in B1 and Pd near 24 and 33 m/s, come where the left propeller's
-    // thrust crosses zero and its inflow model switches to the empirical windmill branch.
+    // Continuity is told by how a difference shrinks with the step, not by its size: across a
+    // jump J every step's difference keeps J, while a continuous curve's difference over
+    // 1.5 m/s is about half its difference over the 3 m/s that contain it. So over every
+    // 1.5 m/s step, each control and the roll attitude must change by at most 0.75 times the
+    // larger of its changes over the two 3 m/s steps containing it (0.5 for a straight line,
+    // 1 at a jump), above a floor of 0.05° (near a turning point, where both vanish).
+    //
+    // Smoothness is not claimed: the second differences that quarter from 6 to 3 m/s steps in
+    // most of the envelope do not between 24 and 30 m/s, where the left propeller's thrust
+    // crosses zero (Pa's second difference at 27 m/s is 1.14° at 1.5 m/s steps against 1.81°
+    // at 3 m/s, a ratio of 0.63 where a twice-differentiable curve gives 0.25 and a kink 0.5).
     let values: Vec<Vec<f64>> = trims
         .iter()
         .map(|t| {
@@ -181,24 +189,22 @@ fn trims_converge_and_vary_smoothly_with_speed() {
         .copied()
         .chain(["roll"])
         .collect();
+    let n = values.len();
     for k in 0..names.len() {
-        for i in 1..values.len() {
-            let d1 = values[i][k] - values[i - 1][k];
+        for j in 0..n - 1 {
+            let step = values[j + 1][k] - values[j][k];
+            let containing = [j.checked_sub(1), (j + 2 < n).then_some(j)]
+                .into_iter()
+                .flatten()
+                .map(|i| (values[i + 2][k] - values[i][k]).abs())
+                .fold(0.0, f64::max);
             assert!(
-                d1.abs() < 6.0,
-                "{} jumps by {d1}° at {} m/s",
+                step.abs() <= 0.75 * containing + 0.05,
+                "{} jumps by {step}° between {} and {} m/s ({containing}° over 3 m/s)",
                 names[k],
-                6 * i
+                1.5 * j as f64,
+                1.5 * (j + 1) as f64
             );
-            if i + 1 < values.len() {
-                let d2 = values[i + 1][k] - 2.0 * values[i][k] + values[i - 1][k];
-                assert!(
-                    d2.abs() < 5.0,
-                    "{} bends by {d2}° at {} m/s",
-                    names[k],
-                    6 * i
-                );
-            }
         }
     }
 }
