@@ -6,16 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_compound-sitl"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("compound-sitl-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::{bin, scratch};
 
 /// Runs `cmd` and asserts that it succeeded (printing its output, labelled `what`, if not).
 fn run_ok(cmd: &mut Command, what: &str) -> Output {

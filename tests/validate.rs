@@ -1,19 +1,8 @@
 //! `compound-sitl validate` end to end on the current plant: the report's structure, its
 //! agreement with the built-in published data, and an exit code that follows the table.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_compound-sitl"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("compound-sitl-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::{bin, scratch};
 
 #[test]
 fn validate_reports_every_published_quantity_and_exits_by_the_table() {

@@ -251,13 +251,7 @@ mod tests {
     }
 
     fn air(vel_air_body: Vector3<f64>) -> AirData {
-        AirData {
-            density_kg_m3: RHO,
-            sound_speed_m_s: 340.0,
-            vel_air_body,
-            omega_body: Vector3::zeros(),
-            wake: Wake::default(),
-        }
+        AirData::sea_level(vel_air_body, Vector3::zeros())
     }
 
     #[test]
@@ -276,14 +270,7 @@ mod tests {
     }
 
     fn hover_wake() -> Wake {
-        Wake {
-            induced_vel_m_s: 12.0,
-            skew_rad: 0.0,
-            hub_body: Vector3::new(0.2, 0.0, -1.6),
-            shaft_down_body: Vector3::new(0.0, 0.0, 1.0),
-            downwind_body: Vector3::new(-1.0, 0.0, 0.0),
-            radius_m: 6.3,
-        }
+        Wake::x3_hover(0.0)
     }
 
     #[test]

@@ -62,6 +62,38 @@ impl AirData {
     }
 }
 
+#[cfg(test)]
+impl Wake {
+    /// The component tests' wake of an estimated X3-class main rotor in hover: R = 6.3 m, hub
+    /// 1.6 m above and 0.2 m ahead of the CG, shaft vertical, induced velocity 12 m/s, trailing
+    /// aft, skewed by `skew_rad` (0 in hover).
+    pub(crate) fn x3_hover(skew_rad: f64) -> Self {
+        Self {
+            induced_vel_m_s: 12.0,
+            skew_rad,
+            hub_body: Vector3::new(0.2, 0.0, -1.6),
+            shaft_down_body: Vector3::new(0.0, 0.0, 1.0),
+            downwind_body: Vector3::new(-1.0, 0.0, 0.0),
+            radius_m: 6.3,
+        }
+    }
+}
+
+#[cfg(test)]
+impl AirData {
+    /// The component tests' air: sea level (ρ = 1.225 kg/m³, a = 340.3 m/s) met at
+    /// `vel_air_body` (m/s) with body rates `omega_body` (rad/s), no rotor wake.
+    pub(crate) fn sea_level(vel_air_body: Vector3<f64>, omega_body: Vector3<f64>) -> Self {
+        Self {
+            density_kg_m3: 1.225,
+            sound_speed_m_s: 340.3,
+            vel_air_body,
+            omega_body,
+            wake: Wake::default(),
+        }
+    }
+}
+
 /// The main rotor's induced flow, as seen by surfaces below and behind it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Wake {

@@ -496,7 +496,6 @@ impl Propeller {
 mod tests {
     use super::*;
     use crate::aerofoil::RawAerofoil;
-    use crate::loads::Wake;
     use crate::vortex_ring::*;
     use approx::assert_relative_eq;
 
@@ -550,18 +549,8 @@ mod tests {
         Propeller::from_raw("propeller[0]", raw, section()).unwrap()
     }
 
-    fn air(vel_air_body: Vector3<f64>, omega_body: Vector3<f64>) -> AirData {
-        AirData {
-            density_kg_m3: RHO,
-            sound_speed_m_s: SOUND,
-            vel_air_body,
-            omega_body,
-            wake: Wake::default(),
-        }
-    }
-
     fn still() -> AirData {
-        air(Vector3::zeros(), Vector3::zeros())
+        AirData::sea_level(Vector3::zeros(), Vector3::zeros())
     }
 
     /// Steady thrust and induced velocity (m/s).
@@ -599,7 +588,11 @@ mod tests {
     fn axial_flight_inflow_matches_momentum_theory() {
         let p = prop(&raw_left());
         let v = 40.0;
-        let (out, vi) = steady(&p, &air(Vector3::new(v, 0.0, 0.0), Vector3::zeros()), 25.0);
+        let (out, vi) = steady(
+            &p,
+            &AirData::sea_level(Vector3::new(v, 0.0, 0.0), Vector3::zeros()),
+            25.0,
+        );
         assert!(out.thrust_n > 500.0, "thrust {}", out.thrust_n);
         let vh2 = out.thrust_n / (2.0 * RHO * p.disc_area_m2);
         let vi_momentum = -v / 2.0 + ((v / 2.0).powi(2) + vh2).sqrt();
@@ -626,7 +619,7 @@ mod tests {
         let p = prop(&raw);
         // Descend along the thrust axis at about one hover induced velocity.
         let (hover, vh) = steady(&p, &still(), 12.0);
-        let a = air(Vector3::new(-vh, 0.0, 0.0), Vector3::zeros());
+        let a = AirData::sea_level(Vector3::new(-vh, 0.0, 0.0), Vector3::zeros());
         let (out, vi) = steady(&p, &a, 12.0);
         let vh_here = (out.thrust_n / (2.0 * RHO * p.disc_area_m2)).sqrt();
         let x = -vh / vh_here;
@@ -791,7 +784,10 @@ mod tests {
                     let pitch = f64::to_radians(deg);
                     // (axial, in-plane 1, in-plane 2, rate about the shaft, rotor speed).
                     let outputs = |z: [f64; 5]| -> [f64; 4] {
-                        let a = air(n * z[0] + e1 * z[1] + e2 * z[2], p.spin_axis_body * z[3]);
+                        let a = AirData::sea_level(
+                            n * z[0] + e1 * z[1] + e2 * z[2],
+                            p.spin_axis_body * z[3],
+                        );
                         let omega = omega0 + z[4];
                         let l = p.steady_inflow(&a, omega, pitch, 0.05).unwrap();
                         let out = p.evaluate(&a, omega, pitch, l);
@@ -914,7 +910,7 @@ mod tests {
         raw0.polar_inertia_kg_m2 = 0.0;
         let (p, p0) = (prop(&raw), prop(&raw0));
         let q = 0.5;
-        let a = air(Vector3::new(30.0, 0.0, 0.0), Vector3::new(0.0, q, 0.0));
+        let a = AirData::sea_level(Vector3::new(30.0, 0.0, 0.0), Vector3::new(0.0, q, 0.0));
         let pitch = 15f64.to_radians();
         let out = p.evaluate(&a, ROTOR, pitch, 0.03);
         let out0 = p0.evaluate(&a, ROTOR, pitch, 0.03);
@@ -929,7 +925,7 @@ mod tests {
     fn edgewise_flow_gives_drag_like_in_plane_force() {
         let p = prop(&raw_left());
         // Sideslip: air comes from the right, i.e. the hub moves to +y.
-        let a = air(Vector3::new(0.0, 20.0, 0.0), Vector3::zeros());
+        let a = AirData::sea_level(Vector3::new(0.0, 20.0, 0.0), Vector3::zeros());
         let out = p.evaluate(&a, ROTOR, 12f64.to_radians(), 0.05);
         assert!(out.loads.force_body.y < -1.0, "{}", out.loads.force_body.y);
         // Zero thrust from rest at zero inflow is regular.
@@ -1004,7 +1000,7 @@ mod tests {
 
     #[test]
     fn factored_loads_equal_the_element_by_element_sum() {
-        let a = air(Vector3::new(45.0, -8.0, 6.0), Vector3::new(0.3, -0.2, 0.4));
+        let a = AirData::sea_level(Vector3::new(45.0, -8.0, 6.0), Vector3::new(0.3, -0.2, 0.4));
         for rotation in [Rotation::RightHand, Rotation::LeftHand] {
             let mut raw = raw_left();
             raw.rotation = rotation;

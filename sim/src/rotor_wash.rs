@@ -125,17 +125,8 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
-    /// Estimated X3-class main rotor: R ≈ 6.3 m, hub 1.6 m above and a little ahead of the CG,
-    /// hover induced velocity ≈ 12 m/s (test values, estimates).
     fn wake(chi_deg: f64) -> Wake {
-        Wake {
-            induced_vel_m_s: 12.0,
-            skew_rad: chi_deg.to_radians(),
-            hub_body: Vector3::new(0.2, 0.0, -1.6),
-            shaft_down_body: Vector3::new(0.0, 0.0, 1.0),
-            downwind_body: Vector3::new(-1.0, 0.0, 0.0),
-            radius_m: 6.3,
-        }
+        Wake::x3_hover(chi_deg.to_radians())
     }
 
     #[test]

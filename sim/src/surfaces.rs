@@ -581,13 +581,7 @@ mod tests {
     }
 
     fn air(vel_air_body: Vector3<f64>) -> AirData {
-        AirData {
-            density_kg_m3: RHO,
-            sound_speed_m_s: 340.0,
-            vel_air_body,
-            omega_body: Vector3::zeros(),
-            wake: Wake::default(),
-        }
+        AirData::sea_level(vel_air_body, Vector3::zeros())
     }
 
     const NO_CONTROLS: [f64; 6] = [0.0; 6];
@@ -695,14 +689,7 @@ mod tests {
     fn wing_under_the_hover_wake_gets_a_download() {
         let wing = x3(0);
         let mut a = air(Vector3::zeros());
-        a.wake = Wake {
-            induced_vel_m_s: 12.0,
-            skew_rad: 0.0,
-            hub_body: Vector3::new(0.2, 0.0, -1.6),
-            shaft_down_body: Vector3::new(0.0, 0.0, 1.0),
-            downwind_body: Vector3::new(-1.0, 0.0, 0.0),
-            radius_m: 6.3,
-        };
+        a.wake = Wake::x3_hover(0.0);
         let out = wing.loads(&a, &NO_CONTROLS);
         let f = out.loads.force_body;
         assert!(f.z > 0.0, "download: {f}");

@@ -25,8 +25,10 @@ fn aerofoil(cd0: f64) -> Aerofoil {
     Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
 }
 
-fn rotor(hinge_offset_m: f64, twist_deg: f64, rotation: &str, cd0: f64) -> Rotor {
-    let raw: RawRotor = toml::from_str(&format!(
+/// The default aircraft's main rotor in the test's own aerofoil, at the shaft centre: 5 blades
+/// of 55 kg, R = 6.3 m, c = 0.38 m, root cut-out 1.26 m, 20 elements, no tip loss.
+fn raw_rotor(hinge_offset_m: f64, twist_deg: f64, rotation: &str) -> RawRotor {
+    toml::from_str(&format!(
         r#"
         name = "main"
         position_m = [0.0, 0.0, 0.0]
@@ -44,8 +46,31 @@ fn rotor(hinge_offset_m: f64, twist_deg: f64, rotation: &str, cd0: f64) -> Rotor
         tip_loss_factor = 1.0
         "#
     ))
-    .unwrap();
+    .unwrap()
+}
+
+fn rotor(hinge_offset_m: f64, twist_deg: f64, rotation: &str, cd0: f64) -> Rotor {
+    let raw = raw_rotor(hinge_offset_m, twist_deg, rotation);
     Rotor::from_raw("rotor[0]", &raw, aerofoil(cd0)).unwrap()
+}
+
+/// A rotor input at 33.3 rad/s, azimuth 0.3 rad, θ0 = 0.1 rad, no cyclic, no gravity, no
+/// inflow, out of ground effect, with the given flap angles and rates; tests change fields
+/// with struct update syntax.
+fn input<'a>(air: &'a AirData, flap: &'a [f64], flap_rate: &'a [f64]) -> RotorInput<'a> {
+    RotorInput {
+        air,
+        gravity_body: Vector3::zeros(),
+        drivetrain_azimuth_rad: 0.3,
+        drivetrain_speed_rad_s: 33.3,
+        theta0_rad: 0.1,
+        a1_rad: 0.0,
+        b1_rad: 0.0,
+        flap,
+        flap_rate,
+        inflow: [0.0; 3],
+        hub_height_m: f64::INFINITY,
+    }
 }
 
 struct Settled {
@@ -74,26 +99,17 @@ fn settle_with(
     let omega: f64 = 33.3;
     let dt = 0.0005;
     let air = AirData {
-        density_kg_m3: RHO,
         sound_speed_m_s: sound,
-        vel_air_body: vel,
-        omega_body,
-        wake: Wake::default(),
+        ..AirData::sea_level(vel, omega_body)
     };
     let n = rotor.state_len();
     let deriv = |x: &[f64], psi: f64| {
         let input = RotorInput {
-            air: &air,
-            gravity_body: Vector3::zeros(),
             drivetrain_azimuth_rad: psi,
             drivetrain_speed_rad_s: omega,
             theta0_rad: theta0,
-            a1_rad: 0.0,
-            b1_rad: 0.0,
-            flap: &x[0..nb],
-            flap_rate: &x[nb..2 * nb],
             inflow: [x[2 * nb], x[2 * nb + 1], x[2 * nb + 2]],
-            hub_height_m: f64::INFINITY,
+            ..input(&air, &x[0..nb], &x[nb..2 * nb])
         };
         let mut out = RotorOutput::default();
         rotor.evaluate(&input, &mut out);
@@ -182,10 +198,7 @@ fn flap_natural_frequency_in_vacuum() {
     let omega: f64 = 33.3;
     let air = AirData {
         density_kg_m3: 1e-9,
-        sound_speed_m_s: SOUND,
-        vel_air_body: Vector3::zeros(),
-        omega_body: Vector3::zeros(),
-        wake: Wake::default(),
+        ..AirData::sea_level(Vector3::zeros(), Vector3::zeros())
     };
     let nb = r.blades;
     let mut flap = vec![0.0; nb];
@@ -193,17 +206,8 @@ fn flap_natural_frequency_in_vacuum() {
     let h = 1e-6;
     flap[0] = h;
     let input = RotorInput {
-        air: &air,
-        gravity_body: Vector3::zeros(),
-        drivetrain_azimuth_rad: 0.3,
         drivetrain_speed_rad_s: omega,
-        theta0_rad: 0.1,
-        a1_rad: 0.0,
-        b1_rad: 0.0,
-        flap: &flap,
-        flap_rate: &rate,
-        inflow: [0.0; 3],
-        hub_height_m: f64::INFINITY,
+        ..input(&air, &flap, &rate)
     };
     let mut out = RotorOutput::default();
     r.evaluate(&input, &mut out);
@@ -295,25 +299,8 @@ fn steady_rates_tilt_the_disc_as_the_textbook_says() {
 
 #[test]
 fn bad_rotor_values_are_refused_naming_the_key() {
-    let mut raw: RawRotor = toml::from_str(
-        r#"
-        name = "main"
-        position_m = [0.0, 0.0, -1.5]
-        shaft_tilt_forward_deg = 4.0
-        rotation = "cw_from_above"
-        blades = 5
-        radius_m = -6.3
-        chord_m = 0.38
-        root_cutout_m = 1.26
-        twist_deg = -10.0
-        hinge_offset_m = 0.315
-        blade_mass_kg = 55.0
-        elements = 12
-        aerofoil = "test"
-        tip_loss_factor = 0.97
-        "#,
-    )
-    .unwrap();
+    let mut raw = raw_rotor(0.315, -10.0, "cw_from_above");
+    raw.radius_m = -6.3;
     let e = Rotor::from_raw("rotor[0]", &raw, aerofoil(0.009)).unwrap_err();
     assert_eq!(e.key(), Some("rotor[0].radius_m"));
     raw.radius_m = 6.3;
@@ -329,25 +316,9 @@ fn bad_rotor_values_are_refused_naming_the_key() {
 
 #[test]
 fn tip_loss_removes_lift_outboard_of_b_r() {
-    let mut raw: RawRotor = toml::from_str(
-        r#"
-        name = "main"
-        position_m = [0.0, 0.0, 0.0]
-        shaft_tilt_forward_deg = 0.0
-        rotation = "ccw_from_above"
-        blades = 4
-        radius_m = 5.0
-        chord_m = 0.3
-        root_cutout_m = 1.0
-        twist_deg = 0.0
-        hinge_offset_m = 0.0
-        blade_mass_kg = 30.0
-        elements = 10
-        aerofoil = "test"
-        tip_loss_factor = 0.97
-        "#,
-    )
-    .unwrap();
+    let mut raw = raw_rotor(0.0, 0.0, "ccw_from_above");
+    (raw.radius_m, raw.root_cutout_m, raw.elements) = (5.0, 1.0, 10);
+    raw.tip_loss_factor = 0.97;
     let r = Rotor::from_raw("rotor[0]", &raw, aerofoil(0.009)).unwrap();
     // Elements 0.4 m wide from 1 m: the last spans 4.6–5.0 m and lifts inboard of 4.85 m only.
     let lifting_span: f64 = r.element_lift.iter().sum::<f64>() * r.element_width_m;
@@ -364,28 +335,16 @@ fn ground_effect_reduces_the_induced_velocity_the_blades_see() {
     // in free air with inflow k·λ, k of Cheeseman–Bennett (hover: k = 1 − (R/4z)²).
     let r = rotor(0.315, -10.0, "ccw_from_above", 0.009);
     let omega = 33.3;
-    let air = AirData {
-        density_kg_m3: RHO,
-        sound_speed_m_s: SOUND,
-        vel_air_body: Vector3::zeros(),
-        omega_body: Vector3::zeros(),
-        wake: Wake::default(),
-    };
+    let air = AirData::sea_level(Vector3::zeros(), Vector3::zeros());
     let nb = r.blades;
     let (flap, rate) = (vec![0.02; nb], vec![0.0; nb]);
     let loads = |inflow: [f64; 3], hub_height_m: f64| {
         let input = RotorInput {
-            air: &air,
-            gravity_body: Vector3::zeros(),
-            drivetrain_azimuth_rad: 0.3,
             drivetrain_speed_rad_s: omega,
             theta0_rad: 0.2,
-            a1_rad: 0.0,
-            b1_rad: 0.0,
-            flap: &flap,
-            flap_rate: &rate,
             inflow,
             hub_height_m,
+            ..input(&air, &flap, &rate)
         };
         let mut out = RotorOutput::default();
         r.evaluate(&input, &mut out);
