@@ -2,10 +2,11 @@
 //! and is killed (SIGKILL) at an arbitrary moment, many times over; after every kill the file
 //! must hold one whole version, never a torn one.
 //!
-//! The child is this test binary itself, re-run with an environment variable that turns
-//! `writer_child` into the writing loop.
+//! The child is this test binary itself, re-run to run the ignored `writer_child` (the writing
+//! loop) with the file to write in an environment variable; it is never a test of its own.
 
 use mission::persist::write_atomic;
+use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -37,12 +38,14 @@ fn is_whole(bytes: &[u8]) -> bool {
     bytes == payload(n).as_slice()
 }
 
-/// The writing loop, when run as the child.
+/// The writing loop, run as the child of `a_writer_killed_at_any_moment_leaves_a_whole_file`
+/// (ignored otherwise: alone it would have nothing to check). It writes until killed; a
+/// failed write ends it with a panic, which the parent sees as an exit instead of the kill.
 #[test]
+#[ignore = "the child process of a_writer_killed_at_any_moment_leaves_a_whole_file"]
 fn writer_child() {
-    let Ok(file) = std::env::var(WRITER_ENV) else {
-        return;
-    };
+    let file = std::env::var(WRITER_ENV)
+        .unwrap_or_else(|_| panic!("{WRITER_ENV} names the file to write (set by the parent)"));
     let path = PathBuf::from(file);
     for n in 1.. {
         write_atomic(&path, &payload(n)).unwrap();
@@ -65,7 +68,13 @@ fn a_writer_killed_at_any_moment_leaves_a_whole_file() {
         lcg = lcg.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
         let delay_ms = 1 + (lcg >> 33) % 30;
         let mut child = Command::new(&exe)
-            .args(["--exact", "writer_child", "--test-threads", "1"])
+            .args([
+                "--exact",
+                "writer_child",
+                "--ignored",
+                "--test-threads",
+                "1",
+            ])
             .env(WRITER_ENV, &path)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
@@ -73,7 +82,13 @@ fn a_writer_killed_at_any_moment_leaves_a_whole_file() {
             .unwrap();
         std::thread::sleep(Duration::from_millis(delay_ms));
         child.kill().unwrap();
-        child.wait().unwrap();
+        let status = child.wait().unwrap();
+        // Killed while writing, not ended by a failed write (or by not running the loop).
+        assert_eq!(
+            status.signal(),
+            Some(9),
+            "the writer ended on its own before the kill at {delay_ms} ms: {status}"
+        );
         let bytes = std::fs::read(&path).unwrap();
         assert!(is_whole(&bytes), "torn file after a kill at {delay_ms} ms");
         versions_seen.insert(bytes[6..26].to_vec());
