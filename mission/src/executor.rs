@@ -108,6 +108,33 @@ enum Step {
     Wait,
 }
 
+/// Why an item cannot be made current.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetCurrentError {
+    /// The mission has home only (`count` items).
+    Empty { count: u16, seq: u16 },
+    /// `seq` is not in 1..`count`.
+    NoSuchItem { count: u16, seq: u16 },
+}
+
+impl std::fmt::Display for SetCurrentError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Empty { count, seq } => write!(
+                f,
+                "mission has {count} item(s) and nothing to fly; cannot set item {seq} current"
+            ),
+            Self::NoSuchItem { count, seq } => write!(
+                f,
+                "item {seq} does not exist; the current item must be 1..{}",
+                count - 1
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SetCurrentError {}
+
 /// The AUTO-mode mission executor (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct Executor {
@@ -166,18 +193,13 @@ impl Executor {
 
     /// Makes `seq` the current item (`MISSION_SET_CURRENT`, `DO_SET_MISSION_CURRENT`); when
     /// running, it is started at the next update. 0 means 1 (home is not flown).
-    pub fn set_current(&mut self, mission: &Mission, seq: u16) -> Result<(), String> {
-        if mission.len() <= 1 {
-            return Err(format!(
-                "mission has {} item(s) and nothing to fly; cannot set item {seq} current",
-                mission.len()
-            ));
+    pub fn set_current(&mut self, mission: &Mission, seq: u16) -> Result<(), SetCurrentError> {
+        let count = mission.len();
+        if count <= 1 {
+            return Err(SetCurrentError::Empty { count, seq });
         }
-        if seq >= mission.len() {
-            return Err(format!(
-                "item {seq} does not exist; the current item must be 1..{}",
-                mission.len() - 1
-            ));
+        if seq >= count {
+            return Err(SetCurrentError::NoSuchItem { count, seq });
         }
         self.current = seq.max(1);
         if self.phase != Phase::Stopped {
@@ -656,7 +678,7 @@ fn yaw_rad(param4_deg: f32) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::dialect::MavFrame;
-    use crate::plan::tests::item;
+    use crate::testing::{do_item, fixture_home as home, mission_item as item};
     use nalgebra::UnitQuaternion;
     use sim::controls::Controls;
 
@@ -669,24 +691,6 @@ mod tests {
             lon_deg: 7.0,
             alt_m: 300.0,
         })
-    }
-
-    fn home() -> MissionItem {
-        item(
-            0,
-            MavCmd::MAV_CMD_NAV_WAYPOINT,
-            MavFrame::MAV_FRAME_GLOBAL,
-            45.0,
-            7.0,
-            300.0,
-        )
-    }
-
-    fn do_item(seq: u16, command: MavCmd, p1: f32, p2: f32) -> MissionItem {
-        let mut it = item(seq, command, MavFrame::MAV_FRAME_MISSION, 0.0, 0.0, 0.0);
-        it.param1 = p1;
-        it.param2 = p2;
-        it
     }
 
     /// A stand-in for the aircraft and its guidance: flies straight at the goal's target at
@@ -1058,7 +1062,10 @@ mod tests {
         assert!(f.state.time_s >= 60.0);
 
         let mut ex = Executor::new();
-        assert!(ex.set_current(&m, 4).unwrap_err().contains("1..3"));
+        assert_eq!(
+            ex.set_current(&m, 4).unwrap_err().to_string(),
+            "item 4 does not exist; the current item must be 1..3"
+        );
         ex.set_current(&m, 0).unwrap();
         assert_eq!(ex.current(), 1);
         ex.set_current(&m, 3).unwrap();

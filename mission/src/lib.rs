@@ -24,3 +24,4 @@ mod testing;
 pub mod tlog;
 pub mod transfer;
 pub mod vehicle;
+pub mod wire;

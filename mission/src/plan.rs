@@ -24,6 +24,7 @@
 
 use crate::dialect::{MavCmd, MavFrame, MavMissionResult};
 use crate::geo::{Geodetic, great_circle_distance_m};
+use crate::wire::{self, AltitudeRef};
 use thiserror::Error;
 
 /// One mission item, with `MISSION_ITEM_INT` semantics: for the global frames `x` and `y` are
@@ -86,34 +87,28 @@ impl MissionItem {
 
     /// Latitude (deg) of a global-frame item.
     pub fn lat_deg(&self) -> f64 {
-        f64::from(self.x) * 1e-7
+        wire::deg_from_e7(self.x)
     }
 
     /// Longitude (deg) of a global-frame item.
     pub fn lon_deg(&self) -> f64 {
-        f64::from(self.y) * 1e-7
+        wire::deg_from_e7(self.y)
     }
 
     /// Whether the item's altitude is relative to home (the `GLOBAL_RELATIVE_ALT` frames).
-    #[allow(deprecated)] // the `_INT` frame names are deprecated aliases, still sent by planners
     pub fn relative_alt(&self) -> bool {
-        matches!(
-            self.frame,
-            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-        )
+        wire::global_frame(self.frame) == Some(AltitudeRef::Home)
     }
 }
 
 /// Whether `frame` is one of the global frames a mission may use (`GLOBAL`,
-/// `GLOBAL_RELATIVE_ALT` and their `_INT` twins), where x and y are latitude and longitude.
-#[allow(deprecated)] // the `_INT` frame names are deprecated aliases, still sent by planners
+/// `GLOBAL_RELATIVE_ALT` and their `_INT` twins), where x and y are latitude and longitude:
+/// a [`wire::global_frame`] other than the terrain-following ones (there is no terrain model to
+/// follow).
 pub fn is_global_frame(frame: MavFrame) -> bool {
     matches!(
-        frame,
-        MavFrame::MAV_FRAME_GLOBAL
-            | MavFrame::MAV_FRAME_GLOBAL_INT
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+        wire::global_frame(frame),
+        Some(AltitudeRef::Msl | AltitudeRef::Home)
     )
 }
 
@@ -566,51 +561,9 @@ impl Mission {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-
-    /// A global-frame item at (lat, lon) deg and z m.
-    pub(crate) fn item(
-        seq: u16,
-        command: MavCmd,
-        frame: MavFrame,
-        lat: f64,
-        lon: f64,
-        z: f32,
-    ) -> MissionItem {
-        MissionItem {
-            seq,
-            frame,
-            command,
-            current: 0,
-            autocontinue: 1,
-            param1: 0.0,
-            param2: 0.0,
-            param3: 0.0,
-            param4: f32::NAN,
-            x: (lat * 1e7).round() as i32,
-            y: (lon * 1e7).round() as i32,
-            z,
-        }
-    }
-
-    /// Home, take-off to 20 m, a waypoint 100 m north at 30 m, land.
-    pub(crate) fn small_mission() -> Mission {
-        let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
-        Mission::from_items(vec![
-            item(
-                0,
-                MavCmd::MAV_CMD_NAV_WAYPOINT,
-                MavFrame::MAV_FRAME_GLOBAL,
-                45.0,
-                7.0,
-                300.0,
-            ),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, rel, 0.0, 0.0, 20.0),
-            item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, 45.0009, 7.0, 30.0),
-            item(3, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0),
-        ])
-    }
+    use crate::testing::{do_item, small_mission};
 
     fn rejected(m: &Mission) -> MissionRejection {
         m.validate().expect_err("mission should be rejected")
@@ -655,17 +608,7 @@ pub(crate) mod tests {
         );
         // A DO item in the MISSION frame is fine.
         let mut items = small_mission().items().to_vec();
-        let mut speed = item(
-            4,
-            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
-            MavFrame::MAV_FRAME_MISSION,
-            0.0,
-            0.0,
-            0.0,
-        );
-        speed.param1 = 1.0;
-        speed.param2 = 20.0;
-        items.push(speed);
+        items.push(do_item(4, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 20.0));
         Mission::from_items(items).validate().unwrap();
     }
 
@@ -722,17 +665,7 @@ pub(crate) mod tests {
     #[test]
     fn change_speed_is_limited_by_the_given_limit() {
         let mut items = small_mission().items().to_vec();
-        let mut speed = item(
-            4,
-            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
-            MavFrame::MAV_FRAME_MISSION,
-            0.0,
-            0.0,
-            0.0,
-        );
-        speed.param1 = 1.0;
-        speed.param2 = 68.0;
-        items.push(speed);
+        items.push(do_item(4, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 68.0));
         let m = Mission::from_items(items);
         m.validate().unwrap();
         let tight = MissionLimits {
@@ -752,17 +685,7 @@ pub(crate) mod tests {
     #[test]
     fn jump_targets_and_repeats_are_checked() {
         let mut items = small_mission().items().to_vec();
-        let mut jump = item(
-            4,
-            MavCmd::MAV_CMD_DO_JUMP,
-            MavFrame::MAV_FRAME_MISSION,
-            0.0,
-            0.0,
-            0.0,
-        );
-        jump.param1 = 2.0;
-        jump.param2 = 3.0;
-        items.push(jump);
+        items.push(do_item(4, MavCmd::MAV_CMD_DO_JUMP, 2.0, 3.0));
         let m = Mission::from_items(items);
         m.validate().unwrap();
         for target in [0.0, 5.0, 4.0, 2.5] {

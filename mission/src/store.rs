@@ -39,7 +39,7 @@ pub fn load(dir: &Path) -> Result<Option<Mission>, MissionFileError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::tests::small_mission;
+    use crate::testing::small_mission;
 
     #[test]
     fn saves_and_loads_the_same_mission() {

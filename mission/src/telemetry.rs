@@ -21,6 +21,7 @@
 
 use crate::dialect::*;
 use crate::geo::{GeoOrigin, Geodetic};
+use crate::wire::deg_to_e7;
 use autopilot::failsafe::FailureKind;
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
@@ -150,10 +151,6 @@ pub fn pwm_us(position_rad: f64, min_rad: f64, max_rad: f64) -> u16 {
 /// Heading (rad, any range) in [0, 360) degrees.
 fn heading_deg(yaw_rad: f64) -> f64 {
     yaw_rad.to_degrees().rem_euclid(360.0)
-}
-
-fn deg_e7(deg: f64) -> i32 {
-    (deg * 1e7).round() as i32
 }
 
 fn mm(m: f64) -> i32 {
@@ -326,8 +323,8 @@ impl Snapshot<'_> {
         let (_, _, yaw) = self.state.euler_rad();
         MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
             time_boot_ms: self.time_boot_ms(),
-            lat: deg_e7(g.lat_deg),
-            lon: deg_e7(g.lon_deg),
+            lat: deg_to_e7(g.lat_deg),
+            lon: deg_to_e7(g.lon_deg),
             alt: mm(g.alt_m),
             relative_alt: mm(g.alt_m - self.home.position.alt_m),
             vx: cm_s(v.x),
@@ -350,8 +347,8 @@ impl Snapshot<'_> {
         MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
             time_usec: (self.state.time_s * 1e6).round() as u64,
             fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
-            lat: deg_e7(g.lat_deg),
-            lon: deg_e7(g.lon_deg),
+            lat: deg_to_e7(g.lat_deg),
+            lon: deg_to_e7(g.lon_deg),
             alt: mm(g.alt_m),
             eph: 100,
             epv: 100,
@@ -409,8 +406,8 @@ impl Snapshot<'_> {
     pub fn home_position(&self) -> MavMessage {
         let h = self.home;
         MavMessage::HOME_POSITION(HOME_POSITION_DATA {
-            latitude: deg_e7(h.position.lat_deg),
-            longitude: deg_e7(h.position.lon_deg),
+            latitude: deg_to_e7(h.position.lat_deg),
+            longitude: deg_to_e7(h.position.lon_deg),
             altitude: mm(h.position.alt_m),
             x: h.pos_ned_m.x as f32,
             y: h.pos_ned_m.y as f32,
@@ -1007,28 +1004,20 @@ mod tests {
         assert_eq!(c.iter().map(|c| c.2.as_str()).collect::<String>(), wide);
     }
 
-    #[test]
-    fn healthy_ekf_flags_are_ardupilots_plus_height_above_ground() {
-        use crate::flight::FlightSystem;
-        let state = crate::testing::PointMass::new().state();
-        let status = GuidanceStatus::AT_REST;
-        let origin = GeoOrigin::new(Geodetic {
-            lat_deg: 0.0,
-            lon_deg: 0.0,
-            alt_m: 0.0,
-        });
-        let home = Home {
-            position: origin.origin(),
-            pos_ned_m: Vector3::zeros(),
-        };
-        let actuators = sim::aircraft::Aircraft::default_aircraft().actuators;
-        let mut snap = Snapshot {
-            state: &state,
-            status: &status,
+    /// A disarmed STABILIZE snapshot of `state` with home `home`.
+    fn snapshot<'a>(
+        state: &'a VehicleState,
+        origin: &'a GeoOrigin,
+        home: &'a Home,
+        actuators: &'a Actuators,
+    ) -> Snapshot<'a> {
+        Snapshot {
+            state,
+            status: &GuidanceStatus::AT_REST,
             goal: &Goal::Idle,
-            origin: &origin,
-            home: &home,
-            actuators: &actuators,
+            origin,
+            home,
+            actuators,
             mode: FlightMode::Stabilize,
             armed: false,
             armable: true,
@@ -1041,7 +1030,94 @@ mod tests {
                 finished: false,
             },
             start_unix_us: 0,
+        }
+    }
+
+    #[test]
+    fn si_figures_go_out_in_wire_units() {
+        use crate::flight::FlightSystem;
+        let mut state = crate::testing::PointMass::new().state();
+        state.time_s = 12.3456;
+        state.pos_ned_m = Vector3::new(0.0, 0.0, -10.0);
+        state.vel_ned_m_s = Vector3::new(1.234, -5.678, 0.5);
+        state.ned_from_body = nalgebra::UnitQuaternion::from_euler_angles(
+            10f64.to_radians(),
+            -5f64.to_radians(),
+            271.5f64.to_radians(),
+        );
+        let origin = GeoOrigin::new(Geodetic {
+            lat_deg: 12.3456789,
+            lon_deg: -45.6789012,
+            alt_m: 123.456,
+        });
+        let home = Home {
+            position: Geodetic {
+                alt_m: 100.0,
+                ..origin.origin()
+            },
+            pos_ned_m: Vector3::zeros(),
         };
+        let actuators = sim::aircraft::Aircraft::default_aircraft().actuators;
+        let snap = snapshot(&state, &origin, &home, &actuators);
+        match snap.global_position_int() {
+            MavMessage::GLOBAL_POSITION_INT(g) => {
+                assert_eq!((g.lat, g.lon), (123_456_789, -456_789_012));
+                assert_eq!((g.alt, g.relative_alt), (133_456, 33_456));
+                assert_eq!((g.vx, g.vy, g.vz), (123, -568, 50));
+                assert_eq!(g.hdg, 27_150);
+                assert_eq!(g.time_boot_ms, 12_346);
+            }
+            m => panic!("{m:?}"),
+        }
+        match snap.gps_raw_int() {
+            MavMessage::GPS_RAW_INT(g) => {
+                assert_eq!((g.lat, g.lon, g.alt), (123_456_789, -456_789_012, 133_456));
+                assert_eq!((g.vel, g.cog), (581, 28_226));
+                assert_eq!(g.time_usec, 12_345_600);
+            }
+            m => panic!("{m:?}"),
+        }
+        match snap.vfr_hud() {
+            MavMessage::VFR_HUD(h) => {
+                assert_eq!(h.heading, 272);
+                assert!((h.alt - 133.456).abs() < 1e-4, "{}", h.alt);
+                assert_eq!(h.climb, -0.5);
+            }
+            m => panic!("{m:?}"),
+        }
+        match snap.attitude() {
+            MavMessage::ATTITUDE(a) => {
+                assert!((a.roll - 0.174_532_9).abs() < 1e-6, "{}", a.roll);
+                assert!((a.pitch + 0.087_266_46).abs() < 1e-6, "{}", a.pitch);
+            }
+            m => panic!("{m:?}"),
+        }
+        match snap.home_position() {
+            MavMessage::HOME_POSITION(h) => {
+                assert_eq!(
+                    (h.latitude, h.longitude, h.altitude),
+                    (123_456_789, -456_789_012, 100_000)
+                );
+            }
+            m => panic!("{m:?}"),
+        }
+    }
+
+    #[test]
+    fn healthy_ekf_flags_are_ardupilots_plus_height_above_ground() {
+        use crate::flight::FlightSystem;
+        let state = crate::testing::PointMass::new().state();
+        let origin = GeoOrigin::new(Geodetic {
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+        });
+        let home = Home {
+            position: origin.origin(),
+            pos_ned_m: Vector3::zeros(),
+        };
+        let actuators = sim::aircraft::Aircraft::default_aircraft().actuators;
+        let mut snap = snapshot(&state, &origin, &home, &actuators);
         // 831 (0x33f) is what a healthy ArduPilot EKF reports; 64 the height above ground
         match snap.ekf_status_report() {
             MavMessage::EKF_STATUS_REPORT(e) => {

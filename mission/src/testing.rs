@@ -1,11 +1,17 @@
 //! Test code only: a kinematic stand-in for the real flight, so that the vehicle protocol and
 //! the SITL loop are tested without the plant and the SCAS. It moves a point mass straight at
-//! the goal with fixed speed limits; nothing of it is a flight model.
+//! the goal with fixed speed limits; nothing of it is a flight model. Also the mission-item
+//! builders and the small mission every mission test starts from.
 
 use crate::flight::{FlightSystem, Tunable};
+use crate::plan::{Mission, MissionItem};
+use crate::wire::deg_to_e7;
 use autopilot::failsafe::{Detected, FailureKind};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
+use mavlink::dialects::ardupilotmega::{
+    MISSION_ITEM_INT_DATA, MavCmd, MavFrame, MavMessage, MavMissionType,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 use sim::controls::Controls;
 use sim::failures::{EngineFailure, Failures};
@@ -201,4 +207,84 @@ impl FlightSystem for PointMass {
     fn detected_failures(&self) -> &[Detected] {
         &self.detected
     }
+}
+
+/// Home of the mission fixtures: item 0 at 45° N, 7° E, 300 m above sea level.
+pub fn fixture_home() -> MissionItem {
+    mission_item(
+        0,
+        MavCmd::MAV_CMD_NAV_WAYPOINT,
+        MavFrame::MAV_FRAME_GLOBAL,
+        45.0,
+        7.0,
+        300.0,
+    )
+}
+
+/// A mission item at (`lat_deg`, `lon_deg`) and `z` (m in a global frame), params 1–3 zero,
+/// param 4 (yaw) left open, auto-continue.
+pub fn mission_item(
+    seq: u16,
+    command: MavCmd,
+    frame: MavFrame,
+    lat_deg: f64,
+    lon_deg: f64,
+    z: f32,
+) -> MissionItem {
+    MissionItem {
+        seq,
+        frame,
+        command,
+        current: 0,
+        autocontinue: 1,
+        param1: 0.0,
+        param2: 0.0,
+        param3: 0.0,
+        param4: f32::NAN,
+        x: deg_to_e7(lat_deg),
+        y: deg_to_e7(lon_deg),
+        z,
+    }
+}
+
+/// A DO_ item (MISSION frame) with params 1 and 2.
+pub fn do_item(seq: u16, command: MavCmd, param1: f32, param2: f32) -> MissionItem {
+    MissionItem {
+        param1,
+        param2,
+        ..mission_item(seq, command, MavFrame::MAV_FRAME_MISSION, 0.0, 0.0, 0.0)
+    }
+}
+
+/// [`fixture_home`], take-off to 20 m, a waypoint 100 m north at 30 m, land (heights above
+/// home).
+pub fn small_mission() -> Mission {
+    let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+    Mission::from_items(vec![
+        fixture_home(),
+        mission_item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, rel, 0.0, 0.0, 20.0),
+        mission_item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, 45.0009, 7.0, 30.0),
+        mission_item(3, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0),
+    ])
+}
+
+/// The MISSION_ITEM_INT that carries `it` to system 1, component 1.
+pub fn item_int(it: &MissionItem) -> MavMessage {
+    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: it.x,
+        y: it.y,
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: 1,
+        target_component: 1,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    })
 }

@@ -20,7 +20,7 @@
 // Superseded messages (MISSION_ITEM, MISSION_REQUEST, SET_MODE, ...) are still sent by clients.
 #![allow(deprecated)]
 
-use mission::flight; // the flight double names `crate::flight`
+use mission::{flight, plan, wire}; // the test doubles name `crate::flight`, `crate::plan`, `crate::wire`
 mod support;
 
 use mavlink::error::MessageReadError;

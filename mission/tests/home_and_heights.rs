@@ -4,7 +4,7 @@
 
 #![allow(deprecated)] // MAV_CMD_GET_HOME_POSITION: what older ground stations send
 
-use mission::flight; // the flight double names `crate::flight`
+use mission::{flight, plan, wire}; // the test doubles name `crate::flight`, `crate::plan`, `crate::wire`
 mod support;
 
 use autopilot::goal::Goal;

@@ -9,7 +9,7 @@
 // SET_MODE and REQUEST_DATA_STREAM are deprecated but still sent by clients.
 #![allow(deprecated)]
 
-use mission::flight; // the flight double names `crate::flight`
+use mission::{flight, plan, wire}; // the test doubles name `crate::flight`, `crate::plan`, `crate::wire`
 mod support;
 
 use autopilot::goal::Goal;

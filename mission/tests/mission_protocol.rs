@@ -5,19 +5,20 @@
 // The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect but still sent.
 #![allow(deprecated)]
 
-use mission::flight; // the flight double names `crate::flight`
+use mission::{flight, plan, wire}; // the test doubles name `crate::flight`, `crate::plan`, `crate::wire`
 mod support;
 
 use mission::dialect::{
     MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA,
-    MISSION_ITEM_INT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
-    MISSION_REQUEST_LIST_DATA, MISSION_WRITE_PARTIAL_LIST_DATA, MavCmd, MavFrame, MavMessage,
-    MavMissionResult, MavMissionType,
+    MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
+    MISSION_WRITE_PARTIAL_LIST_DATA, MavCmd, MavFrame, MavMessage, MavMissionResult,
+    MavMissionType,
 };
 use mission::geo::Geodetic;
 use mission::link::{Address, Destination, Outgoing};
 use mission::plan::{Mission, MissionItem};
 use mission::transfer::{Handled, MissionContext, MissionTransfer, STALL_TIMEOUT_S};
+use support::testing::{do_item, item_int, small_mission};
 
 const VEHICLE: Address = Address {
     system_id: 1,
@@ -43,50 +44,13 @@ const CTX: MissionContext = MissionContext {
     max_distance_m: 100_000.0,
 };
 
-fn item(seq: u16, command: MavCmd, frame: MavFrame, lat: f64, lon: f64, z: f32) -> MissionItem {
-    MissionItem {
-        seq,
-        frame,
-        command,
-        current: 0,
-        autocontinue: 1,
-        param1: 0.0,
-        param2: 0.0,
-        param3: 0.0,
-        param4: f32::NAN,
-        x: (lat * 1e7).round() as i32,
-        y: (lon * 1e7).round() as i32,
-        z,
-    }
-}
-
 /// Home, take-off to 20 m, a waypoint 100 m north, change speed, land.
 fn mission_items() -> Vec<MissionItem> {
-    let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
-    let mut speed = item(
-        3,
-        MavCmd::MAV_CMD_DO_CHANGE_SPEED,
-        MavFrame::MAV_FRAME_MISSION,
-        0.0,
-        0.0,
-        0.0,
-    );
-    speed.param1 = 1.0;
-    speed.param2 = 30.0;
-    vec![
-        item(
-            0,
-            MavCmd::MAV_CMD_NAV_WAYPOINT,
-            MavFrame::MAV_FRAME_GLOBAL,
-            45.0,
-            7.0,
-            300.0,
-        ),
-        item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, rel, 0.0, 0.0, 20.0),
-        item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, 45.0009, 7.0, 30.0),
-        speed,
-        item(4, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0),
-    ]
+    let mut items = small_mission().items().to_vec();
+    let land = items.pop().expect("a landing");
+    items.push(do_item(3, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 30.0));
+    items.push(MissionItem { seq: 4, ..land });
+    items
 }
 
 fn count(n: u16, mission_type: MavMissionType) -> MavMessage {
@@ -96,26 +60,6 @@ fn count(n: u16, mission_type: MavMissionType) -> MavMessage {
         target_component: VEHICLE.component_id,
         mission_type,
         opaque_id: 0,
-    })
-}
-
-fn item_int(it: &MissionItem) -> MavMessage {
-    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
-        param1: it.param1,
-        param2: it.param2,
-        param3: it.param3,
-        param4: it.param4,
-        x: it.x,
-        y: it.y,
-        z: it.z,
-        seq: it.seq,
-        command: it.command,
-        target_system: VEHICLE.system_id,
-        target_component: VEHICLE.component_id,
-        frame: it.frame,
-        current: it.current,
-        autocontinue: it.autocontinue,
-        mission_type: MISSION,
     })
 }
 
