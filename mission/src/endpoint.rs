@@ -10,15 +10,16 @@
 //! Learned peers silent for [`PEER_EXPIRY`] are forgotten; `--out` targets never are.
 //!
 //! MAVLink 2 signing ([`Signing`]) sits between the bytes and the vehicle: each frame in is
-//! checked before it is decoded (a dropped one never reaches the vehicle and, on a link that
+//! checked before it is decoded ([`inbound`], sans-IO) (a dropped one never reaches the vehicle and, on a link that
 //! requires signing, teaches no peer), each frame out is signed per endpoint (link id = the
 //! endpoint's index), and SETUP_SIGNING addressed to us is handled here, not by the vehicle.
 
-use crate::dialect::{MavMessage, SETUP_SIGNING_DATA};
+use crate::dialect::MavMessage;
+use crate::inbound::{self, SigningChange};
 use crate::link::{Address, Destination, Outgoing};
-use crate::signing::{Setup, Signing, SigningCounters, Verdict, timestamp_of};
+use crate::signing::{Setup, Signing, SigningCounters, timestamp_of};
 use crate::tlog::Tlog;
-use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkReader, Message};
+use mavlink::{MAVLinkV2MessageRaw, MavHeader};
 use std::collections::HashSet;
 use std::io;
 use std::net::{SocketAddr, ToSocketAddrs};
@@ -310,71 +311,43 @@ impl Links {
     /// layer drops counted and logged. Notes the peer, on a link that requires signing only
     /// when a frame was accepted.
     pub fn decode(&mut self, d: &Datagram) -> Vec<(Address, MavMessage)> {
-        let mut messages = Vec::new();
-        let mut reader = MavlinkReader::new(&d.bytes[..]);
-        let mut sender = None;
         let wall = timestamp_of(SystemTime::now());
         let required = self.signing.requires_signature(d.socket);
-        while let Ok(raw) = reader.read_any_raw_message::<MavMessage>() {
-            if let Some(log) = &mut self.tlog {
-                let _ = log.frame(raw_bytes(&raw));
-            }
-            self.stats.frames_in += 1;
-            let from = Address {
-                system_id: raw.system_id() as u8,
-                component_id: raw.component_id(),
-            };
-            if (from.system_id, from.component_id) == self.header {
-                continue;
-            }
-            let Verdict::Accept { trusted } = self.signing.verify(d.socket, &raw, wall) else {
-                continue;
-            };
-            sender = Some(from);
-            match MavMessage::parse(raw.version(), raw.message_id(), raw.payload()) {
-                Ok(MavMessage::SETUP_SIGNING(setup)) => {
-                    let sender = (raw.system_id(), raw.component_id(), d.socket);
-                    self.setup_signing(&setup, trusted, sender, wall, d.at);
+        let tlog = &mut self.tlog;
+        let decoded = inbound::decode(
+            &d.bytes,
+            d.socket,
+            self.header,
+            &mut self.signing,
+            wall,
+            |frame| {
+                if let Some(log) = tlog {
+                    let _ = log.frame(frame);
                 }
-                Ok(msg) => messages.push((from, msg)),
-                Err(_) => {}
+            },
+        );
+        self.stats.frames_in += decoded.frames;
+        for SigningChange {
+            setup,
+            from: (system, component, link),
+        } in decoded.signing_changes
+        {
+            let what = match setup {
+                Setup::Disabled => "signing turned off",
+                _ => "new signing key",
+            };
+            eprintln!("signing: {what} by SETUP_SIGNING from {system}/{component} on link {link}");
+            if let Err(e) = self.signing.save(d.at) {
+                eprintln!("signing: cannot save the signing state: {e}");
             }
         }
-        if sender.is_some() || !required {
-            self.peers.heard(d.socket, d.peer, sender, d.at);
+        if decoded.sender.is_some() || !required {
+            self.peers.heard(d.socket, d.peer, decoded.sender, d.at);
         }
         for line in self.signing.log_lines(d.at) {
             eprintln!("{line}");
         }
-        messages
-    }
-
-    /// A SETUP_SIGNING from `sender` (system, component, link): for us, it sets or clears the
-    /// key when `trusted`; the new state is saved at once.
-    fn setup_signing(
-        &mut self,
-        setup: &SETUP_SIGNING_DATA,
-        trusted: bool,
-        sender: (u32, u8, usize),
-        wall: u64,
-        at: Instant,
-    ) {
-        let (system_id, component_id) = self.header;
-        if setup.target_system != system_id
-            || (setup.target_component != 0 && setup.target_component != component_id)
-        {
-            return;
-        }
-        let (system, component, link) = sender;
-        let what = match self.signing.setup(trusted, sender, setup, wall) {
-            Setup::Refused => return,
-            Setup::KeySet => "new signing key",
-            Setup::Disabled => "signing turned off",
-        };
-        eprintln!("signing: {what} by SETUP_SIGNING from {system}/{component} on link {link}");
-        if let Err(e) = self.signing.save(at) {
-            eprintln!("signing: cannot save the signing state: {e}");
-        }
+        decoded.messages
     }
 
     /// Sends every message (MAVLink 2) to its destination's peers, logging each frame once.
@@ -451,17 +424,12 @@ impl Links {
     }
 }
 
-fn raw_bytes(raw: &MAVLinkMessageRaw) -> &[u8] {
-    match raw {
-        MAVLinkMessageRaw::V1(m) => m.raw_bytes(),
-        MAVLinkMessageRaw::V2(m) => m.raw_bytes(),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::dialect::{HEARTBEAT_DATA, SYSTEM_TIME_DATA};
+    use crate::signing::Verdict;
+    use mavlink::{MAVLinkMessageRaw, MavlinkReader};
 
     const GCS1: Address = Address {
         system_id: 255,

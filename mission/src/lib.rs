@@ -10,6 +10,7 @@ pub mod executor;
 pub mod flight;
 pub mod ftp;
 pub mod geo;
+pub mod inbound;
 pub mod link;
 pub mod mission_file;
 pub mod params;
@@ -18,6 +19,7 @@ pub mod plan;
 pub mod signing;
 pub mod sitl;
 pub mod store;
+pub mod streams;
 pub mod telemetry;
 #[cfg(test)]
 mod testing;

@@ -9,9 +9,7 @@ use crate::wire::deg_to_e7;
 use autopilot::failsafe::{Detected, FailureKind};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
-use mavlink::dialects::ardupilotmega::{
-    MISSION_ITEM_INT_DATA, MavCmd, MavFrame, MavMessage, MavMissionType,
-};
+use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame, MavMessage};
 use nalgebra::{UnitQuaternion, Vector3};
 use sim::controls::Controls;
 use sim::failures::{EngineFailure, Failures};
@@ -270,21 +268,11 @@ pub fn small_mission() -> Mission {
 
 /// The MISSION_ITEM_INT that carries `it` to system 1, component 1.
 pub fn item_int(it: &MissionItem) -> MavMessage {
-    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
-        param1: it.param1,
-        param2: it.param2,
-        param3: it.param3,
-        param4: it.param4,
-        x: it.x,
-        y: it.y,
-        z: it.z,
-        seq: it.seq,
-        command: it.command,
-        target_system: 1,
-        target_component: 1,
-        frame: it.frame,
-        current: it.current,
-        autocontinue: it.autocontinue,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    })
+    MavMessage::MISSION_ITEM_INT(crate::wire::item_to_int(
+        it,
+        crate::link::Address {
+            system_id: 1,
+            component_id: 1,
+        },
+    ))
 }

@@ -41,13 +41,13 @@
 #![allow(deprecated)]
 
 use crate::dialect::{
-    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
-    MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA, MavMessage, MavMissionResult, MavMissionType,
-    MavSeverity,
+    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
+    MavMessage, MavMissionResult, MavMissionType, MavSeverity,
 };
 use crate::geo::Geodetic;
 use crate::link::{Address, Destination, Outgoing};
-use crate::plan::{Mission, MissionItem, MissionLimits, xy_from_int, xy_to_int};
+use crate::plan::{Mission, MissionItem, MissionLimits};
+use crate::wire::{item_from_int, item_from_legacy, item_to_int, item_to_legacy};
 
 /// What the vehicle knows that a transfer needs besides the stored mission.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -493,81 +493,4 @@ fn sequence_error(to: Address) -> Outgoing {
         MavMissionType::MAV_MISSION_TYPE_MISSION,
         0,
     )
-}
-
-fn item_from_int(m: &MISSION_ITEM_INT_DATA) -> MissionItem {
-    MissionItem {
-        seq: m.seq,
-        frame: m.frame,
-        command: m.command,
-        current: m.current,
-        autocontinue: m.autocontinue,
-        param1: m.param1,
-        param2: m.param2,
-        param3: m.param3,
-        param4: m.param4,
-        x: m.x,
-        y: m.y,
-        z: m.z,
-    }
-}
-
-/// Converts a legacy float item; a non-finite or out-of-range x/y becomes `i32::MAX`, which
-/// validation refuses as an invalid latitude/longitude.
-fn item_from_legacy(m: &MISSION_ITEM_DATA) -> MissionItem {
-    let int = |v: f32| xy_to_int(m.frame, f64::from(v)).unwrap_or(i32::MAX);
-    MissionItem {
-        seq: m.seq,
-        frame: m.frame,
-        command: m.command,
-        current: m.current,
-        autocontinue: m.autocontinue,
-        param1: m.param1,
-        param2: m.param2,
-        param3: m.param3,
-        param4: m.param4,
-        x: int(m.x),
-        y: int(m.y),
-        z: m.z,
-    }
-}
-
-fn item_to_int(it: &MissionItem, to: Address) -> MISSION_ITEM_INT_DATA {
-    MISSION_ITEM_INT_DATA {
-        param1: it.param1,
-        param2: it.param2,
-        param3: it.param3,
-        param4: it.param4,
-        x: it.x,
-        y: it.y,
-        z: it.z,
-        seq: it.seq,
-        command: it.command,
-        target_system: to.system_id,
-        target_component: to.component_id,
-        frame: it.frame,
-        current: it.current,
-        autocontinue: it.autocontinue,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    }
-}
-
-fn item_to_legacy(it: &MissionItem, to: Address) -> MISSION_ITEM_DATA {
-    MISSION_ITEM_DATA {
-        param1: it.param1,
-        param2: it.param2,
-        param3: it.param3,
-        param4: it.param4,
-        x: xy_from_int(it.frame, it.x) as f32,
-        y: xy_from_int(it.frame, it.y) as f32,
-        z: it.z,
-        seq: it.seq,
-        command: it.command,
-        target_system: to.system_id,
-        target_component: to.component_id,
-        frame: it.frame,
-        current: it.current,
-        autocontinue: it.autocontinue,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    }
 }

@@ -1,7 +1,8 @@
 //! The MAVLink wire's numbers and frames, read once: the vehicle's inbound requests (commands,
 //! position and velocity setpoints, guided go-to items) as typed values in SI units with their
 //! frames resolved into what they mean (an altitude reference, a local or body frame), and the
-//! fixed-point encodings (degE7, COMMAND_INT's local 1e-4 m) in both directions.
+//! fixed-point encodings (degE7, COMMAND_INT's local 1e-4 m) in both directions; mission
+//! items to and from MISSION_ITEM_INT and the legacy MISSION_ITEM.
 //!
 //! Resolving a frame needs no vehicle state; resolving a position does (home, the aircraft's
 //! heading), and is the vehicle's.
@@ -10,6 +11,8 @@
 #![allow(deprecated)]
 
 use crate::dialect::*;
+use crate::link::Address;
+use crate::plan::{MissionItem, xy_from_int, xy_to_int};
 use nalgebra::Vector3;
 use std::fmt;
 
@@ -312,6 +315,87 @@ impl GuidedItem {
             lon_deg: f64::from(m.y),
             alt_m: m.z,
         }
+    }
+}
+
+/// The mission item a MISSION_ITEM_INT carries.
+pub fn item_from_int(m: &MISSION_ITEM_INT_DATA) -> MissionItem {
+    MissionItem {
+        seq: m.seq,
+        frame: m.frame,
+        command: m.command,
+        current: m.current,
+        autocontinue: m.autocontinue,
+        param1: m.param1,
+        param2: m.param2,
+        param3: m.param3,
+        param4: m.param4,
+        x: m.x,
+        y: m.y,
+        z: m.z,
+    }
+}
+
+/// Converts a legacy float item; a non-finite or out-of-range x/y becomes `i32::MAX`, which
+/// validation refuses as an invalid latitude/longitude.
+pub fn item_from_legacy(m: &MISSION_ITEM_DATA) -> MissionItem {
+    let int = |v: f32| xy_to_int(m.frame, f64::from(v)).unwrap_or(i32::MAX);
+    MissionItem {
+        seq: m.seq,
+        frame: m.frame,
+        command: m.command,
+        current: m.current,
+        autocontinue: m.autocontinue,
+        param1: m.param1,
+        param2: m.param2,
+        param3: m.param3,
+        param4: m.param4,
+        x: int(m.x),
+        y: int(m.y),
+        z: m.z,
+    }
+}
+
+/// The MISSION_ITEM_INT that carries `it` to `to`.
+pub fn item_to_int(it: &MissionItem, to: Address) -> MISSION_ITEM_INT_DATA {
+    MISSION_ITEM_INT_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: it.x,
+        y: it.y,
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: to.system_id,
+        target_component: to.component_id,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    }
+}
+
+/// The legacy MISSION_ITEM (x and y as floats, degrees in the global frames) that carries
+/// `it` to `to`.
+pub fn item_to_legacy(it: &MissionItem, to: Address) -> MISSION_ITEM_DATA {
+    MISSION_ITEM_DATA {
+        param1: it.param1,
+        param2: it.param2,
+        param3: it.param3,
+        param4: it.param4,
+        x: xy_from_int(it.frame, it.x) as f32,
+        y: xy_from_int(it.frame, it.y) as f32,
+        z: it.z,
+        seq: it.seq,
+        command: it.command,
+        target_system: to.system_id,
+        target_component: to.component_id,
+        frame: it.frame,
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
     }
 }
 

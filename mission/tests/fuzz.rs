@@ -1,18 +1,23 @@
-//! Fuzz targets of the MAVLink input: the codec and the vehicle take arbitrary bytes without a
-//! panic, a hang or unbounded output.
+//! Fuzz targets of the MAVLink input: the inbound path ([`mission::inbound`], datagram bytes to
+//! the vehicle's messages, signing check included) and the vehicle take arbitrary bytes without
+//! a panic, a hang or unbounded output.
 //!
 //! Each target is a `bolero::check!` harness. Under `cargo test` it runs as an ordinary test on
 //! the stable toolchain with a bounded number of random inputs; with a fuzzing engine installed
 //! the same harness runs coverage-guided, for example
-//! `cargo bolero test --package mission --test fuzz vehicle` (or `codec`, `vehicle_raw`).
+//! `cargo bolero test --package mission --test fuzz vehicle` (or `datagram`, `signed_datagram`,
+//! `vehicle_raw`).
 //!
-//! - `codec`: a byte stream of garbage, MAVLink 1 and 2 frames built from the input and
-//!   truncated frames, read as the endpoint reads a datagram;
+//! - `datagram`: a datagram of garbage, MAVLink 1 and 2 frames built from the input and
+//!   truncated frames, through the inbound path with signing off: whole frames come out as
+//!   sent;
+//! - `signed_datagram`: frames signed with the key, with a wrong signature, or unsigned, on a
+//!   link that requires signing: exactly the well-signed ones come out;
 //! - `vehicle`: the input as a script of messages of every accepted kind with arbitrary
 //!   numbers, senders and link times, interleaved with flight steps, `poll`, `after_step` and
 //!   take-offs, on the kinematic flight double;
-//! - `vehicle_raw`: arbitrary payloads of every message id, decoded as the endpoint would, fed
-//!   to the vehicle.
+//! - `vehicle_raw`: arbitrary payloads of every message id framed, with garbage around, through
+//!   the inbound path to the vehicle.
 //!
 //! After every call: no panic, at most a bounded number of messages out, every one encodes, and
 //! the flight's goal holds only finite numbers.
@@ -20,14 +25,17 @@
 // Superseded messages (MISSION_ITEM, MISSION_REQUEST, SET_MODE, ...) are still sent by clients.
 #![allow(deprecated)]
 
-use mission::{flight, plan, wire}; // the test doubles name `crate::flight`, `crate::plan`, `crate::wire`
+use mission::{flight, link, plan, wire}; // the shared test code names these as `crate::...`
 mod support;
 
-use mavlink::error::MessageReadError;
-use mavlink::{MavHeader, MavlinkReader, MavlinkVersion, Message, MessageData};
+use mavlink::{
+    MAVLinkV2MessageRaw, MavHeader, MavlinkReader, MavlinkVersion, Message, MessageData,
+};
 use mission::dialect::*;
 use mission::flight::FlightSystem;
+use mission::inbound::{self, Decoded};
 use mission::link::{Address, Outgoing};
+use mission::signing::{Key, LinkConfig, Signing};
 use mission::vehicle::Vehicle;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
@@ -170,9 +178,40 @@ fn payload_message(input: &mut Input, version: MavlinkVersion) -> Option<MavMess
     MavMessage::parse(version, id, input.bytes(len)).ok()
 }
 
+/// The vehicle's (system id, component id): the frames of the targets come from 255/190.
+const OWN: (u8, u8) = (1, 1);
+/// The signing timestamp of the wall clock the targets run at.
+const WALL: u64 = 1_000_000;
+
+/// A datagram through the inbound path on link 0; checks it reads no more frames than its
+/// bytes allow.
+fn decode(bytes: &[u8], signing: &mut Signing) -> Decoded {
+    let mut seen = 0u64;
+    let decoded = inbound::decode(bytes, 0, OWN, signing, WALL, |frame| {
+        assert!(!frame.is_empty());
+        seen += 1;
+    });
+    assert_eq!(seen, decoded.frames, "every frame read is shown");
+    // A frame takes at least 8 bytes: the reader cannot go round forever.
+    assert!(
+        decoded.frames as usize <= bytes.len() / 8,
+        "more frames than bytes allow"
+    );
+    assert!(decoded.messages.len() as u64 <= decoded.frames);
+    decoded
+}
+
+fn ids(decoded: &Decoded) -> Vec<u32> {
+    decoded
+        .messages
+        .iter()
+        .map(|(_, m)| m.message_id())
+        .collect()
+}
+
 #[test]
-fn codec() {
-    fuzz("codec", 2048, |bytes| {
+fn datagram() {
+    fuzz("datagram", 2048, |bytes| {
         let mut input = Input(bytes);
         let mut stream = Vec::new();
         let mut sent = Vec::new();
@@ -202,33 +241,76 @@ fn codec() {
                 }
             }
         }
-        // As the endpoint reads a datagram: raw frames until the reader gives up.
-        let mut reader = MavlinkReader::new(&stream[..]);
-        let mut got = Vec::new();
-        while let Ok(raw) = reader.read_any_raw_message::<MavMessage>() {
-            // A frame takes at least 8 bytes: the reader cannot go round forever.
-            assert!(got.len() < stream.len() / 8, "more frames than bytes allow");
-            if MavMessage::parse(raw.version(), raw.message_id(), raw.payload()).is_ok() {
-                got.push(raw.message_id());
-            }
-        }
+        let decoded = decode(&stream, &mut Signing::new(vec![LinkConfig::default()]));
+        assert!(
+            decoded.signing_changes.is_empty(),
+            "signing off: no key change"
+        );
         if clean {
-            assert_eq!(got, sent, "whole frames decode back");
-        }
-        // Decoding errors do not stop the message reader, end of input does.
-        let mut reader = MavlinkReader::new(&stream[..]);
-        let mut calls = 0;
-        loop {
-            calls += 1;
-            assert!(
-                calls <= stream.len() + 1,
-                "the reader loops without reading"
-            );
-            if let Err(MessageReadError::Io(_)) = reader.read_any_message::<MavMessage>() {
-                break;
-            }
+            assert_eq!(ids(&decoded), sent, "whole frames decode back");
+            assert_eq!(decoded.frames as usize, sent.len());
         }
     });
+}
+
+#[test]
+fn signed_datagram() {
+    let key = || Key::from_passphrase("fuzz");
+    let passed = AtomicUsize::new(0);
+    let dropped = AtomicUsize::new(0);
+    fuzz("signed_datagram", 2048, |bytes| {
+        let mut input = Input(bytes);
+        let mut gcs = Signing::new(vec![LinkConfig::default()]);
+        gcs.override_key(key());
+        let mut vehicle = Signing::new(vec![LinkConfig::default()]);
+        vehicle.override_key(key());
+        let mut stream = Vec::new();
+        let mut well_signed = Vec::new();
+        let header = MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        };
+        while !input.0.is_empty() {
+            let tag = input.u8() % 3;
+            let Some(m) = payload_message(&mut input, MavlinkVersion::V2) else {
+                continue;
+            };
+            if tag == 2 {
+                stream.extend(encode(MavlinkVersion::V2, &m));
+                continue;
+            }
+            let mut frame = MAVLinkV2MessageRaw::new();
+            frame.serialize_message_for_signing(header, &m);
+            gcs.sign(&mut frame, 0, WALL);
+            if tag == 1 {
+                // A signature not made with the key (the CRC still holds: it does not cover
+                // the signature).
+                let at = usize::from(input.u8()) % 6;
+                frame.signature_value_mut()[at] ^= 1 + input.u8() % 255;
+            } else if !matches!(m, MavMessage::SETUP_SIGNING(_)) {
+                well_signed.push(m.message_id());
+            }
+            stream.extend_from_slice(frame.raw_bytes());
+        }
+        let decoded = decode(&stream, &mut vehicle);
+        if decoded.signing_changes.is_empty() {
+            assert_eq!(
+                ids(&decoded),
+                well_signed,
+                "exactly the well-signed frames pass"
+            );
+        }
+        passed.fetch_add(decoded.messages.len(), Ordering::Relaxed);
+        dropped.fetch_add(
+            decoded.frames as usize - decoded.messages.len(),
+            Ordering::Relaxed,
+        );
+    });
+    // The inputs reached both sides of the check.
+    let (passed, dropped) = (passed.into_inner(), dropped.into_inner());
+    eprintln!("signed_datagram: {passed} frames passed, {dropped} dropped");
+    assert!(passed > 0 && dropped > 0);
 }
 
 /// Checks one call's messages out: a bounded count, each encodes and decodes back.
@@ -254,8 +336,8 @@ fn check_out(vehicle: &Vehicle, flight: &PointMass, out: &[Outgoing]) {
     assert!(cruise.is_finite() && cruise > 0.0, "cruise speed {cruise}");
 }
 
-/// One step of a script; `message` makes the message of a handle step.
-fn run_script(bytes: &[u8], message: fn(&mut Input) -> Option<MavMessage>) {
+/// Runs a script of steps; `messages` makes the messages of a handle step, with their senders.
+fn run_script(bytes: &[u8], messages: fn(&mut Input) -> Vec<(Address, MavMessage)>) {
     let mut flight = PointMass::new();
     let mut vehicle = support::vehicle(&mut flight);
     let mut input = Input(bytes);
@@ -278,22 +360,28 @@ fn run_script(bytes: &[u8], message: fn(&mut Input) -> Option<MavMessage>) {
                 Vec::new()
             }
             _ => {
-                let from = Address {
-                    system_id: input.pick(&[255, 254, 1, 0]),
-                    component_id: input.u8(),
-                };
-                match message(&mut input) {
-                    Some(m) => vehicle.handle(link_s, from, &m, &mut flight),
-                    None => Vec::new(),
+                let mut out = Vec::new();
+                for (from, m) in messages(&mut input) {
+                    out.extend(vehicle.handle(link_s, from, &m, &mut flight));
                 }
+                out
             }
         };
         check_out(&vehicle, &flight, &out);
     }
 }
 
+/// A sender from the input: ground stations, us, broadcast.
+fn sender(input: &mut Input) -> Address {
+    Address {
+        system_id: input.pick(&[255, 254, 1, 0]),
+        component_id: input.u8(),
+    }
+}
+
 /// A message of an accepted kind with numbers from the input.
-fn structured(input: &mut Input) -> Option<MavMessage> {
+fn structured(input: &mut Input) -> Vec<(Address, MavMessage)> {
+    let from = sender(input);
     let frame = input.pick(&FRAMES);
     let mask = u16::from_le_bytes([input.u8(), input.u8()]);
     let kind = match input.u8() % 11 {
@@ -339,7 +427,7 @@ fn structured(input: &mut Input) -> Option<MavMessage> {
     if let (Kind::MissionCount, MavMessage::MISSION_COUNT(c)) = (kind, &mut m) {
         c.count %= 10;
     }
-    Some(m)
+    vec![(from, m)]
 }
 
 #[test]
@@ -351,8 +439,11 @@ fn vehicle() {
 fn vehicle_raw() {
     fuzz("vehicle_raw", 1024, |bytes| {
         run_script(bytes, |input| {
+            let from = sender(input);
             let retarget = input.u8() % 2 == 0;
-            let mut m = payload_message(input, MavlinkVersion::V2)?;
+            let Some(mut m) = payload_message(input, MavlinkVersion::V2) else {
+                return Vec::new();
+            };
             // Mostly for us, so that the handlers run.
             if retarget {
                 if let Some(s) = m.target_system_id_mut() {
@@ -362,7 +453,17 @@ fn vehicle_raw() {
                     *c = 1;
                 }
             }
-            Some(m)
+            let header = MavHeader {
+                system_id: u32::from(from.system_id),
+                component_id: from.component_id,
+                sequence: input.u8(),
+            };
+            // Garbage before the frame: the reader has to find it.
+            let garbage = usize::from(input.u8() % 16);
+            let mut datagram = input.bytes(garbage).to_vec();
+            mavlink::write_v2_msg(&mut datagram, header, &m).expect("a message encodes");
+            let decoded = decode(&datagram, &mut Signing::new(vec![LinkConfig::default()]));
+            decoded.messages
         })
     });
 }

@@ -5,7 +5,7 @@
 // The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect but still sent.
 #![allow(deprecated)]
 
-use mission::{flight, plan, wire}; // the test doubles name `crate::flight`, `crate::plan`, `crate::wire`
+use mission::{flight, link, plan, wire}; // the shared test code names these as `crate::...`
 mod support;
 
 use mission::dialect::{

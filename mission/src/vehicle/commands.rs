@@ -123,7 +123,7 @@ impl Vehicle {
                         .set_interval_us(id as u32, cmd.params[1], link_s)
                     {
                         Ok(()) => accepted(),
-                        Err(e @ telemetry::IntervalError::NotStreamed(_)) => {
+                        Err(e @ streams::IntervalError::NotStreamed(_)) => {
                             (MavResult::MAV_RESULT_UNSUPPORTED, Some(e.to_string()))
                         }
                         Err(e) => denied(e.to_string()),
