@@ -18,7 +18,8 @@ use std::time::{Duration, Instant};
 
 /// Largest lag behind the wall-clock schedule that is caught up (s of wall time).
 pub const MAX_LAG: Duration = Duration::from_millis(200);
-/// Link-time polling (telemetry, setpoint watchdog) at least this often.
+/// Polling between steps (the mission transfer's link-time retries) at least this often;
+/// telemetry is due in simulation time, so it only comes due after a step.
 const POLL: Duration = Duration::from_millis(5);
 /// Peer expiry and tlog flushing this often.
 const HOUSEKEEPING: Duration = Duration::from_secs(1);

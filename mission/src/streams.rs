@@ -3,13 +3,14 @@
 //! stream groups). Intervals are shared by all peers; the messages themselves are built by
 //! [`crate::telemetry`].
 //!
-//! Streams are paced on the **link clock** (wall time since start), so that a ground station
-//! gets the rate it asked for whatever the speed-up.
+//! Streams are paced on the **simulation clock**, as ArduPilot's SITL schedules them: a rate is
+//! per second of simulation time, so that at a speed-up of 30 a ground station gets 30 times
+//! the messages per wall second, each one simulated interval apart.
 
 use crate::dialect::*;
 use mavlink::MessageData;
 
-/// One streamed message and its schedule on the link clock.
+/// One streamed message and its schedule on the simulation clock.
 #[derive(Debug, Clone)]
 struct Stream {
     id: u32,
@@ -63,7 +64,7 @@ impl Default for Scheduler {
 }
 
 impl Scheduler {
-    /// Every stream at its default rate, all due at link time 0.
+    /// Every stream at its default rate, all due at time 0.
     pub fn new() -> Self {
         Self {
             streams: DEFAULT_RATES_HZ
@@ -173,8 +174,8 @@ impl Scheduler {
         true
     }
 
-    /// The streams due at link time `now_s`, each rescheduled one interval on (or one interval
-    /// from now when the link fell behind by more than an interval).
+    /// The streams due at simulation time `now_s`, each rescheduled one interval on (or one interval
+    /// from now when the polls fell behind by more than an interval).
     pub fn due(&mut self, now_s: f64) -> Vec<u32> {
         let mut ids = Vec::new();
         for s in &mut self.streams {

@@ -199,13 +199,25 @@ def test_refused_setpoints_at_20_hz_are_reported_a_few_times_not_20_a_second(gcs
     assert gcs.set_mode("LOITER") == ACCEPTED
     ts, tc = gcs.conn.target_system, gcs.conn.target_component
     velocity_only = 0b110111000111
+    # 20 Hz of the vehicle's clock: one setpoint per ATTITUDE, streamed at 20 Hz, for 3 s of
+    # its time_boot_ms (the repeat limit counts simulation time)
+    assert gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 50_000) == ACCEPTED
     texts = []
-    end = time.monotonic() + 3.0
-    while time.monotonic() < end:
+    first = gcs.recv("ATTITUDE", 3)
+    m = first
+    sent = 0
+    while m.time_boot_ms < first.time_boot_ms + 3000:
         gcs.mav.set_position_target_local_ned_send(0, ts, tc, mavlink.MAV_FRAME_LOCAL_NED,
                                                    velocity_only, 0, 0, 0, 2, 0, 0,
                                                    0, 0, 0, 0, 0)
-        m = gcs.recv("STATUSTEXT", 0.05, lambda m: "setpoint ignored" in m.text)
-        if m is not None:
-            texts.append(m.text)
+        sent += 1
+        m = gcs.recv(["ATTITUDE", "STATUSTEXT"], 3)
+        assert m is not None, "ATTITUDE stopped"
+        while m.get_type() == "STATUSTEXT":
+            if "setpoint ignored" in m.text:
+                texts.append(m.text)
+            m = gcs.recv(["ATTITUDE", "STATUSTEXT"], 3)
+            assert m is not None, "ATTITUDE stopped"
+    assert gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 0) == ACCEPTED
+    assert sent >= 50, sent
     assert 1 <= len(texts) <= 2, texts

@@ -132,12 +132,18 @@ def test_every_command_is_acknowledged_honestly(gcs):
 
 def test_set_message_interval_changes_the_rate(gcs):
     def rate(seconds):
-        n = 0
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            if gcs.recv("ATTITUDE", end - time.monotonic()) is not None:
-                n += 1
-        return n / seconds
+        """ATTITUDE messages per second of the vehicle's clock (its time_boot_ms): streams run
+        on simulation time, so at a speed-up a wall second holds more of them."""
+        first = gcs.recv("ATTITUDE", 2)
+        if first is None:
+            return 0
+        end_ms = first.time_boot_ms + seconds * 1000
+        n = 1
+        while True:
+            m = gcs.recv("ATTITUDE", 2)
+            if m is None or m.time_boot_ms >= end_ms:
+                return n / seconds
+            n += 1
 
     assert gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 30, 20000) == ACCEPTED
     gcs.recv("ATTITUDE", 1)
@@ -227,15 +233,21 @@ def test_velocity_setpoints_fly_and_time_out_to_a_hold(gcs):
     # out of the envelope: refused, said in a STATUSTEXT
     send(80.0)
     assert gcs.recv("STATUSTEXT", 3, lambda m: "refused" in m.text) is not None
-    end = time.monotonic() + 3.0
+    # a setpoint per LOCAL_POSITION_NED (10 Hz of the vehicle's clock) for 30 s of it, as a
+    # ground station streams them at 1x
+    send(8.0)
+    first = gcs.recv("LOCAL_POSITION_NED", 3)
+    assert first is not None
     fast = None
-    while time.monotonic() < end:
+    m = first
+    while m.time_boot_ms < first.time_boot_ms + 30_000:
         send(8.0)
-        m = gcs.recv("LOCAL_POSITION_NED", 0.1)
-        if m is not None and m.vx > 6.0:
+        m = gcs.recv("LOCAL_POSITION_NED", 3)
+        assert m is not None, "LOCAL_POSITION_NED stopped"
+        if m.vx > 6.0:
             fast = m
     assert fast is not None, "did not fly the 8 m/s velocity setpoint north"
-    # no more setpoints: after SETPT_TIMEOUT (3 s of wall time) the vehicle holds
+    # no more setpoints: after SETPT_TIMEOUT (3 s of simulation time) the vehicle holds
     assert gcs.recv("STATUSTEXT", 6, lambda m: "holding position" in m.text) is not None
 
 

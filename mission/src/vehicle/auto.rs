@@ -50,7 +50,7 @@ impl Vehicle {
         self.yaw_slew = None;
         self.roi_ned_m = None;
         self.rtl = None;
-        self.velocity_until_link_s = None;
+        self.velocity_until_sim_s = None;
         self.mission_finished = false;
         if self.armed {
             self.executor.start(&self.mission, from_seq);

@@ -51,7 +51,6 @@ pub(super) fn command_name(command: MavCmd) -> String {
 impl Vehicle {
     pub(super) fn command(
         &mut self,
-        link_s: f64,
         from: Address,
         cmd: &Command,
         flight: &mut dyn FlightSystem,
@@ -118,10 +117,11 @@ impl Vehicle {
                         "SET_MESSAGE_INTERVAL: message id {id} is not an id"
                     ))
                 } else {
-                    match self
-                        .scheduler
-                        .set_interval_us(id as u32, cmd.params[1], link_s)
-                    {
+                    match self.scheduler.set_interval_us(
+                        id as u32,
+                        cmd.params[1],
+                        flight.state().time_s,
+                    ) {
                         Ok(()) => accepted(),
                         Err(e @ streams::IntervalError::NotStreamed(_)) => {
                             (MavResult::MAV_RESULT_UNSUPPORTED, Some(e.to_string()))

@@ -29,7 +29,7 @@
 //! Commands for equipment the vehicle does not have (DO_SET_SERVO, DO_SET_RELAY, the fence,
 //! camera, mount, gripper, parachute, winch) are refused with a STATUSTEXT saying why.
 //! STATUSTEXTs longer than 50 bytes go in chunks (id and chunk_seq); the same warning is sent
-//! at most once per [`REPEAT_TEXT_S`] of link time, the next one saying how many were held back
+//! at most once per [`REPEAT_TEXT_S`] of simulation time, the next one saying how many were held back
 //! (a setpoint refused at 20 Hz says so every few seconds, not 20 times a second). MAVLink FTP
 //! serves the parameter file ([`crate::ftp`]).
 //!
@@ -39,9 +39,11 @@
 //! ACK), `setpoints` (GUIDED setpoints and guided go-to items), `auto` (AUTO and the stored
 //! mission) and `texts` (STATUSTEXT chunking and the repeat limit).
 //!
-//! Two clocks come in: simulation time (in the flight's state; everything the flight does) and
-//! link time (wall seconds since start; used only for what concerns the ground station: the
-//! velocity-setpoint timeout, stream rates and the mission-transfer timeouts).
+//! Two clocks come in, as in ArduPilot's SITL: simulation time (in the flight's state) for
+//! everything the vehicle does, the velocity-setpoint timeout, the link-loss failsafe, stream
+//! rates and the STATUSTEXT repeat limit included (at a speed-up, a ground station sees the
+//! vehicle's behaviour sped up, as the flight); link time (wall seconds since start) only for
+//! the mission transfer's retries and time-outs, which pace the ground station's exchange.
 
 // Clients still send the superseded frames (GLOBAL_INT, BODY_NED, ...), SET_MODE,
 // REQUEST_DATA_STREAM, GET_HOME_POSITION and REQUEST_AUTOPILOT_CAPABILITIES: they are served.
@@ -143,8 +145,8 @@ pub struct Vehicle {
     home: Home,
     /// Speed of go-to goals (m/s): CRUISE_SPEED until DO_CHANGE_SPEED.
     cruise_speed_m_s: f64,
-    /// Link time until which the last velocity setpoint holds (s).
-    velocity_until_link_s: Option<f64>,
+    /// Simulation time until which the last velocity setpoint holds (s).
+    velocity_until_sim_s: Option<f64>,
     rtl: Option<Rtl>,
     fault_reported: bool,
     /// The failures reported by the aircraft's monitors and announced, in order.
@@ -167,9 +169,10 @@ pub struct Vehicle {
     roi_ned_m: Option<Vector3<f64>>,
     /// The id of the last chunked STATUSTEXT.
     text_id: Cell<u16>,
-    /// Link time of the message being handled or the poll (s), for the STATUSTEXT limit.
-    link_now_s: Cell<f64>,
-    /// Texts sent recently: text, link time sent, repeats held back since.
+    /// Simulation time of the message being handled, the step or the poll (s), for the
+    /// STATUSTEXT repeat limit.
+    now_sim_s: Cell<f64>,
+    /// Texts sent recently: text, simulation time sent, repeats held back since.
     recent_texts: RefCell<Vec<(String, f64, u32)>>,
 }
 
@@ -205,7 +208,7 @@ impl Vehicle {
             mode: FlightMode::Stabilize,
             armed: false,
             cruise_speed_m_s: cruise,
-            velocity_until_link_s: None,
+            velocity_until_sim_s: None,
             rtl: None,
             fault_reported: false,
             failures_seen: Vec::new(),
@@ -222,7 +225,7 @@ impl Vehicle {
             yaw_slew: None,
             roi_ned_m: None,
             text_id: Cell::new(0),
-            link_now_s: Cell::new(0.0),
+            now_sim_s: Cell::new(0.0),
             recent_texts: RefCell::new(Vec::new()),
             config,
         }
@@ -382,7 +385,7 @@ impl Vehicle {
         msg: &MavMessage,
         flight: &mut dyn FlightSystem,
     ) -> Vec<Outgoing> {
-        self.link_now_s.set(link_s);
+        self.now_sim_s.set(flight.state().time_s);
         let mut out = Vec::new();
         let ctx = self.mission_context();
         match self
@@ -402,10 +405,10 @@ impl Vehicle {
         }
         match msg {
             MavMessage::COMMAND_LONG(c) if self.for_us(c.target_system, c.target_component) => {
-                self.command(link_s, from, &Command::from_long(c), flight, &mut out);
+                self.command(from, &Command::from_long(c), flight, &mut out);
             }
             MavMessage::COMMAND_INT(c) if self.for_us(c.target_system, c.target_component) => {
-                self.command(link_s, from, &Command::from_int(c), flight, &mut out);
+                self.command(from, &Command::from_int(c), flight, &mut out);
             }
             MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_GCS => {
                 self.gcs_heartbeat_sim_s = Some(flight.state().time_s);
@@ -446,7 +449,7 @@ impl Vehicle {
                     r.req_stream_id as u8,
                     r.req_message_rate,
                     r.start_stop == 1,
-                    link_s,
+                    flight.state().time_s,
                 );
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s)
@@ -454,7 +457,7 @@ impl Vehicle {
             {
                 let r = Setpoint::from_local(s)
                     .map_err(SetpointError::Frame)
-                    .and_then(|sp| self.setpoint(link_s, &sp, flight));
+                    .and_then(|sp| self.setpoint(&sp, flight));
                 if let Err(why) = r {
                     out.extend(self.warning(&why.to_string()));
                 }
@@ -464,7 +467,7 @@ impl Vehicle {
             {
                 let r = Setpoint::from_global(s)
                     .map_err(SetpointError::Frame)
-                    .and_then(|sp| self.setpoint(link_s, &sp, flight));
+                    .and_then(|sp| self.setpoint(&sp, flight));
                 if let Err(why) = r {
                     out.extend(self.warning(&why.to_string()));
                 }
@@ -530,6 +533,7 @@ impl Vehicle {
     /// After each step of the flight (simulation time): take-off complete → hold, RTL's
     /// sequence, touch-down → disarm, a plant fault reported once.
     pub fn after_step(&mut self, flight: &mut dyn FlightSystem) -> Vec<Outgoing> {
+        self.now_sim_s.set(flight.state().time_s);
         let mut out = Vec::new();
         if let Some(fault) = flight.fault()
             && !self.fault_reported
@@ -545,6 +549,7 @@ impl Vehicle {
             return out;
         }
         self.link_failsafe_check(flight, &mut out);
+        self.setpoint_timeout_check(flight, &mut out);
         if self.mode == FlightMode::Auto {
             self.run_executor(flight, &mut out);
             self.steer_heading(flight);
@@ -570,21 +575,14 @@ impl Vehicle {
         out
     }
 
-    /// Link-time work: the velocity-setpoint watchdog and the telemetry due at `link_s`.
+    /// Between steps: the mission transfer's retries and time-outs at link time `link_s`, and
+    /// the telemetry due at the flight's simulation time.
     pub fn poll(&mut self, link_s: f64, flight: &mut dyn FlightSystem) -> Vec<Outgoing> {
-        self.link_now_s.set(link_s);
+        let now_s = flight.state().time_s;
+        self.now_sim_s.set(now_s);
         let mut out = Vec::new();
         self.transfer.poll(link_s, &mut out);
-        if let Some(until) = self.velocity_until_link_s
-            && link_s > until
-        {
-            self.velocity_until_link_s = None;
-            if matches!(flight.goal(), Goal::Velocity { .. }) {
-                self.hold_here(flight);
-                out.extend(self.warning("velocity setpoints stopped: holding position"));
-            }
-        }
-        let ids = self.scheduler.due(link_s);
+        let ids = self.scheduler.due(now_s);
         if !ids.is_empty() {
             let state = flight.state();
             let status = flight.status();
@@ -616,7 +614,7 @@ mod tests {
     fn heartbeat_says_arducopter_heli_and_follows_arming() {
         let mut f = PointMass::new();
         let mut v = vehicle(&f, None);
-        let h = heartbeat(&mut v, &mut f, 0.0);
+        let h = heartbeat(&mut v, &mut f);
         assert_eq!(h.mavtype, MavType::MAV_TYPE_HELICOPTER);
         assert_eq!(h.autopilot, MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA);
         assert_eq!(h.custom_mode, 0);
@@ -631,7 +629,7 @@ mod tests {
         assert_eq!(h.system_status, MavState::MAV_STATE_STANDBY);
         set_mode(&mut v, &mut f, FlightMode::Guided);
         arm(&mut v, &mut f);
-        let h = heartbeat(&mut v, &mut f, 1.0);
+        let h = heartbeat(&mut v, &mut f);
         assert_eq!(h.custom_mode, 4);
         assert!(
             h.base_mode
@@ -639,8 +637,9 @@ mod tests {
         );
         assert_eq!(h.system_status, MavState::MAV_STATE_ACTIVE);
         // SYS_STATUS: armed, so arming is no longer "armable"; the absent fence is not breached
+        f.time_s += 0.5;
         let status = v
-            .poll(1.5, &mut f)
+            .poll(0.0, &mut f)
             .into_iter()
             .find_map(|o| match o.message {
                 MavMessage::SYS_STATUS(s) => Some(s),
@@ -782,14 +781,17 @@ mod tests {
         let count = |v: &mut Vehicle, f: &mut PointMass, from: f64| {
             (0..1000)
                 .map(|i| {
-                    v.poll(from + i as f64 * 1e-3, f)
+                    f.time_s = from + i as f64 * 1e-3;
+                    v.poll(0.0, f)
                         .iter()
                         .filter(|o| matches!(o.message, MavMessage::ATTITUDE(_)))
                         .count()
                 })
                 .sum::<usize>()
         };
+        // Rates count simulation time: the link time passed to poll stays at 0.
         assert_eq!(count(&mut v, &mut f, 0.0), 10);
+        f.time_s = 1.0;
         let out = v.handle(
             1.0,
             GCS,

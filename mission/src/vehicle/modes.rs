@@ -95,7 +95,7 @@ impl Vehicle {
         self.armed = false;
         self.executor.reset();
         self.rtl = None;
-        self.velocity_until_link_s = None;
+        self.velocity_until_sim_s = None;
         self.set_goal(flight, Goal::Idle);
     }
 
@@ -174,7 +174,7 @@ impl Vehicle {
         self.yaw_slew = None;
         self.roi_ned_m = None;
         self.rtl = None;
-        self.velocity_until_link_s = None;
+        self.velocity_until_sim_s = None;
         let state = flight.state();
         let flying = self.armed && !matches!(flight.goal(), Goal::Idle);
         match mode {
@@ -300,7 +300,7 @@ impl Vehicle {
         }
         self.mode = FlightMode::Guided;
         self.rtl = None;
-        self.velocity_until_link_s = None;
+        self.velocity_until_sim_s = None;
     }
 
     /// Announces each failure the aircraft's monitors report (a CRITICAL STATUSTEXT naming
@@ -381,7 +381,7 @@ mod tests {
                 toward_ned_m: Some(_)
             }
         ));
-        let hb = heartbeat(&mut v, &mut f, 100.0);
+        let hb = heartbeat(&mut v, &mut f);
         assert_eq!(hb.custom_mode, 26);
         assert_eq!(hb.system_status, MavState::MAV_STATE_EMERGENCY);
         let state = f.state();

@@ -199,7 +199,6 @@ impl Vehicle {
     /// setpoint that asks only for them is refused).
     pub(super) fn setpoint(
         &mut self,
-        link_s: f64,
         sp: &Setpoint,
         flight: &mut dyn FlightSystem,
     ) -> Result<(), SetpointError> {
@@ -247,7 +246,8 @@ impl Vehicle {
                     max_m_s: max,
                 });
             }
-            self.velocity_until_link_s = Some(link_s + self.params.vehicle(names::SETPT_TIMEOUT));
+            self.velocity_until_sim_s =
+                Some(flight.state().time_s + self.params.vehicle(names::SETPT_TIMEOUT));
             flight.set_goal(Goal::Velocity {
                 velocity_ned_m_s: velocity,
                 heading_rad: heading,
@@ -261,9 +261,29 @@ impl Vehicle {
         } else {
             return Err(SetpointError::Mask(sp.type_mask));
         };
-        self.velocity_until_link_s = None;
+        self.velocity_until_sim_s = None;
         self.set_goal(flight, goal);
         Ok(())
+    }
+
+    /// The velocity-setpoint watchdog, in simulation time (ArduPilot's GUID_TIMEOUT): a
+    /// velocity goal SETPT_TIMEOUT after the last velocity setpoint becomes a hold here.
+    pub(super) fn setpoint_timeout_check(
+        &mut self,
+        flight: &mut dyn FlightSystem,
+        out: &mut Vec<Outgoing>,
+    ) {
+        let Some(until) = self.velocity_until_sim_s else {
+            return;
+        };
+        if flight.state().time_s <= until {
+            return;
+        }
+        self.velocity_until_sim_s = None;
+        if matches!(flight.goal(), Goal::Velocity { .. }) {
+            self.hold_here(flight);
+            out.extend(self.warning("velocity setpoints stopped: holding position"));
+        }
     }
 
     /// MISSION_ITEM_INT or MISSION_ITEM with current = 2: a NAV_WAYPOINT go-to in GUIDED
@@ -320,7 +340,7 @@ impl Vehicle {
                 alt_m: self.altitude_amsl(alt_ref, f64::from(m.alt_m)),
             })
             .map_err(GuidedError::Target)?;
-        self.velocity_until_link_s = None;
+        self.velocity_until_sim_s = None;
         self.set_goal(
             flight,
             Goal::GoTo {
@@ -349,13 +369,17 @@ mod tests {
     fn setpoints_in_guided_are_checked_and_time_out_to_a_hold() {
         let (mut v, mut f) = airborne();
         let before = f.goal;
+        // Times are simulation times from here (the flight's clock moved, not stepped); the
+        // link time handed in is another clock, kept at 0.
+        let t0 = f.time_s;
         // (NaN and infinity get the same text: the second one is said REPEAT_TEXT_S later)
-        for (link_s, bad) in [
+        for (after_s, bad) in [
             (0.0, [f32::NAN, 0.0, 0.0]),
             (REPEAT_TEXT_S, [f32::INFINITY, 0.0, 0.0]),
             (REPEAT_TEXT_S, [80.0, 0.0, 0.0]),
         ] {
-            let out = v.handle(link_s, GCS, &velocity_setpoint(bad, VELOCITY_ONLY), &mut f);
+            f.time_s = t0 + after_s;
+            let out = v.handle(0.0, GCS, &velocity_setpoint(bad, VELOCITY_ONLY), &mut f);
             assert!(
                 out.iter()
                     .any(|o| matches!(o.message, MavMessage::STATUSTEXT(_))),
@@ -363,8 +387,9 @@ mod tests {
             );
             assert_eq!(f.goal, before, "refused setpoint {bad:?} changed the goal");
         }
+        f.time_s = t0 + 10.0;
         v.handle(
-            10.0,
+            0.0,
             GCS,
             &velocity_setpoint([5.0, 0.0, 0.0], VELOCITY_ONLY),
             &mut f,
@@ -376,10 +401,14 @@ mod tests {
                 heading_rad: None
             }
         );
-        // still fresh 2.9 s later (link time), holding after the 3 s timeout
-        v.poll(12.9, &mut f);
+        // still fresh 2.9 s later (simulation time, whatever the link time), holding after
+        // the 3 s timeout
+        f.time_s = t0 + 12.9;
+        v.poll(100.0, &mut f);
+        v.after_step(&mut f);
         assert!(matches!(f.goal, Goal::Velocity { .. }));
-        let out = v.poll(13.1, &mut f);
+        f.time_s = t0 + 13.1;
+        let out = v.after_step(&mut f);
         assert!(matches!(f.goal, Goal::Hold { .. }), "{:?}", f.goal);
         assert!(
             out.iter()
@@ -388,16 +417,18 @@ mod tests {
         // outside GUIDED setpoints are ignored
         set_mode(&mut v, &mut f, FlightMode::PosHold);
         let before = f.goal;
+        f.time_s = t0 + 20.0;
         v.handle(
-            20.0,
+            0.0,
             GCS,
             &velocity_setpoint([5.0, 0.0, 0.0], VELOCITY_ONLY),
             &mut f,
         );
         assert_eq!(f.goal, before);
         // attitude targets are refused
+        f.time_s = t0 + 21.0;
         let out = v.handle(
-            21.0,
+            0.0,
             GCS,
             &MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
                 target_system: 1,

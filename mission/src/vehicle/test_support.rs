@@ -127,8 +127,11 @@ pub(super) fn airborne() -> (Vehicle, PointMass) {
     (v, f)
 }
 
-pub(super) fn heartbeat(v: &mut Vehicle, f: &mut PointMass, link_s: f64) -> HEARTBEAT_DATA {
-    v.poll(link_s, f)
+/// The HEARTBEAT due once the flight's clock has moved on by one second (HEARTBEAT's
+/// interval; the clock is moved, the flight not stepped).
+pub(super) fn heartbeat(v: &mut Vehicle, f: &mut PointMass) -> HEARTBEAT_DATA {
+    f.time_s += 1.0;
+    v.poll(f.time_s, f)
         .into_iter()
         .find_map(|o| match o.message {
             MavMessage::HEARTBEAT(h) => Some(h),

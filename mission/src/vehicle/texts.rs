@@ -2,7 +2,7 @@
 
 use super::*;
 
-/// Link time (s) within which a STATUSTEXT of the same text is not sent again.
+/// Simulation time (s) within which a STATUSTEXT of the same text is not sent again.
 pub const REPEAT_TEXT_S: f64 = 5.0;
 /// Distinct texts remembered for the repeat limit.
 pub(super) const MAX_RECENT_TEXTS: usize = 64;
@@ -11,7 +11,7 @@ impl Vehicle {
     /// A WARNING (refusals), rate-limited: nothing when the same text went out less than
     /// [`REPEAT_TEXT_S`] ago (the next one sent says how many were held back).
     pub(super) fn warning(&self, text: &str) -> Vec<Outgoing> {
-        let now = self.link_now_s.get();
+        let now = self.now_sim_s.get();
         let mut recent = self.recent_texts.borrow_mut();
         recent.retain(|(_, sent, held)| now - sent < REPEAT_TEXT_S || *held > 0);
         let held_back = match recent.iter_mut().find(|(t, ..)| t == text) {
@@ -68,20 +68,25 @@ mod tests {
         );
         let sp = velocity_setpoint([1.0, 0.0, 0.0], 0b110111000111);
         let mut said = 0;
+        let t0 = f.time_s;
         for i in 0..100 {
-            // 20 Hz for 5 s of link time
-            let out = v.handle(f64::from(i) * 0.05, GCS, &sp, &mut f);
+            // 20 Hz for 5 s of simulation time (the flight's clock moved, not stepped; the
+            // link time is another clock)
+            f.time_s = t0 + f64::from(i) * 0.05;
+            let out = v.handle(0.0, GCS, &sp, &mut f);
             said += texts(&out).len();
         }
         assert_eq!(said, 1);
-        let out = v.handle(5.01, GCS, &sp, &mut f);
+        f.time_s = t0 + 5.01;
+        let out = v.handle(0.0, GCS, &sp, &mut f);
         assert_eq!(
             texts(&out),
             vec!["setpoint ignored in LOITER (99 more)".to_string()]
         );
         // a text longer than 50 bytes goes in chunks with one id
+        f.time_s = t0 + 20.0;
         let out = v.handle(
-            20.0,
+            0.0,
             GCS,
             &long(
                 MavCmd::MAV_CMD_DO_SET_SERVO,
