@@ -44,15 +44,29 @@ pub enum EndpointSpec {
     Out(SocketAddr),
 }
 
+/// Why an endpoint's text is not an address.
+#[derive(Debug, thiserror::Error)]
+pub enum EndpointError {
+    #[error("{0:?}: expected udp:HOST:PORT")]
+    NotUdp(String),
+    #[error("{text:?}: {error}")]
+    Resolve { text: String, error: io::Error },
+    #[error("{0:?}: no address")]
+    NoAddress(String),
+}
+
 /// Parses `udp:HOST:PORT` (the only transport).
-pub fn parse_udp(text: &str) -> Result<SocketAddr, String> {
+pub fn parse_udp(text: &str) -> Result<SocketAddr, EndpointError> {
     let rest = text
         .strip_prefix("udp:")
-        .ok_or_else(|| format!("{text:?}: expected udp:HOST:PORT"))?;
+        .ok_or_else(|| EndpointError::NotUdp(text.to_string()))?;
     rest.to_socket_addrs()
-        .map_err(|e| format!("{text:?}: {e}"))?
+        .map_err(|error| EndpointError::Resolve {
+            text: text.to_string(),
+            error,
+        })?
         .next()
-        .ok_or_else(|| format!("{text:?}: no address"))
+        .ok_or_else(|| EndpointError::NoAddress(text.to_string()))
 }
 
 /// A peer: where datagrams came from (or go to, for `--out`).
@@ -443,10 +457,13 @@ mod tests {
     #[test]
     fn parses_udp_endpoints_and_refuses_others() {
         assert_eq!(
-            parse_udp("udp:127.0.0.1:14550"),
-            Ok("127.0.0.1:14550".parse().unwrap())
+            parse_udp("udp:127.0.0.1:14550").unwrap(),
+            "127.0.0.1:14550".parse().unwrap()
         );
-        assert!(parse_udp("tcp:127.0.0.1:5760").is_err());
+        assert_eq!(
+            parse_udp("tcp:127.0.0.1:5760").unwrap_err().to_string(),
+            "\"tcp:127.0.0.1:5760\": expected udp:HOST:PORT"
+        );
         assert!(parse_udp("udp:127.0.0.1").is_err());
     }
 

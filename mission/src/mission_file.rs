@@ -13,6 +13,7 @@
 //! are refused: they are expanded into waypoints only by QGroundControl itself.
 
 use crate::dialect::{MavCmd, MavFrame};
+use crate::geo::Geodetic;
 use crate::plan::{Mission, MissionItem, MissionRejection, xy_from_int, xy_to_int};
 use num_traits::FromPrimitive;
 use serde_json::Value;
@@ -232,20 +233,13 @@ pub fn parse_plan(text: &str) -> Result<Mission, MissionFileError> {
             ))
         })
     };
-    let mut items = vec![MissionItem {
-        seq: 0,
-        frame: global,
-        command: MavCmd::MAV_CMD_NAV_WAYPOINT,
-        current: 0,
-        autocontinue: 1,
-        param1: 0.0,
-        param2: 0.0,
-        param3: 0.0,
-        param4: 0.0,
-        x: home_xy(lat, "latitude")?,
-        y: home_xy(lon, "longitude")?,
-        z: alt as f32,
-    }];
+    home_xy(lat, "latitude")?;
+    home_xy(lon, "longitude")?;
+    let mut items = vec![Mission::home_item(&Geodetic {
+        lat_deg: lat,
+        lon_deg: lon,
+        alt_m: alt,
+    })];
     let list = mission
         .get("items")
         .and_then(Value::as_array)

@@ -79,7 +79,7 @@ impl Key {
 
     /// The key of a key file's contents: exactly 32 bytes are the key itself; otherwise 64
     /// hexadecimal digits, surrounding white space allowed.
-    pub fn from_file_bytes(bytes: &[u8]) -> Result<Self, String> {
+    pub fn from_file_bytes(bytes: &[u8]) -> Result<Self, ContentError> {
         if let Ok(raw) = <[u8; KEY_BYTES]>::try_from(bytes) {
             return Ok(Self(raw));
         }
@@ -87,18 +87,19 @@ impl Key {
             .ok()
             .and_then(|text| parse_hex(text.trim()))
             .map(Self)
-            .ok_or_else(|| {
-                format!(
-                    "expected 32 raw bytes or 64 hexadecimal digits, found {} bytes",
-                    bytes.len()
-                )
-            })
+            .ok_or(ContentError::KeyBytes(bytes.len()))
     }
 
     /// Reads a key file ([`Key::from_file_bytes`]).
-    pub fn read(path: &Path) -> Result<Self, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        Self::from_file_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn read(path: &Path) -> Result<Self, FileError> {
+        let bytes = std::fs::read(path).map_err(|error| FileError::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        Self::from_file_bytes(&bytes).map_err(|error| FileError::Content {
+            path: path.to_path_buf(),
+            error,
+        })
     }
 
     /// The key bytes.
@@ -129,6 +130,33 @@ pub fn timestamp_of(time: SystemTime) -> u64 {
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_micros() as u64);
     unix_us.saturating_sub(EPOCH_UNIX_S * 1_000_000) / 10
+}
+
+/// Why a key file or the signing state file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    #[error("{}: {error}", path.display())]
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    #[error("{}: {error}", path.display())]
+    Content { path: PathBuf, error: ContentError },
+}
+
+/// What is wrong with the contents of a key file or of the signing state file.
+#[derive(Debug, thiserror::Error)]
+pub enum ContentError {
+    /// A key file of this many bytes, neither the 32-byte key nor its 64 hexadecimal digits.
+    #[error("expected 32 raw bytes or 64 hexadecimal digits, found {0} bytes")]
+    KeyBytes(usize),
+    #[error("{0}")]
+    Json(serde_json::Error),
+    /// A state file version other than the one written.
+    #[error("unknown version {0} (this vehicle writes {FILE_VERSION})")]
+    Version(u32),
+    #[error("key: expected 64 hexadecimal digits")]
+    StoredKey,
 }
 
 /// What a link does with unsigned frames while a key is set.
@@ -289,28 +317,27 @@ impl Signing {
 
     /// The state stored in `dir` (signing off when there is none), persisted there from now
     /// on. An unreadable or malformed file is an error: the replay protection would be lost.
-    pub fn load(dir: &Path, links: Vec<LinkConfig>) -> Result<Self, String> {
+    pub fn load(dir: &Path, links: Vec<LinkConfig>) -> Result<Self, FileError> {
         let path = dir.join(SIGNING_FILE);
         let mut s = match std::fs::read(&path) {
-            Ok(bytes) => {
-                Self::from_json(&bytes, links).map_err(|e| format!("{}: {e}", path.display()))?
-            }
+            Ok(bytes) => match Self::from_json(&bytes, links) {
+                Ok(s) => s,
+                Err(error) => return Err(FileError::Content { path, error }),
+            },
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Self::new(links),
-            Err(e) => return Err(format!("{}: {e}", path.display())),
+            Err(error) => return Err(FileError::Io { path, error }),
         };
         s.file = Some(path);
         Ok(s)
     }
 
-    fn from_json(bytes: &[u8], links: Vec<LinkConfig>) -> Result<Self, String> {
-        let stored: StoredState = serde_json::from_slice(bytes).map_err(|e| e.to_string())?;
+    fn from_json(bytes: &[u8], links: Vec<LinkConfig>) -> Result<Self, ContentError> {
+        let stored: StoredState = serde_json::from_slice(bytes).map_err(ContentError::Json)?;
         if stored.version != FILE_VERSION {
-            return Err(format!("unknown version {}", stored.version));
+            return Err(ContentError::Version(stored.version));
         }
         let key = match &stored.key {
-            Some(hex) => Some(Key(
-                parse_hex(hex).ok_or("key: expected 64 hexadecimal digits")?
-            )),
+            Some(hex) => Some(Key(parse_hex(hex).ok_or(ContentError::StoredKey)?)),
             None => None,
         };
         Ok(Self {
