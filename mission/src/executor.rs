@@ -38,9 +38,10 @@
 //! when the item being flown has changed. Time is simulation time (`VehicleState::time_s`);
 //! the same inputs give the same outputs.
 
-use crate::dialect::MavCmd;
 use crate::geo::{GeoOrigin, Geodetic};
-use crate::plan::{Mission, MissionItem};
+use crate::plan::Mission;
+use crate::step::{Altitude, MissionStep, Place};
+use crate::wire::AltitudeRef;
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
 use nalgebra::Vector3;
@@ -386,7 +387,7 @@ impl Executor {
         goal: &mut Option<Goal>,
         events: &mut Vec<ExecutorEvent>,
     ) -> Step {
-        let Some(it) = ctx.mission.get(self.current).copied() else {
+        let Some(step) = ctx.mission.step(self.current) else {
             // Started past the end, or the mission was replaced by a shorter one.
             self.current = ctx.mission.len().saturating_sub(1);
             events.push(ExecutorEvent::Finished);
@@ -395,14 +396,16 @@ impl Executor {
         };
         let here = ctx.state.pos_ned_m;
         let cruise = self.speed_m_s.unwrap_or(ctx.cruise_m_s);
-        let fly = |target_ned_m, radius_m, dwell_s, report_on_arrival, then_land| Phase::Fly {
-            target_ned_m,
-            radius_m,
-            dwell_s,
-            heading_rad: yaw_rad(it.param4),
-            report_on_arrival,
-            then_land,
-            arrived_at_s: None,
+        let fly = |target_ned_m, radius_m, dwell_s, heading_rad, report_on_arrival, then_land| {
+            Phase::Fly {
+                target_ned_m,
+                radius_m,
+                dwell_s,
+                heading_rad,
+                report_on_arrival,
+                then_land,
+                arrived_at_s: None,
+            }
         };
         let go_to = |target: Vector3<f64>, exit: f64| Goal::GoTo {
             position_ned_m: target,
@@ -410,22 +413,24 @@ impl Executor {
             exit_speed_m_s: exit,
             heading_rad: None,
         };
-        match it.command {
-            MavCmd::MAV_CMD_NAV_TAKEOFF => {
+        match step {
+            MissionStep::Takeoff { alt } => {
                 // An AMSL altitude below home is a take-off to 0 m.
-                let height_m = if it.relative_alt() {
-                    f64::from(it.z)
-                } else {
-                    (f64::from(it.z) - self.home(ctx.origin).alt_m).max(0.0)
+                let height_m = match alt.reference {
+                    AltitudeRef::Msl => (alt.m - self.home(ctx.origin).alt_m).max(0.0),
+                    AltitudeRef::Home | AltitudeRef::Terrain => alt.m,
                 };
                 self.issue(ctx, goal, Goal::Takeoff { height_m });
                 self.phase = Phase::Takeoff;
                 Step::Wait
             }
-            MavCmd::MAV_CMD_NAV_WAYPOINT => {
-                let target = self.position(ctx, &it);
-                let hold_s = f64::from(it.param1);
-                let given_radius = f64::from(it.param2);
+            MissionStep::Waypoint {
+                place,
+                hold_s,
+                radius_m: given_radius,
+                heading_rad,
+            } => {
+                let target = self.position(ctx, &place);
                 let next = if hold_s > 0.0 {
                     None
                 } else {
@@ -450,18 +455,20 @@ impl Executor {
                     ),
                 };
                 self.issue(ctx, goal, go_to(target, exit));
-                self.phase = fly(target, radius, Some(hold_s), true, false);
+                self.phase = fly(target, radius, Some(hold_s), heading_rad, true, false);
                 Step::Wait
             }
-            MavCmd::MAV_CMD_NAV_LOITER_TIME | MavCmd::MAV_CMD_NAV_LOITER_UNLIM => {
-                let target = self.position(ctx, &it);
-                let dwell =
-                    (it.command == MavCmd::MAV_CMD_NAV_LOITER_TIME).then_some(f64::from(it.param1));
+            MissionStep::Loiter {
+                place,
+                time_s,
+                heading_rad,
+            } => {
+                let target = self.position(ctx, &place);
                 self.issue(ctx, goal, go_to(target, 0.0));
-                self.phase = fly(target, STOP_RADIUS_M, dwell, false, false);
+                self.phase = fly(target, STOP_RADIUS_M, time_s, heading_rad, false, false);
                 Step::Wait
             }
-            MavCmd::MAV_CMD_NAV_DELAY => {
+            MissionStep::Delay { time_s } => {
                 self.issue(
                     ctx,
                     goal,
@@ -473,7 +480,7 @@ impl Executor {
                 self.phase = Phase::Fly {
                     target_ned_m: here,
                     radius_m: STOP_RADIUS_M,
-                    dwell_s: Some(f64::from(it.param1)),
+                    dwell_s: Some(time_s),
                     heading_rad: None,
                     report_on_arrival: false,
                     then_land: false,
@@ -481,51 +488,52 @@ impl Executor {
                 };
                 Step::Wait
             }
-            MavCmd::MAV_CMD_NAV_LAND => {
-                if it.x == 0 && it.y == 0 {
-                    self.issue(ctx, goal, Goal::Land { at_ned_m: None });
-                    self.phase = Phase::Landing;
-                } else {
-                    let mut target = self.position(ctx, &it);
-                    target.z = here.z;
-                    self.issue(ctx, goal, go_to(target, 0.0));
-                    self.phase = fly(target, STOP_RADIUS_M, Some(0.0), false, true);
+            MissionStep::Land { place, heading_rad } => {
+                match place {
+                    None => {
+                        self.issue(ctx, goal, Goal::Land { at_ned_m: None });
+                        self.phase = Phase::Landing;
+                    }
+                    Some(place) => {
+                        let mut target = self.position(ctx, &place);
+                        target.z = here.z;
+                        self.issue(ctx, goal, go_to(target, 0.0));
+                        self.phase =
+                            fly(target, STOP_RADIUS_M, Some(0.0), heading_rad, false, true);
+                    }
                 }
                 Step::Wait
             }
-            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => {
+            MissionStep::ReturnToLaunch { heading_rad } => {
                 let home = self.home(ctx.origin);
                 let mut target = ctx.origin.to_ned(&home);
                 // Down is negative up: the higher of the current height and the minimum.
                 target.z = here.z.min(target.z - RTL_MIN_HEIGHT_M);
                 self.issue(ctx, goal, go_to(target, 0.0));
-                self.phase = fly(target, STOP_RADIUS_M, Some(0.0), false, true);
+                self.phase = fly(target, STOP_RADIUS_M, Some(0.0), heading_rad, false, true);
                 Step::Wait
             }
-            MavCmd::MAV_CMD_DO_CHANGE_SPEED => {
-                let v = f64::from(it.param2);
-                self.speed_m_s = Some(v);
-                events.push(ExecutorEvent::SpeedChanged(v));
+            MissionStep::ChangeSpeed { speed_m_s } => {
+                self.speed_m_s = Some(speed_m_s);
+                events.push(ExecutorEvent::SpeedChanged(speed_m_s));
                 self.complete(ctx, events)
             }
-            MavCmd::MAV_CMD_DO_SET_HOME => {
-                let home = if it.param1 == 1.0 {
-                    ctx.origin.to_geodetic(&here)
-                } else {
-                    Geodetic {
-                        lat_deg: it.lat_deg(),
-                        lon_deg: it.lon_deg(),
-                        alt_m: self.altitude_amsl_m(ctx, &it, f64::from(it.z)),
-                    }
+            MissionStep::SetHome { at } => {
+                let home = match at {
+                    None => ctx.origin.to_geodetic(&here),
+                    Some((lat_deg, lon_deg, alt)) => Geodetic {
+                        lat_deg,
+                        lon_deg,
+                        alt_m: self.altitude_amsl_m(ctx, alt),
+                    },
                 };
                 self.home = Some(home);
                 events.push(ExecutorEvent::SetHome(home));
                 self.complete(ctx, events)
             }
-            MavCmd::MAV_CMD_DO_JUMP => {
+            MissionStep::Jump { target, repeat } => {
                 let seq = self.current;
-                let target = it.param1 as u16;
-                let left = self.jumps_left.entry(seq).or_insert(it.param2 as u16);
+                let left = self.jumps_left.entry(seq).or_insert(repeat);
                 events.push(ExecutorEvent::Reached(seq));
                 // (A target outside 1..len, refused by validation, is not jumped to.)
                 if *left > 0 && (1..ctx.mission.len()).contains(&target) {
@@ -538,38 +546,34 @@ impl Executor {
                 }
                 Step::Continue
             }
-            // Not flown (validation refuses it at upload): skipped.
-            _ => {
+            MissionStep::NotFlown => {
                 self.advance(ctx.mission, events);
                 Step::Continue
             }
         }
     }
 
-    /// Altitude above mean sea level (m) of an item's altitude `z` in its frame.
-    fn altitude_amsl_m(&self, ctx: &Context, it: &MissionItem, z: f64) -> f64 {
-        if it.relative_alt() {
-            self.home(ctx.origin).alt_m + z
-        } else {
-            z
+    /// Altitude above mean sea level (m) of an item's altitude.
+    fn altitude_amsl_m(&self, ctx: &Context, alt: Altitude) -> f64 {
+        match alt.reference {
+            AltitudeRef::Home => self.home(ctx.origin).alt_m + alt.m,
+            AltitudeRef::Msl | AltitudeRef::Terrain => alt.m,
         }
     }
 
-    /// NED position (m) of a positioned item: 0, 0 is here, altitude 0 the current altitude.
-    fn position(&self, ctx: &Context, it: &MissionItem) -> Vector3<f64> {
+    /// NED position (m) of a place: "here" horizontally is here, no altitude the current one.
+    fn position(&self, ctx: &Context, place: &Place) -> Vector3<f64> {
         let here = ctx.state.pos_ned_m;
-        let z = f64::from(it.z);
-        let alt = if z == 0.0 {
-            ctx.origin.origin().alt_m - here.z
-        } else {
-            self.altitude_amsl_m(ctx, it, z)
+        let alt = match place.alt {
+            None => ctx.origin.origin().alt_m - here.z,
+            Some(alt) => self.altitude_amsl_m(ctx, alt),
         };
         let mut p = ctx.origin.to_ned(&Geodetic {
-            lat_deg: it.lat_deg(),
-            lon_deg: it.lon_deg(),
+            lat_deg: place.lat_deg,
+            lon_deg: place.lon_deg,
             alt_m: alt,
         });
-        if it.x == 0 && it.y == 0 {
+        if place.here {
             p.x = here.x;
             p.y = here.y;
         }
@@ -590,22 +594,21 @@ impl Executor {
         let mut seq = from;
         for _ in 0..MAX_ITEMS_PER_UPDATE {
             seq += 1;
-            let it = ctx.mission.get(seq)?;
-            match it.command {
-                MavCmd::MAV_CMD_DO_CHANGE_SPEED => cruise = f64::from(it.param2),
-                MavCmd::MAV_CMD_DO_SET_HOME => {}
-                MavCmd::MAV_CMD_DO_JUMP => {
-                    let left = jumps.entry(seq).or_insert(it.param2 as u16);
+            match ctx.mission.step(seq)? {
+                MissionStep::ChangeSpeed { speed_m_s } => cruise = speed_m_s,
+                MissionStep::SetHome { .. } => {}
+                MissionStep::Jump { target, repeat } => {
+                    let left = jumps.entry(seq).or_insert(repeat);
                     if *left > 0 {
                         *left -= 1;
-                        seq = (it.param1 as u16).saturating_sub(1);
+                        seq = target.saturating_sub(1);
                     } else {
                         jumps.remove(&seq);
                     }
                 }
-                MavCmd::MAV_CMD_NAV_WAYPOINT if !(it.x == 0 && it.y == 0) => {
-                    let mut next = self.position(ctx, it);
-                    if it.z == 0.0 {
+                MissionStep::Waypoint { place, .. } if !place.here => {
+                    let mut next = self.position(ctx, &place);
+                    if place.alt.is_none() {
                         // "Current altitude" when that leg starts: this waypoint's.
                         next.z = target.z;
                     }
@@ -665,19 +668,10 @@ fn pass_through(
     (exit, radius)
 }
 
-/// The yaw (rad, NED, −π…π) of an item's p4 in degrees; NaN and 0 mean none.
-fn yaw_rad(param4_deg: f32) -> Option<f64> {
-    if !param4_deg.is_finite() || param4_deg == 0.0 {
-        return None;
-    }
-    let r = f64::from(param4_deg).to_radians();
-    Some(r.sin().atan2(r.cos()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dialect::MavFrame;
+    use crate::dialect::{MavCmd, MavFrame};
     use crate::testing::{do_item, fixture_home as home, mission_item as item};
     use nalgebra::UnitQuaternion;
     use sim::controls::Controls;

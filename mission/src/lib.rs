@@ -18,6 +18,7 @@ pub mod persist;
 pub mod plan;
 pub mod signing;
 pub mod sitl;
+pub mod step;
 pub mod store;
 pub mod streams;
 pub mod telemetry;

@@ -24,6 +24,7 @@
 
 use crate::dialect::{MavCmd, MavFrame, MavMissionResult};
 use crate::geo::{Geodetic, great_circle_distance_m};
+use crate::step::MissionStep;
 use crate::wire::{self, AltitudeRef};
 use thiserror::Error;
 
@@ -212,6 +213,11 @@ impl Mission {
     /// The item with sequence number `seq`.
     pub fn get(&self, seq: u16) -> Option<&MissionItem> {
         self.items.get(usize::from(seq))
+    }
+
+    /// What item `seq` asks for, typed ([`MissionStep`]).
+    pub fn step(&self, seq: u16) -> Option<MissionStep> {
+        self.get(seq).map(MissionStep::of)
     }
 
     /// The mission's `opaque_id` for `MISSION_COUNT` / `MISSION_ACK`: a 32-bit FNV-1a hash of
