@@ -10,14 +10,29 @@
 import json
 import sys
 import time
+import tomllib
 
 from conftest import REPO, mavlink
 
 sys.path.insert(0, str(REPO / "tools"))
 import fly_profile  # noqa: E402
 
-#: The lowest rotor speed allowed in autorotation: 85 % of the 318 rpm reference at low speed.
-ROTOR_RPM_MIN = 0.85 * 318.0
+#: The lowest rotor speed allowed in autorotation, as a fraction of its reference at the
+#: airspeed flown (the issue's 85 %).
+ROTOR_SPEED_MIN_FRACTION = 0.85
+
+
+def rotor_reference_rpm(airspeed_m_s):
+    """The governor's speed reference at an airspeed, from the default aircraft file's
+    schedule (linear between its breakpoints, held beyond them)."""
+    aircraft = tomllib.loads((REPO / "sim" / "aircraft" / "x3.toml").read_text())
+    d = aircraft["drivetrain"]
+    v, rpm = d["schedule_airspeed_m_s"], d["schedule_rotor_speed_rpm"]
+    a = min(max(airspeed_m_s, v[0]), v[-1])
+    for k in range(len(v) - 1):
+        if a <= v[k + 1]:
+            return rpm[k] + (rpm[k + 1] - rpm[k]) * (a - v[k]) / (v[k + 1] - v[k])
+    return rpm[-1]
 
 
 def cruise_in_auto(gcs, speed_m_s):
@@ -47,9 +62,10 @@ def cruise_in_auto(gcs, speed_m_s):
 
 def wait_disarmed(gcs, timeout_s, on_message=lambda m: None):
     """Reads telemetry until the autopilot's HEARTBEAT says disarmed; `on_message` sees every
-    NAMED_VALUE_FLOAT and GLOBAL_POSITION_INT on the way."""
+    NAMED_VALUE_FLOAT, GLOBAL_POSITION_INT and VFR_HUD on the way."""
     while True:
-        m = gcs.recv(["NAMED_VALUE_FLOAT", "HEARTBEAT", "GLOBAL_POSITION_INT"], timeout_s)
+        m = gcs.recv(["NAMED_VALUE_FLOAT", "HEARTBEAT", "GLOBAL_POSITION_INT", "VFR_HUD"],
+                     timeout_s)
         assert m is not None, f"not down within {timeout_s} s"
         if m.get_type() == "HEARTBEAT":
             if m.get_srcComponent() == 1 and not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
@@ -97,17 +113,21 @@ def test_engine_failure_at_60_m_s_in_auto_autorotates_lands_and_disarms(gcs, sit
     assert not sys_status.onboard_control_sensors_health & propulsion
     # Down and disarmed, the rotor speed kept up all the way down (on the ground, with no
     # engine and the collective flat, it runs down).
-    seen = {"rpm_min": float("inf"), "height_m": 150.0}
+    # The rotor speed over its reference at the airspeed flown (VFR_HUD), while airborne.
+    seen = {"fraction_min": float("inf"), "height_m": 150.0, "airspeed_m_s": 60.0}
 
     def watch(m):
         if m.get_type() == "GLOBAL_POSITION_INT":
             seen["height_m"] = m.relative_alt * 1e-3
+        elif m.get_type() == "VFR_HUD":
+            seen["airspeed_m_s"] = m.airspeed
         elif m.name == "ROTOR_RPM" and seen["height_m"] > 2.0:
-            seen["rpm_min"] = min(seen["rpm_min"], m.value)
+            fraction = m.value / rotor_reference_rpm(seen["airspeed_m_s"])
+            seen["fraction_min"] = min(seen["fraction_min"], fraction)
 
     wait_disarmed(gcs, 120, watch)
-    rpm_min = seen["rpm_min"]
-    assert rpm_min >= ROTOR_RPM_MIN, f"rotor speed fell to {rpm_min} rpm"
+    lowest = seen["fraction_min"]
+    assert lowest >= ROTOR_SPEED_MIN_FRACTION, f"rotor speed fell to {lowest:.3f} of reference"
     pos = gcs.recv("GLOBAL_POSITION_INT", 5)
     assert abs(pos.relative_alt) < 1000, f"disarmed at {pos.relative_alt * 1e-3} m"
     # Not persisted: the state directory's parameters do not hold the injection.

@@ -330,13 +330,10 @@ impl Vehicle {
                 Response::ReturnToLaunch => (FlightMode::Rtl, "returning to launch"),
                 Response::Land => (FlightMode::Land, "precautionary landing"),
             };
+            // An actuator's description already says what the re-allocated SCAS cannot do.
             let could_not = match d.kind {
-                FailureKind::ActuatorFailed(i) => format!(
-                    "; {} held by the SCAS's other channels only",
-                    ["roll", "pitch", "yaw", "climb", "speed", "yaw"][i]
-                ),
-                FailureKind::PropellerLost(_) => "; yaw and speed by what is left".to_string(),
-                _ => String::new(),
+                FailureKind::PropellerLost(_) => "; yaw and speed by what is left",
+                _ => "",
             };
             self.enter_mode(mode, flight);
             out.extend(self.text(
