@@ -233,13 +233,13 @@ pub struct LpvCheckArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Largest accepted off-grid trim error of any control or attitude (deg).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = crate::lpv_check::Tolerances::DEFAULT.trim_deg)]
     pub trim_tolerance_deg: f64,
     /// Largest accepted eigenvalue error, relative to |λ|.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = crate::lpv_check::Tolerances::DEFAULT.eigen)]
     pub eigen_tolerance: f64,
     /// Largest accepted doublet response error, relative to the nonlinear peak.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = crate::lpv_check::Tolerances::DEFAULT.doublet)]
     pub doublet_tolerance: f64,
     /// Doublet amplitude (deg, at most 5): smaller ones separate the LPV model's error from
     /// the nonlinear plant's own nonlinearity.

@@ -3,9 +3,11 @@
 //!
 //! The cache is `$XDG_CACHE_HOME/compound-sitl/` (else `$HOME/.cache/compound-sitl/`). A model
 //! is keyed by the aircraft file's content hash (FNV-1a, as in the model's provenance), the
-//! grid's axes, the program version and a fingerprint of the plant's sources taken at build
-//! time (`build.rs`): a changed aircraft file, grid, program or plant gets a new file, never a
-//! stale one, also between two builds of one version. A file that does not parse or validate (corrupt, truncated), or
+//! grid's axes, the program version, the model file's format version and a fingerprint of the
+//! plant's sources taken at build time (`build.rs`): a changed aircraft file, grid, program,
+//! file format or plant gets a new file, never a stale one, also between two builds of one
+//! version. A cached file of another format version is stale (never migrated: the cache holds
+//! what this program builds). A file that does not parse or validate (corrupt, truncated), or
 //! whose provenance or axes are not those of its key (stale), is rebuilt with a log line
 //! saying why. Files are written atomically ([`mission::persist::write_atomic`]): concurrent
 //! starts each build and the last rename wins, a reader never sees half a file. Without a
@@ -13,7 +15,7 @@
 
 use anyhow::Result;
 use sim::grid::Grid;
-use sim::lpv::{LpvModel, fnv1a_64};
+use sim::lpv::{FORMAT_VERSION, LpvModel, fnv1a_64};
 use std::path::{Path, PathBuf};
 
 /// Subdirectory of the cache directory.
@@ -41,6 +43,8 @@ pub struct CacheKey {
     pub grid: Grid,
     /// The program version that builds it.
     pub program_version: String,
+    /// The model file format version it is written in ([`FORMAT_VERSION`]).
+    pub format_version: u64,
     /// The fingerprint of the plant's sources this program was built from (`build.rs`).
     pub plant_source_hash: String,
 }
@@ -54,12 +58,13 @@ impl CacheKey {
             aircraft_hash: format!("{:016x}", fnv1a_64(aircraft_text.as_bytes())),
             grid: grid.clone(),
             program_version: env!("CARGO_PKG_VERSION").to_string(),
+            format_version: FORMAT_VERSION,
             plant_source_hash: env!("COMPOUND_SITL_PLANT_HASH").to_string(),
         }
     }
 
     /// A 64-bit digest of the aircraft hash, the grid's axes (their exact bits), the program
-    /// version and the plant's source fingerprint.
+    /// version, the file format version and the plant's source fingerprint.
     pub fn digest(&self) -> u64 {
         let mut bytes = Vec::new();
         bytes.extend_from_slice(self.aircraft_hash.as_bytes());
@@ -72,6 +77,7 @@ impl CacheKey {
         }
         bytes.extend_from_slice(self.program_version.as_bytes());
         bytes.push(0);
+        bytes.extend_from_slice(&self.format_version.to_le_bytes());
         bytes.extend_from_slice(self.plant_source_hash.as_bytes());
         fnv1a_64(&bytes)
     }
@@ -125,12 +131,6 @@ impl CacheKey {
     }
 }
 
-/// The model as compact JSON (the cache is read by this program only; `lpv build` writes
-/// the pretty form for people).
-fn compact_json(model: &LpvModel) -> String {
-    serde_json::to_string(model).expect("an LPV model of finite numbers serialises")
-}
-
 /// How the model was obtained.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
@@ -158,12 +158,18 @@ pub fn load_or_build(
     };
     let path = dir.join(key.file_name());
     let unusable = match std::fs::read_to_string(&path) {
-        Ok(text) => match LpvModel::from_json(&text) {
-            Ok(model) => match key.mismatch(&model) {
-                None => return Ok((model, Outcome::Hit(path))),
-                Some(why) => Some(format!("stale: {why}")),
+        Ok(text) => match sim::lpv::file::format_version(&text) {
+            Ok(v) if v != key.format_version => Some(format!(
+                "stale: file format version {v}, not {}",
+                key.format_version
+            )),
+            _ => match LpvModel::from_json(&text) {
+                Ok(model) => match key.mismatch(&model) {
+                    None => return Ok((model, Outcome::Hit(path))),
+                    Some(why) => Some(format!("stale: {why}")),
+                },
+                Err(e) => Some(format!("corrupt: {e}")),
             },
-            Err(e) => Some(format!("corrupt: {e}")),
         },
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
         Err(e) => Some(format!("unreadable: {e}")),
@@ -180,7 +186,7 @@ pub fn load_or_build(
         ),
     }
     let model = build()?;
-    let outcome = match mission::persist::write_atomic(&path, compact_json(&model).as_bytes()) {
+    let outcome = match mission::persist::write_atomic(&path, model.to_json(false)?.as_bytes()) {
         Ok(()) => match unusable {
             Some(why) => Outcome::Rebuilt(path, why),
             None => Outcome::Built(path),
@@ -286,7 +292,7 @@ mod tests {
         let path = dir.join(key.file_name());
         std::fs::create_dir_all(&dir).unwrap();
         // Truncated, as by a crash of a writer without the atomic rename.
-        let json = compact_json(&model());
+        let json = model().to_json(false).unwrap();
         std::fs::write(&path, &json[..json.len() / 2]).unwrap();
         let builds = Cell::new(0);
         let build = || {
@@ -306,18 +312,36 @@ mod tests {
         // A file under the key holding another aircraft's model is stale.
         let mut other = model();
         other.provenance.aircraft_hash = "0123456789abcdef".into();
-        std::fs::write(&path, compact_json(&other)).unwrap();
+        std::fs::write(&path, other.to_json(false).unwrap()).unwrap();
         let (m, outcome) = load_or_build(Some(&dir), &key, || Ok(model())).unwrap();
         assert!(
             matches!(&outcome, Outcome::Rebuilt(_, why) if why.starts_with("stale")),
             "{outcome:?}"
         );
         assert_eq!(m.provenance.aircraft_hash, key.aircraft_hash);
+        // A file of the old format under the key (version 1: no format_version, otherwise
+        // the same model, which the model reader would migrate) is stale, not taken for new.
+        let mut old: serde_json::Value =
+            serde_json::from_str(&model().to_json(false).unwrap()).unwrap();
+        old.as_object_mut().unwrap().remove("format_version");
+        assert!(LpvModel::from_json(&old.to_string()).is_ok());
+        std::fs::write(&path, old.to_string()).unwrap();
+        let builds = Cell::new(0);
+        let (_, outcome) = load_or_build(Some(&dir), &key, || {
+            builds.set(builds.get() + 1);
+            Ok(model())
+        })
+        .unwrap();
+        assert!(
+            matches!(&outcome, Outcome::Rebuilt(_, why) if why == "stale: file format version 1, not 2"),
+            "{outcome:?}"
+        );
+        assert_eq!(builds.get(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
-    fn the_key_changes_with_the_aircraft_the_grid_the_version_and_the_plant() {
+    fn the_key_changes_with_the_aircraft_the_grid_the_versions_and_the_plant() {
         let g = grid();
         let key = CacheKey::new("x3", TEXT, &g);
         let other_aircraft = CacheKey::new("x3", "aircraft file text, edited", &g);
@@ -331,6 +355,11 @@ mod tests {
             ..key.clone()
         };
         assert_ne!(key.file_name(), newer.file_name());
+        let older_format = CacheKey {
+            format_version: 1,
+            ..key.clone()
+        };
+        assert_ne!(key.file_name(), older_format.file_name());
         let other_plant = CacheKey {
             plant_source_hash: "another build's plant".into(),
             ..key.clone()

@@ -13,6 +13,8 @@ mod linearize;
 mod loads;
 mod lpv;
 mod lpv_cache;
+mod lpv_check;
+mod lpv_check_output;
 mod lpv_doublets;
 mod modes;
 mod plant_arg;

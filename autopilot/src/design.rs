@@ -245,9 +245,7 @@ pub fn design(
     let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(bryson(&weights.command_max())));
     let mut nodes = Vec::with_capacity(lpv.nodes.len());
     for n in &lpv.nodes {
-        let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| n.a[i][j]);
-        let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| n.b[i][j]);
-        let x0 = SVector::<f64, STATES>::from_column_slice(&n.x0);
+        let (a, b, x0) = (n.a, n.b, n.x0);
         let model = DesignModel::new(&a, &b, &x0, aircraft, n.airspeed_m_s);
         let sol = care::solve(&model.a, &model.b, &q, &r).map_err(|source| DesignError::Care {
             airspeed_m_s: n.airspeed_m_s,
@@ -262,8 +260,8 @@ pub fn design(
         nodes.push(GainNode {
             airspeed_m_s: n.airspeed_m_s,
             rotor_speed_rad_s: n.rotor_speed_rad_s,
-            trim_state: n.x0.clone(),
-            trim_controls_rad: n.u0.clone(),
+            trim_state: n.x0.iter().copied().collect(),
+            trim_controls_rad: n.u0.iter().copied().collect(),
             feedback_gain: rows(0..FEEDBACK),
             integral_gain: rows(FEEDBACK..DESIGN_STATES),
             forward_accel_gain: forward_accel_gain(&b, &x0).iter().copied().collect(),

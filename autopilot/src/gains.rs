@@ -411,8 +411,6 @@ impl GainSchedule {
             },
             airspeed_m_s: raw.airspeed_m_s.clone(),
             rotor_speed_rad_s: raw.rotor_speed_rad_s.clone(),
-            state_names: Vec::new(),
-            input_names: Vec::new(),
             nodes: Vec::new(),
         };
         Ok(Self { raw, axes })

@@ -33,6 +33,7 @@ pub mod propeller;
 pub mod rigid_body;
 pub mod rotor;
 pub mod rotor_wash;
+pub mod stitching;
 pub mod surfaces;
 pub mod table;
 pub mod trim;

@@ -16,7 +16,8 @@
 //! but with the gravity and kinematic terms taken out of the tables and computed exactly, as in
 //! the model-stitching architecture of Tobias & Tischler (“A Model Stitching Architecture for
 //! Continuous Full Flight-Envelope Simulation of Fixed-Wing Aircraft and Rotorcraft from
-//! Discrete Point Linear Models”, US Army AMRDEC SR-16-001, 2016). For the translational rows
+//! Discrete Point Linear Models”, US Army AMRDEC SR-16-001, 2016; the terms and their Jacobian
+//! are in [`crate::stitching`], shared with the builder). For the translational rows
 //! g(x) = [−g sin θ − (qw − rv), g cos θ sin φ − (ru − pw), g cos θ cos φ − (pv − qu)]; at build
 //! time its Jacobian G(X0) is subtracted from every node's A, and at run time
 //!
@@ -28,8 +29,8 @@
 //! implied, not tabulated noise. In x − X0 the velocities are air-relative (wind and gust
 //! enter there). The attitude is not perturbed either: in free air the loads do not depend on
 //! φ, θ or ψ but through gravity, so the tables' attitude columns are G(X0)'s
-//! ([`attitude_columns`]; the build writes them so, a file where they differ is refused) and
-//! the plant needs no Euler angles; any heading flies the same. Position and quaternion
+//! ([`crate::stitching::attitude_columns`]; the build writes them so, a file where they differ
+//! is refused) and the plant needs no Euler angles; any heading flies the same. Position and quaternion
 //! kinematics are exact ([`rigid_body::kinematics`]); gear loads ([`ground::gear_loads`]) are
 //! added divided by mass and inertia; actuators are those of the aircraft. Outside the grid the
 //! tables are clamped ([`LpvPlant::outside`] says when).
@@ -62,9 +63,12 @@ use crate::flap_model;
 use crate::ground;
 use crate::integrator::Rk4;
 use crate::loads::Loads;
-use crate::lpv::{EdgePolicy, INPUTS, LpvModel, Node, STATES, StateMatrix};
+use crate::lpv::{EdgePolicy, INPUTS, LpvModel, Node, STATES, dynamic};
 use crate::plant::{Environment, Plant, Schedule};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
+use crate::stitching::{
+    ATTITUDE, BODY_ROWS, FLAP_ANGLES, gravity_kinematic, less_gravity, tabulated_rows,
+};
 use nalgebra::{DMatrix, SMatrixView, SVector, SVectorView, Vector3};
 
 /// Index of the first actuator position in the state.
@@ -97,16 +101,9 @@ pub const GROUND_STEP_CLEARANCE_M: f64 = 0.5;
 pub const FLAP_POINT_STATES: usize = flap_model::STATES;
 /// Index of β0 in the state of a plant with flap (the nine rotor states follow the actuators).
 pub const FLAP: usize = STATE_LEN;
-/// Rows of A and B the plant uses: the body accelerations u̇, v̇, ẇ, ṗ, q̇, ṙ (the attitude
-/// kinematics are exact) and, with flap, the six rotor rows other than the flap angles'.
-const BODY_ROWS: usize = 6;
-/// Flap angles β0, β1c, β1s: their rows are the exact kinematics dβ/dt = β̇, not tabulated.
-const FLAP_ANGLES: usize = 3;
 const FLAP_ROWS: usize = BODY_ROWS + flap_model::ROTOR_STATES - FLAP_ANGLES;
 /// Largest interpolated table: with flap.
 const MAX_TABLE_LEN: usize = table_len(FLAP_POINT_STATES, FLAP_ROWS);
-/// Columns of the attitude φ, θ, ψ in the point states.
-const ATTITUDE: std::ops::Range<usize> = 6..9;
 
 /// Whether a diagonal entry d (1/s) of A is a decay too fast for RK4 at step `h_s`.
 fn is_stiff(d: f64, h_s: f64) -> bool {
@@ -115,32 +112,16 @@ fn is_stiff(d: f64, h_s: f64) -> bool {
 
 /// |λ|max (1/s) of a point model's A, or with `without_stiff` of A less the stiff diagonal
 /// entries of its rotor rows (those [`Plant::advance`] integrates exactly at the air step).
-fn fastest_mode(a: &[Vec<f64>], without_stiff: bool) -> f64 {
-    let n = a.len();
+fn fastest_mode(a: &DMatrix<f64>, without_stiff: bool) -> f64 {
+    let n = a.nrows();
     let stiff = |r: usize, c: usize| {
-        without_stiff && r == c && r >= STATES + FLAP_ANGLES && is_stiff(a[r][r], AIR_STEP_S)
+        without_stiff && r == c && r >= STATES + FLAP_ANGLES && is_stiff(a[(r, r)], AIR_STEP_S)
     };
-    DMatrix::from_fn(n, n, |r, c| if stiff(r, c) { 0.0 } else { a[r][c] })
+    DMatrix::from_fn(n, n, |r, c| if stiff(r, c) { 0.0 } else { a[(r, c)] })
         .complex_eigenvalues()
         .iter()
         .map(|l| l.norm())
         .fold(0.0, f64::max)
-}
-
-/// Rows of an `n`-state point model the plant tabulates (see [`BODY_ROWS`]).
-fn tabulated_rows(n: usize) -> impl Iterator<Item = usize> + Clone {
-    (0..BODY_ROWS).chain((STATES + FLAP_ANGLES).min(n)..n)
-}
-
-/// (row, column, value) of the attitude columns of the rows the plant tabulates, for the
-/// point model with trim state `x0` (9 or 18 states): the gravity term's derivatives G(X0),
-/// zero in the rotational and rotor rows. The plant carries the attitude through the exact
-/// gravity term only, which is the whole of it in free air; a point model's own values there
-/// differ by its finite differences' noise (below 1e-5 1/s² on the default grid).
-pub fn attitude_columns(x0: &[f64]) -> impl Iterator<Item = (usize, usize, f64)> {
-    let g = gravity_kinematic_jacobian(&SVector::from_column_slice(&x0[..STATES]));
-    tabulated_rows(x0.len())
-        .flat_map(move |r| ATTITUDE.map(move |c| (r, c, if r < STATES { g[(r, c)] } else { 0.0 })))
 }
 
 /// Length of a node's tables for `n` point states and `rows` used rows: X0 (n), U0 (6), then
@@ -174,23 +155,16 @@ impl PlantNode {
     fn new(node: &Node, flap: bool) -> Self {
         let (x0, a, b) = flown_tables(node, flap);
         let n = x0.len();
-        let mut residual = DMatrix::from_fn(n, n, |r, c| a[r][c]);
-        let g = gravity_kinematic_jacobian(&SVector::from_column_slice(&x0[..STATES]));
-        for r in 0..STATES {
-            for c in 0..STATES {
-                residual[(r, c)] -= g[(r, c)];
-            }
-        }
+        let residual = less_gravity(&a, &x0);
         let rows: Vec<usize> = tabulated_rows(n).collect();
         let mut data = Vec::with_capacity(table_len(n, rows.len()) + 2 * trim_len(n));
         data.extend_from_slice(&x0);
-        data.extend_from_slice(&node.u0);
+        data.extend_from_slice(node.u0.as_slice());
         for (c, col) in residual.column_iter().enumerate() {
             if !ATTITUDE.contains(&c) {
                 data.extend(rows.iter().map(|&r| col[r]));
             }
         }
-        let b = DMatrix::from_fn(n, INPUTS, |r, c| b[r][c]);
         for col in b.column_iter() {
             data.extend(rows.iter().map(|&r| col[r]));
         }
@@ -225,23 +199,27 @@ impl Interpolated {
 /// The trim slopes above and below (`above`) of the tables a node is flown with, in the order
 /// of its trim (empty when the model has none).
 fn trim_slopes(node: &Node, flap: bool, above: bool) -> Vec<f64> {
-    if node.x0_per_m_s.is_empty() {
+    let (Some(x0), Some(u0)) = (&node.x0_per_m_s, &node.u0_per_m_s) else {
         return Vec::new();
-    }
-    let mut s = node.x0_per_m_s.side(above).to_vec();
+    };
+    let mut s = x0.side(above).to_vec();
     if let (Some(f), true) = (&node.flap, flap) {
-        s.extend_from_slice(f.x0_per_m_s.side(above));
+        s.extend_from_slice(f.x0_per_m_s.as_ref().map_or(&[], |r| r.side(above)));
     }
-    s.extend_from_slice(node.u0_per_m_s.side(above));
+    s.extend_from_slice(u0.side(above));
     s
 }
 
-/// The point model a node is flown with: trim state, rows of A and of B — its flap tables
-/// when `flap` (and it has them), else its 9-state ones.
-fn flown_tables(node: &Node, flap: bool) -> (Vec<f64>, &[Vec<f64>], &[Vec<f64>]) {
+/// The point model a node is flown with: trim state, A and B — its flap tables when `flap`
+/// (and it has them), else its 9-state ones.
+fn flown_tables(node: &Node, flap: bool) -> (Vec<f64>, DMatrix<f64>, DMatrix<f64>) {
     match (&node.flap, flap) {
-        (Some(f), true) => (node.x0.iter().chain(&f.x0).copied().collect(), &f.a, &f.b),
-        _ => (node.x0.clone(), &node.a, &node.b),
+        (Some(f), true) => (f.point_trim(node), dynamic(&f.a), dynamic(&f.b)),
+        _ => (
+            node.x0.as_slice().to_vec(),
+            dynamic(&node.a),
+            dynamic(&node.b),
+        ),
     }
 }
 
@@ -280,48 +258,6 @@ pub struct LpvPlant {
     node_step_s: Vec<f64>,
 }
 
-/// The translational gravity and kinematic terms g(z) of the point states
-/// z = [u, v, w, p, q, r, φ, θ, ψ].
-pub fn gravity_kinematic(z: &SVector<f64, STATES>) -> Vector3<f64> {
-    let g = STANDARD_GRAVITY_M_S2;
-    let (u, v, w, p, q, r, phi, theta) = (z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]);
-    Vector3::new(
-        -g * theta.sin() - (q * w - r * v),
-        g * theta.cos() * phi.sin() - (r * u - p * w),
-        g * theta.cos() * phi.cos() - (p * v - q * u),
-    )
-}
-
-/// ∂g/∂z (3×9) of [`gravity_kinematic`], in the translational rows of a 9×9 matrix.
-pub fn gravity_kinematic_jacobian(z: &SVector<f64, STATES>) -> StateMatrix {
-    let g = STANDARD_GRAVITY_M_S2;
-    let (u, v, w, p, q, r, phi, theta) = (z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]);
-    let (sp, cp) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let mut j = StateMatrix::zeros();
-    // Row u̇.
-    j[(0, 1)] = r;
-    j[(0, 2)] = -q;
-    j[(0, 4)] = -w;
-    j[(0, 5)] = v;
-    j[(0, 7)] = -g * ct;
-    // Row v̇.
-    j[(1, 0)] = -r;
-    j[(1, 2)] = p;
-    j[(1, 3)] = w;
-    j[(1, 5)] = -u;
-    j[(1, 6)] = g * ct * cp;
-    j[(1, 7)] = -g * st * sp;
-    // Row ẇ.
-    j[(2, 0)] = q;
-    j[(2, 1)] = -p;
-    j[(2, 3)] = -v;
-    j[(2, 4)] = u;
-    j[(2, 6)] = -g * ct * sp;
-    j[(2, 7)] = -g * st * cp;
-    j
-}
-
 impl LpvPlant {
     /// The plant of a model for an aircraft (its mass, gear, actuators and governor schedule).
     pub fn new(model: LpvModel, aircraft: Aircraft) -> Self {
@@ -336,7 +272,7 @@ impl LpvPlant {
             .iter()
             .map(|node| {
                 let (_, a, _) = flown_tables(node, flap);
-                (STABLE_LAMBDA_H / fastest_mode(a, true)).min(AIR_STEP_S)
+                (STABLE_LAMBDA_H / fastest_mode(&a, true)).min(AIR_STEP_S)
             })
             .collect();
         let rigid = aircraft.rigid_mass_at_rest();
@@ -537,9 +473,8 @@ impl LpvPlant {
     }
 
     /// The point model the plant flies at node `k`: trim state, A and B (9 or 18 states).
-    pub fn node_tables(&self, k: usize) -> (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
-        let (x0, a, b) = flown_tables(&self.model.nodes[k], self.flap);
-        (x0, a.to_vec(), b.to_vec())
+    pub fn node_tables(&self, k: usize) -> (Vec<f64>, DMatrix<f64>, DMatrix<f64>) {
+        flown_tables(&self.model.nodes[k], self.flap)
     }
 
     /// Sets the flap states of `x` (when the plant has them) to their trim at ρ.
@@ -554,8 +489,12 @@ impl LpvPlant {
             let flap = |k: usize| self.model.nodes[k].flap.as_ref();
             self.model.interpolate_trim(
                 &w,
-                |k| flap(k).map_or(&[], |f| &f.x0),
-                |k, above| flap(k).map_or(&[], |f| f.x0_per_m_s.side(above)),
+                |k| flap(k).map_or(&[], |f| f.x0.as_slice()),
+                |k, above| {
+                    flap(k)
+                        .and_then(|f| f.x0_per_m_s.as_ref())
+                        .map_or(&[], |s| s.side(above))
+                },
                 &mut x[FLAP..FLAP + flap_model::ROTOR_STATES],
             );
         }
@@ -774,6 +713,7 @@ mod tests {
     use crate::lpv::Provenance;
     use crate::lpv::row_relative_difference;
     use crate::nonlinear::NonlinearPlant;
+    use crate::stitching::gravity_kinematic_jacobian;
     use std::sync::OnceLock;
 
     /// A small real model: the default aircraft at 20 and 40 m/s, two rotor speeds.
@@ -827,7 +767,7 @@ mod tests {
                 airspeed_m_s: n.airspeed_m_s,
                 rotor_speed_rad_s: n.rotor_speed_rad_s,
             };
-            let own = point_derivative(p, &n.x0, &n.u0, &env, None);
+            let own = point_derivative(p, n.x0.as_slice(), n.u0.as_slice(), &env, None);
             assert!(
                 own[..6].iter().all(|d| d.abs() < 1e-6),
                 "V {}: {own:?}",
@@ -835,13 +775,13 @@ mod tests {
             );
             let (a, b) = central_differences(
                 |z, u| point_derivative(p, z, u, &env, Some(&rho)),
-                &n.x0,
-                &n.u0,
+                n.x0.as_slice(),
+                n.u0.as_slice(),
                 &STEPS,
                 &[1e-5; INPUTS],
             )
             .unwrap();
-            let err = row_relative_difference(&n.a, &n.b, &a, &b);
+            let err = row_relative_difference(&dynamic(&n.a), &dynamic(&n.b), &a, &b);
             assert!(err < 1e-6, "V {}: [A B] differs by {err}", n.airspeed_m_s);
         }
     }
@@ -921,14 +861,14 @@ mod tests {
         let n = &p.model.nodes[1];
         let env = env_at(n.rotor_speed_rad_s);
         let bank = 1.2;
-        let mut z = n.x0.clone();
+        let mut z = n.x0.as_slice().to_vec();
         z[6] += bank;
-        let d = point_derivative(p, &z, &n.u0, &env, None);
+        let d = point_derivative(p, &z, n.u0.as_slice(), &env, None);
         let node_a = &n.a;
         // The tabulated aerodynamic part of the φ column, then exact gravity.
         let g = STANDARD_GRAVITY_M_S2;
-        let x0 = SVector::<f64, STATES>::from_column_slice(&n.x0);
-        let res = |r: usize| (node_a[r][6] - gravity_kinematic_jacobian(&x0)[(r, 6)]) * bank;
+        let x0 = n.x0;
+        let res = |r: usize| (node_a[(r, 6)] - gravity_kinematic_jacobian(&x0)[(r, 6)]) * bank;
         let (ct, phi0) = (n.x0[7].cos(), n.x0[6]);
         let v_dot = res(1) + g * ct * ((phi0 + bank).sin() - phi0.sin());
         let w_dot = res(2) + g * ct * ((phi0 + bank).cos() - phi0.cos());
@@ -993,7 +933,7 @@ mod tests {
             };
             let t = crate::trim::trim(&plant, &cond, None).unwrap();
             let z = crate::linearize::rigid_body_point(&plant, &t.state);
-            let slope = n.x0_per_m_s.side(dv > 0.0);
+            let slope = n.x0_per_m_s.as_ref().unwrap().side(dv > 0.0);
             for i in [0, 2, 7] {
                 let predicted = n.x0[i] + slope[i] * dv;
                 assert!(
@@ -1003,7 +943,7 @@ mod tests {
                 );
             }
             let u = t.controls.to_array();
-            let slope = n.u0_per_m_s.side(dv > 0.0);
+            let slope = n.u0_per_m_s.as_ref().unwrap().side(dv > 0.0);
             for c in 0..INPUTS {
                 let predicted = n.u0[c] + slope[c] * dv;
                 assert!(
@@ -1014,12 +954,8 @@ mod tests {
             }
         }
         let alpha = n.x0[2].atan2(n.x0[0]);
-        assert!((n.x0_per_m_s.above[0] - alpha.cos()).abs() < 1e-2);
-        assert!(
-            n.flap
-                .as_ref()
-                .is_some_and(|f| f.x0_per_m_s.above.len() == 9)
-        );
+        assert!((n.x0_per_m_s.unwrap().above[0] - alpha.cos()).abs() < 1e-2);
+        assert!(n.flap.as_ref().is_some_and(|f| f.x0_per_m_s.is_some()));
     }
 
     #[test]
@@ -1068,20 +1004,22 @@ mod tests {
         // trim (the gravity and kinematic terms are exact there).
         let g = |x0: &[f64]| gravity_kinematic_jacobian(&SVector::from_column_slice(x0));
         let g_here = g(&x0);
-        let mean_a: Vec<Vec<f64>> = mean(STATES, &|n, r, c| n.a[r][c] - g(&n.x0)[(r, c)])
-            .into_iter()
-            .enumerate()
-            .map(|(r, row)| {
-                row.iter()
-                    .enumerate()
-                    .map(|(c, v)| v + g_here[(r, c)])
-                    .collect()
-            })
-            .collect();
-        let mean_b = mean(INPUTS, &|n, r, c| n.b[r][c]);
+        let mean_a: Vec<Vec<f64>> =
+            mean(STATES, &|n, r, c| n.a[(r, c)] - g(n.x0.as_slice())[(r, c)])
+                .into_iter()
+                .enumerate()
+                .map(|(r, row)| {
+                    row.iter()
+                        .enumerate()
+                        .map(|(c, v)| v + g_here[(r, c)])
+                        .collect()
+                })
+                .collect();
+        let mean_b = mean(INPUTS, &|n, r, c| n.b[(r, c)]);
         // The body accelerations' rows (the attitude rows are the exact Euler kinematics at the
         // interpolated attitude).
-        let err = row_relative_difference(&mean_a[..6], &mean_b[..6], &a, &b);
+        let rows = |m: &[Vec<f64>]| DMatrix::from_fn(6, m[0].len(), |r, c| m[r][c]);
+        let err = row_relative_difference(&rows(&mean_a), &rows(&mean_b), &a, &b);
         assert!(err < 1e-6, "{err}");
         for r in 3..STATES {
             for c in 0..INPUTS {
@@ -1089,7 +1027,7 @@ mod tests {
             }
         }
         // Off the node, the answer differs from both neighbours.
-        assert!((a[(2, 0)] - m.nodes[0].a[2][0]).abs() > 1e-6);
+        assert!((a[(2, 0)] - m.nodes[0].a[(2, 0)]).abs() > 1e-6);
     }
 
     #[test]
@@ -1098,9 +1036,9 @@ mod tests {
         let n = &p.model.nodes[1];
         let env = env_at(n.rotor_speed_rad_s);
         let mut z = [0.0; STATES];
-        z.copy_from_slice(&n.x0);
+        z.copy_from_slice(n.x0.as_slice());
         let mut u = [0.0; INPUTS];
-        u.copy_from_slice(&n.u0);
+        u.copy_from_slice(n.u0.as_slice());
         // Off trim in every rate so that the unstable open-loop airframe moves.
         z[3] += 0.05;
         z[4] -= 0.03;
@@ -1170,7 +1108,7 @@ mod tests {
                 airspeed_m_s: n.airspeed_m_s,
                 rotor_speed_rad_s: n.rotor_speed_rad_s,
             };
-            let own = point_derivative(p, &x0, &n.u0, &env, Some(&rho));
+            let own = point_derivative(p, &x0, n.u0.as_slice(), &env, Some(&rho));
             assert_eq!(own.len(), FLAP_POINT_STATES);
             assert!(
                 own[..6].iter().chain(&own[9..]).all(|d| d.abs() < 1e-6),
@@ -1180,7 +1118,7 @@ mod tests {
             let (a, b) = central_differences(
                 |z, u| point_derivative(p, z, u, &env, Some(&rho)),
                 &x0,
-                &n.u0,
+                n.u0.as_slice(),
                 &[1e-5; FLAP_POINT_STATES],
                 &[1e-5; INPUTS],
             )

@@ -1,38 +1,14 @@
-//! The paper's LPV model (Nie et al., ICMCE 2024, section 4): ẋ = A(ρ)(x − X0(ρ)) +
-//! B(ρ)(u − U0(ρ)), y = x, scheduled on ρ = [V, Ω], as tables of the point models over the
-//! rectangular scheduling grid ([`Grid`]) and multilinear interpolation between them.
-//!
-//! Per grid node the model holds the trim state X0 of the nine point states [u, v, w, p, q, r,
-//! φ, θ, ψ] (ψ's trim is 0: the point models fly north), the trim controls U0 [A1, B1, Pd, θ0,
-//! Pa, δr], A (9×9) and B (9×6). The output equation is y = x (C = I, D = 0), stored implicitly.
-//! Each node also holds the 18-state point model with the main rotor's flap in multiblade
-//! coordinates ([`FlapTables`], from [`flap_model`]), which the qLPV plant flies; the 9-state
-//! tables are the paper's and what the SCAS is designed on.
-//! The matrices are interpolated bilinearly in (V, Ω); with a single rotor speed in the grid
-//! (constant-speed helicopters) linearly in V alone. The trims (X0, U0 and the rotor trims)
-//! follow a cubic Hermite in V (linear in Ω) through the nodes with each node's one-sided slopes
-//! ∂/∂V ([`Slopes`], from trims [`TRIM_SLOPE_STEP_M_S`] either side): with ρ following the
-//! state, the qLPV model's response to a speed change is A (X0′ dV) + B (U0′ dV) away from the
-//! tables, and secant slopes over a 2 m/s cell near a bend of the trim curve put that wrong
-//! (a 0.1° collective doublet at 30 m/s was 18 % off with linear trims, 6.5 % with these).
-//! Files without slopes interpolate their trims bilinearly. Outside the grid the caller chooses
-//! [`EdgePolicy::Clamp`] (hold the edge values) or [`EdgePolicy::Refuse`]; every lookup says
-//! whether ρ was outside.
-//!
-//! Files are JSON with provenance: the aircraft's name and a 64-bit FNV-1a hash of its file
-//! text, the crate version and a date the caller supplies (the library does not read the
-//! clock).
+//! The LPV model as the program holds it: the nodes' tables as nalgebra values, the
+//! interpolation weights at ρ and the interpolated point, provenance, and the checks every
+//! model passes (axes, node order, finite values, the attitude columns). Read and written
+//! through [`super::file`]; built by [`super::build`].
 
 use crate::controls::Controls;
-use crate::flap_model::{self, ROTOR_STATE_NAMES, ROTOR_STATES};
-use crate::grid::Grid;
-use crate::linearize::{self, LinearizeOptions, ModelOrder, RIGID_BODY_STATE_NAMES};
-use crate::lpv_plant;
-use crate::nonlinear::NonlinearPlant;
-use crate::point_model::{self, PointModel, PointModelError};
+use crate::flap_model::{self, ROTOR_STATES};
+use crate::point_model::PointModelError;
+use crate::stitching;
 use crate::table;
-use crate::trim::{self, TrimCondition};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DMatrix, SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -45,6 +21,10 @@ pub const INPUTS: usize = Controls::COUNT;
 pub type StateMatrix = SMatrix<f64, STATES, STATES>;
 /// Input matrix of a point model.
 pub type InputMatrix = SMatrix<f64, STATES, INPUTS>;
+/// State matrix of a flap point model ([`flap_model::STATES`] states).
+pub type FlapStateMatrix = SMatrix<f64, { flap_model::STATES }, { flap_model::STATES }>;
+/// Input matrix of a flap point model.
+pub type FlapInputMatrix = SMatrix<f64, { flap_model::STATES }, INPUTS>;
 
 /// What to do when ρ lies outside the grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,6 +63,16 @@ pub enum LpvError {
     },
     #[error("LPV model: {what}")]
     Shape { what: String },
+    #[error(
+        "LPV model file format_version {found}: this program reads versions 1 to {supported}; \
+         rebuild the model with `lpv build`"
+    )]
+    UnsupportedVersion { found: u64, supported: u64 },
+    #[error(
+        "LPV model: {what} (a model read from a version-1 file without it); rebuild it with \
+         `lpv build` to write it"
+    )]
+    Incomplete { what: String },
     #[error("LPV model JSON: {0}")]
     Json(String),
 }
@@ -120,20 +110,20 @@ pub fn fnv1a_64(bytes: &[u8]) -> u64 {
         .fold(OFFSET_BASIS, |h, &b| (h ^ u64::from(b)).wrapping_mul(PRIME))
 }
 
-/// Largest difference between tabulated [A B] (`ta`, `tb`: rows) and a Jacobian (`a`, `b`),
-/// relative to the tabulated row's largest entry (at least 1): how well a model reproduces its
-/// tables.
+/// Largest difference between tabulated [A B] (`ta`, `tb`) and a Jacobian (`a`, `b`) of the
+/// same shape, relative to the tabulated row's largest entry (at least 1): how well a model
+/// reproduces its tables.
 pub fn row_relative_difference(
-    ta: &[Vec<f64>],
-    tb: &[Vec<f64>],
-    a: &nalgebra::DMatrix<f64>,
-    b: &nalgebra::DMatrix<f64>,
+    ta: &DMatrix<f64>,
+    tb: &DMatrix<f64>,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
 ) -> f64 {
     let mut worst: f64 = 0.0;
-    for (r, (ta_row, tb_row)) in ta.iter().zip(tb).enumerate() {
+    for (r, (ta_row, tb_row)) in ta.row_iter().zip(tb.row_iter()).enumerate() {
         let scale = ta_row
             .iter()
-            .chain(tb_row)
+            .chain(tb_row.iter())
             .fold(1.0_f64, |m, v| m.max(v.abs()));
         for (c, v) in ta_row.iter().enumerate() {
             worst = worst.max((a[(r, c)] - v).abs() / scale);
@@ -146,77 +136,79 @@ pub fn row_relative_difference(
 }
 
 /// One grid node: trim and point model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Node {
     pub airspeed_m_s: f64,
     pub rotor_speed_rad_s: f64,
-    /// Trim state in the order of [`LpvModel::state_names`].
-    pub x0: Vec<f64>,
-    /// Trim controls in the order of [`LpvModel::input_names`].
-    pub u0: Vec<f64>,
-    /// A, row-major rows.
-    pub a: Vec<Vec<f64>>,
-    /// B, row-major rows.
-    pub b: Vec<Vec<f64>>,
-    /// ∂X0/∂V at fixed Ω below and above the node (absent in files written before them: the
-    /// trims are then interpolated like the matrices).
-    #[serde(default, skip_serializing_if = "Slopes::is_empty")]
-    pub x0_per_m_s: Slopes,
+    /// Trim state [u, v, w (m/s), p, q, r (rad/s), φ, θ, ψ (rad)], the velocities in body axes.
+    pub x0: SVector<f64, STATES>,
+    /// Trim controls [A1, B1, Pd, θ0, Pa, δr] (rad).
+    pub u0: SVector<f64, INPUTS>,
+    pub a: StateMatrix,
+    pub b: InputMatrix,
+    /// ∂X0/∂V at fixed Ω below and above the node (None in version-1 files written before
+    /// them: the trims are then interpolated like the matrices).
+    pub x0_per_m_s: Option<Slopes<STATES>>,
     /// ∂U0/∂V (rad per m/s), as `x0_per_m_s`.
-    #[serde(default, skip_serializing_if = "Slopes::is_empty")]
-    pub u0_per_m_s: Slopes,
-    /// The node's point model with blade flap (absent in files written before it existed).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u0_per_m_s: Option<Slopes<INPUTS>>,
+    /// The node's point model with blade flap (None in version-1 files written before it).
     pub flap: Option<FlapTables>,
 }
 
 /// One-sided slopes ∂/∂V at fixed Ω of a trim table (per m/s): from the node to the trims
-/// [`TRIM_SLOPE_STEP_M_S`] below and above it. One-sided, so that a trim curve with a corner at
-/// a node (hover: the rotor's response to speed is not the same forwards and backwards) keeps
-/// both of its slopes.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Slopes {
-    pub below: Vec<f64>,
-    pub above: Vec<f64>,
+/// [`super::TRIM_SLOPE_STEP_M_S`] below and above it. One-sided, so that a trim curve with a
+/// corner at a node (hover: the rotor's response to speed is not the same forwards and
+/// backwards) keeps both of its slopes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slopes<const N: usize> {
+    pub below: SVector<f64, N>,
+    pub above: SVector<f64, N>,
 }
 
-impl Slopes {
-    pub fn is_empty(&self) -> bool {
-        self.below.is_empty() && self.above.is_empty()
-    }
-
+impl<const N: usize> Slopes<N> {
     /// The slope above the node when `above`, else below it.
     pub fn side(&self, above: bool) -> &[f64] {
-        if above { &self.above } else { &self.below }
+        if above {
+            self.above.as_slice()
+        } else {
+            self.below.as_slice()
+        }
     }
 }
 
 /// The 18-state point model of a node with the main rotor's flap in multiblade coordinates and
-/// its inflow
-/// ([`flap_model`]): the nine point states then [`ROTOR_STATE_NAMES`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// its inflow ([`flap_model`]): the nine point states then [`flap_model::ROTOR_STATE_NAMES`].
+#[derive(Debug, Clone, PartialEq)]
 pub struct FlapTables {
     /// Trim of the nine rotor states (rad, rad/s, inflow ratios): the orbit's mean.
-    pub x0: Vec<f64>,
+    pub x0: SVector<f64, ROTOR_STATES>,
     /// Its ∂/∂V at fixed Ω, as [`Node::x0_per_m_s`].
-    #[serde(default, skip_serializing_if = "Slopes::is_empty")]
-    pub x0_per_m_s: Slopes,
-    /// A (18×18), row-major rows.
-    pub a: Vec<Vec<f64>>,
-    /// B (18×6), row-major rows.
-    pub b: Vec<Vec<f64>>,
+    pub x0_per_m_s: Option<Slopes<ROTOR_STATES>>,
+    pub a: FlapStateMatrix,
+    pub b: FlapInputMatrix,
 }
 
-/// The LPV model: nodes over the grid, airspeed outer (the order of [`Grid::points`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+impl FlapTables {
+    /// The whole trim of the 18 point states: the node's nine then the rotor's.
+    pub fn point_trim(&self, node: &Node) -> Vec<f64> {
+        node.x0.iter().chain(self.x0.iter()).copied().collect()
+    }
+}
+
+/// A fixed-size matrix as a dynamic one (for the code written for 9- and 18-state models).
+pub fn dynamic<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
+    DMatrix::from_column_slice(R, C, m.as_slice())
+}
+
+/// The LPV model: nodes over the grid, airspeed outer (the order of
+/// [`crate::grid::Grid::points`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct LpvModel {
     pub provenance: Provenance,
     /// Grid airspeeds V (m/s), strictly increasing.
     pub airspeed_m_s: Vec<f64>,
     /// Grid rotor speeds Ω (rad/s), strictly increasing (one for constant-speed rotors).
     pub rotor_speed_rad_s: Vec<f64>,
-    pub state_names: Vec<String>,
-    pub input_names: Vec<String>,
     pub nodes: Vec<Node>,
 }
 
@@ -245,172 +237,12 @@ pub struct Weights {
     pub outside: bool,
 }
 
-/// Airspeed step (m/s) either side of a node for the trim slopes ∂/∂V: small against the
-/// trims' curvature (the tightest bends, where a surface leaves the wake or stalls, span a few
-/// m/s), large against their Newton residual.
-pub const TRIM_SLOPE_STEP_M_S: f64 = 0.25;
 /// Largest accepted difference (1/s²) of an attitude column of a node's A from gravity's
-/// ([`lpv_plant::attitude_columns`]): some fifteen times the point models' finite-difference
+/// ([`stitching::attitude_columns`]): some fifteen times the point models' finite-difference
 /// noise there (6.5e-6 1/s² on the default grid).
 pub const ATTITUDE_COLUMN_TOLERANCE: f64 = 1e-4;
 
-/// A grid node from its point model: the 9-state tables, the 18-state flap tables, and the
-/// one-sided trim slopes ∂X0/∂V, ∂U0/∂V and of the rotor trims, from trims at
-/// V ± [`TRIM_SLOPE_STEP_M_S`] (rotor speed held, warm-started from the node's trim).
-fn node_of(
-    plant: &NonlinearPlant,
-    pm: &PointModel,
-    v: f64,
-    w: f64,
-    opts: &LinearizeOptions,
-) -> Result<Node, LpvError> {
-    let failed = |source: PointModelError| LpvError::PointModel {
-        airspeed_m_s: v,
-        rotor_speed_rad_s: w,
-        source,
-    };
-    let m = &pm.model;
-    let rows = |mat: &nalgebra::DMatrix<f64>| {
-        (0..mat.nrows())
-            .map(|i| mat.row(i).iter().copied().collect())
-            .collect()
-    };
-    let flap = flap_model::flap_model(plant, &pm.trim, opts).map_err(|e| failed(e.into()))?;
-    // Point states, controls and rotor trims of the trims either side.
-    let side = |dv: f64| -> Result<Vec<f64>, LpvError> {
-        let cond = TrimCondition {
-            rotor_speed_rad_s: Some(w),
-            ..TrimCondition::level(v + dv)
-        };
-        let t = trim::trim(plant, &cond, Some(pm.trim.unknowns(plant)))
-            .map_err(|e| failed(e.into()))?;
-        let mut out = linearize::rigid_body_point(plant, &t.state).to_vec();
-        out.extend(t.controls.to_array());
-        out.extend(flap_model::rotor_trim(plant, &t).map_err(|e| failed(e.into()))?);
-        Ok(out)
-    };
-    // One-sided from the node; where the trim of one side does not converge (at a corner of the
-    // trim curve, where a surface stalls) the other side's slope stands in.
-    let mut here = m.x0.clone();
-    here.extend(m.u0.to_array());
-    here.extend_from_slice(&flap.x0[STATES..]);
-    let slope_to = |dv: f64| {
-        side(dv).map(|t| {
-            t.iter()
-                .zip(&here)
-                .map(|(a, b)| (a - b) / dv)
-                .collect::<Vec<f64>>()
-        })
-    };
-    let (below, above) = match (
-        slope_to(-TRIM_SLOPE_STEP_M_S),
-        slope_to(TRIM_SLOPE_STEP_M_S),
-    ) {
-        (Ok(b), Ok(a)) => (b, a),
-        (Ok(b), Err(_)) => (b.clone(), b),
-        (Err(_), Ok(a)) => (a.clone(), a),
-        (Err(e), Err(_)) => return Err(e),
-    };
-    let part = |r: std::ops::Range<usize>| Slopes {
-        below: below[r.clone()].to_vec(),
-        above: above[r].to_vec(),
-    };
-    // The attitude columns as the plant flies them: gravity's (the point models' differ by
-    // their finite differences' noise).
-    let exact_attitude = |a: &nalgebra::DMatrix<f64>, x0: &[f64]| {
-        let mut a = a.clone();
-        for (r, c, g) in lpv_plant::attitude_columns(x0) {
-            a[(r, c)] = g;
-        }
-        rows(&a)
-    };
-    Ok(Node {
-        airspeed_m_s: v,
-        rotor_speed_rad_s: w,
-        x0: m.x0.clone(),
-        u0: m.u0.to_array().to_vec(),
-        x0_per_m_s: part(0..STATES),
-        u0_per_m_s: part(STATES..STATES + INPUTS),
-        a: exact_attitude(&m.a, &m.x0),
-        b: rows(&m.b),
-        flap: Some(FlapTables {
-            x0: flap.x0[STATES..].to_vec(),
-            x0_per_m_s: part(STATES + INPUTS..STATES + INPUTS + ROTOR_STATES),
-            a: exact_attitude(&flap.a, &flap.x0),
-            b: rows(&flap.b),
-        }),
-    })
-}
-
 impl LpvModel {
-    /// Trims and linearises at every grid point: the 9-state model (rotor quasi-static) and the
-    /// 18-state one with blade flap and inflow.
-    pub fn build(
-        plant: &NonlinearPlant,
-        grid: &Grid,
-        provenance: Provenance,
-        threads: usize,
-        progress: &(dyn Fn() + Sync),
-    ) -> Result<LpvModel, LpvError> {
-        let points = grid.points();
-        let conditions: Vec<TrimCondition> = points
-            .iter()
-            .map(|&(v, w)| TrimCondition {
-                rotor_speed_rad_s: Some(w),
-                ..TrimCondition::level(v)
-            })
-            .collect();
-        let opts = LinearizeOptions {
-            order: ModelOrder::RigidBody,
-            ..Default::default()
-        };
-        let results = point_model::point_models(plant, &conditions, &opts, threads, progress);
-        let mut models = Vec::with_capacity(points.len());
-        for (&(v, w), r) in points.iter().zip(results) {
-            models.push((
-                (v, w),
-                r.map_err(|source| LpvError::PointModel {
-                    airspeed_m_s: v,
-                    rotor_speed_rad_s: w,
-                    source,
-                })?,
-            ));
-        }
-        let nodes = crate::parallel::chunked(&models, threads, |chunk| {
-            chunk
-                .iter()
-                .map(|&((v, w), ref pm)| node_of(plant, pm, v, w, &opts))
-                .collect()
-        })
-        .into_iter()
-        .collect::<Result<Vec<Node>, LpvError>>()?;
-        let model = LpvModel {
-            provenance,
-            airspeed_m_s: grid.airspeed_m_s.clone(),
-            rotor_speed_rad_s: grid.rotor_speed_rad_s.clone(),
-            state_names: RIGID_BODY_STATE_NAMES
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            input_names: Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect(),
-            nodes,
-        };
-        model.validate()?;
-        Ok(model)
-    }
-
-    /// Reads a model from JSON and checks its shape.
-    pub fn from_json(text: &str) -> Result<LpvModel, LpvError> {
-        let m: LpvModel = serde_json::from_str(text).map_err(|e| LpvError::Json(e.to_string()))?;
-        m.validate()?;
-        Ok(m)
-    }
-
-    /// The model as pretty JSON.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("an LPV model of finite numbers serialises")
-    }
-
     /// Checks axes, node count and order, matrix sizes and that every number is finite.
     pub fn validate(&self) -> Result<(), LpvError> {
         let shape = |what: String| Err(LpvError::Shape { what });
@@ -427,13 +259,6 @@ impl LpvModel {
         }
         if self.airspeed_m_s.len() < 2 {
             return shape("the airspeed axis needs at least two points".into());
-        }
-        if self.state_names.len() != STATES || self.input_names.len() != INPUTS {
-            return shape(format!(
-                "{} states and {} inputs, expected {STATES} and {INPUTS}",
-                self.state_names.len(),
-                self.input_names.len()
-            ));
         }
         let expected = self.airspeed_m_s.len() * self.rotor_speed_rad_s.len();
         if self.nodes.len() != expected {
@@ -452,52 +277,46 @@ impl LpvModel {
             {
                 return shape(format!("node {k} is not at grid point ({i}, {j})"));
             }
-            let rows_ok = |m: &[Vec<f64>], rows: usize, cols: usize| {
-                m.len() == rows
-                    && m.iter()
-                        .all(|r| r.len() == cols && r.iter().all(|v| v.is_finite()))
-            };
-            let vec_ok = |v: &[f64], len: usize| v.len() == len && v.iter().all(|x| x.is_finite());
-            let slopes = self.has_trim_slopes();
-            let slope_ok = |v: &Slopes, len: usize| {
-                if slopes {
-                    vec_ok(&v.below, len) && vec_ok(&v.above, len)
-                } else {
-                    v.is_empty()
-                }
+            let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+            let slopes_finite = |s: &[f64], t: &[f64]| finite(s) && finite(t);
+            let slope_ok = |s: Option<(&[f64], &[f64])>| match s {
+                Some((below, above)) => self.has_trim_slopes() && slopes_finite(below, above),
+                None => !self.has_trim_slopes(),
             };
             let flap_ok = n.flap.as_ref().is_none_or(|f| {
-                vec_ok(&f.x0, ROTOR_STATES)
-                    && slope_ok(&f.x0_per_m_s, ROTOR_STATES)
-                    && rows_ok(&f.a, flap_model::STATES, flap_model::STATES)
-                    && rows_ok(&f.b, flap_model::STATES, INPUTS)
+                finite(f.x0.as_slice())
+                    && slope_ok(f.x0_per_m_s.as_ref().map(|s| (s.side(false), s.side(true))))
+                    && finite(f.a.as_slice())
+                    && finite(f.b.as_slice())
             });
-            if !(vec_ok(&n.x0, STATES)
-                && vec_ok(&n.u0, INPUTS)
-                && slope_ok(&n.x0_per_m_s, STATES)
-                && slope_ok(&n.u0_per_m_s, INPUTS)
-                && rows_ok(&n.a, STATES, STATES)
-                && rows_ok(&n.b, STATES, INPUTS)
+            if !(finite(n.x0.as_slice())
+                && finite(n.u0.as_slice())
+                && slope_ok(n.x0_per_m_s.as_ref().map(|s| (s.side(false), s.side(true))))
+                && slope_ok(n.u0_per_m_s.as_ref().map(|s| (s.side(false), s.side(true))))
+                && finite(n.a.as_slice())
+                && finite(n.b.as_slice())
                 && flap_ok)
             {
                 return shape(format!(
-                    "node {k} (V {} m/s) has wrong sizes or non-finite values",
+                    "node {k} (V {} m/s) has non-finite values or trim slopes unlike the first \
+                     node's",
                     n.airspeed_m_s
                 ));
             }
-            let mut tables = vec![("a", n.x0.clone(), &n.a)];
+            let mut tables = vec![("a", n.x0.as_slice().to_vec(), dynamic(&n.a))];
             if let Some(f) = &n.flap {
-                tables.push(("flap.a", [&n.x0[..], &f.x0].concat(), &f.a));
+                tables.push(("flap.a", f.point_trim(n), dynamic(&f.a)));
             }
             for (name, x0, a) in tables {
-                for (r, c, g) in lpv_plant::attitude_columns(&x0) {
-                    if (a[r][c] - g).abs() > ATTITUDE_COLUMN_TOLERANCE {
+                for (r, c, g) in stitching::attitude_columns(&x0) {
+                    if (a[(r, c)] - g).abs() > ATTITUDE_COLUMN_TOLERANCE {
                         return shape(format!(
                             "node {k} (V {} m/s): {name}[{r}][{c}] = {}, the derivative by an \
                              attitude angle, must be gravity's, {g} (within \
                              {ATTITUDE_COLUMN_TOLERANCE} 1/s²): the plant carries the attitude \
                              through gravity only; rebuild the model with `lpv build`",
-                            n.airspeed_m_s, a[r][c]
+                            n.airspeed_m_s,
+                            a[(r, c)]
                         ));
                     }
                 }
@@ -516,15 +335,6 @@ impl LpvModel {
     /// Whether the nodes carry the 18-state flap tables.
     pub fn has_flap(&self) -> bool {
         self.nodes.first().is_some_and(|n| n.flap.is_some())
-    }
-
-    /// Names of the 18 states of the flap tables.
-    pub fn flap_state_names(&self) -> Vec<String> {
-        self.state_names
-            .iter()
-            .cloned()
-            .chain(ROTOR_STATE_NAMES.iter().map(|s| s.to_string()))
-            .collect()
     }
 
     /// The nodes and weights of the interpolation at ρ = (V, Ω).
@@ -589,7 +399,7 @@ impl LpvModel {
 
     /// Whether the nodes carry trim slopes (the trims then follow a cubic Hermite in V).
     pub fn has_trim_slopes(&self) -> bool {
-        self.nodes.first().is_some_and(|n| !n.x0_per_m_s.is_empty())
+        self.nodes.first().is_some_and(|n| n.x0_per_m_s.is_some())
     }
 
     /// Writes a trim table interpolated with `w` into `out`: of `value(k)` and `slope(k, above)`
@@ -644,26 +454,20 @@ impl LpvModel {
                 continue;
             }
             let n = &self.nodes[k];
-            for r in 0..STATES {
-                for c in 0..STATES {
-                    out.a[(r, c)] += wk * n.a[r][c];
-                }
-                for c in 0..INPUTS {
-                    out.b[(r, c)] += wk * n.b[r][c];
-                }
-            }
+            out.a += wk * n.a;
+            out.b += wk * n.b;
         }
         let node = |k: usize| &self.nodes[k];
         self.interpolate_trim(
             &w,
-            |k| &node(k).x0,
-            |k, above| node(k).x0_per_m_s.side(above),
+            |k| node(k).x0.as_slice(),
+            |k, above| node(k).x0_per_m_s.as_ref().map_or(&[], |s| s.side(above)),
             out.x0.as_mut_slice(),
         );
         self.interpolate_trim(
             &w,
-            |k| &node(k).u0,
-            |k, above| node(k).u0_per_m_s.side(above),
+            |k| node(k).u0.as_slice(),
+            |k, above| node(k).u0_per_m_s.as_ref().map_or(&[], |s| s.side(above)),
             out.u0.as_mut_slice(),
         );
         Ok(out)
@@ -687,35 +491,26 @@ pub(crate) mod tests {
                 nodes.push(Node {
                     airspeed_m_s: v,
                     rotor_speed_rad_s: w,
-                    x0: (0..STATES).map(|r| value(v, w, r, 0)).collect(),
-                    u0: (0..INPUTS).map(|c| value(v, w, 0, c)).collect(),
-                    a: (0..STATES)
-                        .map(|r| (0..STATES).map(|c| value(v, w, r, c)).collect())
-                        .collect(),
-                    b: (0..STATES)
-                        .map(|r| (0..INPUTS).map(|c| value(v, w, r, c)).collect())
-                        .collect(),
-                    x0_per_m_s: Slopes::default(),
-                    u0_per_m_s: Slopes::default(),
+                    x0: SVector::from_fn(|r, _| value(v, w, r, 0)),
+                    u0: SVector::from_fn(|c, _| value(v, w, 0, c)),
+                    a: SMatrix::from_fn(|r, c| value(v, w, r, c)),
+                    b: SMatrix::from_fn(|r, c| value(v, w, r, c)),
+                    x0_per_m_s: None,
+                    u0_per_m_s: None,
                     flap: None,
                 });
             }
         }
         // The attitude columns as a model of the plant has them (gravity's).
         for n in &mut nodes {
-            for (r, c, g) in lpv_plant::attitude_columns(&n.x0) {
-                n.a[r][c] = g;
+            for (r, c, g) in stitching::attitude_columns(n.x0.as_slice()) {
+                n.a[(r, c)] = g;
             }
         }
         LpvModel {
             provenance: Provenance::new("test", "aircraft text", "2024-01-01"),
             airspeed_m_s: airspeeds,
             rotor_speed_rad_s: rotor_speeds,
-            state_names: RIGID_BODY_STATE_NAMES
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            input_names: Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect(),
             nodes,
         }
     }
@@ -729,8 +524,8 @@ pub(crate) mod tests {
                 .interpolate(n.airspeed_m_s, n.rotor_speed_rad_s, EdgePolicy::Refuse)
                 .unwrap();
             assert!(!p.outside);
-            assert_eq!(p.a[(3, 4)], n.a[3][4]);
-            assert_eq!(p.b[(8, 5)], n.b[8][5]);
+            assert_eq!(p.a[(3, 4)], n.a[(3, 4)]);
+            assert_eq!(p.b[(8, 5)], n.b[(8, 5)]);
             assert_eq!(p.x0[7], n.x0[7]);
             assert_eq!(p.u0[3], n.u0[3]);
         }
@@ -742,7 +537,7 @@ pub(crate) mod tests {
         assert!((p.a[(4, 2)] - expect).abs() < 1e-12, "{}", p.a[(4, 2)]);
         // Midway between two nodes: their mean.
         let mid = m.interpolate(27.5, 28.0, EdgePolicy::Refuse).unwrap();
-        let mean = 0.5 * (m.nodes[4].b[1][1] + m.nodes[6].b[1][1]);
+        let mean = 0.5 * (m.nodes[4].b[(1, 1)] + m.nodes[6].b[(1, 1)]);
         assert!((mid.b[(1, 1)] - mean).abs() < 1e-12);
     }
 
@@ -767,16 +562,16 @@ pub(crate) mod tests {
                 (-2.0, -2.0)
             };
             let mut x0 = Slopes {
-                below: vec![0.0; STATES],
-                above: vec![0.0; STATES],
+                below: SVector::zeros(),
+                above: SVector::zeros(),
             };
             x0.below[3] = below;
             x0.above[3] = above;
-            n.x0_per_m_s = x0;
-            n.u0_per_m_s = Slopes {
-                below: vec![0.01; INPUTS],
-                above: vec![0.01; INPUTS],
-            };
+            n.x0_per_m_s = Some(x0);
+            n.u0_per_m_s = Some(Slopes {
+                below: SVector::repeat(0.01),
+                above: SVector::repeat(0.01),
+            });
         }
         m.validate().unwrap();
         assert!(m.has_trim_slopes());
@@ -798,7 +593,7 @@ pub(crate) mod tests {
         let expect = (4.0 + 1.0) * 0.1 * 7.5 + (2.0 - 2.0) * 0.01 * 40.0 + 42.0;
         assert!((at(7.5).a[(4, 2)] - expect).abs() < 1e-12);
         // Slopes on some nodes only: refused.
-        m.nodes[1].x0_per_m_s = Slopes::default();
+        m.nodes[1].x0_per_m_s = None;
         assert!(m.validate().is_err());
     }
 
@@ -831,43 +626,6 @@ pub(crate) mod tests {
         assert!(!a.outside);
         let expect = 0.5 * 20.0 + 42.0 + 0.0 * 40.0;
         assert!((a.a[(4, 2)] - expect).abs() < 1e-12);
-    }
-
-    #[test]
-    fn json_round_trip_is_equal_and_bad_shapes_are_refused() {
-        let m = synthetic(vec![28.0, 33.0]);
-        let back = LpvModel::from_json(&m.to_json()).unwrap();
-        // JSON keeps every number to the last bit or the next one (serde_json's default float
-        // parsing); everything else exactly.
-        let close = |a: &[f64], b: &[f64]| {
-            a.len() == b.len()
-                && a.iter()
-                    .zip(b)
-                    .all(|(x, y)| (x - y).abs() <= 2.0 * f64::EPSILON * x.abs())
-        };
-        assert_eq!(back.provenance, m.provenance);
-        assert_eq!(back.airspeed_m_s, m.airspeed_m_s);
-        assert_eq!(back.state_names, m.state_names);
-        for (n, o) in back.nodes.iter().zip(&m.nodes) {
-            assert!(close(&n.x0, &o.x0) && close(&n.u0, &o.u0));
-            assert!(n.a.iter().zip(&o.a).all(|(x, y)| close(x, y)));
-            assert!(n.b.iter().zip(&o.b).all(|(x, y)| close(x, y)));
-        }
-        assert_eq!(back.nodes.len(), m.nodes.len());
-        let mut bad = m.clone();
-        bad.nodes[3].a[2].pop();
-        assert!(matches!(
-            LpvModel::from_json(&bad.to_json()),
-            Err(LpvError::Shape { .. })
-        ));
-        assert!(matches!(LpvModel::from_json("{"), Err(LpvError::Json(_))));
-        // A force depending on the attitude other than by gravity: refused, naming the entry.
-        let mut bad = m.clone();
-        bad.nodes[2].a[1][6] += 1e-3;
-        match LpvModel::from_json(&bad.to_json()) {
-            Err(LpvError::Shape { what }) => assert!(what.contains("a[1][6]"), "{what}"),
-            other => panic!("expected a refusal, got {other:?}"),
-        }
     }
 
     #[test]
