@@ -25,6 +25,7 @@ use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
+use std::sync::Arc;
 use sim::wind::{Wind, WindConfig};
 
 /// Control period of the autopilot (s): 100 Hz.
@@ -46,28 +47,14 @@ pub enum PlantKind {
     Lpv,
 }
 
-/// The plant with what is specific to each kind.
-#[derive(Debug, Clone)]
-enum PlantModel {
-    Nonlinear(Box<NonlinearPlant>),
-    Lpv(Box<LpvPlant>),
-}
+/// The plant a flight flies, shared by the flight's clones (a plant is immutable: its
+/// derivative is a pure function of the state).
+#[derive(Clone)]
+struct SharedPlant(Arc<dyn Plant + Send + Sync>);
 
-impl PlantModel {
-    fn plant(&self) -> &dyn Plant {
-        match self {
-            PlantModel::Nonlinear(p) => p.as_ref(),
-            PlantModel::Lpv(p) => p.as_ref(),
-        }
-    }
-
-    /// Puts the actuators of the plant state `x` at `controls` (rad).
-    fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls) {
-        match self {
-            PlantModel::Nonlinear(p) => p.set_actuator_positions(x, controls),
-            PlantModel::Lpv(_) => x[sim::lpv_plant::ACTUATORS..sim::lpv_plant::STATE_LEN]
-                .copy_from_slice(&controls.to_array()),
-        }
+impl std::fmt::Debug for SharedPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Plant({} states)", self.0.state_len())
     }
 }
 
@@ -102,7 +89,7 @@ pub struct FlightSetup {
 /// A flight in progress.
 #[derive(Debug, Clone)]
 pub struct Flight {
-    model: PlantModel,
+    plant: SharedPlant,
     aircraft: Aircraft,
     x: Vec<f64>,
     rk4: Rk4,
@@ -137,9 +124,9 @@ impl Flight {
     pub fn new(setup: FlightSetup) -> Result<Self> {
         setup.wind.validate()?;
         let aircraft = setup.aircraft;
-        let model = match setup.lpv {
-            Some(m) => PlantModel::Lpv(Box::new(LpvPlant::new(m, aircraft.clone()))),
-            None => PlantModel::Nonlinear(Box::new(NonlinearPlant::new(aircraft.clone()))),
+        let plant: Arc<dyn Plant + Send + Sync> = match setup.lpv {
+            Some(m) => Arc::new(LpvPlant::new(m, aircraft.clone())),
+            None => Arc::new(NonlinearPlant::new(aircraft.clone())),
         };
         let ground_controls = aircraft.flat_pitch();
         let env = Environment::default();
@@ -150,18 +137,7 @@ impl Flight {
                     ned_from_body: ned_from_body_euler(0.0, 0.0, heading_rad),
                     ..Default::default()
                 };
-                let x = match &model {
-                    PlantModel::Nonlinear(p) => p.initial_state(&rb, &ground_controls, &env),
-                    PlantModel::Lpv(p) => {
-                        let mut x = vec![0.0; p.state_len()];
-                        p.set_rigid_body(&mut x, &rb);
-                        model.set_actuator_positions(&mut x, &ground_controls);
-                        // The flap at its hover trim; it settles at the ground controls at once.
-                        let rho = p.schedule(&x, &env);
-                        p.set_flap_trim(&mut x, &rho);
-                        x
-                    }
-                };
+                let x = plant.initial_state(&rb, &ground_controls, &env);
                 (x, ground_controls)
             }
             Start::Trimmed {
@@ -173,7 +149,7 @@ impl Flight {
                     bail!("start.height_m = {height_m} must be above the ground (> 0 m)");
                 }
                 let cg_height_m = height_m + rest_height_m(&aircraft);
-                trimmed_start(&model, airspeed_m_s, cg_height_m, heading_rad)?
+                trimmed_start(plant.as_ref(), airspeed_m_s, cg_height_m, heading_rad)?
             }
         };
         let scas = Scas::new(&aircraft, setup.gains).context("building the SCAS")?;
@@ -208,7 +184,7 @@ impl Flight {
             monitor: Monitor::new(aircraft.actuators, commands),
             detected: Vec::new(),
             autorotation: CollectiveLaw::default(),
-            model,
+            plant: SharedPlant(plant),
             aircraft,
         };
         flight.env.wind_ned = flight.wind.steady_ned();
@@ -230,12 +206,12 @@ impl Flight {
     /// in place. The measured state follows at once; guidance and the SCAS meet the upset at
     /// the next period, as they would a disturbance.
     pub fn upset(&mut self, f: impl FnOnce(&mut RigidBodyState, &mut Controls)) {
-        let plant = self.model.plant();
+        let plant = self.plant.0.as_ref();
         let mut rb = plant.rigid_body(&self.x);
         let mut controls = plant.actuator_positions(&self.x);
         f(&mut rb, &mut controls);
         plant.set_rigid_body(&mut self.x, &rb);
-        self.model.set_actuator_positions(&mut self.x, &controls);
+        plant.set_actuator_positions(&mut self.x, &controls);
         self.state = self.measure();
     }
 
@@ -263,18 +239,12 @@ impl Flight {
     /// read 0 on the ground and the commanded height in the air, as ArduPilot's do (its EKF
     /// origin is where the vehicle stands).
     fn measure(&self) -> VehicleState {
-        let plant = self.model.plant();
+        let plant = self.plant.0.as_ref();
         let rb = plant.rigid_body(&self.x);
         let schedule = plant.schedule(&self.x, &self.env);
         let (height_agl_m, on_ground) = gear_height(&self.aircraft, &rb, self.env.ground_down_m);
-        let power_fraction = match &self.model {
-            PlantModel::Nonlinear(p) => {
-                let d = p.drivetrain_state(&self.x);
-                d.engine_torque_n_m * d.rotor_speed_rad_s / p.aircraft.drivetrain.power_max_w()
-            }
-            // The LPV model has no drivetrain states: it reports no power.
-            PlantModel::Lpv(_) => 0.0,
-        };
+        // A plant without a drivetrain (the LPV model) reports no power.
+        let power_fraction = plant.power_fraction(&self.x).unwrap_or(0.0);
         VehicleState {
             time_s: self.time_s,
             pos_ned_m: rb.pos_ned + Vector3::new(0.0, 0.0, self.rest_height_m),
@@ -294,8 +264,8 @@ impl Flight {
     fn non_finite_state(&self) -> Option<String> {
         let i = self.x.iter().position(|v| !v.is_finite())?;
         let name = self
-            .model
-            .plant()
+            .plant
+            .0
             .state_names()
             .get(i)
             .cloned()
@@ -364,7 +334,7 @@ impl FlightSystem for Flight {
             }
         }
         // The plant's own step, chosen at the start of the period, a whole number per period.
-        let plant = self.model.plant();
+        let plant = self.plant.0.as_ref();
         let substeps = (CONTROL_PERIOD_S / plant.step_s(&self.x, &self.env)).ceil() as usize;
         let h = CONTROL_PERIOD_S / substeps as f64;
         for _ in 0..substeps {
@@ -547,7 +517,7 @@ impl FlightSystem for Flight {
     }
 
     fn set_failures(&mut self, failures: Failures) -> Result<(), String> {
-        if let Some(why) = self.model.plant().unmodelled_failure(&failures) {
+        if let Some(why) = self.plant.0.as_ref().unmodelled_failure(&failures) {
             return Err(why.to_string());
         }
         self.env.failures = failures;
@@ -677,27 +647,15 @@ fn gear_height(aircraft: &Aircraft, rb: &RigidBodyState, ground_down_m: f64) -> 
 /// A trimmed level-flight state at `airspeed_m_s`, the CG `cg_height_m` above the ground,
 /// heading `heading_rad`, with its trim controls.
 fn trimmed_start(
-    model: &PlantModel,
+    plant: &dyn Plant,
     airspeed_m_s: f64,
     cg_height_m: f64,
     heading_rad: f64,
 ) -> Result<(Vec<f64>, Controls)> {
-    let (mut x, controls) = match model {
-        PlantModel::Nonlinear(p) => {
-            let t = sim::trim::trim(p, &sim::trim::TrimCondition::level(airspeed_m_s), None)
-                .with_context(|| format!("trim at {airspeed_m_s} m/s for the start"))?;
-            (t.state.clone(), t.controls)
-        }
-        PlantModel::Lpv(p) => {
-            let rho = sim::plant::Schedule {
-                airspeed_m_s,
-                rotor_speed_rad_s: p.aircraft.drivetrain.reference_rad_s(airspeed_m_s),
-            };
-            p.trim_at(&rho, sim::lpv::EdgePolicy::Refuse)
-                .with_context(|| format!("LPV trim at {airspeed_m_s} m/s for the start"))?
-        }
-    };
-    let plant = model.plant();
+    let (mut x, controls) = plant
+        .level_trim(airspeed_m_s)
+        .map_err(|e| anyhow::anyhow!(e))
+        .with_context(|| format!("trim at {airspeed_m_s} m/s for the start"))?;
     let mut rb = plant.rigid_body(&x);
     let (phi, theta, _) = rb.euler_rad();
     rb.ned_from_body = ned_from_body_euler(phi, theta, heading_rad);
@@ -769,7 +727,7 @@ mod tests {
             f.step();
         }
         let s = f.state();
-        let cg = f.model.plant().rigid_body(&f.x).pos_ned;
+        let cg = f.plant.0.rigid_body(&f.x).pos_ned;
         assert!((s.pos_ned_m - cg - Vector3::new(0.0, 0.0, rest)).norm() < 1e-12);
         assert!(s.on_ground && s.pos_ned_m.z.abs() < 0.1, "{}", s.pos_ned_m);
         // On a flat ground, the reported z and the gear height agree (level, at rest).

@@ -24,7 +24,7 @@ use sim::integrator::Rk4;
 use sim::lpv::EdgePolicy;
 use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
-use sim::plant::{Environment, Plant, Schedule};
+use sim::plant::{Environment, Plant, Schedule, TrimFailure};
 use sim::trim::{self, TrimCondition};
 
 /// Speeds of the doublets (m/s): hover, cruise and the design speed, and two between nodes of
@@ -164,6 +164,23 @@ impl Plant for Frozen<'_> {
     }
     fn actuator_positions(&self, x: &[f64]) -> Controls {
         self.lpv.actuator_positions(x)
+    }
+    fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls) {
+        self.lpv.set_actuator_positions(x, controls);
+    }
+    fn initial_state(
+        &self,
+        rb: &sim::rigid_body::RigidBodyState,
+        controls: &Controls,
+        env: &Environment,
+    ) -> Vec<f64> {
+        self.lpv.initial_state(rb, controls, env)
+    }
+    fn level_trim(&self, airspeed_m_s: f64) -> Result<(Vec<f64>, Controls), TrimFailure> {
+        self.lpv.level_trim(airspeed_m_s)
+    }
+    fn power_fraction(&self, x: &[f64]) -> Option<f64> {
+        self.lpv.power_fraction(x)
     }
     fn schedule(&self, _x: &[f64], _env: &Environment) -> Schedule {
         self.rho

@@ -64,7 +64,7 @@ use crate::ground;
 use crate::integrator::Rk4;
 use crate::loads::Loads;
 use crate::lpv::{EdgePolicy, INPUTS, LpvModel, Node, STATES, dynamic};
-use crate::plant::{Environment, Plant, Schedule};
+use crate::plant::{Environment, Plant, Schedule, TrimFailure};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
 use crate::stitching::{
     ATTITUDE, BODY_ROWS, FLAP_ANGLES, gravity_kinematic, less_gravity, tabulated_rows,
@@ -590,6 +590,41 @@ impl Plant for LpvPlant {
         let mut arr = [0.0; Controls::COUNT];
         arr.copy_from_slice(&x[ACTUATORS..STATE_LEN]);
         Controls::from_array(arr)
+    }
+
+    fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls) {
+        x[ACTUATORS..STATE_LEN].copy_from_slice(&controls.to_array());
+    }
+
+    /// The rotor states (with flap) at their trim at the state's ρ: they settle at the
+    /// controls at once.
+    fn initial_state(
+        &self,
+        rb: &RigidBodyState,
+        controls: &Controls,
+        env: &Environment,
+    ) -> Vec<f64> {
+        let mut x = vec![0.0; self.state_len()];
+        rb.write(&mut x);
+        self.set_actuator_positions(&mut x, controls);
+        let rho = self.schedule_of(&x, env);
+        self.set_flap_trim(&mut x, &rho);
+        x
+    }
+
+    /// The interpolated trim ([`LpvPlant::trim_at`]) at the governor's rotor speed for the
+    /// airspeed; refused outside the grid.
+    fn level_trim(&self, airspeed_m_s: f64) -> Result<(Vec<f64>, Controls), TrimFailure> {
+        let rho = Schedule {
+            airspeed_m_s,
+            rotor_speed_rad_s: self.aircraft.drivetrain.reference_rad_s(airspeed_m_s),
+        };
+        Ok(self.trim_at(&rho, EdgePolicy::Refuse)?)
+    }
+
+    /// None: the LPV model has no drivetrain states.
+    fn power_fraction(&self, _x: &[f64]) -> Option<f64> {
+        None
     }
 
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule {

@@ -31,7 +31,7 @@ use crate::drivetrain::{DrivetrainOutput, DrivetrainState};
 use crate::fuselage::FuselageOutput;
 use crate::ground::{self, GroundContact};
 use crate::loads::{AirData, Loads, Wake};
-use crate::plant::{Environment, Plant, Schedule};
+use crate::plant::{Environment, Plant, Schedule, TrimFailure};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
 use crate::rotor::{MAX_ROTORS, RotorInput, RotorOutput};
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -668,6 +668,32 @@ impl Plant for NonlinearPlant {
         let mut arr = [0.0; Controls::COUNT];
         arr.copy_from_slice(&x[a..a + Controls::COUNT]);
         Controls::from_array(arr)
+    }
+
+    fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls) {
+        NonlinearPlant::set_actuator_positions(self, x, controls);
+    }
+
+    /// See [`NonlinearPlant::initial_state`].
+    fn initial_state(
+        &self,
+        rb: &RigidBodyState,
+        controls: &Controls,
+        env: &Environment,
+    ) -> Vec<f64> {
+        NonlinearPlant::initial_state(self, rb, controls, env)
+    }
+
+    /// The trim of [`crate::trim::trim`] (cold-started).
+    fn level_trim(&self, airspeed_m_s: f64) -> Result<(Vec<f64>, Controls), TrimFailure> {
+        let t = crate::trim::trim(self, &crate::trim::TrimCondition::level(airspeed_m_s), None)?;
+        Ok((t.state, t.controls))
+    }
+
+    /// Engine torque times rotor speed over the drivetrain's maximum power.
+    fn power_fraction(&self, x: &[f64]) -> Option<f64> {
+        let d = self.drivetrain_state(x);
+        Some(d.engine_torque_n_m * d.rotor_speed_rad_s / self.aircraft.drivetrain.power_max_w())
     }
 
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule {

@@ -1,9 +1,17 @@
 //! The plant interface shared by the nonlinear model and the LPV model: a state vector, its
-//! time derivative as a pure function of state, commands and environment, and the quantities
-//! that every user of a plant needs (rigid-body state, scheduling parameters).
+//! time derivative as a pure function of state, commands and environment, and what a runner
+//! needs of a plant (rigid-body state and actuator positions read and written, scheduling
+//! parameters, a state at rest and a level trim to start from, the measured power, its step).
 //!
-//! Written once against this trait: the integrator, trim, linearisation, the scenario runner
-//! and the MAVLink vehicle.
+//! Written once against this trait (generic over the plant): the integrator
+//! ([`crate::integrator::Rk4::step`]), the flight runner with its scenarios and the MAVLink
+//! vehicle (which hold one `dyn Plant`), the doublets of `lpv check`. Not generic: trim
+//! ([`crate::trim`]), the periodic solution, linearisation ([`crate::linearize`]) and the point
+//! models take the [`crate::nonlinear::NonlinearPlant`] (they balance its rotor's periodic
+//! orbit and drivetrain); the LPV plant has its trims from its tables and its Jacobian by
+//! [`crate::lpv_plant::point_derivative`]. [`Plant::advance`] lets a plant choose how one
+//! integration step is taken (the LPV plant holds its tables over it); the integrator itself
+//! is [`crate::integrator`].
 
 use crate::controls::Controls;
 use crate::failures::Failures;
@@ -69,6 +77,10 @@ pub struct Schedule {
     pub rotor_speed_rad_s: f64,
 }
 
+/// Why a plant has no level trim at a speed (the nonlinear plant's trim did not converge, the
+/// LPV plant's speed is outside its grid).
+pub type TrimFailure = Box<dyn std::error::Error + Send + Sync + 'static>;
+
 /// A flight-dynamics plant.
 pub trait Plant {
     /// Length of the state vector.
@@ -83,6 +95,22 @@ pub trait Plant {
     fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState);
     /// Actuator positions (the controls actually applied) of a state.
     fn actuator_positions(&self, x: &[f64]) -> Controls;
+    /// Overwrites the actuator positions of a state (rad).
+    fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls);
+    /// A state with rigid body `rb`, actuators at `controls`, and the plant's other states
+    /// where it starts them in `env` (see each plant).
+    fn initial_state(
+        &self,
+        rb: &RigidBodyState,
+        controls: &Controls,
+        env: &Environment,
+    ) -> Vec<f64>;
+    /// Trimmed level flight north at `airspeed_m_s` in still air, at the NED origin, on the
+    /// rotor-speed schedule, and its controls.
+    fn level_trim(&self, airspeed_m_s: f64) -> Result<(Vec<f64>, Controls), TrimFailure>;
+    /// Engine power over its maximum of a state (fraction); None for a plant without a
+    /// drivetrain.
+    fn power_fraction(&self, x: &[f64]) -> Option<f64>;
     /// Scheduling parameters of a state.
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule;
     /// The largest fixed RK4 step (s) that integrates this plant accurately from this state:
