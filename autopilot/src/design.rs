@@ -279,9 +279,7 @@ fn design_node(
     r: &DMatrix<f64>,
     lost: Option<usize>,
 ) -> Result<NodeLaw, DesignError> {
-    let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| n.a[i][j]);
-    let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| n.b[i][j]);
-    let x0 = SVector::<f64, STATES>::from_column_slice(&n.x0);
+    let (a, b, x0) = (n.a, n.b, n.x0);
     let model = DesignModel::new(&a, &b, &x0, aircraft, n.airspeed_m_s, lost);
     let sol = care::solve(&model.a, &model.b, q, r).map_err(|source| DesignError::Care {
         airspeed_m_s: n.airspeed_m_s,
@@ -323,7 +321,11 @@ pub fn design(
     let mut nodes = Vec::with_capacity(lpv.nodes.len());
     for n in &lpv.nodes {
         let law = design_node(n, aircraft, &q, &r, None)?;
-        nodes.push(GainNode::with_law(n.x0.clone(), n.u0.clone(), law));
+        nodes.push(GainNode::with_law(
+            n.x0.iter().copied().collect(),
+            n.u0.iter().copied().collect(),
+            law,
+        ));
     }
     let nominal = GainSchedule::new(
         GainsProvenance {
