@@ -23,6 +23,7 @@ pub mod linearize;
 pub mod loads;
 pub mod lpv;
 pub mod lpv_plant;
+pub mod mean;
 pub mod modes;
 pub mod nonlinear;
 pub mod parallel;

@@ -35,7 +35,6 @@ use crate::plant::{Environment, Plant, Schedule, TrimFailure};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
 use crate::rotor::{MAX_ROTORS, RotorInput, RotorOutput};
 use nalgebra::{Matrix6, Vector3, Vector6};
-use serde_json::{Value, json};
 
 /// Offsets of the state groups in the flat state vector.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -182,15 +181,11 @@ pub struct LiftShares {
 }
 
 impl Report {
-    /// The mean of reports of one aircraft (e.g. over a revolution): numbers averaged, flags
-    /// OR-ed, names from the first.
+    /// The mean of reports of one aircraft (e.g. over a revolution): numbers averaged (a NaN
+    /// stays NaN), flags OR-ed, counts and names from the first ([`crate::mean`]); the
+    /// default report for none.
     pub fn mean(reports: &[Report]) -> Report {
-        let values: Vec<Value> = reports
-            .iter()
-            .filter_map(|r| serde_json::to_value(r).ok())
-            .collect();
-        serde_json::from_value(average_json(&values))
-            .expect("the mean keeps the shape and types of a report")
+        crate::mean::mean(reports).unwrap_or_default()
     }
 
     /// How the lift is shared between rotors and surfaces.
@@ -218,49 +213,74 @@ impl Report {
     }
 }
 
-/// Mean of a set of JSON documents of one shape: floating-point numbers averaged, booleans
-/// OR-ed, integers (counts) and the rest taken from the first.
-fn average_json(values: &[Value]) -> Value {
-    fn add(acc: &mut Value, v: &Value, n: f64) {
-        match (acc, v) {
-            (Value::Number(a), Value::Number(b)) if a.is_f64() => {
-                let s = a.as_f64().unwrap_or(0.0) + b.as_f64().unwrap_or(0.0) / n;
-                *a = serde_json::Number::from_f64(s).unwrap_or_else(|| 0.into());
-            }
-            (Value::Bool(a), Value::Bool(b)) => *a |= *b,
-            (Value::Array(a), Value::Array(b)) => {
-                a.iter_mut().zip(b).for_each(|(x, y)| add(x, y, n))
-            }
-            (Value::Object(a), Value::Object(b)) => {
-                for (k, x) in a.iter_mut() {
-                    if let Some(y) = b.get(k) {
-                        add(x, y, n);
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    fn zero(v: &Value) -> Value {
-        match v {
-            Value::Number(x) if x.is_f64() => json!(0.0),
-            Value::Bool(_) => json!(false),
-            Value::Array(a) => Value::Array(a.iter().map(zero).collect()),
-            Value::Object(o) => {
-                Value::Object(o.iter().map(|(k, x)| (k.clone(), zero(x))).collect())
-            }
-            other => other.clone(),
-        }
-    }
-    let Some(first) = values.first() else {
-        return Value::Null;
-    };
-    let mut acc = zero(first);
-    for v in values {
-        add(&mut acc, v, values.len() as f64);
-    }
-    acc
-}
+crate::impl_mean!(Report {
+    airspeed_m_s,
+    density_kg_m3,
+    total,
+    rotors,
+    propellers,
+    surfaces,
+    fuselage,
+    gear,
+    drivetrain,
+    vel_dot_body_m_s2,
+    omega_dot_body_rad_s2,
+    mass_matrix_coupled,
+});
+crate::impl_mean!(LoadsReport {
+    force_body_n,
+    moment_body_n_m,
+});
+crate::impl_mean!(RotorReport {
+    name,
+    thrust_n,
+    torque_n_m,
+    power_w,
+    rotor_speed_rad_s,
+    thrust_coefficient,
+    advance_ratio,
+    inflow,
+    flapping_rad,
+    aero,
+    inertial,
+});
+crate::impl_mean!(PropellerReport {
+    name,
+    pitch_rad,
+    thrust_n,
+    torque_n_m,
+    power_w,
+    speed_rad_s,
+    loads,
+});
+crate::impl_mean!(SurfaceReport {
+    name,
+    lift_n,
+    alpha_rad,
+    clamped,
+    loads,
+});
+crate::impl_mean!(ComponentReport {
+    loads,
+    alpha_rad,
+    beta_rad,
+    download_n,
+    clamped,
+});
+crate::impl_mean!(GearReport {
+    loads,
+    legs_in_contact,
+    normal_force_n,
+    max_compression_m,
+});
+crate::impl_mean!(DrivetrainReport {
+    rotor_speed_rad_s,
+    reference_rad_s,
+    load_torque_n_m,
+    engine_torque_n_m,
+    engine_power_w,
+    power_limited,
+});
 
 impl NonlinearPlant {
     pub fn new(aircraft: Aircraft) -> Self {
