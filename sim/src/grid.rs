@@ -104,7 +104,7 @@ mod tests {
     use crate::aircraft::Aircraft;
 
     #[test]
-    fn default_grid_has_44_points_spanning_the_schedule() {
+    fn default_grid_has_46_points_spanning_the_schedule() {
         let a = Aircraft::default_aircraft();
         let g = Grid::default_for(&a.drivetrain);
         assert_eq!(g.points().len(), 46);
