@@ -225,6 +225,19 @@ pub struct GainNode {
     pub closed_loop_abscissa_per_s: f64,
 }
 
+/// The [`LawRef`] of a [`GainNode`] or a [`NodeLaw`] (the same five fields).
+macro_rules! law_ref {
+    ($n:expr) => {
+        LawRef {
+            feedback_gain: &$n.feedback_gain,
+            integral_gain: &$n.integral_gain,
+            forward_accel_gain: &$n.forward_accel_gain,
+            care_residual: $n.care_residual,
+            closed_loop_abscissa_per_s: $n.closed_loop_abscissa_per_s,
+        }
+    };
+}
+
 impl GainNode {
     /// A node from its trim (X0, U0) and its designed law.
     pub fn with_law(trim_state: Vec<f64>, trim_controls_rad: Vec<f64>, law: NodeLaw) -> Self {
@@ -242,13 +255,7 @@ impl GainNode {
     }
 
     fn law(&self) -> LawRef<'_> {
-        LawRef {
-            feedback_gain: &self.feedback_gain,
-            integral_gain: &self.integral_gain,
-            forward_accel_gain: &self.forward_accel_gain,
-            care_residual: self.care_residual,
-            closed_loop_abscissa_per_s: self.closed_loop_abscissa_per_s,
-        }
+        law_ref!(self)
     }
 }
 
@@ -268,13 +275,7 @@ pub struct NodeLaw {
 
 impl NodeLaw {
     fn law(&self) -> LawRef<'_> {
-        LawRef {
-            feedback_gain: &self.feedback_gain,
-            integral_gain: &self.integral_gain,
-            forward_accel_gain: &self.forward_accel_gain,
-            care_residual: self.care_residual,
-            closed_loop_abscissa_per_s: self.closed_loop_abscissa_per_s,
-        }
+        law_ref!(self)
     }
 }
 

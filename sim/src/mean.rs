@@ -43,12 +43,10 @@ impl Mean for String {
 
 impl<T: Mean, const N: usize> Mean for [T; N] {
     fn divide(&mut self, n: f64) {
-        self.iter_mut().for_each(|x| x.divide(n));
+        divide_each(self, n);
     }
     fn add_divided(&mut self, other: &Self, n: f64) {
-        self.iter_mut()
-            .zip(other)
-            .for_each(|(x, y)| x.add_divided(y, n));
+        add_each(self, other, n);
     }
 }
 
@@ -56,13 +54,19 @@ impl<T: Mean, const N: usize> Mean for [T; N] {
 /// components).
 impl<T: Mean> Mean for Vec<T> {
     fn divide(&mut self, n: f64) {
-        self.iter_mut().for_each(|x| x.divide(n));
+        divide_each(self, n);
     }
     fn add_divided(&mut self, other: &Self, n: f64) {
-        self.iter_mut()
-            .zip(other)
-            .for_each(|(x, y)| x.add_divided(y, n));
+        add_each(self, other, n);
     }
+}
+
+fn divide_each<T: Mean>(xs: &mut [T], n: f64) {
+    xs.iter_mut().for_each(|x| x.divide(n));
+}
+
+fn add_each<T: Mean>(xs: &mut [T], ys: &[T], n: f64) {
+    xs.iter_mut().zip(ys).for_each(|(x, y)| x.add_divided(y, n));
 }
 
 /// The mean of `items` (`None` when there are none).
