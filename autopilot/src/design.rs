@@ -44,11 +44,8 @@ use thiserror::Error;
 
 /// States of the design model: point states, actuator positions, integrators.
 pub const DESIGN_STATES: usize = FEEDBACK + TRACKED_COUNT;
-/// Pd and δr in [`Controls::NAMES`] order: the two actuators of the yaw command.
-const PD_INPUT: usize = 2;
-const RUDDER_INPUT: usize = 5;
-/// Longitudinal controls in [`Controls::NAMES`] order: B1, θ0, Pa.
-const LONGITUDINAL_INPUTS: [usize; 3] = [1, 3, 4];
+/// The longitudinal controls B1, θ0, Pa ([`Controls::NAMES`] order).
+const LONGITUDINAL_INPUTS: [usize; 3] = [Controls::B1, Controls::THETA0, Controls::PA];
 
 /// The method as written into the file.
 pub const METHOD: &str = "LQR per grid node on the coupled 9-state point model with first-order \
@@ -125,8 +122,8 @@ pub fn command_mix(
     lost: Option<usize>,
 ) -> SMatrix<f64, INPUTS, CHANNEL_COUNT> {
     let (k_pd, k_r) = match lost {
-        Some(PD_INPUT) => (0.0, 1.0),
-        Some(RUDDER_INPUT) => (1.0, 0.0),
+        Some(Controls::PD) => (0.0, 1.0),
+        Some(Controls::DELTA_R) => (1.0, 0.0),
         _ => (k_pd, k_r),
     };
     let mut m = SMatrix::<f64, INPUTS, CHANNEL_COUNT>::zeros();
@@ -135,7 +132,7 @@ pub fn command_mix(
     m[(2, 2)] = k_pd;
     m[(3, 3)] = 1.0;
     m[(4, 4)] = 1.0;
-    m[(RUDDER_INPUT, 2)] = k_r;
+    m[(Controls::DELTA_R, 2)] = k_r;
     if let Some(i) = lost {
         m.row_mut(i).fill(0.0);
     }

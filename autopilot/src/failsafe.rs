@@ -60,13 +60,19 @@ impl FailureKind {
 /// had a schedule designed without it (else the nominal gains fly on without its row).
 pub fn reallocation_note(lost: usize, designed: bool) -> String {
     let what = match lost {
-        0 => "no lateral cyclic: roll and lateral speed through the yaw controls' coupling only",
-        1 => "no longitudinal cyclic: pitch attitude by collective and propeller thrust only",
-        2 => {
+        Controls::A1 => {
+            "no lateral cyclic: roll and lateral speed through the yaw controls' coupling only"
+        }
+        Controls::B1 => {
+            "no longitudinal cyclic: pitch attitude by collective and propeller thrust only"
+        }
+        Controls::PD => {
             "no differential propeller pitch: yaw by the rudder only, which needs speed: a landing runs on"
         }
-        3 => "no collective: height by pitch attitude and the wing only, no vertical landing",
-        4 => "no mean propeller pitch: speed by pitch attitude only",
+        Controls::THETA0 => {
+            "no collective: height by pitch attitude and the wing only, no vertical landing"
+        }
+        Controls::PA => "no mean propeller pitch: speed by pitch attitude only",
         _ => "no rudder: yaw by differential propeller pitch only",
     };
     let gains = if designed {
@@ -103,8 +109,8 @@ impl YawReserve {
         actuators: &Actuators,
     ) -> bool {
         let other = match lost {
-            Some(PD) => RUDDER,
-            Some(RUDDER) => PD,
+            Some(Controls::PD) => Controls::DELTA_R,
+            Some(Controls::DELTA_R) => Controls::PD,
             _ => {
                 self.over_s = 0.0;
                 return false;
@@ -121,10 +127,6 @@ impl YawReserve {
         self.over_s >= YAW_RESERVE_TIME_S
     }
 }
-
-/// Pd and δr in [`Controls::NAMES`] order.
-const PD: usize = 2;
-const RUDDER: usize = 5;
 
 /// A failure, the simulated time it was detected, and its description naming the part.
 #[derive(Debug, Clone, PartialEq)]

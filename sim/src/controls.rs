@@ -33,6 +33,13 @@ impl Controls {
     pub const COUNT: usize = 6;
     /// Control names, in the order of [`Controls::to_array`].
     pub const NAMES: [&str; 6] = ["a1", "b1", "pd", "theta0", "pa", "delta_r"];
+    /// Each control's index in [`Controls::NAMES`] order (arrays, actuator channels).
+    pub const A1: usize = 0;
+    pub const B1: usize = 1;
+    pub const PD: usize = 2;
+    pub const THETA0: usize = 3;
+    pub const PA: usize = 4;
+    pub const DELTA_R: usize = 5;
 
     /// The controls as an array in [`Controls::NAMES`] order.
     pub fn to_array(&self) -> [f64; 6] {

@@ -22,12 +22,15 @@ import fly_profile  # noqa: E402
 ROTOR_SPEED_MIN_FRACTION = 0.85
 
 
+#: The governor's speed schedule of the default aircraft file: airspeeds (m/s), speeds (rpm).
+_DRIVETRAIN = tomllib.loads((REPO / "sim" / "aircraft" / "x3.toml").read_text())["drivetrain"]
+SCHEDULE = (_DRIVETRAIN["schedule_airspeed_m_s"], _DRIVETRAIN["schedule_rotor_speed_rpm"])
+
+
 def rotor_reference_rpm(airspeed_m_s):
-    """The governor's speed reference at an airspeed, from the default aircraft file's
-    schedule (linear between its breakpoints, held beyond them)."""
-    aircraft = tomllib.loads((REPO / "sim" / "aircraft" / "x3.toml").read_text())
-    d = aircraft["drivetrain"]
-    v, rpm = d["schedule_airspeed_m_s"], d["schedule_rotor_speed_rpm"]
+    """The governor's speed reference at an airspeed (linear between the schedule's
+    breakpoints, held beyond them)."""
+    v, rpm = SCHEDULE
     a = min(max(airspeed_m_s, v[0]), v[-1])
     for k in range(len(v) - 1):
         if a <= v[k + 1]:
