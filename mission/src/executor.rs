@@ -546,10 +546,6 @@ impl Executor {
                 }
                 Step::Continue
             }
-            MissionStep::NotFlown => {
-                self.advance(ctx.mission, events);
-                Step::Continue
-            }
         }
     }
 
@@ -754,7 +750,6 @@ mod tests {
         max_s: f64,
         cruise_m_s: f64,
     ) -> (Vec<Goal>, Vec<(f64, ExecutorEvent)>, FakeFlight) {
-        mission.validate().unwrap();
         let mut ex = Executor::new();
         let mut f = FakeFlight::new();
         ex.start(mission, 0);
@@ -784,13 +779,14 @@ mod tests {
     #[test]
     fn takeoff_waypoints_and_land_in_order() {
         // 100 m north, then 100 m east of that: a right-angle turn at the first waypoint.
-        let m = Mission::from_items(vec![
+        let m = Mission::validate(vec![
             home(),
             item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 20.0),
             item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0009, 7.0, 30.0),
             item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0009, 7.00127, 30.0),
             item(4, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ]);
+        ])
+        .unwrap();
         let (goals, events, f) = fly(&m, 200.0, 12.0);
         assert_eq!(goals.len(), 4, "{goals:?}");
         assert_eq!(goals[0], Goal::Takeoff { height_m: 20.0 });
@@ -860,7 +856,7 @@ mod tests {
     #[test]
     fn do_jump_repeats_its_section() {
         // A triangle north (22 m), north-east, east, flown three times.
-        let m = Mission::from_items(vec![
+        let m = Mission::validate(vec![
             home(),
             item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
             item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.0, 10.0),
@@ -868,7 +864,8 @@ mod tests {
             item(4, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0, 7.00028, 10.0),
             do_item(5, MavCmd::MAV_CMD_DO_JUMP, 2.0, 2.0),
             item(6, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ]);
+        ])
+        .unwrap();
         let (goals, events, _) = fly(&m, 500.0, 10.0);
         assert_eq!(
             reached(&events),
@@ -889,7 +886,7 @@ mod tests {
 
     #[test]
     fn nested_jumps_repeat_the_inner_loop_each_time_round() {
-        let m = Mission::from_items(vec![
+        let m = Mission::validate(vec![
             home(),
             item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
             item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.0, 10.0),
@@ -897,7 +894,8 @@ mod tests {
             item(4, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0, 7.0, 10.0),
             do_item(5, MavCmd::MAV_CMD_DO_JUMP, 2.0, 1.0),
             item(6, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ]);
+        ])
+        .unwrap();
         let (_, events, _) = fly(&m, 500.0, 10.0);
         assert_eq!(
             reached(&events),
@@ -906,37 +904,14 @@ mod tests {
     }
 
     #[test]
-    fn a_jump_outside_the_mission_is_not_taken() {
-        // Not a valid mission (validation refuses the target); the executor still copes.
-        let m = Mission::from_items(vec![
-            home(),
-            do_item(1, MavCmd::MAV_CMD_DO_JUMP, 50.0, 3.0),
-            do_item(2, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 20.0),
-        ]);
-        let mut ex = Executor::new();
-        ex.start(&m, 1);
-        let f = FakeFlight::new();
-        let (_, ev) = ex.update(&m, &f.state, &f.status, &origin(), 10.0, 25.0);
-        assert_eq!(
-            ev,
-            vec![
-                ExecutorEvent::Reached(1),
-                ExecutorEvent::SpeedChanged(20.0),
-                ExecutorEvent::Reached(2),
-                ExecutorEvent::Finished,
-                ExecutorEvent::CurrentChanged(2),
-            ]
-        );
-    }
-
-    #[test]
     fn change_speed_sets_the_cruise_of_the_following_legs() {
-        let m = Mission::from_items(vec![
+        let m = Mission::validate(vec![
             home(),
             item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
             do_item(2, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 30.0),
             item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0003, 7.0, 10.0),
-        ]);
+        ])
+        .unwrap();
         let (goals, events, _) = fly(&m, 200.0, 12.0);
         assert!(
             events
@@ -962,12 +937,13 @@ mod tests {
         let mut loiter = item(2, MavCmd::MAV_CMD_NAV_LOITER_TIME, REL, 0.0, 0.0, 10.0);
         loiter.param1 = 7.0;
         loiter.param4 = 90.0;
-        let m = Mission::from_items(vec![
+        let m = Mission::validate(vec![
             home(),
             item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
             loiter,
             item(3, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ]);
+        ])
+        .unwrap();
         let (goals, events, _) = fly(&m, 200.0, 12.0);
         let t_of = |want: ExecutorEvent| {
             events
@@ -996,13 +972,14 @@ mod tests {
     fn delay_and_return_to_launch() {
         let mut delay = do_item(3, MavCmd::MAV_CMD_NAV_DELAY, 3.0, 0.0);
         delay.frame = MavFrame::MAV_FRAME_MISSION;
-        let m = Mission::from_items(vec![
+        let m = Mission::validate(vec![
             home(),
             item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 5.0),
             item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0003, 7.0, 5.0),
             delay,
             do_item(4, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0),
-        ]);
+        ])
+        .unwrap();
         let (goals, events, f) = fly(&m, 300.0, 12.0);
         // RTL flies home at the minimum height (above the 5 m flown), then lands.
         let Goal::GoTo { position_ned_m, .. } = goals[goals.len() - 2] else {
@@ -1033,12 +1010,13 @@ mod tests {
 
     #[test]
     fn set_home_here_and_set_current() {
-        let m = Mission::from_items(vec![
+        let m = Mission::validate(vec![
             home(),
             item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
             do_item(2, MavCmd::MAV_CMD_DO_SET_HOME, 1.0, 0.0),
             item(3, MavCmd::MAV_CMD_NAV_LOITER_UNLIM, REL, 0.0, 0.0, 0.0),
-        ]);
+        ])
+        .unwrap();
         let (_, events, f) = fly(&m, 60.0, 12.0);
         let home_set = events
             .iter()
@@ -1121,7 +1099,7 @@ mod tests {
 
     #[test]
     fn starting_past_the_end_finishes() {
-        let m = Mission::from_items(vec![home()]);
+        let m = Mission::validate(vec![home()]).unwrap();
         let mut ex = Executor::new();
         ex.start(&m, 0);
         let f = FakeFlight::new();

@@ -157,9 +157,7 @@ pub fn parse_wpl(text: &str) -> Result<Mission, MissionFileError> {
             autocontinue: int(11, 1)? as u8,
         });
     }
-    let m = Mission::from_items(items);
-    m.validate()?;
-    Ok(m)
+    Ok(Mission::validate(items)?)
 }
 
 /// Writes a mission as WPL 110 text: latitude and longitude with 7 decimals (exactly the
@@ -341,9 +339,7 @@ pub fn parse_plan(text: &str) -> Result<Mission, MissionFileError> {
             it.param1 = f32::from(target);
         }
     }
-    let m = Mission::from_items(items);
-    m.validate()?;
-    Ok(m)
+    Ok(Mission::validate(items)?)
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@
 
 use crate::dialect::{MavCmd, MavFrame, MavMissionResult};
 use crate::geo::{Geodetic, great_circle_distance_m};
-use crate::step::MissionStep;
+use crate::step::{self, Altitude, MissionStep, Place};
 use crate::wire::{self, AltitudeRef};
 use thiserror::Error;
 
@@ -184,23 +184,59 @@ impl Default for MissionLimits {
     }
 }
 
-/// A mission: item 0 is home, the items to fly follow. `Mission::default()` is empty.
+/// A mission: item 0 is home, the items to fly follow, each read into the typed step the
+/// executor flies. Only validation makes one ([`Mission::validate`]), so a mission's steps are
+/// in range by construction. `Mission::default()` is empty.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Mission {
     items: Vec<MissionItem>,
+    /// `steps[i]` is what `items[i]` asks for.
+    steps: Vec<MissionStep>,
 }
 
 impl Mission {
-    /// A mission holding `items` as given (not validated: see [`Mission::validate`]).
-    pub fn from_items(items: Vec<MissionItem>) -> Self {
-        Self { items }
+    /// Validates `items` against the default limits ([`MissionLimits::default`]) into a
+    /// mission.
+    pub fn validate(items: Vec<MissionItem>) -> Result<Self, MissionRejection> {
+        Self::validate_with(items, &MissionLimits::default())
+    }
+
+    /// Validates every item (sequence numbers, supported commands and frames, and the range of
+    /// every parameter the command uses) and reads each into its step.
+    pub fn validate_with(
+        items: Vec<MissionItem>,
+        limits: &MissionLimits,
+    ) -> Result<Self, MissionRejection> {
+        if items.len() > usize::from(limits.max_items) {
+            return Err(MissionRejection::new(
+                MavMissionResult::MAV_MISSION_NO_SPACE,
+                format!(
+                    "mission has {} items; at most {} fit",
+                    items.len(),
+                    limits.max_items
+                ),
+            ));
+        }
+        // At most `max_items` (a u16): the count fits.
+        let len = u16::try_from(items.len()).unwrap_or(u16::MAX);
+        let mut steps = Vec::with_capacity(items.len());
+        for (i, it) in items.iter().enumerate() {
+            if usize::from(it.seq) != i {
+                return Err(MissionRejection::new(
+                    MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+                    format!("item {i} has seq {}; expected {i}", it.seq),
+                ));
+            }
+            steps.push(read_item(it, len, limits)?);
+        }
+        Ok(Self { items, steps })
     }
 
     pub fn items(&self) -> &[MissionItem] {
         &self.items
     }
 
-    /// Number of items, home included (saturating at 65535; validation refuses more than
+    /// Number of items, home included (validation refuses more than
     /// [`MissionLimits::max_items`]).
     pub fn len(&self) -> u16 {
         u16::try_from(self.items.len()).unwrap_or(u16::MAX)
@@ -217,7 +253,7 @@ impl Mission {
 
     /// What item `seq` asks for, typed ([`MissionStep`]).
     pub fn step(&self, seq: u16) -> Option<MissionStep> {
-        self.get(seq).map(MissionStep::of)
+        self.steps.get(usize::from(seq)).copied()
     }
 
     /// The mission's `opaque_id` for `MISSION_COUNT` / `MISSION_ACK`: a 32-bit FNV-1a hash of
@@ -275,10 +311,20 @@ impl Mission {
     /// the current home whatever was uploaded as item 0, and an empty mission is home alone
     /// (count 1).
     pub fn with_home(&self, home: &Geodetic) -> Mission {
+        let home_item = Self::home_item(home);
+        let home_step = MissionStep::Waypoint {
+            place: Place::of(&home_item),
+            hold_s: 0.0,
+            radius_m: 0.0,
+            heading_rad: None,
+        };
         let mut items = Vec::with_capacity(self.items.len().max(1));
-        items.push(Self::home_item(home));
+        items.push(home_item);
         items.extend(self.items.iter().skip(1).copied());
-        Mission { items }
+        let mut steps = Vec::with_capacity(items.len());
+        steps.push(home_step);
+        steps.extend(self.steps.iter().skip(1).copied());
+        Mission { items, steps }
     }
 
     /// Refuses a mission with a positioned item (a waypoint, loiter or landing, or a
@@ -325,386 +371,390 @@ impl Mission {
         }
         Ok(())
     }
+}
 
-    /// Validates against the default limits ([`MissionLimits::default`]).
-    pub fn validate(&self) -> Result<(), MissionRejection> {
-        self.validate_with(&MissionLimits::default())
-    }
-
-    /// Validates every item: sequence numbers, supported commands and frames, and the range
-    /// of every parameter the command uses.
-    pub fn validate_with(&self, limits: &MissionLimits) -> Result<(), MissionRejection> {
-        if self.items.len() > usize::from(limits.max_items) {
-            return Err(MissionRejection::new(
-                MavMissionResult::MAV_MISSION_NO_SPACE,
+/// Checks item `it` of a mission of `len` items against `limits` and reads it into its step.
+fn read_item(
+    it: &MissionItem,
+    len: u16,
+    limits: &MissionLimits,
+) -> Result<MissionStep, MissionRejection> {
+    use MavCmd::*;
+    use MavMissionResult::*;
+    let seq = it.seq;
+    let bad = |result, what: String| MissionRejection::new(result, format!("item {seq}: {what}"));
+    let global = is_global_frame(it.frame);
+    // Positioned items need a global frame; the others may also use MISSION.
+    let check_frame = |positioned: bool| -> Result<(), MissionRejection> {
+        if global || (!positioned && it.frame == MavFrame::MAV_FRAME_MISSION) {
+            return Ok(());
+        }
+        let allowed = if positioned {
+            "GLOBAL, GLOBAL_INT, GLOBAL_RELATIVE_ALT, GLOBAL_RELATIVE_ALT_INT"
+        } else {
+            "MISSION, GLOBAL, GLOBAL_INT, GLOBAL_RELATIVE_ALT, GLOBAL_RELATIVE_ALT_INT"
+        };
+        Err(bad(
+            MAV_MISSION_UNSUPPORTED_FRAME,
+            format!(
+                "frame {:?} not supported for {:?}; allowed: {allowed}",
+                it.frame, it.command
+            ),
+        ))
+    };
+    // x/y/z of a positioned item, read into its place.
+    let position = || -> Result<Place, MissionRejection> {
+        if it.x.unsigned_abs() > 900_000_000 {
+            return Err(bad(
+                MAV_MISSION_INVALID_PARAM5_X,
+                format!("latitude {} deg outside -90..90", it.lat_deg()),
+            ));
+        }
+        if it.y.unsigned_abs() > 1_800_000_000 {
+            return Err(bad(
+                MAV_MISSION_INVALID_PARAM6_Y,
+                format!("longitude {} deg outside -180..180", it.lon_deg()),
+            ));
+        }
+        let z = f64::from(it.z);
+        if !(limits.min_alt_m..=limits.max_alt_m).contains(&z) {
+            return Err(bad(
+                MAV_MISSION_INVALID_PARAM7,
                 format!(
-                    "mission has {} items; at most {} fit",
-                    self.items.len(),
-                    limits.max_items
+                    "altitude {} m outside {}..{} m",
+                    it.z, limits.min_alt_m, limits.max_alt_m
                 ),
             ));
         }
-        for (i, it) in self.items.iter().enumerate() {
-            if usize::from(it.seq) != i {
-                return Err(MissionRejection::new(
-                    MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
-                    format!("item {i} has seq {}; expected {i}", it.seq),
-                ));
-            }
-            self.validate_item(it, limits)?;
-        }
-        Ok(())
-    }
-
-    fn validate_item(
-        &self,
-        it: &MissionItem,
-        limits: &MissionLimits,
-    ) -> Result<(), MissionRejection> {
-        use MavCmd::*;
-        use MavMissionResult::*;
-        let seq = it.seq;
-        let bad = |result, what: String| {
-            Err(MissionRejection::new(result, format!("item {seq}: {what}")))
-        };
-        let global = is_global_frame(it.frame);
-        // Positioned items need a global frame; the others may also use MISSION.
-        let check_frame = |positioned: bool| -> Result<(), MissionRejection> {
-            if global || (!positioned && it.frame == MavFrame::MAV_FRAME_MISSION) {
-                return Ok(());
-            }
-            let allowed = if positioned {
-                "GLOBAL, GLOBAL_INT, GLOBAL_RELATIVE_ALT, GLOBAL_RELATIVE_ALT_INT"
-            } else {
-                "MISSION, GLOBAL, GLOBAL_INT, GLOBAL_RELATIVE_ALT, GLOBAL_RELATIVE_ALT_INT"
-            };
-            bad(
-                MAV_MISSION_UNSUPPORTED_FRAME,
+        Ok(Place::of(it))
+    };
+    // p4 yaw: NaN (keep the heading) or a finite angle.
+    let heading = || -> Result<Option<f64>, MissionRejection> {
+        if it.param4.is_infinite() || it.param4.abs() > 360.0 {
+            return Err(bad(
+                MAV_MISSION_INVALID_PARAM4,
                 format!(
-                    "frame {:?} not supported for {:?}; allowed: {allowed}",
-                    it.frame, it.command
+                    "yaw (param4) {} deg outside -360..360 (or NaN for none)",
+                    it.param4
                 ),
-            )
-        };
-        let check_position = || -> Result<(), MissionRejection> {
-            if it.x.unsigned_abs() > 900_000_000 {
-                return bad(
-                    MAV_MISSION_INVALID_PARAM5_X,
-                    format!("latitude {} deg outside -90..90", it.lat_deg()),
-                );
-            }
-            if it.y.unsigned_abs() > 1_800_000_000 {
-                return bad(
-                    MAV_MISSION_INVALID_PARAM6_Y,
-                    format!("longitude {} deg outside -180..180", it.lon_deg()),
-                );
-            }
-            let z = f64::from(it.z);
-            if !(limits.min_alt_m..=limits.max_alt_m).contains(&z) {
-                return bad(
-                    MAV_MISSION_INVALID_PARAM7,
-                    format!(
-                        "altitude {} m outside {}..{} m",
-                        it.z, limits.min_alt_m, limits.max_alt_m
-                    ),
-                );
-            }
-            Ok(())
-        };
-        // p4 yaw: NaN (keep the heading) or a finite angle.
-        let check_yaw = || -> Result<(), MissionRejection> {
-            if it.param4.is_infinite() || it.param4.abs() > 360.0 {
-                return bad(
-                    MAV_MISSION_INVALID_PARAM4,
-                    format!(
-                        "yaw (param4) {} deg outside -360..360 (or NaN for none)",
-                        it.param4
-                    ),
-                );
-            }
-            Ok(())
-        };
-        let non_negative = |v: f32, result, name: &str, max: f32| -> Result<(), MissionRejection> {
-            if !(0.0..=max).contains(&v) {
-                return bad(result, format!("{name} {v} outside 0..{max}"));
-            }
-            Ok(())
-        };
-        match it.command {
-            MAV_CMD_NAV_WAYPOINT => {
-                check_frame(true)?;
-                non_negative(
+            ));
+        }
+        Ok(step::yaw_rad(it.param4))
+    };
+    // A parameter within 0..max, read as f64.
+    let non_negative = |v: f32, result, name: &str, max: f32| -> Result<f64, MissionRejection> {
+        if !(0.0..=max).contains(&v) {
+            return Err(bad(result, format!("{name} {v} outside 0..{max}")));
+        }
+        Ok(f64::from(v))
+    };
+    match it.command {
+        MAV_CMD_NAV_WAYPOINT => {
+            check_frame(true)?;
+            Ok(MissionStep::Waypoint {
+                hold_s: non_negative(
                     it.param1,
                     MAV_MISSION_INVALID_PARAM1,
                     "hold time (param1, s)",
                     86_400.0,
-                )?;
-                non_negative(
+                )?,
+                radius_m: non_negative(
                     it.param2,
                     MAV_MISSION_INVALID_PARAM2,
                     "acceptance radius (param2, m)",
                     10_000.0,
-                )?;
-                check_yaw()?;
-                check_position()
-            }
-            MAV_CMD_NAV_LOITER_UNLIM => {
-                check_frame(true)?;
-                check_yaw()?;
-                check_position()
-            }
-            MAV_CMD_NAV_LOITER_TIME => {
-                check_frame(true)?;
-                non_negative(
+                )?,
+                heading_rad: heading()?,
+                place: position()?,
+            })
+        }
+        MAV_CMD_NAV_LOITER_UNLIM => {
+            check_frame(true)?;
+            Ok(MissionStep::Loiter {
+                time_s: None,
+                heading_rad: heading()?,
+                place: position()?,
+            })
+        }
+        MAV_CMD_NAV_LOITER_TIME => {
+            check_frame(true)?;
+            Ok(MissionStep::Loiter {
+                time_s: Some(non_negative(
                     it.param1,
                     MAV_MISSION_INVALID_PARAM1,
                     "loiter time (param1, s)",
                     86_400.0,
-                )?;
-                check_yaw()?;
-                check_position()
+                )?),
+                heading_rad: heading()?,
+                place: position()?,
+            })
+        }
+        MAV_CMD_NAV_LAND => {
+            check_frame(true)?;
+            let heading_rad = heading()?;
+            let place = position()?;
+            Ok(MissionStep::Land {
+                place: (!place.here).then_some(place),
+                heading_rad,
+            })
+        }
+        MAV_CMD_NAV_TAKEOFF => {
+            check_frame(true)?;
+            heading()?;
+            position()?;
+            if it.relative_alt() && it.z <= 0.0 {
+                return Err(bad(
+                    MAV_MISSION_INVALID_PARAM7,
+                    format!("take-off height {} m above home must be > 0", it.z),
+                ));
             }
-            MAV_CMD_NAV_LAND => {
-                check_frame(true)?;
-                check_yaw()?;
-                check_position()
-            }
-            MAV_CMD_NAV_TAKEOFF => {
-                check_frame(true)?;
-                check_yaw()?;
-                check_position()?;
-                if it.relative_alt() && it.z <= 0.0 {
-                    return bad(
-                        MAV_MISSION_INVALID_PARAM7,
-                        format!("take-off height {} m above home must be > 0", it.z),
-                    );
-                }
-                Ok(())
-            }
-            MAV_CMD_NAV_RETURN_TO_LAUNCH => check_frame(false),
-            MAV_CMD_NAV_DELAY => {
-                check_frame(false)?;
-                non_negative(
+            Ok(MissionStep::Takeoff {
+                alt: Altitude::of(it),
+            })
+        }
+        MAV_CMD_NAV_RETURN_TO_LAUNCH => {
+            check_frame(false)?;
+            Ok(MissionStep::ReturnToLaunch {
+                heading_rad: step::yaw_rad(it.param4),
+            })
+        }
+        MAV_CMD_NAV_DELAY => {
+            check_frame(false)?;
+            Ok(MissionStep::Delay {
+                time_s: non_negative(
                     it.param1,
                     MAV_MISSION_INVALID_PARAM1,
                     "delay (param1, s; the time-of-day form is not supported)",
                     86_400.0,
-                )
-            }
-            MAV_CMD_DO_CHANGE_SPEED => {
-                check_frame(false)?;
-                if !(it.param1 == 0.0 || it.param1 == 1.0) {
-                    return bad(
-                        MAV_MISSION_INVALID_PARAM1,
-                        format!(
-                            "speed type (param1) {}; allowed 0 (airspeed) or 1 (ground speed)",
-                            it.param1
-                        ),
-                    );
-                }
-                let v = f64::from(it.param2);
-                if !(v > 0.0 && v <= limits.max_speed_m_s) {
-                    return bad(
-                        MAV_MISSION_INVALID_PARAM2,
-                        format!(
-                            "speed (param2) {v} m/s outside 0 < v <= {} m/s",
-                            limits.max_speed_m_s
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            MAV_CMD_DO_JUMP => {
-                check_frame(false)?;
-                let target = it.param1;
-                if !(target.fract() == 0.0 && target >= 1.0 && target < f32::from(self.len()))
-                    || target == f32::from(seq)
-                {
-                    return bad(
-                        MAV_MISSION_INVALID_PARAM1,
-                        format!(
-                            "jump target (param1) {target}; must be an item 1..{} other than this one",
-                            self.len().saturating_sub(1)
-                        ),
-                    );
-                }
-                if !(it.param2.fract() == 0.0 && (0.0..=f32::from(u16::MAX)).contains(&it.param2)) {
-                    return bad(
-                        MAV_MISSION_INVALID_PARAM2,
-                        format!(
-                            "repeat count (param2) {}; must be an integer 0..65535",
-                            it.param2
-                        ),
-                    );
-                }
-                Ok(())
-            }
-            MAV_CMD_DO_SET_HOME => {
-                check_frame(false)?;
-                if it.param1 == 1.0 {
-                    Ok(())
-                } else if it.param1 == 0.0 {
-                    check_position()
-                } else {
-                    bad(
-                        MAV_MISSION_INVALID_PARAM1,
-                        format!(
-                            "use-current (param1) {}; allowed 1 (here) or 0 (the given position)",
-                            it.param1
-                        ),
-                    )
-                }
-            }
-            other => bad(
-                MAV_MISSION_UNSUPPORTED,
-                format!(
-                    "command {other:?} ({}) is not supported; supported: 16, 17, 19, 20, 21, 22, 93, 177, 178, 179",
-                    other as u32
-                ),
-            ),
+                )?,
+            })
         }
+        MAV_CMD_DO_CHANGE_SPEED => {
+            check_frame(false)?;
+            if !(it.param1 == 0.0 || it.param1 == 1.0) {
+                return Err(bad(
+                    MAV_MISSION_INVALID_PARAM1,
+                    format!(
+                        "speed type (param1) {}; allowed 0 (airspeed) or 1 (ground speed)",
+                        it.param1
+                    ),
+                ));
+            }
+            let v = f64::from(it.param2);
+            if !(v > 0.0 && v <= limits.max_speed_m_s) {
+                return Err(bad(
+                    MAV_MISSION_INVALID_PARAM2,
+                    format!(
+                        "speed (param2) {v} m/s outside 0 < v <= {} m/s",
+                        limits.max_speed_m_s
+                    ),
+                ));
+            }
+            Ok(MissionStep::ChangeSpeed { speed_m_s: v })
+        }
+        MAV_CMD_DO_JUMP => {
+            check_frame(false)?;
+            let target = it.param1;
+            if !(target.fract() == 0.0 && target >= 1.0 && target < f32::from(len))
+                || target == f32::from(seq)
+            {
+                return Err(bad(
+                    MAV_MISSION_INVALID_PARAM1,
+                    format!(
+                        "jump target (param1) {target}; must be an item 1..{} other than this one",
+                        len.saturating_sub(1)
+                    ),
+                ));
+            }
+            if !(it.param2.fract() == 0.0 && (0.0..=f32::from(u16::MAX)).contains(&it.param2)) {
+                return Err(bad(
+                    MAV_MISSION_INVALID_PARAM2,
+                    format!(
+                        "repeat count (param2) {}; must be an integer 0..65535",
+                        it.param2
+                    ),
+                ));
+            }
+            // Both are integers in range (checked above).
+            Ok(MissionStep::Jump {
+                target: target as u16,
+                repeat: it.param2 as u16,
+            })
+        }
+        MAV_CMD_DO_SET_HOME => {
+            check_frame(false)?;
+            if it.param1 == 1.0 {
+                Ok(MissionStep::SetHome { at: None })
+            } else if it.param1 == 0.0 {
+                let place = position()?;
+                Ok(MissionStep::SetHome {
+                    at: Some((place.lat_deg, place.lon_deg, Altitude::of(it))),
+                })
+            } else {
+                Err(bad(
+                    MAV_MISSION_INVALID_PARAM1,
+                    format!(
+                        "use-current (param1) {}; allowed 1 (here) or 0 (the given position)",
+                        it.param1
+                    ),
+                ))
+            }
+        }
+        other => Err(bad(
+            MAV_MISSION_UNSUPPORTED,
+            format!(
+                "command {other:?} ({}) is not supported; supported: 16, 17, 19, 20, 21, 22, 93, 177, 178, 179",
+                other as u32
+            ),
+        )),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{do_item, small_mission};
+    use crate::testing::{do_item, small_mission, small_mission_items};
 
-    fn rejected(m: &Mission) -> MissionRejection {
-        m.validate().expect_err("mission should be rejected")
+    fn rejected(items: Vec<MissionItem>) -> MissionRejection {
+        Mission::validate(items).expect_err("mission should be rejected")
     }
 
-    fn with(mut m: Mission, seq: u16, f: impl FnOnce(&mut MissionItem)) -> Mission {
-        f(&mut m.items[usize::from(seq)]);
-        m
+    fn with(
+        mut items: Vec<MissionItem>,
+        seq: u16,
+        f: impl FnOnce(&mut MissionItem),
+    ) -> Vec<MissionItem> {
+        f(&mut items[usize::from(seq)]);
+        items
     }
 
     #[test]
-    fn a_plain_mission_validates() {
-        small_mission().validate().unwrap();
-        Mission::default().validate().unwrap();
+    fn a_plain_mission_validates_into_one_step_per_item() {
+        let m = small_mission();
+        assert_eq!(m.items(), small_mission_items());
+        assert!((0..m.len()).all(|seq| m.step(seq).is_some()));
+        assert_eq!(m.step(m.len()), None);
+        assert_eq!(Mission::validate(Vec::new()).unwrap(), Mission::default());
     }
 
     #[test]
     fn unsupported_command_names_the_item() {
-        let m = with(small_mission(), 2, |it| {
+        let m = with(small_mission_items(), 2, |it| {
             it.command = MavCmd::MAV_CMD_NAV_SPLINE_WAYPOINT
         });
-        let r = rejected(&m);
+        let r = rejected(m);
         assert_eq!(r.result, MavMissionResult::MAV_MISSION_UNSUPPORTED);
         assert!(r.message.starts_with("item 2:"), "{}", r.message);
     }
 
     #[test]
     fn frames_are_checked_per_command() {
-        let m = with(small_mission(), 2, |it| {
+        let m = with(small_mission_items(), 2, |it| {
             it.frame = MavFrame::MAV_FRAME_LOCAL_NED
         });
         assert_eq!(
-            rejected(&m).result,
+            rejected(m).result,
             MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
         );
-        let m = with(small_mission(), 2, |it| {
+        let m = with(small_mission_items(), 2, |it| {
             it.frame = MavFrame::MAV_FRAME_MISSION
         });
         assert_eq!(
-            rejected(&m).result,
+            rejected(m).result,
             MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
         );
         // A DO item in the MISSION frame is fine.
-        let mut items = small_mission().items().to_vec();
+        let mut items = small_mission_items();
         items.push(do_item(4, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 20.0));
-        Mission::from_items(items).validate().unwrap();
+        assert_eq!(
+            Mission::validate(items).unwrap().step(4),
+            Some(MissionStep::ChangeSpeed { speed_m_s: 20.0 })
+        );
     }
 
     #[test]
     fn out_of_range_and_nan_parameters_name_the_param() {
-        let cases: Vec<(Mission, MavMissionResult)> = vec![
+        let cases: Vec<(Vec<MissionItem>, MavMissionResult)> = vec![
             (
-                with(small_mission(), 2, |it| it.x = 910_000_000),
+                with(small_mission_items(), 2, |it| it.x = 910_000_000),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM5_X,
             ),
             (
-                with(small_mission(), 2, |it| it.y = -1_810_000_000),
+                with(small_mission_items(), 2, |it| it.y = -1_810_000_000),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM6_Y,
             ),
             (
-                with(small_mission(), 2, |it| it.z = f32::NAN),
+                with(small_mission_items(), 2, |it| it.z = f32::NAN),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM7,
             ),
             (
-                with(small_mission(), 2, |it| it.z = 20_000.0),
+                with(small_mission_items(), 2, |it| it.z = 20_000.0),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM7,
             ),
             (
-                with(small_mission(), 2, |it| it.param1 = -1.0),
+                with(small_mission_items(), 2, |it| it.param1 = -1.0),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM1,
             ),
             (
-                with(small_mission(), 2, |it| it.param2 = f32::NAN),
+                with(small_mission_items(), 2, |it| it.param2 = f32::NAN),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM2,
             ),
             (
-                with(small_mission(), 2, |it| it.param4 = f32::INFINITY),
+                with(small_mission_items(), 2, |it| it.param4 = f32::INFINITY),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM4,
             ),
             (
-                with(small_mission(), 1, |it| it.z = 0.0),
+                with(small_mission_items(), 1, |it| it.z = 0.0),
                 MavMissionResult::MAV_MISSION_INVALID_PARAM7,
             ),
             (
-                with(small_mission(), 3, |it| it.seq = 7),
+                with(small_mission_items(), 3, |it| it.seq = 7),
                 MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
             ),
         ];
         for (m, want) in cases {
-            let r = rejected(&m);
+            let r = rejected(m);
             assert_eq!(r.result, want, "{}", r.message);
         }
         // NaN yaw is "no yaw", not an error.
-        with(small_mission(), 2, |it| it.param4 = f32::NAN)
-            .validate()
-            .unwrap();
+        Mission::validate(with(small_mission_items(), 2, |it| it.param4 = f32::NAN)).unwrap();
     }
 
     #[test]
     fn change_speed_is_limited_by_the_given_limit() {
-        let mut items = small_mission().items().to_vec();
+        let mut items = small_mission_items();
         items.push(do_item(4, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 68.0));
-        let m = Mission::from_items(items);
-        m.validate().unwrap();
+        Mission::validate(items.clone()).unwrap();
         let tight = MissionLimits {
             max_speed_m_s: 40.0,
             ..MissionLimits::default()
         };
-        let r = m.validate_with(&tight).unwrap_err();
+        let r = Mission::validate_with(items.clone(), &tight).unwrap_err();
         assert_eq!(r.result, MavMissionResult::MAV_MISSION_INVALID_PARAM2);
         assert!(r.message.contains("40"), "{}", r.message);
-        let zero = with(m, 4, |it| it.param2 = 0.0);
+        let zero = with(items, 4, |it| it.param2 = 0.0);
         assert_eq!(
-            rejected(&zero).result,
+            rejected(zero).result,
             MavMissionResult::MAV_MISSION_INVALID_PARAM2
         );
     }
 
     #[test]
     fn jump_targets_and_repeats_are_checked() {
-        let mut items = small_mission().items().to_vec();
+        let mut items = small_mission_items();
         items.push(do_item(4, MavCmd::MAV_CMD_DO_JUMP, 2.0, 3.0));
-        let m = Mission::from_items(items);
-        m.validate().unwrap();
+        Mission::validate(items.clone()).unwrap();
         for target in [0.0, 5.0, 4.0, 2.5] {
-            let bad = with(m.clone(), 4, |it| it.param1 = target);
+            let bad = with(items.clone(), 4, |it| it.param1 = target);
             assert_eq!(
-                rejected(&bad).result,
+                rejected(bad).result,
                 MavMissionResult::MAV_MISSION_INVALID_PARAM1,
                 "target {target}"
             );
         }
-        let bad = with(m, 4, |it| it.param2 = -1.0);
+        let bad = with(items, 4, |it| it.param2 = -1.0);
         assert_eq!(
-            rejected(&bad).result,
+            rejected(bad).result,
             MavMissionResult::MAV_MISSION_INVALID_PARAM2
         );
     }
@@ -715,7 +765,7 @@ mod tests {
             max_items: 3,
             ..MissionLimits::default()
         };
-        let r = small_mission().validate_with(&limits).unwrap_err();
+        let r = Mission::validate_with(small_mission_items(), &limits).unwrap_err();
         assert_eq!(r.result, MavMissionResult::MAV_MISSION_NO_SPACE);
     }
 
@@ -725,7 +775,7 @@ mod tests {
         let a = small_mission();
         assert_ne!(a.opaque_id(), 0);
         assert_eq!(a.opaque_id(), small_mission().opaque_id());
-        let b = with(small_mission(), 2, |it| it.z = 31.0);
+        let b = Mission::validate(with(small_mission_items(), 2, |it| it.z = 31.0)).unwrap();
         assert_ne!(a.opaque_id(), b.opaque_id());
     }
 }

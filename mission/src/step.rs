@@ -1,9 +1,9 @@
 //! Typed mission steps: what a mission item asks the executor to do, read once from its
 //! `param1..4`, `x`, `y`, `z` (MISSION_ITEM_INT semantics) into SI units with its frame
-//! resolved. The executor ([`crate::executor`]) flies steps, never raw parameters; validation
-//! ([`crate::plan`]) has checked the ranges these readings rely on.
+//! resolved. Validation ([`crate::plan::Mission::validate`]) checks each item and reads it into
+//! its step in one pass, so a mission holds only steps in range; the executor
+//! ([`crate::executor`]) flies steps, never raw parameters.
 
-use crate::dialect::MavCmd;
 use crate::plan::MissionItem;
 use crate::wire::AltitudeRef;
 
@@ -60,72 +60,36 @@ pub enum MissionStep {
     SetHome { at: Option<(f64, f64, Altitude)> },
     /// DO_JUMP to item `target`, `repeat` times.
     Jump { target: u16, repeat: u16 },
-    /// A command the executor does not fly (validation refuses it at upload): skipped.
-    NotFlown,
 }
 
-impl MissionStep {
-    /// The step of a mission item.
+impl Altitude {
+    /// An item's z (m) above the reference its frame names.
     pub fn of(it: &MissionItem) -> Self {
-        let heading_rad = yaw_rad(it.param4);
-        let alt = |m: f64| Altitude {
-            m,
+        Self {
+            m: f64::from(it.z),
             reference: if it.relative_alt() {
                 AltitudeRef::Home
             } else {
                 AltitudeRef::Msl
             },
-        };
-        let z = f64::from(it.z);
-        let place = Place {
+        }
+    }
+}
+
+impl Place {
+    /// Where a positioned item's x, y and z put it.
+    pub fn of(it: &MissionItem) -> Self {
+        Self {
             lat_deg: it.lat_deg(),
             lon_deg: it.lon_deg(),
             here: it.x == 0 && it.y == 0,
-            alt: (it.z != 0.0).then(|| alt(z)),
-        };
-        match it.command {
-            MavCmd::MAV_CMD_NAV_TAKEOFF => Self::Takeoff { alt: alt(z) },
-            MavCmd::MAV_CMD_NAV_WAYPOINT => Self::Waypoint {
-                place,
-                hold_s: f64::from(it.param1),
-                radius_m: f64::from(it.param2),
-                heading_rad,
-            },
-            MavCmd::MAV_CMD_NAV_LOITER_TIME => Self::Loiter {
-                place,
-                time_s: Some(f64::from(it.param1)),
-                heading_rad,
-            },
-            MavCmd::MAV_CMD_NAV_LOITER_UNLIM => Self::Loiter {
-                place,
-                time_s: None,
-                heading_rad,
-            },
-            MavCmd::MAV_CMD_NAV_DELAY => Self::Delay {
-                time_s: f64::from(it.param1),
-            },
-            MavCmd::MAV_CMD_NAV_LAND => Self::Land {
-                place: (!place.here).then_some(place),
-                heading_rad,
-            },
-            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => Self::ReturnToLaunch { heading_rad },
-            MavCmd::MAV_CMD_DO_CHANGE_SPEED => Self::ChangeSpeed {
-                speed_m_s: f64::from(it.param2),
-            },
-            MavCmd::MAV_CMD_DO_SET_HOME => Self::SetHome {
-                at: (it.param1 != 1.0).then(|| (place.lat_deg, place.lon_deg, alt(z))),
-            },
-            MavCmd::MAV_CMD_DO_JUMP => Self::Jump {
-                target: it.param1 as u16,
-                repeat: it.param2 as u16,
-            },
-            _ => Self::NotFlown,
+            alt: (it.z != 0.0).then(|| Altitude::of(it)),
         }
     }
 }
 
 /// The yaw (rad, NED, −π…π) of an item's p4 in degrees; NaN and 0 mean none.
-fn yaw_rad(param4_deg: f32) -> Option<f64> {
+pub(crate) fn yaw_rad(param4_deg: f32) -> Option<f64> {
     if !param4_deg.is_finite() || param4_deg == 0.0 {
         return None;
     }
@@ -136,17 +100,37 @@ fn yaw_rad(param4_deg: f32) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dialect::MavFrame;
-    use crate::testing::{do_item, mission_item};
+    use crate::dialect::{MavCmd, MavFrame};
+    use crate::plan::Mission;
+    use crate::testing::{do_item, fixture_home, mission_item};
 
     #[test]
-    fn items_read_into_si_steps_with_their_frames() {
+    fn validation_reads_items_into_si_steps_with_their_frames() {
         let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
+        let amsl = MavFrame::MAV_FRAME_GLOBAL;
         let mut wp = mission_item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, 45.0009, 7.0, 30.0);
         wp.param1 = 4.0;
         wp.param2 = 12.5;
         wp.param4 = 270.0;
-        match MissionStep::of(&wp) {
+        let m = Mission::validate(vec![
+            fixture_home(),
+            mission_item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, amsl, 0.0, 0.0, 320.0),
+            wp,
+            mission_item(3, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0),
+            do_item(4, MavCmd::MAV_CMD_DO_JUMP, 2.0, 3.0),
+            do_item(5, MavCmd::MAV_CMD_DO_SET_HOME, 1.0, 0.0),
+        ])
+        .unwrap();
+        assert_eq!(
+            m.step(1),
+            Some(MissionStep::Takeoff {
+                alt: Altitude {
+                    m: 320.0,
+                    reference: AltitudeRef::Msl
+                }
+            })
+        );
+        match m.step(2).unwrap() {
             MissionStep::Waypoint {
                 place,
                 hold_s,
@@ -165,34 +149,21 @@ mod tests {
             }
             s => panic!("{s:?}"),
         }
-        let land = mission_item(3, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0);
         assert_eq!(
-            MissionStep::of(&land),
-            MissionStep::Land {
+            m.step(3),
+            Some(MissionStep::Land {
                 place: None,
                 heading_rad: None
-            }
+            })
         );
-        let amsl = MavFrame::MAV_FRAME_GLOBAL;
-        let takeoff = mission_item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, amsl, 0.0, 0.0, 320.0);
         assert_eq!(
-            MissionStep::of(&takeoff),
-            MissionStep::Takeoff {
-                alt: Altitude {
-                    m: 320.0,
-                    reference: AltitudeRef::Msl
-                }
-            }
-        );
-        let jump = do_item(4, MavCmd::MAV_CMD_DO_JUMP, 2.0, 3.0);
-        assert_eq!(
-            MissionStep::of(&jump),
-            MissionStep::Jump {
+            m.step(4),
+            Some(MissionStep::Jump {
                 target: 2,
                 repeat: 3
-            }
+            })
         );
-        let here = do_item(5, MavCmd::MAV_CMD_DO_SET_HOME, 1.0, 0.0);
-        assert_eq!(MissionStep::of(&here), MissionStep::SetHome { at: None });
+        assert_eq!(m.step(5), Some(MissionStep::SetHome { at: None }));
+        assert_eq!(m.step(6), None);
     }
 }

@@ -257,13 +257,18 @@ pub fn do_item(seq: u16, command: MavCmd, param1: f32, param2: f32) -> MissionIt
 /// [`fixture_home`], take-off to 20 m, a waypoint 100 m north at 30 m, land (heights above
 /// home).
 pub fn small_mission() -> Mission {
+    Mission::validate(small_mission_items()).expect("the small mission is valid")
+}
+
+/// The items of [`small_mission`].
+pub fn small_mission_items() -> Vec<MissionItem> {
     let rel = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
-    Mission::from_items(vec![
+    vec![
         fixture_home(),
         mission_item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, rel, 0.0, 0.0, 20.0),
         mission_item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, rel, 45.0009, 7.0, 30.0),
         mission_item(3, MavCmd::MAV_CMD_NAV_LAND, rel, 0.0, 0.0, 0.0),
-    ])
+    ]
 }
 
 /// The MISSION_ITEM_INT that carries `it` to system 1, component 1.

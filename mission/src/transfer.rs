@@ -381,13 +381,14 @@ impl MissionTransfer {
         let Some(up) = self.upload.take() else {
             return Handled::Handled;
         };
-        let mission = Mission::from_items(up.items);
         let mission_type = MavMissionType::MAV_MISSION_TYPE_MISSION;
-        let checked = mission
-            .validate_with(&self.limits)
-            .and_then(|()| mission.check_distance(&ctx.home, ctx.max_distance_m));
+        let checked = Mission::validate_with(up.items, &self.limits).and_then(|mission| {
+            mission
+                .check_distance(&ctx.home, ctx.max_distance_m)
+                .map(|()| mission)
+        });
         let (reply_ack, handled) = match checked {
-            Ok(()) => (
+            Ok(mission) => (
                 ack(
                     from,
                     MavMissionResult::MAV_MISSION_ACCEPTED,

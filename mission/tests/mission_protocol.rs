@@ -203,7 +203,7 @@ fn upload_with_mission_item_int_replaces_the_mission() {
         "asks for item 0 with MISSION_REQUEST_INT"
     );
     let (h, out) = upload(&mut t, &items, item_int);
-    let want = Mission::from_items(items);
+    let want = Mission::validate(items).unwrap();
     let ack = the_ack(&out, GCS);
     assert_eq!(ack.mavtype, MavMissionResult::MAV_MISSION_ACCEPTED);
     // The id of what a download gives: item 0 is the vehicle's home.
@@ -329,13 +329,13 @@ fn a_peer_answering_only_legacy_requests_is_found_by_the_first_retry() {
             assert_eq!(requests(&out, GCS), vec![(i as u16 + 1, true)]);
         }
     }
-    assert_eq!(h, Handled::Replaced(Mission::from_items(items)));
+    assert_eq!(h, Handled::Replaced(Mission::validate(items).unwrap()));
 }
 
 #[test]
 fn unanswered_upload_is_abandoned_after_the_stall_timeout() {
     let items = mission_items();
-    let stored = Mission::from_items(items.clone());
+    let stored = Mission::validate(items.clone()).unwrap();
     let mut t = MissionTransfer::new(VEHICLE);
     let mut out = Vec::new();
     t.handle(0.0, GCS, &count(5, MISSION), &stored, &CTX, &mut out);
@@ -442,7 +442,7 @@ fn repeated_last_item_gets_the_same_ack_again() {
 
 #[test]
 fn download_answers_what_was_asked() {
-    let stored = Mission::from_items(mission_items());
+    let stored = Mission::validate(mission_items()).unwrap();
     let mut t = MissionTransfer::new(VEHICLE);
     let mut out = Vec::new();
     assert_eq!(
@@ -488,7 +488,7 @@ fn download_answers_what_was_asked() {
     assert_eq!(&got[1..], &stored.items()[1..]);
     assert_eq!(got[0], Mission::home_item(&HOME));
     assert_ne!(got[0], stored.items()[0]);
-    let round_trip = Mission::from_items(got);
+    let round_trip = Mission::validate(got).unwrap();
     assert_eq!(
         round_trip.opaque_id(),
         downloaded.opaque_id(),
@@ -536,7 +536,7 @@ fn download_answers_what_was_asked() {
 
 #[test]
 fn clear_all_and_an_empty_upload_clear_the_mission() {
-    let stored = Mission::from_items(mission_items());
+    let stored = Mission::validate(mission_items()).unwrap();
     let mut t = MissionTransfer::new(VEHICLE);
     let mut out = Vec::new();
     let clear = MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
@@ -752,7 +752,7 @@ fn download(t: &mut MissionTransfer, stored: &Mission, ctx: &MissionContext) -> 
             z: i.z,
         });
     }
-    let m = Mission::from_items(items);
+    let m = Mission::validate(items).unwrap();
     assert_eq!(
         m.opaque_id(),
         opaque_id,
@@ -790,7 +790,7 @@ fn an_empty_mission_downloads_as_home_alone() {
 
 #[test]
 fn item_0_follows_home() {
-    let stored = Mission::from_items(mission_items());
+    let stored = Mission::validate(mission_items()).unwrap();
     let mut t = MissionTransfer::new(VEHICLE);
     let before = download(&mut t, &stored, &CTX);
     let moved = MissionContext {
