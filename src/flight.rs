@@ -318,7 +318,6 @@ impl FlightSystem for Flight {
                 // has travel to spare; then it runs on at the speed reached.
                 let reserve_spent = self.yaw_reserve.update(
                     CONTROL_PERIOD_S,
-                    self.scas.lost(),
                     &self.commands,
                     &self.aircraft.actuators,
                 );
@@ -384,6 +383,12 @@ impl FlightSystem for Flight {
             if let FailureKind::ActuatorFailed(lost) = kind {
                 let designed = self.scas.reallocate(lost, &self.state);
                 description.push_str(&failsafe::reallocation_note(lost, designed));
+                self.yaw_reserve = YawReserve::after_actuator_loss(lost);
+            }
+            if let FailureKind::PropellerLost(_) = kind {
+                let designed = self.scas.set_aside(Controls::PA, &self.state);
+                description.push_str(&failsafe::propeller_loss_note(designed));
+                self.yaw_reserve = YawReserve::after_propeller_loss();
             }
             self.detected.push(Detected {
                 time_s: self.time_s,

@@ -147,6 +147,10 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
         ("jam_delta_r_40", "delta_r not following"),
         ("jam_pa_40", "pa not following"),
         ("jam_pd_40", "pd not following"),
+        ("prop_left_hover", "propeller left lost"),
+        ("prop_right_hover", "propeller right lost"),
+        ("prop_left_60", "propeller left lost"),
+        ("prop_right_60", "propeller right lost"),
     ] {
         let out = bin()
             .args(["scenario", name, "--plant", "nonlinear", "--out"])
@@ -207,6 +211,8 @@ fn failure_scenarios_pass_over_turbulence_seeds() {
             "batch",
             "one_engine_out_68",
             "jam_delta_r_40",
+            "prop_right_hover",
+            "prop_right_60",
             "--seeds",
             "3",
             "--jobs",
@@ -218,7 +224,7 @@ fn failure_scenarios_pass_over_turbulence_seeds() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(runs.len(), 6);
+    assert_eq!(runs.len(), 12);
     for r in &runs {
         assert_eq!(r["passed"], true, "{r}");
     }

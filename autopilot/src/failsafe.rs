@@ -83,43 +83,79 @@ pub fn reallocation_note(lost: usize, designed: bool) -> String {
     format!("; SCAS re-allocated ({gains}): {what}")
 }
 
+/// How the SCAS flies on after a propeller is lost, appended to the failure's description:
+/// Pa and Pd then move the one propeller left, so the law sets Pa aside (at its trim) and
+/// keeps that propeller's pitch for yaw, with the rudder; `designed` as for
+/// [`reallocation_note`].
+pub fn propeller_loss_note(designed: bool) -> String {
+    let gains = if designed {
+        "gains designed without pa"
+    } else {
+        "no gains designed without pa, the nominal ones without its row"
+    };
+    format!(
+        "; SCAS re-allocated ({gains}): the remaining propeller's pitch for yaw with the rudder, speed by pitch attitude only"
+    )
+}
+
 /// Fraction of the remaining yaw control's travel (from zero to its limit on that side)
-/// beyond which a landing stops slowing down.
+/// beyond which a landing stops slowing down, when that control is the rudder or Pd and the
+/// other one is lost: the rudder's authority falls with the airflow, so 60 % is kept for
+/// gusts.
 pub const YAW_RESERVE_FRACTION: f64 = 0.4;
+/// The same after a propeller is lost, for Pd (which then moves the one propeller left):
+/// that propeller's authority does not fall with speed as the rudder's does, but the rotor's
+/// torque it must balance alone grows as the aircraft slows, so 20 % is kept.
+pub const PROPELLER_YAW_RESERVE_FRACTION: f64 = 0.8;
 /// How long the command must stay beyond that fraction (s): a gust's peak passes.
 pub const YAW_RESERVE_TIME_S: f64 = 1.0;
 
-/// After one of the two yaw controls (Pd, δr) is lost, watches the other one's command: the
-/// rudder's authority falls with the airflow, so a deceleration spends its travel. Once the
-/// command has stayed beyond [`YAW_RESERVE_FRACTION`] of its travel for
+/// After a failure that leaves one yaw control (Pd or δr lost: the other one; a propeller
+/// lost: Pd, on the propeller left), watches that control's command: a deceleration spends its
+/// travel. Once the command has stayed beyond the reserve's fraction of its travel for
 /// [`YAW_RESERVE_TIME_S`], the aircraft is as slow as its yaw control allows with the reserve
-/// a gust needs (the caller then holds that speed: a run-on landing).
+/// a gust needs (the caller then holds that speed: a run-on landing). `default()` watches
+/// nothing.
 #[derive(Debug, Clone, Default)]
 pub struct YawReserve {
+    /// The control watched ([`Controls::NAMES`] order) and the fraction of its travel that
+    /// may be spent.
+    watched: Option<(usize, f64)>,
     over_s: f64,
 }
 
 impl YawReserve {
-    /// One control period: whether the remaining yaw control's reserve is spent now.
-    pub fn update(
-        &mut self,
-        dt_s: f64,
-        lost: Option<usize>,
-        command: &Controls,
-        actuators: &Actuators,
-    ) -> bool {
-        let other = match lost {
-            Some(Controls::PD) => Controls::DELTA_R,
-            Some(Controls::DELTA_R) => Controls::PD,
-            _ => {
-                self.over_s = 0.0;
-                return false;
-            }
+    /// The reserve after actuator `lost` ([`Controls::NAMES`] order) has failed: the other
+    /// yaw control's, or none when `lost` is not a yaw control.
+    pub fn after_actuator_loss(lost: usize) -> Self {
+        let watched = match lost {
+            Controls::PD => Some((Controls::DELTA_R, YAW_RESERVE_FRACTION)),
+            Controls::DELTA_R => Some((Controls::PD, YAW_RESERVE_FRACTION)),
+            _ => None,
         };
-        let c = command.to_array()[other];
-        let ch = &actuators.channels[other];
+        Self {
+            watched,
+            over_s: 0.0,
+        }
+    }
+
+    /// The reserve after a propeller is lost: Pd's, on the propeller left.
+    pub fn after_propeller_loss() -> Self {
+        Self {
+            watched: Some((Controls::PD, PROPELLER_YAW_RESERVE_FRACTION)),
+            over_s: 0.0,
+        }
+    }
+
+    /// One control period: whether the watched yaw control's reserve is spent now.
+    pub fn update(&mut self, dt_s: f64, command: &Controls, actuators: &Actuators) -> bool {
+        let Some((control, fraction)) = self.watched else {
+            return false;
+        };
+        let c = command.to_array()[control];
+        let ch = &actuators.channels[control];
         let travel = if c >= 0.0 { ch.max_rad } else { -ch.min_rad };
-        if travel > 0.0 && c.abs() > YAW_RESERVE_FRACTION * travel {
+        if travel > 0.0 && c.abs() > fraction * travel {
             self.over_s += dt_s;
         } else {
             self.over_s = 0.0;
@@ -292,17 +328,32 @@ mod tests {
             delta_r_rad: deg.to_radians(),
             ..Controls::default()
         };
-        let run = |lost: Option<usize>, deg: f64, periods: usize| {
-            let mut r = YawReserve::default();
-            (0..periods).any(|_| r.update(0.01, lost, &rudder(deg), &actuators))
+        let run = |mut r: YawReserve, command: Controls, periods: usize| {
+            (0..periods).any(|_| r.update(0.01, &command, &actuators))
         };
+        let pd_lost = || YawReserve::after_actuator_loss(Controls::PD);
         assert_eq!(actuators.channels[5].max_rad, 25f64.to_radians());
-        assert!(run(Some(2), 10.5, 101));
-        assert!(run(Some(2), -10.5, 101));
-        assert!(!run(Some(2), 10.5, 99));
-        assert!(!run(Some(2), 9.5, 1000));
-        assert!(!run(None, 20.0, 1000));
-        assert!(!run(Some(4), 20.0, 1000));
+        assert!(run(pd_lost(), rudder(10.5), 101));
+        assert!(run(pd_lost(), rudder(-10.5), 101));
+        assert!(!run(pd_lost(), rudder(10.5), 99));
+        assert!(!run(pd_lost(), rudder(9.5), 1000));
+        assert!(!run(YawReserve::default(), rudder(20.0), 1000));
+        assert!(!run(
+            YawReserve::after_actuator_loss(Controls::PA),
+            rudder(20.0),
+            1000
+        ));
+        // After a propeller loss Pd is watched, with 20 % of its travel kept: 80 % of 25° is
+        // 20°; the rudder is not watched.
+        let pd = |deg: f64| Controls {
+            pd_rad: deg.to_radians(),
+            ..Controls::default()
+        };
+        assert_eq!(actuators.channels[Controls::PD].max_rad, 25f64.to_radians());
+        assert!(run(YawReserve::after_propeller_loss(), pd(20.5), 101));
+        assert!(run(YawReserve::after_propeller_loss(), pd(-20.5), 101));
+        assert!(!run(YawReserve::after_propeller_loss(), pd(19.5), 1000));
+        assert!(!run(YawReserve::after_propeller_loss(), rudder(25.0), 1000));
     }
 
     #[test]

@@ -92,6 +92,9 @@ pub struct Scas {
     engaged: bool,
     /// The actuator the law flies without ([`Controls::NAMES`] order), after a failure.
     lost: Option<usize>,
+    /// Whether that actuator is healthy and commanded to its trim at the scheduled speed
+    /// ([`Scas::set_aside`]) rather than where it stands (a failed one).
+    lost_to_trim: bool,
 }
 
 /// One evaluation of the law without its limits.
@@ -136,6 +139,7 @@ impl Scas {
             last_command,
             engaged: false,
             lost: None,
+            lost_to_trim: false,
         })
     }
 
@@ -220,8 +224,21 @@ impl Scas {
     /// from the current state. Returns whether a re-allocated schedule was found.
     pub fn reallocate(&mut self, lost: usize, state: &VehicleState) -> bool {
         self.lost = Some(lost);
+        self.lost_to_trim = false;
         self.reset(state);
         self.gains.has_reallocation(lost)
+    }
+
+    /// Re-allocation without a healthy actuator `aside` whose effect has changed (after a
+    /// propeller is lost, Pa and Pd move the one that is left): the law flies as after
+    /// [`Scas::reallocate`], but commands `aside` to its trim at the scheduled speed (moving
+    /// there from where it stands at the bumpless-transfer rate) instead of leaving it where it
+    /// is. Returns whether a schedule designed without it was found.
+    pub fn set_aside(&mut self, aside: usize, state: &VehicleState) -> bool {
+        let designed = self.reallocate(aside, state);
+        self.lost_to_trim = true;
+        self.reset(state);
+        designed
     }
 
     /// The actuator the law flies without, if any ([`Controls::NAMES`] order).
@@ -324,9 +341,14 @@ impl Scas {
         for i in 0..INPUTS {
             command[i] = s.trim_controls_rad[i] + increments[i] + self.transfer_rad[i];
         }
-        // A lost actuator is commanded where it is: the law no longer moves it.
+        // A lost actuator is commanded where it is: the law no longer moves it; one set aside
+        // follows its trim.
         if let Some(i) = self.lost {
-            command[i] = position[i];
+            command[i] = if self.lost_to_trim {
+                s.trim_controls_rad[i] + self.transfer_rad[i]
+            } else {
+                position[i]
+            };
         }
         let hv = state.heading_frame_velocity_m_s();
         let errors = SVector::<f64, TRACKED_COUNT>::from_column_slice(&[
@@ -495,6 +517,47 @@ mod tests {
         assert_eq!(pd, 0.0);
         assert_eq!(pd_command, s.controls.pd_rad);
         assert!((rudder + 0.005).abs() < 1e-12, "{rudder}");
+    }
+
+    /// After a propeller loss Pa is healthy but set aside: the law commands it from where it
+    /// stands (bumplessly) to its trim at the scheduled speed, as the transfer offset decays;
+    /// a failed actuator stays where it stands.
+    #[test]
+    fn an_actuator_set_aside_goes_to_its_trim_and_a_lost_one_stays() {
+        let a = aircraft();
+        let gains = one_path(&a, |n| n.feedback_gain[YAW][8] = -0.5);
+        // The synthetic gains are trimmed at the mid positions: Pa 0.1 rad beyond.
+        let mut controls = mid_controls(&a);
+        controls.pa_rad += 0.1;
+        let s = state(controls);
+        let r = Reference::hover(s.euler_rad().2);
+        let trim = gains
+            .at(s.scheduling_airspeed_m_s(), s.rotor_speed_rad_s)
+            .trim_controls_rad[Controls::PA];
+        let start = s.controls.pa_rad;
+        assert!(
+            (start - trim).abs() > 0.01,
+            "the test needs Pa away from its trim"
+        );
+        let mut scas = Scas::new(&a, gains).unwrap();
+        scas.reset(&s);
+        assert!(!scas.set_aside(Controls::PA, &s));
+        assert_eq!(scas.lost(), Some(Controls::PA));
+        let pa = |scas: &Scas| scas.law(&r, &s).command[Controls::PA];
+        assert!((pa(&scas) - start).abs() < 1e-12);
+        // Ten transfer time constants: within e^-10 of the way.
+        let periods = (10.0 * TRANSFER_TIME_CONSTANT_S / 0.01).ceil() as usize;
+        for _ in 0..periods {
+            scas.update(0.01, &r, &s);
+        }
+        let left = (pa(&scas) - trim) / (start - trim);
+        assert!((0.0..5e-5).contains(&left), "{left}");
+        // Failed, it is commanded where it stands, however long.
+        scas.reallocate(Controls::PA, &s);
+        for _ in 0..periods {
+            scas.update(0.01, &r, &s);
+        }
+        assert_eq!(pa(&scas), start);
     }
 
     #[test]
