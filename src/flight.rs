@@ -384,6 +384,18 @@ impl FlightSystem for Flight {
                 let designed = self.scas.reallocate(lost, &self.state);
                 description.push_str(&failsafe::reallocation_note(lost, designed));
                 self.yaw_reserve = YawReserve::after_actuator_loss(lost);
+                if lost == Controls::THETA0 {
+                    // Too little collective to hover: a landing runs on, as fast as level
+                    // flight needs with the collective where it is.
+                    let run_on = failsafe::collective_run_on_speed(
+                        self.scas.gains(),
+                        &self.aircraft.drivetrain,
+                        self.state.controls.theta0_rad,
+                    );
+                    if let Some(v) = run_on {
+                        self.guidance.set_minimum_speed(v);
+                    }
+                }
             }
             if let FailureKind::PropellerLost(_) = kind {
                 let designed = self.scas.set_aside(Controls::PA, &self.state);

@@ -128,14 +128,25 @@ fn the_envelope_flies_on_both_plants_within_the_known_lpv_limit() {
 /// `jam_pd_40`: with Pd stuck at 1.1° (the hover needs 8.7°) yaw is the rudder's alone, which
 /// needs airflow: the landing runs on at the speed where the rudder's reserve is spent, and
 /// touches down at 21.7 m/s over the ground (1.3 m/s vertical, |pitch| at most 12°).
-const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 3] = [
+/// `jam_theta0_40`: with the collective stuck at 12.5° (the trim at 45 m/s; the hover needs
+/// 17.4°) there is no vertical landing: the run-on at the speed whose level trim needs no more
+/// collective touches down at 44.2 m/s over the ground (2.3 m/s vertical).
+/// `engine_failure_hover`: a 10 m hover is in the height-velocity diagram's avoid region; the
+/// touch-down is 7.4 m/s vertical with the rotor down to 0.77 of its reference.
+///
+/// Each bound is a limit the value must stay within: at most for the `_max_` criteria, at least
+/// for the `_min_` ones.
+const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 6] = [
     (
         "engine_failure_60",
         "touchdown_horizontal_speed_max_m_s",
         25.0,
     ),
+    ("engine_failure_hover", "touchdown_speed_max_m_s", 8.0),
+    ("engine_failure_hover", "rotor_speed_min_fraction", 0.75),
     ("jam_pa_40", "pitch_max_deg", 40.0),
     ("jam_pd_40", "touchdown_horizontal_speed_max_m_s", 25.0),
+    ("jam_theta0_40", "touchdown_horizontal_speed_max_m_s", 50.0),
 ];
 
 #[test]
@@ -143,10 +154,12 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
     let dir = scratch("failures");
     for (name, failure) in [
         ("engine_failure_60", "total power loss"),
+        ("engine_failure_hover", "total power loss"),
         ("one_engine_out_68", "one engine out"),
         ("jam_delta_r_40", "delta_r not following"),
         ("jam_pa_40", "pa not following"),
         ("jam_pd_40", "pd not following"),
+        ("jam_theta0_40", "theta0 not following"),
         ("prop_left_hover", "propeller left lost"),
         ("prop_right_hover", "propeller right lost"),
         ("prop_left_60", "propeller left lost"),
@@ -164,24 +177,32 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
             failures.len() == 1 && failures[0]["what"].as_str().unwrap().contains(failure),
             "{name}: {failures:?}"
         );
-        let limit = FAILURE_KNOWN_LIMITS.iter().find(|l| l.0 == name);
+        let limited = FAILURE_KNOWN_LIMITS.iter().any(|l| l.0 == name);
         for check in s["checks"].as_array().unwrap() {
             let check_name = check["name"].as_str().unwrap();
-            match limit {
-                Some((_, known, bound)) if *known == check_name => {
+            let known = FAILURE_KNOWN_LIMITS
+                .iter()
+                .find(|l| l.0 == name && l.1 == check_name);
+            match known {
+                Some((_, _, bound)) => {
                     let v = check["value"].as_f64().unwrap();
+                    let within = if check_name.contains("_min_") {
+                        v >= *bound
+                    } else {
+                        v <= *bound
+                    };
                     assert!(
-                        check["passed"] == false && v <= *bound,
+                        check["passed"] == false && within,
                         "{name} {check_name} = {v}: beyond the known limit, or passing (tighten this test)"
                     );
                 }
-                _ => assert_eq!(check["passed"], true, "{name}: {check}\n{stdout}"),
+                None => assert_eq!(check["passed"], true, "{name}: {check}\n{stdout}"),
             }
         }
         assert!(s["figures"]["ended_landed"].as_bool().unwrap(), "{name}");
         assert_eq!(
             out.status.code(),
-            Some(if limit.is_some() { 1 } else { 0 }),
+            Some(if limited { 1 } else { 0 }),
             "{name}"
         );
         // The CSV counts the failure from its time on.

@@ -15,8 +15,10 @@
 //! power; a lost propeller → a precautionary landing or return (a parameter); a failed
 //! actuator → a precautionary landing, the SCAS flying on with the others.
 
+use crate::gains::GainSchedule;
 use sim::actuators::Actuators;
 use sim::controls::Controls;
+use sim::drivetrain::Drivetrain;
 use sim::failures::{ActuatorFault, EngineFailure, Failures};
 
 /// Command–position difference beyond which a servo monitor counts (deg).
@@ -96,6 +98,27 @@ pub fn propeller_loss_note(designed: bool) -> String {
     format!(
         "; SCAS re-allocated ({gains}): the remaining propeller's pitch for yaw with the rudder, speed by pitch attitude only"
     )
+}
+
+/// The slowest airspeed (m/s, on the schedule's grid, from hover up in 1 m/s steps) at which
+/// level flight needs no more collective than `jammed_rad`, the position of a jammed θ0: the
+/// trims of `gains` at the governor's reference rotor speed of `drivetrain`. Below it the
+/// aircraft cannot hold its height, so a landing runs on at it; `None` when the hover itself
+/// needs no more (a collective jammed high) or no trim of the grid is that low.
+pub fn collective_run_on_speed(
+    gains: &GainSchedule,
+    drivetrain: &Drivetrain,
+    jammed_rad: f64,
+) -> Option<f64> {
+    let top = gains.airspeed_m_s().last().copied().unwrap_or(0.0);
+    let needs =
+        |v: f64| gains.at(v, drivetrain.reference_rad_s(v)).trim_controls_rad[Controls::THETA0];
+    if needs(0.0) <= jammed_rad {
+        return None;
+    }
+    (1..=top.floor() as usize)
+        .map(|v| v as f64)
+        .find(|&v| needs(v) <= jammed_rad)
 }
 
 /// Fraction of the remaining yaw control's travel (from zero to its limit on that side)
@@ -354,6 +377,22 @@ mod tests {
         assert!(run(YawReserve::after_propeller_loss(), pd(-20.5), 101));
         assert!(!run(YawReserve::after_propeller_loss(), pd(19.5), 1000));
         assert!(!run(YawReserve::after_propeller_loss(), rudder(25.0), 1000));
+    }
+
+    /// With the built-in gains: a collective jammed at the level trim of 30 m/s holds level
+    /// flight from 30 m/s up (the trims fall with speed), not at 29; one at or above the
+    /// hover's trim needs no run-on, nor one below every trim of the grid.
+    #[test]
+    fn a_jammed_collective_runs_on_at_the_speed_whose_trim_it_holds() {
+        let aircraft = sim::aircraft::Aircraft::default_aircraft();
+        let gains = GainSchedule::builtin("x3").unwrap();
+        let d = &aircraft.drivetrain;
+        let trim = |v: f64| gains.at(v, d.reference_rad_s(v)).trim_controls_rad[Controls::THETA0];
+        assert!(trim(29.0) > trim(30.0), "the trims fall with speed here");
+        assert_eq!(collective_run_on_speed(&gains, d, trim(30.0)), Some(30.0));
+        assert_eq!(collective_run_on_speed(&gains, d, trim(0.0)), None);
+        assert_eq!(collective_run_on_speed(&gains, d, trim(0.0) + 0.01), None);
+        assert_eq!(collective_run_on_speed(&gains, d, trim(68.0) - 0.01), None);
     }
 
     #[test]

@@ -25,13 +25,18 @@ use sim::aircraft::Aircraft;
 use sim::lpv::LpvModel;
 
 /// Built-in scenarios: name and file text.
-pub const BUILTIN: [(&str, &str); 10] = [
+pub const BUILTIN: [(&str, &str); 12] = [
     ("envelope", include_str!("envelope.toml")),
     ("engine_failure_60", include_str!("engine_failure_60.toml")),
+    (
+        "engine_failure_hover",
+        include_str!("engine_failure_hover.toml"),
+    ),
     ("one_engine_out_68", include_str!("one_engine_out_68.toml")),
     ("jam_delta_r_40", include_str!("jam_delta_r_40.toml")),
     ("jam_pa_40", include_str!("jam_pa_40.toml")),
     ("jam_pd_40", include_str!("jam_pd_40.toml")),
+    ("jam_theta0_40", include_str!("jam_theta0_40.toml")),
     ("prop_left_hover", include_str!("prop_left_hover.toml")),
     ("prop_right_hover", include_str!("prop_right_hover.toml")),
     ("prop_left_60", include_str!("prop_left_60.toml")),
