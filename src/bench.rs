@@ -26,7 +26,7 @@ use anyhow::{Result, bail};
 use serde_json::json;
 use sim::controls::Controls;
 use sim::grid::Grid;
-use sim::integrator::Rk4;
+use sim::integrator::{Propagator, Rk4};
 use sim::linearize::{LinearizeOptions, ModelOrder};
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Plant};

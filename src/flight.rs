@@ -19,7 +19,7 @@ use sim::aircraft::Aircraft;
 use sim::controls::Controls;
 use sim::drivetrain::RAD_S_PER_RPM;
 use sim::failures::{ActuatorFault, EngineFailure, Failures};
-use sim::integrator::Rk4;
+use sim::integrator::{Propagator, Rk4};
 use sim::lpv::LpvModel;
 use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
@@ -92,7 +92,8 @@ pub struct Flight {
     plant: SharedPlant,
     aircraft: Aircraft,
     x: Vec<f64>,
-    rk4: Rk4,
+    /// The propagator that integrates the plant's equations (apart from them).
+    propagator: Rk4,
     env: Environment,
     wind: Wind,
     scas: Scas,
@@ -156,7 +157,7 @@ impl Flight {
         };
         let scas = Scas::new(&aircraft, setup.gains).context("building the SCAS")?;
         let mut flight = Self {
-            rk4: Rk4::new(x.len()),
+            propagator: Rk4::new(x.len()),
             x,
             env,
             wind: Wind::new(&setup.wind, setup.seed),
@@ -358,7 +359,8 @@ impl FlightSystem for Flight {
             self.wind
                 .step(h, state.height_agl_m.max(0.0), state.airspeed_m_s());
             self.env.gust_body = self.wind.gust_body();
-            plant.advance(&mut self.rk4, &mut self.x, &self.commands, &self.env, h);
+            self.propagator
+                .step(plant, &mut self.x, &self.commands, &self.env, h);
         }
         self.time_s += CONTROL_PERIOD_S;
         // A non-finite state keeps the last good measurement; either fault stops the flight.

@@ -11,7 +11,7 @@ use sim::drivetrain::RAD_S_PER_RPM;
 use sim::nonlinear::{NonlinearPlant, Report};
 use sim::periodic::{self, PeriodicOptions};
 use sim::plant::Environment;
-use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
+use sim::rigid_body::{self, RigidBodyState, ned_from_body_euler};
 use sim::trim::{self, TrimCondition};
 
 fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<f64> {
@@ -87,8 +87,8 @@ pub fn run(args: &LoadsArgs) -> Result<()> {
     let mean = serde_json::to_value(&report)?;
     let d = &sol.mean_derivative;
     let accel = json!({
-        "vel_dot_body_m_s2": [d[3], d[4], d[5]],
-        "omega_dot_body_rad_s2": [d[10], d[11], d[12]],
+        "vel_dot_body_m_s2": &d[rigid_body::VELOCITY],
+        "omega_dot_body_rad_s2": &d[rigid_body::RATES],
     });
     let out = json!({
         "aircraft": plant.aircraft.name,

@@ -12,6 +12,7 @@ use crate::{aircraft_arg, progress};
 use anyhow::{Context, Result, bail};
 use sim::aircraft::{Aircraft, BUILTIN};
 use sim::grid::Grid;
+use sim::integrator::{Propagator, Rk4};
 use sim::lpv::{EdgePolicy, LpvModel, Provenance};
 use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
@@ -166,12 +167,12 @@ pub fn real_time_factor(lpv: &LpvPlant, node: usize, seconds: f64) -> (f64, f64)
         rotor_speed_reference_rad_s: Some(n.rotor_speed_rad_s),
         ..Environment::free_air()
     };
-    let mut rk = sim::integrator::Rk4::new(lpv.state_len());
+    let mut rk = Rk4::new(lpv.state_len());
     let dt_s = lpv.step_s(&x, &env);
     let steps = (seconds / dt_s).round() as usize;
     let start = std::time::Instant::now();
     for _ in 0..steps {
-        lpv.advance(&mut rk, &mut x, &controls, &env, dt_s);
+        rk.step(lpv, &mut x, &controls, &env, dt_s);
     }
     (steps as f64 * dt_s / start.elapsed().as_secs_f64(), dt_s)
 }

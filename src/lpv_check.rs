@@ -17,6 +17,7 @@ use sim::lpv::{EdgePolicy, INPUTS, STATES};
 use sim::lpv_plant::{LpvPlant, point_derivative};
 use sim::nonlinear::NonlinearPlant;
 use sim::plant::{Environment, Schedule};
+use sim::point_state::PointState;
 use sim::trim::TrimCondition;
 
 /// Eigenvalue errors are relative to |λ| but never to less than this (1/s), so that the
@@ -363,7 +364,16 @@ pub fn sweep(lpv: &LpvPlant, plant: &NonlinearPlant, speeds: &[f64]) -> Result<S
             .unwrap_or_else(|| plant.aircraft.drivetrain.reference_rad_s(v.abs()));
         // The grid's rotor speeds are the schedule's ends: clamp the last-bit excursions there.
         let i = m.interpolate(v, omega, EdgePolicy::Clamp)?;
-        let mut l = [i.x0[6], i.x0[7], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut l = [
+            i.x0[PointState::ROLL],
+            i.x0[PointState::PITCH],
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
         l[2..].copy_from_slice(i.u0.as_slice());
         let mut nl = [
             pm.trim.roll_rad,

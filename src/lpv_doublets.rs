@@ -20,7 +20,7 @@
 
 use anyhow::{Context, Result};
 use sim::controls::Controls;
-use sim::integrator::Rk4;
+use sim::integrator::{Propagator, Rk4};
 use sim::lpv::EdgePolicy;
 use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
@@ -133,7 +133,7 @@ fn fly<P: Plant + ?Sized>(
         if let Some(i) = control {
             u[i] += doublet(k as f64 * STEP_S, amplitude_rad);
         }
-        plant.advance(&mut rk, &mut x, &Controls::from_array(u), env, STEP_S);
+        rk.step(plant, &mut x, &Controls::from_array(u), env, STEP_S);
         out.push(sample(&x));
     }
     out

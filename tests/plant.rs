@@ -4,7 +4,7 @@
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
 use sim::failures::{EngineFailure, Failures};
-use sim::integrator::Rk4;
+use sim::integrator::{Propagator, Rk4};
 use sim::nonlinear::{NonlinearPlant, Report};
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::RigidBodyState;

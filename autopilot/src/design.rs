@@ -39,6 +39,7 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
 use sim::lpv::{EdgePolicy, INPUTS, LpvModel, STATES};
+use sim::point_state::PointState;
 use sim::trim::TrimSchedule;
 use thiserror::Error;
 
@@ -142,7 +143,8 @@ pub fn command_mix(
 /// Heading-frame ground velocity in still air (m/s: forward, right, climb) of the point states
 /// z = [u v w p q r φ θ ψ].
 pub fn heading_frame_velocity(z: &SVector<f64, STATES>) -> [f64; 3] {
-    let (u, v, w, phi, theta) = (z[0], z[1], z[2], z[6], z[7]);
+    let z = PointState::from(*z);
+    let (u, v, w, phi, theta) = (z.u_m_s, z.v_m_s, z.w_m_s, z.roll_rad, z.pitch_rad);
     let (sp, cp) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let vz = v * sp + w * cp;
@@ -151,7 +153,8 @@ pub fn heading_frame_velocity(z: &SVector<f64, STATES>) -> [f64; 3] {
 
 /// ∂(tracked outputs)/∂(point states) at z: rows forward, lateral, climb speed and heading.
 pub fn tracked_jacobian(z: &SVector<f64, STATES>) -> SMatrix<f64, TRACKED_COUNT, STATES> {
-    let (u, v, w, phi, theta) = (z[0], z[1], z[2], z[6], z[7]);
+    let z = PointState::from(*z);
+    let (u, v, w, phi, theta) = (z.u_m_s, z.v_m_s, z.w_m_s, z.roll_rad, z.pitch_rad);
     let (sp, cp) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let vz = v * sp + w * cp;
@@ -250,9 +253,10 @@ fn forward_accel_gain(
     if lost.is_some_and(|i| LONGITUDINAL_INPUTS.contains(&i)) {
         return out;
     }
-    let rows = [0, 2, 4];
+    // The u̇, ẇ and q̇ rows.
+    let rows = [PointState::U, PointState::W, PointState::Q];
     let lon = nalgebra::Matrix3::from_fn(|i, j| b[(rows[i], LONGITUDINAL_INPUTS[j])]);
-    let (st, ct) = x0[7].sin_cos();
+    let (st, ct) = x0[PointState::PITCH].sin_cos();
     // A horizontal acceleration a along the heading, in body axes: (a cθ, ·, a sθ).
     let target = nalgebra::Vector3::new(ct, st, 0.0);
     if let Some(sol) = lon.lu().solve(&target) {

@@ -28,13 +28,12 @@
 
 use crate::controls::Controls;
 use crate::integrator::Rk4;
-use crate::linearize::{
-    LinearizeError, LinearizeOptions, central_differences, euler_rates, rigid_body_point,
-};
+use crate::linearize::{LinearizeError, LinearizeOptions, central_differences, rigid_body_point};
 use crate::nonlinear::NonlinearPlant;
 use crate::periodic;
 use crate::plant::Plant;
-use crate::rigid_body::{RIGID_BODY_STATES, ned_from_body_euler};
+use crate::point_state::PointState;
+use crate::rigid_body;
 use crate::trim::Trim;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
@@ -139,13 +138,13 @@ impl Layout {
         // the engine torque balances the rotor's load at it (Ω̇ = 0), so the airframe feels no
         // spurious spin-up reaction, and the governor integral does not enter.
         let mut others: Vec<usize> = (flap + 2 * blades..flap + 2 * blades + 3).collect();
-        others.push(lay.drivetrain + 2);
+        others.push(lay.engine_torque());
         Self {
             blades,
             flap,
             others,
-            azimuth: lay.drivetrain,
-            rotor_speed: lay.drivetrain + 1,
+            azimuth: lay.azimuth(),
+            rotor_speed: lay.rotor_speed(),
             actuators: lay.actuators,
             gear_ratio: rotor.gear_ratio,
         }
@@ -217,9 +216,8 @@ fn derivative(
     let n = lay.blades;
     let mut x = base.to_vec();
     let mut rb = plant.rigid_body(&x);
-    rb.vel_body = nalgebra::Vector3::new(s[0], s[1], s[2]);
-    rb.omega_body = nalgebra::Vector3::new(s[3], s[4], s[5]);
-    rb.ned_from_body = ned_from_body_euler(s[6], s[7], s[8]);
+    let point = PointState::from_slice(s);
+    point.apply_to(&mut rb);
     plant.set_rigid_body(&mut x, &rb);
     for (k, &i) in lay.others.iter().enumerate() {
         x[i] = s[BODY_STATES + 2 * n + k];
@@ -239,9 +237,9 @@ fn derivative(
     let q_ddot =
         &mb.t_inv * (beta_ddot - &mb.t1 * &q_dot * (2.0 * omega) - &mb.t2 * &q * (omega * omega));
     let mut out = Vec::with_capacity(s.len());
-    out.extend_from_slice(&dx[3..6]);
-    out.extend_from_slice(&dx[10..RIGID_BODY_STATES]);
-    out.extend(euler_rates(s[3], s[4], s[5], s[6], s[7]));
+    out.extend_from_slice(&dx[rigid_body::VELOCITY]);
+    out.extend_from_slice(&dx[rigid_body::RATES]);
+    out.extend(point.euler_rates());
     out.extend(q_dot.iter());
     out.extend(q_ddot.iter());
     let torque = lay.others.len() - 1;
@@ -286,14 +284,7 @@ fn along_orbit(
     let mut mean = vec![0.0; lay.len()];
     for _ in 0..SAMPLES {
         for _ in 0..SUBSTEPS {
-            rk.step_masked(
-                plant,
-                &mut x,
-                &trim.controls,
-                &trim.environment,
-                h,
-                Some(&frozen),
-            );
+            rk.step_masked(plant, &mut x, &trim.controls, &trim.environment, h, &frozen);
         }
         let psi = lay.gear_ratio * x[lay.azimuth];
         let mb = Multiblade::new(lay.blades, psi).ok_or(LinearizeError::BadOption {

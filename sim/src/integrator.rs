@@ -1,9 +1,67 @@
-//! Fixed-step classical Runge–Kutta (RK4) integration of any [`Plant`], with scratch buffers
-//! allocated once so that a step allocates nothing; and its exponential variant for systems
-//! with a stiff diagonal ([`Rk4::step_exponential`]).
+//! Propagators, apart from the equations of motion they integrate (as a plant's derivative is
+//! apart from the scheme that steps it): [`Equations`] is ẋ = f(x) over one step, with what the
+//! plant holds over it (its commands, environment and any slowly varying data, such as the LPV
+//! plant's interpolated tables) and the stiff diagonal it may name; [`Propagator`] advances a
+//! state by one step of such equations, and [`Propagator::step`] by one step of a [`Plant`]
+//! (whose [`Plant::step_equations`] prepares the equations once a step). The step length is the
+//! caller's at every step (the runner takes [`Plant::step_s`] of the state), so a propagator
+//! holds no step of its own.
+//!
+//! [`Rk4`] is the fixed-step classical Runge–Kutta scheme, with scratch buffers allocated once
+//! so that a step allocates nothing, and its exponential variant ETDRK4 for equations with a
+//! stiff diagonal ([`Rk4::step_exponential`]).
 
 use crate::controls::Controls;
 use crate::plant::{Environment, Plant};
+
+/// The equations of motion over one step: ẋ = f(x) with everything else held.
+pub trait Equations {
+    /// Writes ẋ = f(x) into `dx`.
+    fn derivative(&self, x: &[f64], dx: &mut [f64]);
+    /// The diagonal D (1/s, one entry per state, zero for a state that is not stiff) of a stiff
+    /// linear part of f, which a propagator may integrate exactly; None when no state is stiff.
+    fn stiff_diagonal(&self) -> Option<&[f64]> {
+        None
+    }
+}
+
+/// A plant's exact equations, commands and environment held: what [`Plant::step_equations`]
+/// hands a propagator unless the plant holds more over a step.
+pub struct Exact<'a, P: ?Sized> {
+    pub plant: &'a P,
+    pub u: &'a Controls,
+    pub env: &'a Environment,
+}
+
+impl<P: Plant + ?Sized> Equations for Exact<'_, P> {
+    fn derivative(&self, x: &[f64], dx: &mut [f64]) {
+        self.plant.derivative(x, self.u, self.env, dx);
+    }
+}
+
+/// A one-step integration scheme with its scratch.
+pub trait Propagator {
+    /// Advances `x` by one step of `dt_s` of `equations`.
+    fn propagate(&mut self, equations: &dyn Equations, x: &mut [f64], dt_s: f64);
+
+    /// Advances `x` by one step of `dt_s` of `plant`, commands `u` and environment `env` held
+    /// over it: the plant prepares its equations for the step ([`Plant::step_equations`]),
+    /// this propagator integrates them.
+    fn step<P: Plant + ?Sized>(
+        &mut self,
+        plant: &P,
+        x: &mut [f64],
+        u: &Controls,
+        env: &Environment,
+        dt_s: f64,
+    ) where
+        Self: Sized,
+    {
+        plant.step_equations(x, u, env, dt_s, &mut |equations, x| {
+            self.propagate(equations, x, dt_s)
+        });
+    }
+}
 
 /// RK4 stepper for state vectors of one length.
 #[derive(Debug, Clone)]
@@ -97,19 +155,8 @@ impl Rk4 {
         }
     }
 
-    /// Advances `x` by `dt_s` with the commands `u` and environment `env` held over the step.
-    pub fn step<P: Plant + ?Sized>(
-        &mut self,
-        plant: &P,
-        x: &mut [f64],
-        u: &Controls,
-        env: &Environment,
-        dt_s: f64,
-    ) {
-        self.step_masked(plant, x, u, env, dt_s, None);
-    }
-
-    /// As [`Rk4::step`]; states whose `frozen` entry is true are held constant.
+    /// One RK4 step of `plant`'s exact derivative with the states whose `frozen` entry is true
+    /// held constant (the periodic orbit's search holds the rigid body).
     pub fn step_masked<P: Plant + ?Sized>(
         &mut self,
         plant: &P,
@@ -117,16 +164,14 @@ impl Rk4 {
         u: &Controls,
         env: &Environment,
         dt_s: f64,
-        frozen: Option<&[bool]>,
+        frozen: &[bool],
     ) {
         self.step_with(
             |x, dx| {
                 plant.derivative(x, u, env, dx);
-                if let Some(f) = frozen {
-                    for (di, &fi) in dx.iter_mut().zip(f) {
-                        if fi {
-                            *di = 0.0;
-                        }
+                for (di, &fi) in dx.iter_mut().zip(frozen) {
+                    if fi {
+                        *di = 0.0;
                     }
                 }
             },
@@ -200,6 +245,17 @@ impl Rk4 {
                 + ci.w1 * self.k1[i]
                 + 2.0 * ci.w23 * (self.k2[i] + self.k3[i])
                 + ci.w4 * self.k4[i];
+        }
+    }
+}
+
+/// RK4, or ETDRK4 when the equations name a stiff diagonal.
+impl Propagator for Rk4 {
+    fn propagate(&mut self, equations: &dyn Equations, x: &mut [f64], dt_s: f64) {
+        let f = |x: &[f64], dx: &mut [f64]| equations.derivative(x, dx);
+        match equations.stiff_diagonal() {
+            Some(diag) => self.step_exponential(f, diag, x, dt_s),
+            None => self.step_with(f, x, dt_s),
         }
     }
 }

@@ -30,6 +30,7 @@ pub mod parallel;
 pub mod periodic;
 pub mod plant;
 pub mod point_model;
+pub mod point_state;
 pub mod propeller;
 pub mod rigid_body;
 pub mod rotor;

@@ -40,12 +40,14 @@
 //! doubling the settle revolutions, against [`STEP_CHECK_TOLERANCE`].
 
 use crate::controls::Controls;
+use crate::lpv::STATES;
 use crate::nonlinear::NonlinearPlant;
 use crate::periodic::{self, PeriodicOptions};
 use crate::plant::{Environment, Plant};
-use crate::rigid_body::{RIGID_BODY_STATES, ned_from_body_euler};
+use crate::point_state::PointState;
+use crate::rigid_body;
 use crate::trim::Trim;
-use nalgebra::{Complex, DMatrix, Schur};
+use nalgebra::{Complex, DMatrix, SVector, Schur};
 use serde::Serialize;
 use thiserror::Error;
 
@@ -77,6 +79,11 @@ pub const FULL_EXTRA_STATE_NAMES: [&str; 6] = [
 /// are halved or the settle revolutions doubled.
 pub const STEP_CHECK_TOLERANCE: f64 = 0.01;
 
+/// The full model's inflow λ0, λ1s, λ1c in its state (after the nine point states).
+const FULL_INFLOW: std::ops::Range<usize> = STATES..STATES + 3;
+/// The full model's rotor speed and engine states in its state (after the inflow).
+const FULL_ROTOR_SPEED: std::ops::Range<usize> = STATES + 3..STATES + 6;
+
 /// Which states the model keeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum ModelOrder {
@@ -91,8 +98,8 @@ impl ModelOrder {
     /// Number of states of the model.
     pub fn state_count(self) -> usize {
         match self {
-            Self::RigidBody => 9,
-            Self::Full => 15,
+            Self::RigidBody => STATES,
+            Self::Full => FULL_ROTOR_SPEED.end,
         }
     }
 
@@ -373,7 +380,7 @@ impl<'a> Problem<'a> {
     fn new(plant: &'a NonlinearPlant, trim: &Trim, opts: &LinearizeOptions) -> Self {
         let lay = &plant.layout;
         let inflow = lay.rotors[0] + 2 * plant.aircraft.rotors[0].blades;
-        let rotor_speed = lay.drivetrain + 1;
+        let rotor_speed = lay.rotor_speed();
         let mut frozen = periodic::frozen_mask(plant);
         if opts.order == ModelOrder::Full {
             frozen[inflow..inflow + 3].fill(true);
@@ -410,13 +417,12 @@ impl<'a> Problem<'a> {
         let plant = self.plant;
         let mut x = self.base.clone();
         let mut rb = plant.rigid_body(&x);
-        rb.vel_body = nalgebra::Vector3::new(z[0], z[1], z[2]);
-        rb.omega_body = nalgebra::Vector3::new(z[3], z[4], z[5]);
-        rb.ned_from_body = ned_from_body_euler(z[6], z[7], z[8]);
+        let point = PointState::from_slice(z);
+        point.apply_to(&mut rb);
         plant.set_rigid_body(&mut x, &rb);
         if self.order == ModelOrder::Full {
-            x[self.inflow..self.inflow + 3].copy_from_slice(&z[9..12]);
-            x[self.rotor_speed..self.rotor_speed + 3].copy_from_slice(&z[12..15]);
+            x[self.inflow..self.inflow + 3].copy_from_slice(&z[FULL_INFLOW]);
+            x[self.rotor_speed..self.rotor_speed + 3].copy_from_slice(&z[FULL_ROTOR_SPEED]);
         }
         let mut arr = [0.0; Controls::COUNT];
         arr.copy_from_slice(&u[..Controls::COUNT]);
@@ -432,9 +438,9 @@ impl<'a> Problem<'a> {
         );
         let md = &sol.mean_derivative;
         let mut out = Vec::with_capacity(self.order.state_count());
-        out.extend_from_slice(&md[3..6]);
-        out.extend_from_slice(&md[10..RIGID_BODY_STATES]);
-        out.extend(euler_rates(z[3], z[4], z[5], z[6], z[7]));
+        out.extend_from_slice(&md[rigid_body::VELOCITY]);
+        out.extend_from_slice(&md[rigid_body::RATES]);
+        out.extend(point.euler_rates());
         if self.order == ModelOrder::Full {
             out.extend_from_slice(&md[self.inflow..self.inflow + 3]);
             out.extend_from_slice(&md[self.rotor_speed..self.rotor_speed + 3]);
@@ -485,10 +491,7 @@ fn check_options(
 
 /// The nine rigid-body point states [u, v, w, p, q, r, φ, θ, ψ] of a plant state.
 pub fn rigid_body_point(plant: &NonlinearPlant, state: &[f64]) -> [f64; 9] {
-    let rb = plant.rigid_body(state);
-    let (phi, theta, psi) = rb.euler_rad();
-    let (v, w) = (rb.vel_body, rb.omega_body);
-    [v.x, v.y, v.z, w.x, w.y, w.z, phi, theta, psi]
+    SVector::from(PointState::of_rigid_body(&plant.rigid_body(state))).into()
 }
 
 /// The linear model of `plant` about `trim` (see the module documentation).
@@ -691,7 +694,7 @@ mod tests {
         // Differentiate the Euler angles of a quaternion advanced by the body rates.
         let (phi, theta, psi) = (0.3, -0.4, 1.1);
         let (p, q, r) = (0.2, -0.1, 0.35);
-        let att = ned_from_body_euler(phi, theta, psi);
+        let att = rigid_body::ned_from_body_euler(phi, theta, psi);
         let dt = 1e-6;
         let step = nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(p, q, r) * dt);
         let (phi2, theta2, psi2) = (att * step).euler_angles();

@@ -50,12 +50,34 @@ pub struct StateLayout {
     pub len: usize,
 }
 
+impl StateLayout {
+    /// Index of the main-rotor azimuth reference ψ (rad), the first drivetrain state.
+    pub fn azimuth(&self) -> usize {
+        self.drivetrain
+    }
+
+    /// Index of the main-rotor speed Ω (rad/s), the first of [`DrivetrainState`]'s states.
+    pub fn rotor_speed(&self) -> usize {
+        self.drivetrain + 1
+    }
+
+    /// Index of the engine torque QE (N m).
+    pub fn engine_torque(&self) -> usize {
+        self.rotor_speed() + 1
+    }
+
+    /// The states of [`DrivetrainState`] (Ω, QE, governor integral), in its array's order.
+    pub fn drivetrain_state(&self) -> std::ops::Range<usize> {
+        self.rotor_speed()..self.rotor_speed() + DrivetrainState::LEN
+    }
+}
+
 /// Integration step (s): 3.8° of rotor azimuth at 318 rpm, which resolves the blade loads
 /// around the disc; the flap modes (≈ 1/rev) and the gear are well inside RK4's stability there.
 pub const STEP_S: f64 = 0.002;
 
 /// Drivetrain states: azimuth, then the three of [`DrivetrainState`].
-pub const DRIVETRAIN_STATES: usize = 4;
+pub const DRIVETRAIN_STATES: usize = 1 + DrivetrainState::LEN;
 
 /// The nonlinear compound-helicopter plant.
 #[derive(Debug, Clone)]
@@ -323,19 +345,19 @@ impl NonlinearPlant {
 
     /// The drivetrain states of `x`.
     pub fn drivetrain_state(&self, x: &[f64]) -> DrivetrainState {
-        let d = self.layout.drivetrain;
-        DrivetrainState::from_array([x[d + 1], x[d + 2], x[d + 3]])
+        let mut a = [0.0; DrivetrainState::LEN];
+        a.copy_from_slice(&x[self.layout.drivetrain_state()]);
+        DrivetrainState::from_array(a)
     }
 
     /// Main-rotor azimuth reference ψ (rad) of `x`.
     pub fn azimuth_rad(&self, x: &[f64]) -> f64 {
-        x[self.layout.drivetrain]
+        x[self.layout.azimuth()]
     }
 
     /// Sets the drivetrain states of `x`.
     pub fn set_drivetrain_state(&self, x: &mut [f64], s: &DrivetrainState) {
-        let d = self.layout.drivetrain;
-        x[d + 1..d + 4].copy_from_slice(&s.to_array());
+        x[self.layout.drivetrain_state()].copy_from_slice(&s.to_array());
     }
 
     /// Sets the actuator positions of `x`.
@@ -385,8 +407,7 @@ impl NonlinearPlant {
         let rb = RigidBodyState::from_slice(x);
         let act = self.actuator_positions(x);
         let act_arr = act.to_array();
-        let d = lay.drivetrain;
-        let psi = x[d];
+        let psi = x[lay.azimuth()];
         let dt_state = self.drivetrain_state(x);
         let omega = dt_state.rotor_speed_rad_s;
 
@@ -540,10 +561,9 @@ impl NonlinearPlant {
         let v_dot = a_cg - w.cross(&rb.vel_body);
 
         rigid_body::kinematics(x, &rb, dx);
-        dx[3..6].copy_from_slice(v_dot.as_slice());
-        dx[10..13].copy_from_slice(w_dot.as_slice());
-        dx[d] = omega;
-        dx[d + 1..d + 4].copy_from_slice(&dt_dot.to_array());
+        rigid_body::write_accelerations(&v_dot, &w_dot, dx);
+        dx[lay.azimuth()] = omega;
+        dx[lay.drivetrain_state()].copy_from_slice(&dt_dot.to_array());
         for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(&rotor_out) {
             let nb = rotor.blades;
             for k in 0..nb {

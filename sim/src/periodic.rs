@@ -11,7 +11,7 @@
 
 use crate::controls::Controls;
 use crate::integrator::Rk4;
-use crate::nonlinear::{DRIVETRAIN_STATES, NonlinearPlant, Report};
+use crate::nonlinear::{NonlinearPlant, Report};
 use crate::plant::{Environment, Plant};
 use crate::rigid_body::RIGID_BODY_STATES;
 use std::f64::consts::PI;
@@ -60,7 +60,7 @@ pub fn frozen_mask(plant: &NonlinearPlant) -> Vec<bool> {
     let lay = &plant.layout;
     let mut m = vec![false; lay.len];
     m[..RIGID_BODY_STATES].fill(true);
-    m[lay.drivetrain + 1..lay.drivetrain + DRIVETRAIN_STATES].fill(true);
+    m[lay.drivetrain_state()].fill(true);
     m[lay.actuators..].fill(true);
     m
 }
@@ -122,7 +122,7 @@ pub fn converge_masked(
     for _ in 0..opts.settle_revolutions {
         balance_drivetrain(&mut x);
         for _ in 0..steps_per_rev {
-            rk.step_masked(plant, &mut x, controls, env, dt, Some(mask));
+            rk.step_masked(plant, &mut x, controls, env, dt, mask);
         }
     }
     balance_drivetrain(&mut x);
@@ -141,7 +141,7 @@ pub fn converge_masked(
     let mut dx = vec![0.0; x.len()];
     let mut reports = Vec::new();
     for _ in 0..steps_per_rev {
-        rk.step_masked(plant, &mut x, controls, env, dt, Some(mask));
+        rk.step_masked(plant, &mut x, controls, env, dt, mask);
         if with_reports {
             let mut r = Report::default();
             plant.evaluate(&x, controls, env, &mut dx, Some(&mut r));

@@ -1,21 +1,29 @@
 //! The plant interface shared by the nonlinear model and the LPV model: a state vector, its
 //! time derivative as a pure function of state, commands and environment, and what a runner
 //! needs of a plant (rigid-body state and actuator positions read and written, scheduling
-//! parameters, a state at rest and a level trim to start from, the measured power, its step).
+//! parameters, a state at rest and a level trim to start from, the measured power, its step,
+//! and the equations it holds over one step).
 //!
-//! Written once against this trait (generic over the plant): the integrator
-//! ([`crate::integrator::Rk4::step`]), the flight runner with its scenarios and the MAVLink
-//! vehicle (which hold one `dyn Plant`), the doublets of `lpv check`. Not generic: trim
-//! ([`crate::trim`]), the periodic solution, linearisation ([`crate::linearize`]) and the point
-//! models take the [`crate::nonlinear::NonlinearPlant`] (they balance its rotor's periodic
-//! orbit and drivetrain); the LPV plant has its trims from its tables and its Jacobian by
-//! [`crate::lpv_plant::point_derivative`]. [`Plant::advance`] lets a plant choose how one
-//! integration step is taken (the LPV plant holds its tables over it); the integrator itself
-//! is [`crate::integrator`].
+//! The plant is the equations of motion only; how they are integrated is a propagator's
+//! ([`crate::integrator::Propagator`], RK4 with its scratch buffers): a runner calls
+//! `propagator.step(&plant, ...)`, which takes the plant's equations for the step
+//! ([`Plant::step_equations`]: by default the exact [`Plant::derivative`], the LPV plant's
+//! with ρ and its interpolated tables held and its stiff rotor diagonal named) and integrates
+//! them over the step the runner chose ([`Plant::step_s`] of the state).
+//!
+//! Generic over the plant (written once against this trait, flying either plant through one
+//! `dyn Plant`): the propagators, the flight runner with its scenarios and the MAVLink vehicle,
+//! the bench's LPV timing and the doublets of `lpv check`. Not generic (they take the
+//! [`crate::nonlinear::NonlinearPlant`], whose rotor orbit and drivetrain they balance or
+//! differentiate): trim ([`crate::trim`]), the periodic solution ([`crate::periodic`]),
+//! linearisation ([`crate::linearize`]), the flap model ([`crate::flap_model`]), the point
+//! models ([`crate::point_model`]) and the LPV build; the nonlinear bench. The LPV plant has
+//! its trims from its tables ([`crate::lpv_plant::LpvPlant::trim_at`]) and its Jacobian from
+//! [`crate::lpv_plant::point_derivative`].
 
 use crate::controls::Controls;
 use crate::failures::Failures;
-use crate::integrator::Rk4;
+use crate::integrator::{Equations, Exact};
 use crate::rigid_body::RigidBodyState;
 use nalgebra::Vector3;
 
@@ -122,10 +130,29 @@ pub trait Plant {
         let _ = failures;
         None
     }
-    /// Advances `x` by one RK4 step of `dt_s`, commands and environment held over it. By
-    /// default the classical step of [`Plant::derivative`]; a plant may also hold its slowly
-    /// varying data over the step (the LPV plant holds ρ and its interpolated tables).
-    fn advance(&self, rk4: &mut Rk4, x: &mut [f64], u: &Controls, env: &Environment, dt_s: f64) {
-        rk4.step(self, x, u, env, dt_s);
+    /// The equations of motion over one step of `dt_s` (s) from `x`, commands and environment
+    /// held, handed with `x` to `propagate` (from a propagator's
+    /// [`crate::integrator::Propagator::step`], which integrates them). By default
+    /// [`Plant::derivative`] itself ([`Exact`]); a plant may also hold its slowly varying data
+    /// over the step and name a stiff diagonal (the LPV plant holds ρ and its interpolated
+    /// tables). A plant whose equations are not defined at `x` (a diverged state) may set `x`
+    /// to NaN instead of calling `propagate`.
+    fn step_equations(
+        &self,
+        x: &mut [f64],
+        u: &Controls,
+        env: &Environment,
+        dt_s: f64,
+        propagate: &mut dyn FnMut(&dyn Equations, &mut [f64]),
+    ) {
+        let _ = dt_s;
+        propagate(
+            &Exact {
+                plant: self,
+                u,
+                env,
+            },
+            x,
+        );
     }
 }

@@ -10,12 +10,22 @@
 use crate::validate::{self, ConfigError};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use serde::Deserialize;
+use std::ops::Range;
 
 /// Standard gravity (m/s²), ISO 80000-3.
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
 
-/// Number of rigid-body states in the flat state vector.
+/// Number of rigid-body states in the flat state vector: [`POSITION`], [`VELOCITY`],
+/// [`QUATERNION`], [`RATES`], the first states of every plant's state.
 pub const RIGID_BODY_STATES: usize = 13;
+/// NED position of the CG (m).
+pub const POSITION: Range<usize> = 0..3;
+/// Body-axis velocity of the CG (m/s).
+pub const VELOCITY: Range<usize> = 3..6;
+/// Attitude quaternion `ned_from_body`, w, i, j, k.
+pub const QUATERNION: Range<usize> = 6..10;
+/// Body rates p, q, r (rad/s).
+pub const RATES: Range<usize> = 10..RIGID_BODY_STATES;
 
 /// Mass properties as written in the aircraft file.
 #[derive(Debug, Clone, Deserialize)]
@@ -88,25 +98,20 @@ impl RigidBodyState {
     /// Reads 13 values: position (3), velocity (3), quaternion w, i, j, k (4), rates (3).
     /// The quaternion is renormalised (integration lets its norm drift slightly).
     pub fn from_slice(x: &[f64]) -> Self {
-        let q = Quaternion::new(x[6], x[7], x[8], x[9]);
         Self {
-            pos_ned: Vector3::new(x[0], x[1], x[2]),
-            vel_body: Vector3::new(x[3], x[4], x[5]),
-            ned_from_body: UnitQuaternion::from_quaternion(q),
-            omega_body: Vector3::new(x[10], x[11], x[12]),
+            pos_ned: Vector3::from_column_slice(&x[POSITION]),
+            vel_body: Vector3::from_column_slice(&x[VELOCITY]),
+            ned_from_body: UnitQuaternion::from_quaternion(raw_quaternion(x)),
+            omega_body: Vector3::from_column_slice(&x[RATES]),
         }
     }
 
     /// Writes the 13 values in the order of [`RigidBodyState::from_slice`].
     pub fn write(&self, x: &mut [f64]) {
-        let q = self.ned_from_body.quaternion();
-        x[0..3].copy_from_slice(self.pos_ned.as_slice());
-        x[3..6].copy_from_slice(self.vel_body.as_slice());
-        x[6] = q.w;
-        x[7] = q.i;
-        x[8] = q.j;
-        x[9] = q.k;
-        x[10..13].copy_from_slice(self.omega_body.as_slice());
+        x[POSITION].copy_from_slice(self.pos_ned.as_slice());
+        x[VELOCITY].copy_from_slice(self.vel_body.as_slice());
+        write_quaternion(self.ned_from_body.quaternion(), x);
+        x[RATES].copy_from_slice(self.omega_body.as_slice());
     }
 
     /// Euler angles (roll φ, pitch θ, yaw ψ) in radians, 3-2-1 sequence.
@@ -135,19 +140,34 @@ pub fn ned_from_body_euler(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> UnitQ
 /// the norm error, so it changes nothing when the norm is exact.
 const QUATERNION_NORM_GAIN_PER_S: f64 = 1.0;
 
-/// Writes the kinematic derivatives into `dx[0..3]` (position) and `dx[6..10]` (quaternion),
-/// reading the raw (unnormalised) quaternion from `x`.
+/// The raw (unnormalised) quaternion w, i, j, k of a state's [`QUATERNION`] entries.
+fn raw_quaternion(x: &[f64]) -> Quaternion<f64> {
+    let [w, i, j, k] = [0, 1, 2, 3].map(|n| x[QUATERNION.start + n]);
+    Quaternion::new(w, i, j, k)
+}
+
+/// Writes `q` as w, i, j, k into a state's [`QUATERNION`] entries.
+fn write_quaternion(q: &Quaternion<f64>, x: &mut [f64]) {
+    x[QUATERNION].copy_from_slice(&[q.w, q.i, q.j, q.k]);
+}
+
+/// Writes the kinematic derivatives into `dx[POSITION]` and `dx[QUATERNION]`, reading the raw
+/// (unnormalised) quaternion from `x`.
 pub fn kinematics(x: &[f64], rb: &RigidBodyState, dx: &mut [f64]) {
     let vel_ned = rb.vel_ned();
-    dx[0..3].copy_from_slice(vel_ned.as_slice());
-    let q = Quaternion::new(x[6], x[7], x[8], x[9]);
+    dx[POSITION].copy_from_slice(vel_ned.as_slice());
+    let q = raw_quaternion(x);
     let w = Quaternion::new(0.0, rb.omega_body.x, rb.omega_body.y, rb.omega_body.z);
     let norm_err = 1.0 - q.norm_squared();
     let qd = q * w * 0.5 + q * (QUATERNION_NORM_GAIN_PER_S * norm_err);
-    dx[6] = qd.w;
-    dx[7] = qd.i;
-    dx[8] = qd.j;
-    dx[9] = qd.k;
+    write_quaternion(&qd, dx);
+}
+
+/// Writes the body accelerations u̇, v̇, ẇ (m/s²) and ṗ, q̇, ṙ (rad/s²) into `dx[VELOCITY]` and
+/// `dx[RATES]`.
+pub fn write_accelerations(v_dot: &Vector3<f64>, w_dot: &Vector3<f64>, dx: &mut [f64]) {
+    dx[VELOCITY].copy_from_slice(v_dot.as_slice());
+    dx[RATES].copy_from_slice(w_dot.as_slice());
 }
 
 /// Newton–Euler: returns (u̇v̇ẇ, ṗq̇ṙ) in body axes for a total force (gravity included) and a
@@ -179,8 +199,7 @@ mod tests {
             kinematics(x, &rb, &mut dx);
             let force_body = rb.ned_from_body.inverse_transform_vector(&force_ned);
             let (vd, wd) = dynamics(mass, &rb, &force_body, &Vector3::zeros());
-            dx[3..6].copy_from_slice(vd.as_slice());
-            dx[10..13].copy_from_slice(wd.as_slice());
+            write_accelerations(&vd, &wd, &mut dx);
             dx
         };
         let add = |a: &[f64; 13], b: &[f64; 13], h: f64| {

@@ -8,6 +8,7 @@
 //! a file's, and by the plant ([`crate::lpv_plant`]), which flies A − G.
 
 use crate::lpv::{STATES, StateMatrix};
+use crate::point_state::PointState;
 use crate::rigid_body::STANDARD_GRAVITY_M_S2;
 use nalgebra::{DMatrix, SVector, Vector3};
 
@@ -17,7 +18,7 @@ pub const BODY_ROWS: usize = 6;
 /// Flap angles β0, β1c, β1s: their rows are the exact kinematics dβ/dt = β̇, not tabulated.
 pub const FLAP_ANGLES: usize = 3;
 /// Columns of the attitude φ, θ, ψ in the point states.
-pub const ATTITUDE: std::ops::Range<usize> = 6..9;
+pub const ATTITUDE: std::ops::Range<usize> = PointState::ATTITUDE;
 
 /// Rows of an `n`-state point model the plant tabulates (see [`BODY_ROWS`]).
 pub fn tabulated_rows(n: usize) -> impl Iterator<Item = usize> + Clone {
@@ -39,7 +40,9 @@ pub fn attitude_columns(x0: &[f64]) -> impl Iterator<Item = (usize, usize, f64)>
 /// z = [u, v, w, p, q, r, φ, θ, ψ].
 pub fn gravity_kinematic(z: &SVector<f64, STATES>) -> Vector3<f64> {
     let g = STANDARD_GRAVITY_M_S2;
-    let (u, v, w, p, q, r, phi, theta) = (z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]);
+    let s = PointState::from(*z);
+    let (u, v, w) = (s.u_m_s, s.v_m_s, s.w_m_s);
+    let (p, q, r, phi, theta) = (s.p_rad_s, s.q_rad_s, s.r_rad_s, s.roll_rad, s.pitch_rad);
     Vector3::new(
         -g * theta.sin() - (q * w - r * v),
         g * theta.cos() * phi.sin() - (r * u - p * w),
@@ -50,7 +53,9 @@ pub fn gravity_kinematic(z: &SVector<f64, STATES>) -> Vector3<f64> {
 /// ∂g/∂z (3×9) of [`gravity_kinematic`], in the translational rows of a 9×9 matrix.
 pub fn gravity_kinematic_jacobian(z: &SVector<f64, STATES>) -> StateMatrix {
     let g = STANDARD_GRAVITY_M_S2;
-    let (u, v, w, p, q, r, phi, theta) = (z[0], z[1], z[2], z[3], z[4], z[5], z[6], z[7]);
+    let s = PointState::from(*z);
+    let (u, v, w) = (s.u_m_s, s.v_m_s, s.w_m_s);
+    let (p, q, r, phi, theta) = (s.p_rad_s, s.q_rad_s, s.r_rad_s, s.roll_rad, s.pitch_rad);
     let (sp, cp) = phi.sin_cos();
     let (st, ct) = theta.sin_cos();
     let mut j = StateMatrix::zeros();
