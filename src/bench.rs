@@ -8,6 +8,15 @@
 //! ≈ 400 1/s (integrated exactly, so the step stays 10 ms). Every real-time factor is the
 //! median of five runs, printed with their range (`_range`): single runs vary by ±10 %.
 //!
+//! `grid16_trim_linearize_s` (with the analysis figures): the trim + linearisation of sixteen
+//! of the default grid's points (both rotor speeds at eight airspeeds spread over it) on all
+//! cores, the short figure for CI (target under 1 s); `trim_evaluations_per_point`: derivative
+//! evaluations of one level trim (its periodic solution included), the mean over 0, 30 and
+//! 68 m/s, the cost the trim's Newton iterations and periodic solutions are judged by.
+//!
+//! `--peer-rtf F` adds `nonlinear_over_peer` and `lpv_over_peer`: the real-time factors over
+//! that of a peer flight model the user measured beside this run (the binary runs no peer).
+//!
 //! `envelope_<plant>_wall_s` (with the analysis figures): wall time of the built-in `envelope`
 //! scenario flown headless on each plant (target: under 1 s on the nonlinear plant).
 //!
@@ -44,6 +53,11 @@ const LPV_SECONDS_FACTOR: f64 = 100.0;
 /// run of either plant varies by ±10 % on a shared machine.
 const REPEATS: usize = 5;
 
+/// Airspeeds of the 16-point grid figure (at each of the grid's two rotor speeds).
+const GRID16_AIRSPEEDS: usize = 8;
+/// Airspeeds (m/s) at which the cost of a trim is counted.
+const TRIM_COST_SPEEDS_M_S: [f64; 3] = [0.0, 30.0, 68.0];
+
 /// Number of histogram bins of the step-time figure.
 const HISTOGRAM_BINS: usize = 60;
 /// The histogram spans the fastest step to this quantile; slower steps are counted in its
@@ -59,6 +73,11 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             "--seconds = {} is out of range: allowed 0.1 to 3600",
             args.seconds
         );
+    }
+    if let Some(peer) = args.peer_rtf
+        && !(peer.is_finite() && (1e-3..=1e9).contains(&peer))
+    {
+        bail!("--peer-rtf = {peer} is out of range: allowed 0.001 to 1e9");
     }
     let plant = NonlinearPlant::new(aircraft_arg::load(&args.aircraft.aircraft)?);
     let env = Environment::free_air();
@@ -130,6 +149,18 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         out["grid_points"] = json!(conditions.len());
         out["grid_points_failed"] = json!(models.iter().filter(|m| m.is_err()).count());
         out["grid_trim_linearize_s"] = json!(t0.elapsed().as_secs_f64());
+        let grid16 = grid16(&conditions);
+        let t0 = Instant::now();
+        let models16 = point_model::point_models(
+            &plant,
+            &grid16,
+            &LinearizeOptions::default(),
+            threads,
+            &|| {},
+        );
+        out["grid16_trim_linearize_s"] = json!(t0.elapsed().as_secs_f64());
+        out["grid16_points_failed"] = json!(models16.iter().filter(|m| m.is_err()).count());
+        out["trim_evaluations_per_point"] = json!(trim_evaluations(&plant)?);
         let speeds: Vec<TrimCondition> = (0..79)
             .map(|i| TrimCondition::level(-10.0 + i as f64))
             .collect();
@@ -180,6 +211,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             out[format!("envelope_{name}_simulated_s")] = json!(run.verdict.figures.flight_time_s);
         }
     }
+    if let Some(peer) = args.peer_rtf {
+        out["peer_real_time_factor"] = json!(peer);
+        out["nonlinear_over_peer"] = json!(rtf / peer);
+        if let Some(lpv) = out.get("lpv_real_time_factor").and_then(|v| v.as_f64()) {
+            out["lpv_over_peer"] = json!(lpv / peer);
+        }
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
@@ -188,6 +226,33 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Sixteen of the grid's conditions for the short trim + linearisation figure: both rotor
+/// speeds at eight airspeeds spread evenly over the grid (its first and last included).
+fn grid16(conditions: &[TrimCondition]) -> Vec<TrimCondition> {
+    let mut speeds: Vec<f64> = conditions.iter().map(|c| c.airspeed_m_s).collect();
+    speeds.dedup();
+    let n = speeds.len();
+    let picked: Vec<f64> = (0..GRID16_AIRSPEEDS.min(n))
+        .map(|i| speeds[i * (n - 1) / (GRID16_AIRSPEEDS - 1).max(1)])
+        .collect();
+    conditions
+        .iter()
+        .filter(|c| picked.contains(&c.airspeed_m_s))
+        .cloned()
+        .collect()
+}
+
+/// Mean derivative evaluations of one level trim (with its periodic solution), over
+/// [`TRIM_COST_SPEEDS_M_S`], counted on this thread.
+fn trim_evaluations(plant: &NonlinearPlant) -> Result<f64> {
+    let before = sim::nonlinear::evaluations();
+    for v in TRIM_COST_SPEEDS_M_S {
+        sim::trim::trim(plant, &TrimCondition::level(v), None)?;
+    }
+    let n = sim::nonlinear::evaluations() - before;
+    Ok(n as f64 / TRIM_COST_SPEEDS_M_S.len() as f64)
 }
 
 /// The median and the range of [`REPEATS`] measurements.

@@ -425,6 +425,11 @@ pub struct BenchArgs {
     /// Skip the analysis figures (default-grid trim and linearisation, 79-speed modal sweep).
     #[arg(long)]
     pub skip_analysis: bool,
+    /// Real-time factor of a peer flight model measured beside this run (e.g. a rotor-disc
+    /// model on the same machine in the same minute); adds `nonlinear_over_peer` and
+    /// `lpv_over_peer`.
+    #[arg(long, value_name = "RTF")]
+    pub peer_rtf: Option<f64>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

@@ -57,6 +57,17 @@ pub const STEP_S: f64 = 0.002;
 /// Drivetrain states: azimuth, then the three of [`DrivetrainState`].
 pub const DRIVETRAIN_STATES: usize = 4;
 
+thread_local! {
+    /// Derivative evaluations of any nonlinear plant on this thread (see [`evaluations`]).
+    static EVALUATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// How many times [`NonlinearPlant::evaluate`] has run on the calling thread: the cost
+/// measure of trims, periodic solutions and linearisations (the bench reports it per trim).
+pub fn evaluations() -> u64 {
+    EVALUATIONS.with(|n| n.get())
+}
+
 /// The nonlinear compound-helicopter plant.
 #[derive(Debug, Clone)]
 pub struct NonlinearPlant {
@@ -380,6 +391,7 @@ impl NonlinearPlant {
         dx: &mut [f64],
         mut report: Option<&mut Report>,
     ) {
+        EVALUATIONS.with(|n| n.set(n.get() + 1));
         let ac = &self.aircraft;
         let lay = &self.layout;
         let rb = RigidBodyState::from_slice(x);
