@@ -12,14 +12,15 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_6, PI};
 const TAN_15_DEG: f64 = 0.267_949_192_431_122_7;
 const SQRT_3: f64 = 1.732_050_807_568_877_2;
 
-/// atan(t) for t ∈ [0, 1].
-#[inline]
+/// atan(t) for t ∈ [0, 1]. Branch-free (both reductions are selected, not jumped to), so
+/// the blade-element loops that call it run in vector lanes.
+#[inline(always)]
 fn atan_unit(t: f64) -> f64 {
-    let (offset, u) = if t > TAN_15_DEG {
-        (FRAC_PI_6, (SQRT_3 * t - 1.0) / (SQRT_3 + t))
-    } else {
-        (0.0, t)
-    };
+    let reduce = t > TAN_15_DEG;
+    let offset = if reduce { FRAC_PI_6 } else { 0.0 };
+    let num = if reduce { SQRT_3 * t - 1.0 } else { t };
+    let den = if reduce { SQRT_3 + t } else { 1.0 };
+    let u = num / den;
     let u2 = u * u;
     let series = u
         * (1.0
@@ -29,26 +30,22 @@ fn atan_unit(t: f64) -> f64 {
 }
 
 /// The angle of the point (x, y) in (−π, π], as `f64::atan2(y, x)`, to within 10⁻⁸ rad.
-/// Returns 0 at the origin and NaN for NaN input.
-#[inline]
+/// Returns 0 at the origin and NaN for NaN input. Branch-free, as [`atan_unit`].
+#[inline(always)]
 pub fn atan2(y: f64, x: f64) -> f64 {
     let ax = x.abs();
     let ay = y.abs();
     let mx = ax.max(ay);
-    if mx == 0.0 {
-        return 0.0;
-    }
-    if y.is_nan() || x.is_nan() {
-        return f64::NAN;
-    }
-    let mut r = atan_unit(ax.min(ay) / mx);
-    if ay > ax {
-        r = FRAC_PI_2 - r;
-    }
-    if x < 0.0 {
-        r = PI - r;
-    }
-    if y < 0.0 { -r } else { r }
+    let r = atan_unit(ax.min(ay) / mx);
+    let r = if ay > ax { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
+    let r = if y < 0.0 { -r } else { r };
+    let r = if y.is_nan() || x.is_nan() {
+        f64::NAN
+    } else {
+        r
+    };
+    if mx == 0.0 { 0.0 } else { r }
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ pub mod aerofoil;
 pub mod aircraft;
 pub mod angle;
 pub mod atmosphere;
+pub mod blade_element;
 pub mod controls;
 pub mod drivetrain;
 pub mod failures;

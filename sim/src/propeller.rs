@@ -49,7 +49,7 @@
 //! stopped rotor is not singular (the inflow state then means vi / that speed).
 
 use crate::aerofoil::Aerofoil;
-use crate::fastmath;
+use crate::blade_element::{self, BladeElements, BladeFlow};
 use crate::loads::{AirData, Loads};
 use crate::validate::{self, ConfigError};
 use crate::vortex_ring;
@@ -145,16 +145,6 @@ pub fn zero_thrust_pa_rad(
     }
 }
 
-/// One radial strip of a blade, with its constants precomputed.
-#[derive(Debug, Clone, PartialEq)]
-struct Element {
-    radius_m: f64,
-    /// Chord × strip width (m²).
-    area_m2: f64,
-    /// θtw·(r/R − 0.75) (rad), added to the 0.75 R pitch.
-    twist_rad: f64,
-}
-
 /// One azimuth station: unit vectors in body axes.
 #[derive(Debug, Clone, PartialEq)]
 struct Station {
@@ -188,7 +178,9 @@ pub struct Propeller {
     /// Disc area πR² (m²).
     pub disc_area_m2: f64,
     aerofoil: Aerofoil,
-    elements: Vec<Element>,
+    /// The radial strips of a blade: radius from the shaft (m), twist θtw·(r/R − 0.75) added
+    /// to the 0.75 R pitch (rad), lift fraction 1, and weight chord × strip width (m²).
+    elements: BladeElements,
     stations: Vec<Station>,
     /// blades / azimuth_stations.
     blade_weight: f64,
@@ -272,16 +264,18 @@ impl Propeller {
         )? as usize;
 
         let dr = (radius_m - root_cutout_m) / n_el as f64;
-        let elements = (0..n_el)
-            .map(|i| {
-                let r = root_cutout_m + (i as f64 + 0.5) * dr;
-                Element {
-                    radius_m: r,
-                    area_m2: chord_m * dr,
-                    twist_rad: twist_rad * (r / radius_m - 0.75),
-                }
-            })
+        let radius: Vec<f64> = (0..n_el)
+            .map(|i| root_cutout_m + (i as f64 + 0.5) * dr)
             .collect();
+        let elements = BladeElements {
+            twist_rad: radius
+                .iter()
+                .map(|r| twist_rad * (r / radius_m - 0.75))
+                .collect(),
+            lift: vec![1.0; n_el],
+            weight: vec![chord_m * dr; n_el],
+            radius_m: radius,
+        };
         // In-plane basis: any unit vector normal to the thrust axis, and the third of the triad.
         let helper = if thrust_axis_body.x.abs() < 0.9 {
             Vector3::x()
@@ -365,23 +359,28 @@ impl Propeller {
             let ut_hub = vel_hub_body.dot(&st.tangential_body);
             let up_rate = air.omega_body.dot(&st.thrust_lever_body);
             let (mut t, mut f, mut rt) = (0.0, 0.0, 0.0);
-            for el in &self.elements {
-                let r = el.radius_m;
-                let ut = ut_hub + r * spin;
-                let up = up_hub + r * up_rate;
-                let u2 = ut * ut + up * up;
-                let u = u2.sqrt();
-                // (wrapped to ±π by the aerofoil lookup)
-                let alpha = pitch_rad + el.twist_rad - fastmath::atan2(up, ut);
-                let (cl, cd) = self.aerofoil.coefficients(alpha, u * inv_a);
-                let qu = half_rho * u * el.area_m2;
-                let d_thrust = qu * (cl * ut - cd * up);
-                let d_tangential = -qu * (cl * up + cd * ut);
-                t += d_thrust;
-                f += d_tangential;
-                rt += r * d_thrust;
-                torque_sum -= r * d_tangential;
-            }
+            let flow = BladeFlow {
+                along_m_s: ut_hub,
+                along_per_m: spin,
+                normal_m_s: up_hub,
+                normal_per_m: up_rate,
+                pitch_rad,
+                inv_sound_s_m: inv_a,
+                scale: half_rho,
+            };
+            let radius = &self.elements.radius_m;
+            blade_element::section_forces(
+                &self.aerofoil,
+                &self.elements,
+                &flow,
+                |j, d_tangential, d_thrust| {
+                    let r = radius[j];
+                    t += d_thrust;
+                    f += d_tangential;
+                    rt += r * d_thrust;
+                    torque_sum -= r * d_tangential;
+                },
+            );
             thrust_sum += t;
             force_body += st.tangential_body * f;
             lever_moment_body += st.thrust_lever_body * rt;
@@ -496,6 +495,7 @@ impl Propeller {
 mod tests {
     use super::*;
     use crate::aerofoil::RawAerofoil;
+    use crate::fastmath;
     use crate::vortex_ring::*;
     use approx::assert_relative_eq;
 
@@ -975,10 +975,10 @@ mod tests {
         let sense = p.spin_axis_body.dot(&p.thrust_axis_body);
         let mut total = Loads::default();
         for st in &p.stations {
-            for el in &p.elements {
-                let point = p.position_body + st.radial_body * el.radius_m;
+            for (j, &radius) in p.elements.radius_m.iter().enumerate() {
+                let point = p.position_body + st.radial_body * radius;
                 let vel_el = a.point_vel_air_body(&point)
-                    + (p.spin_axis_body * speed).cross(&(st.radial_body * el.radius_m));
+                    + (p.spin_axis_body * speed).cross(&(st.radial_body * radius));
                 let wind = -vel_el - p.thrust_axis_body * (inflow * tip);
                 let wind = wind - st.radial_body * wind.dot(&st.radial_body);
                 let u = wind.norm();
@@ -986,10 +986,10 @@ mod tests {
                 let lift_dir = drag_dir.cross(&st.radial_body) * sense;
                 let ut = -wind.dot(&st.tangential_body);
                 let up = -wind.dot(&p.thrust_axis_body);
-                let alpha = pitch + el.twist_rad - fastmath::atan2(up, ut);
+                let alpha = pitch + p.elements.twist_rad[j] - fastmath::atan2(up, ut);
                 let (cl, cd) = p.aerofoil.coefficients(alpha, u / SOUND);
                 let f = (lift_dir * cl + drag_dir * cd)
-                    * (0.5 * RHO * u * u * el.area_m2 * p.blade_weight);
+                    * (0.5 * RHO * u * u * p.elements.weight[j] * p.blade_weight);
                 total += Loads::at_point(f, &point);
             }
         }

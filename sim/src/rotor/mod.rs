@@ -37,6 +37,7 @@ pub mod inflow;
 mod tests;
 
 use crate::aerofoil::Aerofoil;
+use crate::blade_element::{self, BladeElements, BladeFlow};
 use crate::loads::{AirData, Loads, Wake};
 use crate::validate::{self, ConfigError};
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
@@ -45,6 +46,8 @@ use std::f64::consts::PI;
 
 /// Most blades a rotor may have (fixed-size per-blade scratch in the hot path).
 pub const MAX_BLADES: usize = 8;
+/// Most blade elements a rotor blade may have.
+pub const MAX_ELEMENTS: usize = 100;
 /// Most lifting rotors an aircraft may have (fixed-size per-rotor scratch in the hot path).
 pub const MAX_ROTORS: usize = 4;
 
@@ -125,11 +128,13 @@ pub struct Rotor {
     pub tip_loss_factor: f64,
     pub gear_ratio: f64,
     pub aerofoil: Aerofoil,
-    /// Element midpoints measured from the hinge (m) and their width (m).
-    element_rho_m: Vec<f64>,
+    /// The elements: midpoints measured from the hinge (m), twist θtw (e + ρ)/R added to the
+    /// collective and cyclic (rad), the fraction of each element's span inboard of the
+    /// tip-loss radius B·R (1 inside, 0 outside), weight 1 (the dynamic-pressure scale
+    /// ½ρ c Δr is the blade's).
+    elements: BladeElements,
+    /// Width of every element (m).
     element_width_m: f64,
-    /// Fraction of each element's span inboard of the tip-loss radius B·R (1 inside, 0 outside).
-    element_lift: Vec<f64>,
 }
 
 impl Rotor {
@@ -174,11 +179,11 @@ impl Rotor {
         let precone = validate::in_range(&k("precone_deg"), raw.precone_deg, -10.0, 10.0)?;
         let mb = validate::positive(&k("blade_mass_kg"), raw.blade_mass_kg, 5000.0)?;
         let n = raw.elements;
-        if !(10..=100).contains(&n) {
+        if !(10..=MAX_ELEMENTS).contains(&n) {
             return Err(ConfigError::OutOfRange {
                 key: k("elements"),
                 value: n as f64,
-                allowed: "10 to 100".into(),
+                allowed: format!("10 to {MAX_ELEMENTS}"),
             });
         }
         let tip = validate::in_range(&k("tip_loss_factor"), raw.tip_loss_factor, 0.8, 1.0)?;
@@ -208,6 +213,11 @@ impl Rotor {
             .iter()
             .map(|&rho| ((tip * r - (rho + e - 0.5 * width)) / width).clamp(0.0, 1.0))
             .collect();
+        let twist_rad = twist.to_radians();
+        let element_twist = element_rho_m
+            .iter()
+            .map(|&rho| twist_rad * (e + rho) / r)
+            .collect();
         Ok(Self {
             name: raw.name.clone(),
             hub_body,
@@ -230,9 +240,13 @@ impl Rotor {
             tip_loss_factor: tip,
             gear_ratio: gear,
             aerofoil,
-            element_rho_m,
+            elements: BladeElements {
+                weight: vec![1.0; n],
+                radius_m: element_rho_m,
+                twist_rad: element_twist,
+                lift: element_lift,
+            },
             element_width_m: width,
-            element_lift,
         })
     }
 
@@ -398,26 +412,26 @@ impl Rotor {
             let cyclic = -s * input.a1_rad * cp - input.b1_rad * sp;
             let pitch_base = input.theta0_rad + cyclic;
 
+            let flow = BladeFlow {
+                along_m_s: at,
+                along_per_m: bt,
+                normal_m_s: an,
+                normal_per_m: bn,
+                pitch_rad: pitch_base,
+                inv_sound_s_m: inv_sound,
+                scale: half_rho_c_dr,
+            };
             let (mut sft, mut sfn, mut srft, mut srfn, mut st_r) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for (j, &rho) in self.element_rho_m.iter().enumerate() {
-                let ut = at + rho * bt;
-                let up = an + rho * bn;
-                let w2 = ut * ut + up * up;
-                let w = w2.sqrt();
-                let theta = pitch_base + self.twist_rad * (e + rho) / r;
-                let alpha = theta - crate::fastmath::atan2(up, ut);
-                let (cl, cd) = self.aerofoil.coefficients(alpha, w * inv_sound);
-                let cl = cl * self.element_lift[j];
-                let kq = half_rho_c_dr * w;
-                let ft = -kq * (cl * up + cd * ut);
-                let fn_ = kq * (cl * ut - cd * up);
+            let radius = &self.elements.radius_m;
+            blade_element::section_forces(&self.aerofoil, &self.elements, &flow, |j, ft, fn_| {
+                let rho = radius[j];
                 sft += ft;
                 sfn += fn_;
                 srft += rho * ft;
                 srfn += rho * fn_;
                 // Thrust of the element times its radius in the disc plane.
                 st_r += fn_ * cb * (e + rho * cb);
-            }
+            });
             let f_blade = e_t * sft + e_n * sfn;
             force_h += f_blade;
             moment_hub_h += h.cross(&f_blade) + e_s.cross(&(e_t * srft + e_n * srfn));
