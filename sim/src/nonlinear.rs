@@ -540,13 +540,18 @@ impl NonlinearPlant {
         let moment = total.moment_body + first_moment.cross(&gravity_body) + drive_reaction
             - w.cross(&(inertia * w));
         rhs += Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
-        // A singular mass matrix (no aircraft the file validation accepts has one) gives NaN
-        // accelerations, which every runner's non-finite check reports and stops on; zeros
+        // The mass matrix is symmetric positive definite (the kinetic energy of airframe and
+        // blades), so Cholesky solves it; LU is the fallback should rounding ever make it not
+        // so. A singular mass matrix (no aircraft the file validation accepts has one) gives
+        // NaN accelerations, which every runner's non-finite check reports and stops on; zeros
         // would fly on as if nothing had happened.
-        let y = m_eff
-            .lu()
-            .solve(&rhs)
-            .unwrap_or_else(|| Vector6::repeat(f64::NAN));
+        let y = match m_eff.cholesky() {
+            Some(c) => c.solve(&rhs),
+            None => m_eff
+                .lu()
+                .solve(&rhs)
+                .unwrap_or_else(|| Vector6::repeat(f64::NAN)),
+        };
         let a_cg = Vector3::new(y[0], y[1], y[2]);
         let w_dot = Vector3::new(y[3], y[4], y[5]);
         let v_dot = a_cg - w.cross(&rb.vel_body);

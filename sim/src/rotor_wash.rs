@@ -108,6 +108,9 @@ pub fn wake_weight(wake: &Wake, point_body: &Vector3<f64>) -> f64 {
 /// zero outside it and above the disc. The point's velocity relative to the local air is its
 /// velocity relative to the undisturbed air **minus** this.
 pub fn wash_velocity_body(wake: &Wake, point_body: &Vector3<f64>, factor: f64) -> Vector3<f64> {
+    if factor == 0.0 {
+        return Vector3::zeros(); // a component outside the wake by design
+    }
     let weight = wake_weight(wake, point_body);
     if weight == 0.0 {
         return Vector3::zeros();

@@ -135,6 +135,9 @@ pub struct Rotor {
     elements: BladeElements,
     /// Width of every element (m).
     element_width_m: f64,
+    /// (sin, cos) of the azimuth between neighbouring blades, 2π/Nb: each blade's azimuth
+    /// sine and cosine follow from the previous blade's by this rotation.
+    blade_spacing_sin_cos: (f64, f64),
 }
 
 impl Rotor {
@@ -247,6 +250,7 @@ impl Rotor {
                 lift: element_lift,
             },
             element_width_m: width,
+            blade_spacing_sin_cos: (2.0 * PI / raw.blades as f64).sin_cos(),
         })
     }
 
@@ -389,9 +393,13 @@ impl Rotor {
         let mut inertia_h = Matrix3::zeros();
         let (mut thrust, mut c_s, mut c_c) = (0.0, 0.0, 0.0);
 
+        let (sin_step, cos_step) = self.blade_spacing_sin_cos;
+        let (mut sp, mut cp) = psi0.sin_cos();
         for k in 0..nb {
-            let psi = psi0 + 2.0 * PI * k as f64 / nb as f64;
-            let (sp, cp) = psi.sin_cos();
+            if k > 0 {
+                // The next blade's azimuth, ψ_k = ψ_{k−1} + 2π/Nb.
+                (sp, cp) = (sp * cos_step + cp * sin_step, cp * cos_step - sp * sin_step);
+            }
             let beta = input.flap[k];
             let beta_dot = input.flap_rate[k];
             let (sb, cb) = beta.sin_cos();
