@@ -233,9 +233,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 fn grid16(conditions: &[TrimCondition]) -> Vec<TrimCondition> {
     let mut speeds: Vec<f64> = conditions.iter().map(|c| c.airspeed_m_s).collect();
     speeds.dedup();
-    let n = speeds.len();
-    let picked: Vec<f64> = (0..GRID16_AIRSPEEDS.min(n))
-        .map(|i| speeds[i * (n - 1) / (GRID16_AIRSPEEDS - 1).max(1)])
+    let (n, m) = (speeds.len(), GRID16_AIRSPEEDS.min(speeds.len()));
+    let picked: Vec<f64> = (0..m)
+        .map(|i| speeds[i * (n - 1) / (m - 1).max(1)])
         .collect();
     conditions
         .iter()
@@ -351,6 +351,34 @@ fn step_time_figure(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grid16_takes_both_rotor_speeds_at_eight_spread_airspeeds() {
+        let grid = Grid {
+            airspeed_m_s: sim::grid::DEFAULT_AIRSPEEDS_M_S.to_vec(),
+            rotor_speed_rad_s: vec![28.0, 33.0],
+        };
+        let all: Vec<TrimCondition> = grid
+            .points()
+            .iter()
+            .map(|&(v, w)| TrimCondition {
+                rotor_speed_rad_s: Some(w),
+                ..TrimCondition::level(v)
+            })
+            .collect();
+        let picked = grid16(&all);
+        assert_eq!(picked.len(), 16);
+        let speeds: Vec<f64> = picked.iter().step_by(2).map(|c| c.airspeed_m_s).collect();
+        assert_eq!(speeds, [-10.0, 5.0, 14.0, 20.0, 26.0, 32.0, 40.0, 68.0]);
+        assert!(
+            picked
+                .chunks(2)
+                .all(|p| p[0].rotor_speed_rad_s == Some(28.0)
+                    && p[1].rotor_speed_rad_s == Some(33.0))
+        );
+        // A grid of fewer airspeeds is taken whole.
+        assert_eq!(grid16(&all[..6]).len(), 6);
+    }
 
     #[test]
     fn histogram_counts_into_equal_bins() {
