@@ -79,6 +79,17 @@ pub const STEP_S: f64 = 0.002;
 /// Drivetrain states: azimuth, then the three of [`DrivetrainState`].
 pub const DRIVETRAIN_STATES: usize = 1 + DrivetrainState::LEN;
 
+thread_local! {
+    /// Derivative evaluations of any nonlinear plant on this thread (see [`evaluations`]).
+    static EVALUATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// How many times [`NonlinearPlant::evaluate`] has run on the calling thread: the cost
+/// measure of trims, periodic solutions and linearisations (the bench reports it per trim).
+pub fn evaluations() -> u64 {
+    EVALUATIONS.with(|n| n.get())
+}
+
 /// The nonlinear compound-helicopter plant.
 #[derive(Debug, Clone)]
 pub struct NonlinearPlant {
@@ -402,6 +413,7 @@ impl NonlinearPlant {
         dx: &mut [f64],
         mut report: Option<&mut Report>,
     ) {
+        EVALUATIONS.with(|n| n.set(n.get() + 1));
         let ac = &self.aircraft;
         let lay = &self.layout;
         let rb = RigidBodyState::from_slice(x);
@@ -549,13 +561,18 @@ impl NonlinearPlant {
         let moment = total.moment_body + first_moment.cross(&gravity_body) + drive_reaction
             - w.cross(&(inertia * w));
         rhs += Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
-        // A singular mass matrix (no aircraft the file validation accepts has one) gives NaN
-        // accelerations, which every runner's non-finite check reports and stops on; zeros
+        // The mass matrix is symmetric positive definite (the kinetic energy of airframe and
+        // blades), so Cholesky solves it; LU is the fallback should rounding ever make it not
+        // so. A singular mass matrix (no aircraft the file validation accepts has one) gives
+        // NaN accelerations, which every runner's non-finite check reports and stops on; zeros
         // would fly on as if nothing had happened.
-        let y = m_eff
-            .lu()
-            .solve(&rhs)
-            .unwrap_or_else(|| Vector6::repeat(f64::NAN));
+        let y = match m_eff.cholesky() {
+            Some(c) => c.solve(&rhs),
+            None => m_eff
+                .lu()
+                .solve(&rhs)
+                .unwrap_or_else(|| Vector6::repeat(f64::NAN)),
+        };
         let a_cg = Vector3::new(y[0], y[1], y[2]);
         let w_dot = Vector3::new(y[3], y[4], y[5]);
         let v_dot = a_cg - w.cross(&rb.vel_body);
