@@ -23,6 +23,7 @@ use sim::integrator::Rk4;
 use sim::lpv::LpvModel;
 use sim::lpv_plant::LpvPlant;
 use sim::nonlinear::NonlinearPlant;
+use sim::plant::Schedule;
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
 use sim::wind::{Wind, WindConfig};
@@ -174,7 +175,10 @@ impl Flight {
                 air_vel_body_m_s: Vector3::zeros(),
                 ned_from_body: Default::default(),
                 omega_body_rad_s: Vector3::zeros(),
-                rotor_speed_rad_s: 0.0,
+                schedule: Schedule {
+                    airspeed_m_s: 0.0,
+                    rotor_speed_rad_s: 0.0,
+                },
                 power_fraction: 0.0,
                 height_agl_m: 0.0,
                 on_ground: true,
@@ -244,7 +248,6 @@ impl Flight {
     fn measure(&self) -> VehicleState {
         let plant = self.plant.0.as_ref();
         let rb = plant.rigid_body(&self.x);
-        let schedule = plant.schedule(&self.x, &self.env);
         let (height_agl_m, on_ground) = gear_height(&self.aircraft, &rb, self.env.ground_down_m);
         // A plant without a drivetrain (the LPV model) reports no power.
         let power_fraction = plant.power_fraction(&self.x).unwrap_or(0.0);
@@ -255,7 +258,7 @@ impl Flight {
             air_vel_body_m_s: rb.vel_body - self.env.wind_body(&rb),
             ned_from_body: rb.ned_from_body,
             omega_body_rad_s: rb.omega_body,
-            rotor_speed_rad_s: schedule.rotor_speed_rad_s,
+            schedule: plant.schedule(&self.x, &self.env),
             power_fraction,
             height_agl_m,
             on_ground,

@@ -67,7 +67,6 @@ fn analyse(
         a,
         b,
         x0,
-        airspeed_m_s: v,
         rotor_speed_rad_s: omega,
     };
     let result = closed_loop::analyse_point(point, setup.aircraft, setup.gains, setup.lost)

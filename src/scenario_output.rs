@@ -95,7 +95,7 @@ fn rows(run: &Run) -> Vec<[f64; 36]> {
                 s.commands.pa_rad.to_degrees(),
                 s.propeller_pitch_rad[0].to_degrees(),
                 s.propeller_pitch_rad[1].to_degrees(),
-                st.rotor_speed_rad_s / RAD_S_PER_RPM,
+                st.rotor_speed_rad_s() / RAD_S_PER_RPM,
                 st.power_fraction,
                 f64::from(u8::from(st.on_ground)),
                 st.height_agl_m,

@@ -39,13 +39,26 @@ fn lpv() -> &'static LpvModel {
 }
 
 /// The LPV model's point at (V, Ω) as the closed-loop analysis takes it.
-fn frozen(i: &Interpolated, airspeed_m_s: f64, rotor_speed_rad_s: f64) -> FrozenPoint<'_> {
+fn frozen(i: &Interpolated, rotor_speed_rad_s: f64) -> FrozenPoint<'_> {
     FrozenPoint {
         a: &i.a,
         b: &i.b,
         x0: &i.x0,
-        airspeed_m_s,
         rotor_speed_rad_s,
+    }
+}
+
+/// Every node's trim state has its node's speed as its scheduling speed, so the tables and
+/// the gains designed on them are read where they were made.
+#[test]
+fn every_node_trim_schedules_at_its_node_speed() {
+    for n in &lpv().nodes {
+        let v = sim::schedule::of_point_trim(n.x0.as_slice());
+        assert!(
+            (v - n.airspeed_m_s).abs() < 1e-12,
+            "node at {} m/s: {v}",
+            n.airspeed_m_s
+        );
     }
 }
 
@@ -139,16 +152,15 @@ fn reallocated_schedules_meet_the_thresholds_without_their_actuator() {
         for v in [0.0, 30.0, 68.0] {
             let omega = aircraft.drivetrain.reference_rad_s(v);
             let i = lpv().interpolate(v, omega, EdgePolicy::Clamp).unwrap();
-            let cl =
-                closed_loop::analyse_point(frozen(&i, v, omega), &aircraft, &gains, Some(lost))
-                    .expect("eigenvalues");
+            let cl = closed_loop::analyse_point(frozen(&i, omega), &aircraft, &gains, Some(lost))
+                .expect("eigenvalues");
             let failures = cl.failures(&Thresholds::default());
             assert!(
                 failures.is_empty(),
                 "without {} at {v} m/s: {failures:?}",
                 r.lost
             );
-            let model = design::DesignModel::new(&i.a, &i.b, &i.x0, &aircraft, v, Some(lost));
+            let model = design::DesignModel::new(&i.a, &i.b, &i.x0, &aircraft, Some(lost));
             assert!(
                 model
                     .b
@@ -167,7 +179,7 @@ fn closed_loop_meets_the_thresholds_at_hover_30_and_68_m_s() {
     for v in [0.0, 30.0, 68.0] {
         let omega = aircraft.drivetrain.reference_rad_s(v);
         let i = lpv().interpolate(v, omega, EdgePolicy::Clamp).unwrap();
-        let cl = closed_loop::analyse_point(frozen(&i, v, omega), &aircraft, &gains, None)
+        let cl = closed_loop::analyse_point(frozen(&i, omega), &aircraft, &gains, None)
             .expect("eigenvalues");
         let failures = cl.failures(&Thresholds::default());
         assert!(failures.is_empty(), "{v} m/s: {failures:?}");

@@ -217,7 +217,8 @@ pub struct CollectiveLaw {
 impl CollectiveLaw {
     /// The SCAS's `command` with θ0 and Pa replaced for this phase, for `aircraft` (its
     /// governor schedule, collective and Pa ranges, propellers) and the autorotation's
-    /// `limits`. The rotor speed held is the governor's schedule at the airspeed.
+    /// `limits`. The rotor speed held is the governor's schedule at the true airspeed (the
+    /// governor's own argument, [`sim::schedule`]).
     pub fn shape(
         &mut self,
         aircraft: &Aircraft,
@@ -228,10 +229,8 @@ impl CollectiveLaw {
         command: Controls,
     ) -> Controls {
         let range = &aircraft.actuators.channels[3];
-        let reference = aircraft
-            .drivetrain
-            .reference_rad_s(state.scheduling_airspeed_m_s().abs());
-        let error = state.rotor_speed_rad_s - reference;
+        let reference = aircraft.drivetrain.reference_rad_s(state.airspeed_m_s());
+        let error = state.rotor_speed_rad_s() - reference;
         let integral = self
             .theta0_integral_rad
             .get_or_insert(state.controls.theta0_rad - ROTOR_KP * error);
@@ -257,7 +256,7 @@ impl CollectiveLaw {
         }
         .clamp(range.min_rad, range.max_rad);
         let airspeed = state.airspeed_m_s();
-        let pa = zero_thrust_pa_rad(&aircraft.propellers, airspeed, state.rotor_speed_rad_s);
+        let pa = zero_thrust_pa_rad(&aircraft.propellers, airspeed, state.rotor_speed_rad_s());
         let pa_range = &aircraft.actuators.channels[4];
         Controls {
             theta0_rad: theta0,
@@ -270,6 +269,7 @@ impl CollectiveLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sim::plant::Schedule;
     use sim::rigid_body::ned_from_body_euler;
 
     /// Level flight north at `speed` (air = ground), `height` m up, rotor at `omega`.
@@ -281,7 +281,10 @@ mod tests {
             air_vel_body_m_s: Vector3::new(speed, 0.0, 0.0),
             ned_from_body: ned_from_body_euler(0.0, 0.0, 0.0),
             omega_body_rad_s: Vector3::zeros(),
-            rotor_speed_rad_s: omega,
+            schedule: Schedule {
+                airspeed_m_s: speed,
+                rotor_speed_rad_s: omega,
+            },
             power_fraction: 0.0,
             height_agl_m: height,
             on_ground: false,

@@ -179,13 +179,13 @@ pub fn analyse(model: &DesignModel, g: &DMatrix<f64>) -> Option<ClosedLoop> {
 }
 
 /// A frozen point of the LPV model or of a fresh linearisation: (A, B) about the trim x0 at
-/// (V, Ω).
+/// rotor speed Ω; the SCAS's gains are read at x0's scheduling speed
+/// ([`sim::schedule::of_point_trim`]), as in flight.
 #[derive(Debug, Clone, Copy)]
 pub struct FrozenPoint<'a> {
     pub a: &'a StateMatrix,
     pub b: &'a InputMatrix,
     pub x0: &'a SVector<f64, STATES>,
-    pub airspeed_m_s: f64,
     pub rotor_speed_rad_s: f64,
 }
 
@@ -197,9 +197,8 @@ pub fn analyse_point(
     gains: &GainSchedule,
     lost: Option<usize>,
 ) -> Option<ClosedLoop> {
-    let v = point.airspeed_m_s;
-    let model = DesignModel::new(point.a, point.b, point.x0, aircraft, v, lost);
-    let s = gains.at_without(lost, v, point.rotor_speed_rad_s);
+    let model = DesignModel::new(point.a, point.b, point.x0, aircraft, lost);
+    let s = gains.at_without(lost, model.airspeed_m_s, point.rotor_speed_rad_s);
     analyse(&model, &law_matrix(&s.feedback_gain, &s.integral_gain))
 }
 

@@ -185,19 +185,23 @@ pub struct DesignModel {
     pub a: DMatrix<f64>,
     /// 19 × 5: per channel.
     pub b: DMatrix<f64>,
+    /// The scheduling speed V of the trim x0 ([`sim::schedule::of_point_trim`], m/s): where
+    /// the yaw split is read and, flying this point, the SCAS looks its gains up.
+    pub airspeed_m_s: f64,
 }
 
 impl DesignModel {
-    /// The design model of a point model (A, B about the trim x0) of `aircraft` at airspeed V,
-    /// flown with every actuator or without the `lost` one ([`command_mix`]).
+    /// The design model of a point model (A, B about the trim x0) of `aircraft` at the
+    /// scheduling speed of x0, flown with every actuator or without the `lost` one
+    /// ([`command_mix`]).
     pub fn new(
         a: &SMatrix<f64, STATES, STATES>,
         b: &SMatrix<f64, STATES, INPUTS>,
         x0: &SVector<f64, STATES>,
         aircraft: &Aircraft,
-        airspeed_m_s: f64,
         lost: Option<usize>,
     ) -> Self {
+        let airspeed_m_s = sim::schedule::of_point_trim(x0.as_slice());
         let (k_pd, k_r) = yaw_split(&aircraft.trim, airspeed_m_s);
         let mix = command_mix(k_pd, k_r, lost);
         let c = tracked_jacobian(x0);
@@ -214,7 +218,11 @@ impl DesignModel {
         }
         am.view_mut((FEEDBACK, 0), (TRACKED_COUNT, STATES))
             .copy_from(&c);
-        Self { a: am, b: bm }
+        Self {
+            a: am,
+            b: bm,
+            airspeed_m_s,
+        }
     }
 
     /// The closed-loop state matrix A + B G for the command law v = G x.
@@ -277,7 +285,7 @@ fn design_node(
     lost: Option<usize>,
 ) -> Result<NodeLaw, DesignError> {
     let (a, b, x0) = (n.a, n.b, n.x0);
-    let model = DesignModel::new(&a, &b, &x0, aircraft, n.airspeed_m_s, lost);
+    let model = DesignModel::new(&a, &b, &x0, aircraft, lost);
     let sol = care::solve(&model.a, &model.b, q, r).map_err(|source| DesignError::Care {
         airspeed_m_s: n.airspeed_m_s,
         rotor_speed_rad_s: n.rotor_speed_rad_s,
@@ -387,8 +395,8 @@ fn check_reallocation(
         let point = lpv
             .interpolate(v, omega, EdgePolicy::Clamp)
             .map_err(|e| refuse(e.to_string()))?;
-        let model = DesignModel::new(&point.a, &point.b, &point.x0, aircraft, v, Some(lost));
-        let s = gains.at_without(Some(lost), v, omega);
+        let model = DesignModel::new(&point.a, &point.b, &point.x0, aircraft, Some(lost));
+        let s = gains.at_without(Some(lost), model.airspeed_m_s, omega);
         let law = law_matrix(&s.feedback_gain, &s.integral_gain);
         let (abscissa, damping, pole) = closed_loop::poles(&model, &law)
             .ok_or_else(|| refuse("closed-loop eigenvalues not computable".into()))?;

@@ -665,6 +665,7 @@ mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
     use sim::controls::Controls;
+    use sim::plant::Schedule;
     use sim::rigid_body::ned_from_body_euler;
     use std::f64::consts::PI;
 
@@ -681,7 +682,10 @@ mod tests {
             air_vel_body_m_s: Vector3::zeros(),
             ned_from_body: ned_from_body_euler(0.0, 0.0, heading),
             omega_body_rad_s: Vector3::zeros(),
-            rotor_speed_rad_s: 30.0,
+            schedule: Schedule {
+                airspeed_m_s: 0.0,
+                rotor_speed_rad_s: 30.0,
+            },
             power_fraction: 0.5,
             height_agl_m: -pos.z,
             on_ground,

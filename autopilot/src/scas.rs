@@ -3,7 +3,8 @@
 //! [`VehicleState`] to the six actuator commands, once per control period.
 //!
 //! # Law
-//! With ρ = (V, Ω) the scheduling point (body-x airspeed, rotor speed) and the gains and trim
+//! With ρ = (V, Ω) the plant's scheduling point ([`VehicleState::schedule`]: the scheduling
+//! speed of [`sim::schedule`] and the rotor speed) and the gains and trim
 //! interpolated there ([`GainSchedule::at`]):
 //!
 //! command = U0(ρ) + M(V)·(F(ρ)·[δx; δa] + a_ff(ρ)·a_ref + ζ) + b
@@ -50,6 +51,7 @@ use sim::aircraft::Aircraft;
 use sim::angle::wrap_pi;
 use sim::controls::Controls;
 use sim::lpv::{INPUTS, STATES};
+use sim::plant::Schedule;
 use sim::rigid_body::STANDARD_GRAVITY_M_S2;
 use sim::trim::TrimSchedule;
 use thiserror::Error;
@@ -109,7 +111,8 @@ fn state_is_finite(s: &VehicleState) -> bool {
         && s.air_vel_body_m_s.iter().all(|v| v.is_finite())
         && s.omega_body_rad_s.iter().all(|v| v.is_finite())
         && s.ned_from_body.coords.iter().all(|v| v.is_finite())
-        && s.rotor_speed_rad_s.is_finite()
+        && s.schedule.airspeed_m_s.is_finite()
+        && s.schedule.rotor_speed_rad_s.is_finite()
         && s.controls.is_finite()
 }
 
@@ -272,10 +275,13 @@ impl Scas {
 
     /// The law at the current integrators (no limits).
     fn law(&self, reference: &Reference, state: &VehicleState) -> LawOutput {
-        let airspeed = state.scheduling_airspeed_m_s();
+        let Schedule {
+            airspeed_m_s: airspeed,
+            rotor_speed_rad_s,
+        } = state.schedule;
         let s: Scheduled = self
             .gains
-            .at_without(self.lost, airspeed, state.rotor_speed_rad_s);
+            .at_without(self.lost, airspeed, rotor_speed_rad_s);
         let (k_pd, k_r) = yaw_split(&self.trim, airspeed);
         let mix = command_mix(k_pd, k_r, self.lost);
         let (phi, theta, psi) = state.euler_rad();
@@ -378,7 +384,10 @@ mod tests {
             air_vel_body_m_s: Vector3::new(12.0, 1.0, 0.3),
             ned_from_body: ned_from_body_euler(0.02, -0.03, 0.4),
             omega_body_rad_s: Vector3::new(0.01, -0.02, 0.03),
-            rotor_speed_rad_s: 27.0,
+            schedule: Schedule {
+                airspeed_m_s: 12.0,
+                rotor_speed_rad_s: 27.0,
+            },
             power_fraction: 0.5,
             height_agl_m: 20.0,
             on_ground: false,
@@ -460,6 +469,32 @@ mod tests {
         assert_eq!(scas.gain_scale(), [1.0; CHANNEL_COUNT]);
     }
 
+    /// The law is looked up at the state's schedule, the plant's ρ, not at a speed of its own:
+    /// the same velocities and attitude with V moved from 12 to 20 m/s move the collective by
+    /// the trim schedule's change between the two (recomputing V from the body-x air speed,
+    /// 12 m/s in both, would not move it).
+    #[test]
+    fn the_law_is_scheduled_at_the_plant_schedule() {
+        let a = aircraft();
+        let mid = mid_controls(&a).to_array()[Controls::THETA0];
+        // Every path zero; the collective trim 0.2 mrad per m/s of V.
+        let gains = one_path(&a, |n| {
+            n.trim_controls_rad[Controls::THETA0] = mid + 2e-4 * n.airspeed_m_s;
+        });
+        let s = state(mid_controls(&a));
+        assert_eq!(s.air_vel_body_m_s.x, s.schedule.airspeed_m_s);
+        let mut scas = Scas::new(&a, gains).unwrap();
+        scas.reset(&s);
+        let hold = Reference::hover(s.euler_rad().2);
+        let at = |scas: &mut Scas, v: f64| {
+            let mut moved = s;
+            moved.schedule.airspeed_m_s = v;
+            scas.update(0.0, &hold, &moved).theta0_rad
+        };
+        let (c12, c20) = (at(&mut scas, 12.0), at(&mut scas, 20.0));
+        assert!(((c20 - c12) - 2e-4 * 8.0).abs() < 1e-12, "{c12} → {c20}");
+    }
+
     /// After Pd is lost, a heading error moves the rudder alone, by the whole yaw command, and
     /// Pd is commanded where it stands; before, the two shared it by the aircraft's split.
     #[test]
@@ -477,7 +512,7 @@ mod tests {
         let mut scas = Scas::new(&a, gains).unwrap();
         scas.reset(&s);
         let (pd, rudder, _) = yaw_increment(&mut scas);
-        let v = s.scheduling_airspeed_m_s();
+        let v = s.schedule.airspeed_m_s;
         let (k_pd, k_r) = yaw_split(&a.trim, v);
         // Heading 0.01 rad right of the reference: a yaw command of −0.5 · 0.01 rad.
         assert!(
@@ -552,6 +587,7 @@ mod tests {
             let mut s = state(Controls::from_array(c));
             s.vel_ned_m_s = Vector3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 80.0;
             s.air_vel_body_m_s = s.vel_ned_m_s;
+            s.schedule.airspeed_m_s = s.vel_ned_m_s.x;
             s.on_ground = k % 7 == 0;
             let r = Reference {
                 forward_speed_m_s: 40.0 * lcg(&mut seed),

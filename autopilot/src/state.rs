@@ -3,6 +3,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use sim::controls::Controls;
+use sim::plant::Schedule;
 
 /// The aircraft's state as the autopilot and the telemetry see it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,8 +22,10 @@ pub struct VehicleState {
     pub ned_from_body: UnitQuaternion<f64>,
     /// Angular velocity, body axes (rad/s): p, q, r.
     pub omega_body_rad_s: Vector3<f64>,
-    /// Main-rotor speed (rad/s).
-    pub rotor_speed_rad_s: f64,
+    /// The plant's scheduling parameters ρ = [V, Ω] ([`sim::plant::Plant::schedule`]): V the
+    /// scheduling speed of [`sim::schedule`] (m/s), Ω the main-rotor speed (rad/s). The gains
+    /// and trims are looked up here, never at a speed recomputed from the other fields.
+    pub schedule: Schedule,
     /// Engine shaft power as a fraction of the installed maximum (1); 0 on a plant without an
     /// engine model (the LPV model).
     pub power_fraction: f64,
@@ -46,10 +49,9 @@ impl VehicleState {
         self.air_vel_body_m_s.norm()
     }
 
-    /// The scheduling airspeed of the paper's grid: the body-x component of the air velocity,
-    /// negative in rearward flight (m/s).
-    pub fn scheduling_airspeed_m_s(&self) -> f64 {
-        self.air_vel_body_m_s.x
+    /// Main-rotor speed (rad/s), the Ω of the schedule.
+    pub fn rotor_speed_rad_s(&self) -> f64 {
+        self.schedule.rotor_speed_rad_s
     }
 
     /// Horizontal ground speed (m/s).
@@ -82,7 +84,10 @@ mod tests {
             air_vel_body_m_s: Vector3::new(10.0, 0.0, 0.0),
             ned_from_body: ned_from_body_euler(0.0, 0.0, std::f64::consts::FRAC_PI_2),
             omega_body_rad_s: Vector3::zeros(),
-            rotor_speed_rad_s: 30.0,
+            schedule: Schedule {
+                airspeed_m_s: 10.0,
+                rotor_speed_rad_s: 30.0,
+            },
             power_fraction: 0.5,
             height_agl_m: 10.0,
             on_ground: false,

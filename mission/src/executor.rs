@@ -675,6 +675,7 @@ mod tests {
     use crate::testing::{do_item, fixture_home as home, mission_item as item};
     use nalgebra::UnitQuaternion;
     use sim::controls::Controls;
+    use sim::plant::Schedule;
 
     const REL: MavFrame = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT;
     const DT_S: f64 = 0.1;
@@ -705,7 +706,10 @@ mod tests {
                     air_vel_body_m_s: Vector3::zeros(),
                     ned_from_body: UnitQuaternion::identity(),
                     omega_body_rad_s: Vector3::zeros(),
-                    rotor_speed_rad_s: 30.0,
+                    schedule: Schedule {
+                        airspeed_m_s: 0.0,
+                        rotor_speed_rad_s: 30.0,
+                    },
                     power_fraction: 0.5,
                     height_agl_m: 0.0,
                     on_ground: true,

@@ -505,7 +505,7 @@ impl Snapshot<'_> {
     pub fn rotor_rpm(&self) -> MavMessage {
         MavMessage::NAMED_VALUE_FLOAT(NAMED_VALUE_FLOAT_DATA {
             time_boot_ms: self.time_boot_ms(),
-            value: (self.state.rotor_speed_rad_s * 60.0 / std::f64::consts::TAU) as f32,
+            value: (self.state.rotor_speed_rad_s() * 60.0 / std::f64::consts::TAU) as f32,
             name: ROTOR_RPM_NAME.into(),
         })
     }

@@ -13,6 +13,7 @@ use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame, MavMessage};
 use nalgebra::{UnitQuaternion, Vector3};
 use sim::controls::Controls;
 use sim::failures::{EngineFailure, Failures};
+use sim::plant::Schedule;
 
 /// Climb and descent rate of the double (m/s).
 const VERTICAL_SPEED_M_S: f64 = 3.0;
@@ -122,14 +123,20 @@ impl FlightSystem for PointMass {
     }
 
     fn state(&self) -> VehicleState {
+        let ned_from_body = UnitQuaternion::from_euler_angles(0.0, 0.0, self.heading_rad);
+        let air_vel_body_m_s =
+            ned_from_body.inverse_transform_vector(&(self.vel_ned_m_s - self.wind_ned_m_s));
         VehicleState {
             time_s: self.time_s,
             pos_ned_m: self.pos_ned_m,
             vel_ned_m_s: self.vel_ned_m_s,
-            air_vel_body_m_s: self.vel_ned_m_s - self.wind_ned_m_s,
-            ned_from_body: UnitQuaternion::from_euler_angles(0.0, 0.0, self.heading_rad),
+            air_vel_body_m_s,
+            ned_from_body,
             omega_body_rad_s: Vector3::zeros(),
-            rotor_speed_rad_s: 30.0,
+            schedule: Schedule {
+                airspeed_m_s: sim::schedule::airspeed_m_s(&ned_from_body, &air_vel_body_m_s),
+                rotor_speed_rad_s: 30.0,
+            },
             power_fraction: if self.pos_ned_m.z < 0.0 { 0.6 } else { 0.1 },
             height_agl_m: -self.pos_ned_m.z,
             on_ground: self.pos_ned_m.z > -0.01,

@@ -34,6 +34,7 @@ pub mod propeller;
 pub mod rigid_body;
 pub mod rotor;
 pub mod rotor_wash;
+pub mod schedule;
 pub mod stitching;
 pub mod surfaces;
 pub mod table;

@@ -9,7 +9,8 @@
 //! 18-state tables as the body
 //! accelerations do (their trim is the orbit's mean; they carry the body–flap coupling).
 //! Ω is not a state: it is a scheduling parameter, the environment's rotor-speed reference when
-//! set, else the aircraft's governor schedule at the current airspeed.
+//! set, else the aircraft's governor schedule at the true airspeed (as the nonlinear plant's
+//! governor reads it).
 //!
 //! # Stitching form
 //! The body accelerations are those of the point models, ẋ = A(ρ)(x − X0(ρ)) + B(ρ)(u − U0(ρ)),
@@ -50,11 +51,8 @@
 //! hover RK4 at 10 ms is within 3e-3, mostly the lag of ρ). [`Plant::derivative`] itself is the
 //! exact function (ρ from its state) that linearisation and the checks differentiate.
 //!
-//! ρ = [V, Ω] with V the horizontal air-relative speed, signed by the nose's horizontal
-//! direction (the grid's negative airspeeds fly backwards): the nodes are level trims, whose
-//! air velocity is horizontal, so a climb or a descent keeps the tables of its horizontal speed
-//! (scheduled on the whole air speed, a vertical 2 m/s in hover flew the 2 m/s-forward tables
-//! and the collective doublet's heave in hover was 12 % off instead of 4 %).
+//! ρ = [V, Ω] with V the scheduling speed of [`crate::schedule`] (the horizontal air speed
+//! along the heading; negative airspeeds fly backwards), Ω as above.
 
 use crate::aircraft::Aircraft;
 use crate::controls::Controls;
@@ -297,26 +295,16 @@ impl LpvPlant {
         }
     }
 
-    /// The scheduling parameters of a state: V the horizontal air speed signed by the nose's
-    /// horizontal direction (see the module documentation), Ω the reference (or the governor's
-    /// schedule at the true airspeed, as the nonlinear plant's).
+    /// The scheduling parameters of a state: V of [`crate::schedule`], Ω the reference (or
+    /// the governor's schedule at the true airspeed, as the nonlinear plant's governor).
     pub fn schedule_of(&self, x: &[f64], env: &Environment) -> Schedule {
         let rb = RigidBodyState::from_slice(x);
-        let vel_air = rb.vel_body - env.wind_body(&rb);
-        let air_ned = rb.ned_from_body * vel_air;
-        let nose_ned = rb.ned_from_body * Vector3::x();
-        let horizontal = air_ned.x.hypot(air_ned.y);
-        let forward = air_ned.x * nose_ned.x + air_ned.y * nose_ned.y;
-        let airspeed_m_s = if forward < 0.0 {
-            -horizontal
-        } else {
-            horizontal
-        };
+        let true_airspeed_m_s = (rb.vel_body - env.wind_body(&rb)).norm();
         Schedule {
-            airspeed_m_s,
+            airspeed_m_s: crate::schedule::of_state(&rb, env),
             rotor_speed_rad_s: env
                 .rotor_speed_reference_rad_s
-                .unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(vel_air.norm())),
+                .unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(true_airspeed_m_s)),
         }
     }
 

@@ -716,10 +716,10 @@ impl Plant for NonlinearPlant {
         Some(d.engine_torque_n_m * d.rotor_speed_rad_s / self.aircraft.drivetrain.power_max_w())
     }
 
+    /// V of [`crate::schedule`], Ω the rotor-speed state.
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule {
-        let rb = self.rigid_body(x);
         Schedule {
-            airspeed_m_s: (rb.vel_body - env.wind_body(&rb)).norm(),
+            airspeed_m_s: crate::schedule::of_state(&self.rigid_body(x), env),
             rotor_speed_rad_s: x[self.layout.drivetrain + 1],
         }
     }

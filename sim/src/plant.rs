@@ -71,9 +71,10 @@ impl Environment {
 /// The scheduling parameters ρ = [V, Ω] of the paper.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Schedule {
-    /// True airspeed (m/s).
+    /// The scheduling speed V of [`crate::schedule`] (m/s): horizontal air speed along the
+    /// heading, negative backwards.
     pub airspeed_m_s: f64,
-    /// Main-rotor speed (rad/s).
+    /// Main-rotor speed (rad/s): each plant's (see [`crate::schedule`]).
     pub rotor_speed_rad_s: f64,
 }
 
@@ -111,7 +112,7 @@ pub trait Plant {
     /// Engine power over its maximum of a state (fraction); None for a plant without a
     /// drivetrain.
     fn power_fraction(&self, x: &[f64]) -> Option<f64>;
-    /// Scheduling parameters of a state.
+    /// Scheduling parameters of a state: V by [`crate::schedule::of_state`], Ω the plant's.
     fn schedule(&self, x: &[f64], env: &Environment) -> Schedule;
     /// The largest fixed RK4 step (s) that integrates this plant accurately from this state:
     /// its fastest dynamics there (blade azimuth, gear contact) set it.

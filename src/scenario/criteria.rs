@@ -115,7 +115,7 @@ pub fn judge(
     });
     let rotor_range = airborne
         .iter()
-        .map(|s| s.state.rotor_speed_rad_s / RAD_S_PER_RPM)
+        .map(|s| s.state.rotor_speed_rad_s() / RAD_S_PER_RPM)
         .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], w| {
             [lo.min(w), hi.max(w)]
         });
@@ -150,7 +150,7 @@ pub fn judge(
     }
     let rotor_fraction = airborne
         .iter()
-        .map(|s| s.state.rotor_speed_rad_s / s.rotor_speed_reference_rad_s)
+        .map(|s| s.state.rotor_speed_rad_s() / s.rotor_speed_reference_rad_s)
         .fold(f64::INFINITY, f64::min);
     let last = samples.last();
     let ended_landed = last.is_some_and(|s| s.state.on_ground) && !airborne.is_empty();

@@ -46,11 +46,11 @@ pub struct Sample {
     pub commands: sim::controls::Controls,
     /// Index of the timeline step being flown.
     pub step: usize,
-    /// Trim pitch attitude of the schedule at the current airspeed (rad), if scheduled.
+    /// Trim pitch attitude of the schedule at the scheduling speed (rad), if scheduled.
     pub pitch_trim_rad: Option<f64>,
     /// Propeller blade pitches at 0.75 R from the applied Pa, Pd (rad), in file order.
     pub propeller_pitch_rad: [f64; 2],
-    /// The governor's rotor-speed reference at the airspeed (rad/s).
+    /// The governor's rotor-speed reference at the true airspeed, as the governor's (rad/s).
     pub rotor_speed_reference_rad_s: f64,
     /// How many failures the aircraft's monitors have reported so far.
     pub failures_detected: usize,
@@ -173,7 +173,7 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
     for k in 0..=max_periods {
         let state = flight.state();
         if k % LOG_DECIMATION == 0 || done {
-            let v = state.scheduling_airspeed_m_s();
+            let v = state.schedule.airspeed_m_s;
             let c = state.controls;
             samples.push(Sample {
                 time_s: state.time_s,
@@ -186,7 +186,7 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
                     propellers[0].mixed_pitch_rad(c.pa_rad, c.pd_rad),
                     propellers[1].mixed_pitch_rad(c.pa_rad, c.pd_rad),
                 ],
-                rotor_speed_reference_rad_s: drivetrain.reference_rad_s(v.abs()),
+                rotor_speed_reference_rad_s: drivetrain.reference_rad_s(state.airspeed_m_s()),
                 failures_detected: flight.detected_failures().len(),
             });
         }
