@@ -80,7 +80,7 @@ fn committed_gains_are_the_design_output() {
         "{refused:?}"
     );
     assert!(
-        refused.iter().all(|r| r.1.contains("unstable")),
+        refused.iter().all(|r| r.1.contains("not stable")),
         "{refused:?}"
     );
     let lost: Vec<&str> = committed

@@ -24,6 +24,10 @@ const FREQUENCY_RANGE_RAD_S: (f64, f64) = (1e-3, 1e3);
 const FREQUENCY_SAMPLES: usize = 900;
 /// Eigenvalues with |Im| below this (rad/s) count as real (not oscillatory).
 const OSCILLATORY_IM_FLOOR_RAD_S: f64 = 1e-6;
+/// A pole whose real part is above −this (1/s) is on the imaginary axis, not stable: an
+/// uncontrollable integrator of the closed loop computes as ±1e-12 by rounding alone, on either
+/// side of zero (a time constant of 10⁶ s is no stability a flight can use).
+pub const ON_AXIS_PER_S: f64 = 1e-6;
 
 /// Pass/fail thresholds of the closed-loop check.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,7 +106,7 @@ impl ClosedLoop {
     /// What fails the thresholds, in words (empty: passes).
     pub fn failures(&self, t: &Thresholds) -> Vec<String> {
         let mut out = Vec::new();
-        if self.spectral_abscissa.is_nan() || self.spectral_abscissa >= 0.0 {
+        if self.spectral_abscissa.is_nan() || self.spectral_abscissa >= -ON_AXIS_PER_S {
             out.push(format!(
                 "unstable: max Re λ = {:.4} 1/s",
                 self.spectral_abscissa

@@ -404,8 +404,11 @@ fn check_reallocation(
         let law = law_matrix(&s.feedback_gain, &s.integral_gain);
         let (abscissa, damping, pole) = closed_loop::poles(&model, &law)
             .ok_or_else(|| refuse("closed-loop eigenvalues not computable".into()))?;
-        if abscissa.is_nan() || abscissa >= 0.0 {
-            return Err(refuse(format!("unstable: max Re λ = {abscissa:.2e} 1/s")));
+        if abscissa.is_nan() || abscissa >= -closed_loop::ON_AXIS_PER_S {
+            return Err(refuse(format!(
+                "not stable: max Re λ = {abscissa:.2e} 1/s (on the axis within {:.0e})",
+                closed_loop::ON_AXIS_PER_S
+            )));
         }
         if damping.is_nan() || damping < min_damping {
             return Err(refuse(format!(
