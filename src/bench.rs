@@ -133,10 +133,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let conditions: Vec<TrimCondition> = grid
             .points()
             .iter()
-            .map(|&(v, w)| TrimCondition {
-                rotor_speed_rad_s: Some(w),
-                ..TrimCondition::level(v)
-            })
+            .map(|&(v, w)| TrimCondition::level_at(v, w))
             .collect();
         let t0 = Instant::now();
         let models = point_model::point_models(
@@ -361,10 +358,7 @@ mod tests {
         let all: Vec<TrimCondition> = grid
             .points()
             .iter()
-            .map(|&(v, w)| TrimCondition {
-                rotor_speed_rad_s: Some(w),
-                ..TrimCondition::level(v)
-            })
+            .map(|&(v, w)| TrimCondition::level_at(v, w))
             .collect();
         let picked = grid16(&all);
         assert_eq!(picked.len(), 16);

@@ -139,6 +139,15 @@ impl TrimCondition {
             rotor_speed_rad_s: None,
         }
     }
+
+    /// Level flight at sea level with the rotor speed held at `rotor_speed_rad_s` (a grid
+    /// point (V, Ω)).
+    pub fn level_at(airspeed_m_s: f64, rotor_speed_rad_s: f64) -> Self {
+        Self {
+            rotor_speed_rad_s: Some(rotor_speed_rad_s),
+            ..Self::level(airspeed_m_s)
+        }
+    }
 }
 
 /// A trimmed flight condition.

@@ -37,10 +37,7 @@ fn node_of(
     let flap = flap_model::flap_model(plant, &pm.trim, opts).map_err(|e| failed(e.into()))?;
     // Point states, controls and rotor trims of the trims either side.
     let side = |dv: f64| -> Result<Vec<f64>, LpvError> {
-        let cond = TrimCondition {
-            rotor_speed_rad_s: Some(w),
-            ..TrimCondition::level(v + dv)
-        };
+        let cond = TrimCondition::level_at(v + dv, w);
         let t = trim::trim(plant, &cond, Some(pm.trim.unknowns(plant)))
             .map_err(|e| failed(e.into()))?;
         let mut out = linearize::rigid_body_point(plant, &t.state).to_vec();
@@ -112,10 +109,7 @@ impl LpvModel {
         let points = grid.points();
         let conditions: Vec<TrimCondition> = points
             .iter()
-            .map(|&(v, w)| TrimCondition {
-                rotor_speed_rad_s: Some(w),
-                ..TrimCondition::level(v)
-            })
+            .map(|&(v, w)| TrimCondition::level_at(v, w))
             .collect();
         let opts = LinearizeOptions {
             order: ModelOrder::RigidBody,

@@ -229,10 +229,7 @@ fn built_trim_slopes_predict_the_neighbouring_trims() {
     let plant = NonlinearPlant::new(Aircraft::default_aircraft());
     let n = &p.model.nodes[1];
     for dv in [-1.0, 1.0] {
-        let cond = crate::trim::TrimCondition {
-            rotor_speed_rad_s: Some(n.rotor_speed_rad_s),
-            ..crate::trim::TrimCondition::level(n.airspeed_m_s + dv)
-        };
+        let cond = crate::trim::TrimCondition::level_at(n.airspeed_m_s + dv, n.rotor_speed_rad_s);
         let t = crate::trim::trim(&plant, &cond, None).unwrap();
         let z = crate::linearize::rigid_body_point(&plant, &t.state);
         let slope = n.x0_per_m_s.as_ref().unwrap().side(dv > 0.0);
