@@ -77,10 +77,15 @@ pub fn reallocation_note(lost: usize, designed: bool) -> String {
         Controls::PA => "no mean propeller pitch: speed by pitch attitude only",
         _ => "no rudder: yaw by differential propeller pitch only",
     };
+    reallocated("it", designed, what)
+}
+
+/// "; SCAS re-allocated (which gains): what", the gains named for the actuator `without`.
+fn reallocated(without: &str, designed: bool, what: &str) -> String {
     let gains = if designed {
-        "gains designed without it"
+        format!("gains designed without {without}")
     } else {
-        "no gains designed without it, the nominal ones without its row"
+        format!("no gains designed without {without}, the nominal ones without its row")
     };
     format!("; SCAS re-allocated ({gains}): {what}")
 }
@@ -90,13 +95,10 @@ pub fn reallocation_note(lost: usize, designed: bool) -> String {
 /// keeps that propeller's pitch for yaw, with the rudder; `designed` as for
 /// [`reallocation_note`].
 pub fn propeller_loss_note(designed: bool) -> String {
-    let gains = if designed {
-        "gains designed without pa"
-    } else {
-        "no gains designed without pa, the nominal ones without its row"
-    };
-    format!(
-        "; SCAS re-allocated ({gains}): the remaining propeller's pitch for yaw with the rudder, speed by pitch attitude only"
+    reallocated(
+        Controls::NAMES[Controls::PA],
+        designed,
+        "the remaining propeller's pitch for yaw with the rudder, speed by pitch attitude only",
     )
 }
 

@@ -226,10 +226,7 @@ impl Scas {
     /// nominal gains, with the lost actuator's row removed), and engages again bumplessly
     /// from the current state. Returns whether a re-allocated schedule was found.
     pub fn reallocate(&mut self, lost: usize, state: &VehicleState) -> bool {
-        self.lost = Some(lost);
-        self.lost_to_trim = false;
-        self.reset(state);
-        self.gains.has_reallocation(lost)
+        self.fly_without(lost, false, state)
     }
 
     /// Re-allocation without a healthy actuator `aside` whose effect has changed (after a
@@ -238,10 +235,16 @@ impl Scas {
     /// there from where it stands at the bumpless-transfer rate) instead of leaving it where it
     /// is. Returns whether a schedule designed without it was found.
     pub fn set_aside(&mut self, aside: usize, state: &VehicleState) -> bool {
-        let designed = self.reallocate(aside, state);
-        self.lost_to_trim = true;
+        self.fly_without(aside, true, state)
+    }
+
+    /// Flies on without actuator `i` (commanded to its trim or where it stands) and engages
+    /// again bumplessly; whether the gain file has a schedule designed without it.
+    fn fly_without(&mut self, i: usize, to_trim: bool, state: &VehicleState) -> bool {
+        self.lost = Some(i);
+        self.lost_to_trim = to_trim;
         self.reset(state);
-        designed
+        self.gains.has_reallocation(i)
     }
 
     /// The actuator the law flies without, if any ([`Controls::NAMES`] order).
