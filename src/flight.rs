@@ -6,7 +6,7 @@
 
 use anyhow::{Context, Result, bail};
 use autopilot::autorotation::CollectiveLaw;
-use autopilot::failsafe::{self, Detected, FailureKind, Monitor, YawReserve};
+use autopilot::failsafe::{self, Detected, FailureKind, HeldControl, Monitor, YawReserve};
 use autopilot::gains::{CHANNELS, GainSchedule};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::guidance::{Guidance, GuidanceLimits, Output};
@@ -118,6 +118,8 @@ pub struct Flight {
     detected: Vec<Detected>,
     /// The remaining yaw control's reserve after the other is lost (run-on landings).
     yaw_reserve: YawReserve,
+    /// A jammed or run-away control and the run-on speed its position allows.
+    held: HeldControl,
     /// The collective and propellers in an autorotation.
     autorotation: CollectiveLaw,
 }
@@ -191,6 +193,7 @@ impl Flight {
             monitor: Monitor::new(aircraft.actuators, commands),
             detected: Vec::new(),
             yaw_reserve: YawReserve::default(),
+            held: HeldControl::default(),
             autorotation: CollectiveLaw::default(),
             plant: SharedPlant(plant),
             aircraft,
@@ -331,6 +334,16 @@ impl FlightSystem for Flight {
                 {
                     self.guidance.set_minimum_speed(state.ground_speed_m_s());
                 }
+                // Below the speed at which the other controls balance a jammed or run-away
+                // one, level flight cannot be held: a landing runs on at it.
+                let run_on = self.held.run_on_speed(
+                    self.scas.gains(),
+                    &self.aircraft.drivetrain,
+                    &state.controls,
+                );
+                if let Some(v) = run_on.filter(|&v| v > self.guidance.minimum_speed_m_s()) {
+                    self.guidance.set_minimum_speed(v);
+                }
             }
             Output::Autorotate(reference, phase) => {
                 if !self.engaged {
@@ -389,18 +402,7 @@ impl FlightSystem for Flight {
                 let designed = self.scas.reallocate(lost, &self.state);
                 description.push_str(&failsafe::reallocation_note(lost, designed));
                 self.yaw_reserve = YawReserve::after_actuator_loss(lost);
-                if lost == Controls::THETA0 {
-                    // Too little collective to hover: a landing runs on, as fast as level
-                    // flight needs with the collective where it is.
-                    let run_on = failsafe::collective_run_on_speed(
-                        self.scas.gains(),
-                        &self.aircraft.drivetrain,
-                        self.state.controls.theta0_rad,
-                    );
-                    if let Some(v) = run_on {
-                        self.guidance.set_minimum_speed(v);
-                    }
-                }
+                self.held = HeldControl::after_loss(lost);
             }
             if let FailureKind::PropellerLost(_) = kind {
                 let designed = self.scas.set_aside(Controls::PA, &self.state);

@@ -112,6 +112,15 @@ fn committed_gains_are_the_design_output() {
         for (a, b) in d.trim_controls_rad.iter().zip(&c.trim_controls_rad) {
             assert!(close(*a, *b), "trim control at {v} m/s: {a} vs {b}");
         }
+        assert_eq!(d.held_range_rad.len(), c.held_range_rad.len());
+        for (a, b) in d
+            .held_range_rad
+            .iter()
+            .flatten()
+            .zip(c.held_range_rad.iter().flatten())
+        {
+            assert!(close(*a, *b), "held range at {v} m/s: {a} vs {b}");
+        }
     }
     for (rd, rc) in designed
         .reallocations()

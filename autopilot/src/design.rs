@@ -35,6 +35,7 @@ use crate::gains::{
     B1, CHANNEL_COUNT, DesignWeights, FEEDBACK, GainNode, GainSchedule, GainsError,
     GainsProvenance, NodeLaw, PA, Reallocation, THETA0, TRACKED_COUNT,
 };
+use crate::held_trim;
 use nalgebra::{DMatrix, SMatrix, SVector};
 use sim::aircraft::Aircraft;
 use sim::controls::Controls;
@@ -333,6 +334,7 @@ pub fn design(
         nodes.push(GainNode::with_law(
             n.x0.iter().copied().collect(),
             n.u0.iter().copied().collect(),
+            held_trim::held_ranges(n, aircraft).to_vec(),
             law,
         ));
     }

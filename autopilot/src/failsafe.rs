@@ -102,25 +102,82 @@ pub fn propeller_loss_note(designed: bool) -> String {
     )
 }
 
-/// The slowest airspeed (m/s, on the schedule's grid, from hover up in 1 m/s steps) at which
-/// level flight needs no more collective than `jammed_rad`, the position of a jammed θ0: the
-/// trims of `gains` at the governor's reference rotor speed of `drivetrain`. Below it the
-/// aircraft cannot hold its height, so a landing runs on at it; `None` when the hover itself
-/// needs no more (a collective jammed high) or no trim of the grid is that low.
-pub fn collective_run_on_speed(
+/// The slowest airspeed (m/s, from hover up in 1 m/s steps to the schedule's top) at which
+/// level flight is trimmable with control `held` ([`Controls::NAMES`] order) fixed at
+/// `position_rad`: the held-control ranges of `gains` ([`crate::held_trim`]) at the governor's
+/// reference rotor speed of `drivetrain`. Below it the other controls cannot balance the held
+/// one, so a landing after that control jams or runs away runs on at it. `None` when the
+/// hover itself is trimmable so (a vertical landing), or no speed of the grid is (nothing
+/// better than a landing is known).
+pub fn run_on_speed(
     gains: &GainSchedule,
     drivetrain: &Drivetrain,
-    jammed_rad: f64,
+    held: usize,
+    position_rad: f64,
 ) -> Option<f64> {
     let top = gains.airspeed_m_s().last().copied().unwrap_or(0.0);
-    let needs =
-        |v: f64| gains.at(v, drivetrain.reference_rad_s(v)).trim_controls_rad[Controls::THETA0];
-    if needs(0.0) <= jammed_rad {
+    let holds = |v: f64| {
+        let range = gains.at(v, drivetrain.reference_rad_s(v)).held_range_rad;
+        (range[(held, 0)]..=range[(held, 1)]).contains(&position_rad)
+    };
+    if holds(0.0) {
         return None;
     }
     (1..=top.floor() as usize)
         .map(|v| v as f64)
-        .find(|&v| needs(v) <= jammed_rad)
+        .find(|&v| holds(v))
+}
+
+/// How far (rad) a held control must move before its run-on speed is looked up again: a
+/// runaway travels to its limit, a jam stands still.
+const HELD_MOVE_RAD: f64 = 1e-4;
+
+/// After a control jams or runs away: the run-on speed ([`run_on_speed`]) its position
+/// allows, followed as it moves. `default()` holds nothing.
+#[derive(Debug, Clone, Default)]
+pub struct HeldControl {
+    /// The held control ([`Controls::NAMES`] order), the position last looked up (rad) and
+    /// its run-on speed (m/s).
+    held: Option<(usize, f64, Option<f64>)>,
+}
+
+impl HeldControl {
+    /// Holds control `lost` (index in [`Controls::NAMES`] order) when nothing else stands in
+    /// for it at low speed: A1, B1, θ0. A lost yaw control (Pd, δr) holds nothing: the other's
+    /// reserve decides there ([`YawReserve`]), since a gust needs yaw travel that a steady
+    /// trim does not show (a Pd jam run on at the 21 m/s its held range admits, with the
+    /// rudder near 10°, departed in yaw in light turbulence). Nor does Pa: the pitch attitude
+    /// stands in for it down to the hover (at 28–29° nose-up for a Pa jammed at its 40 m/s
+    /// pitch, beyond the held range's 20°); run on at the 22 m/s where 20° suffice, the
+    /// landing touched down at 2.3–4.4 m/s on turbulence seeds 0–3 (the climb loop with the
+    /// rotor unloaded), the vertical one at 0.2–1.0 m/s.
+    pub fn after_loss(lost: usize) -> Self {
+        if matches!(lost, Controls::PD | Controls::DELTA_R | Controls::PA) {
+            return Self::default();
+        }
+        Self {
+            held: Some((lost, f64::NAN, None)),
+        }
+    }
+
+    /// The run-on speed (m/s) with the held control at its position in `positions`; `None`
+    /// when nothing is held or the position allows a vertical landing.
+    pub fn run_on_speed(
+        &mut self,
+        gains: &GainSchedule,
+        drivetrain: &Drivetrain,
+        positions: &Controls,
+    ) -> Option<f64> {
+        let (lost, looked_up, speed) = self.held.as_mut()?;
+        let p = positions.to_array()[*lost];
+        // The first call compares with NaN: looked up.
+        if (p - *looked_up).abs() < HELD_MOVE_RAD {
+            return *speed;
+        }
+        *looked_up = p;
+        *speed = run_on_speed(gains, drivetrain, *lost, p);
+        *speed
+    }
 }
 
 /// Fraction of the remaining yaw control's travel (from zero to its limit on that side)
@@ -381,20 +438,29 @@ mod tests {
         assert!(!run(YawReserve::after_propeller_loss(), rudder(25.0), 1000));
     }
 
-    /// With the built-in gains: a collective jammed at the level trim of 30 m/s holds level
-    /// flight from 30 m/s up (the trims fall with speed), not at 29; one at or above the
-    /// hover's trim needs no run-on, nor one below every trim of the grid.
+    /// The synthetic schedule, whose held ranges are [trim − 0.05, trim + 0.1] with the trim
+    /// 0.01·V − 0.002·Ω + 0.001·i (rad; V in m/s, Ω in rad/s, i the control's index) between
+    /// nodes at V = −10, 0, 30, 68 m/s and Ω = 25, 30 rad/s: B1 (i = 1) held at p is
+    /// trimmable from V = 100·(p − 0.1 − 0.001 + 0.002·Ω) on, at the governor's reference Ω
+    /// (clamped to the grid's 30 rad/s when above it).
     #[test]
-    fn a_jammed_collective_runs_on_at_the_speed_whose_trim_it_holds() {
+    fn a_held_control_runs_on_at_the_slowest_speed_whose_range_holds_it() {
+        let gains = crate::gains::tests::synthetic();
         let aircraft = sim::aircraft::Aircraft::default_aircraft();
-        let gains = GainSchedule::builtin("x3").unwrap();
         let d = &aircraft.drivetrain;
-        let trim = |v: f64| gains.at(v, d.reference_rad_s(v)).trim_controls_rad[Controls::THETA0];
-        assert!(trim(29.0) > trim(30.0), "the trims fall with speed here");
-        assert_eq!(collective_run_on_speed(&gains, d, trim(30.0)), Some(30.0));
-        assert_eq!(collective_run_on_speed(&gains, d, trim(0.0)), None);
-        assert_eq!(collective_run_on_speed(&gains, d, trim(0.0) + 0.01), None);
-        assert_eq!(collective_run_on_speed(&gains, d, trim(68.0) - 0.01), None);
+        let omega = |v: f64| d.reference_rad_s(v).clamp(25.0, 30.0);
+        assert!([0.0, 25.0, 26.0].iter().all(|&v| omega(v) == 30.0));
+        let slowest = |p: f64| 100.0 * (p - 0.1 - 0.001 + 0.002 * 30.0);
+        // p = 0.3: trimmable from 25.9 m/s on, so at 26 m/s (1 m/s steps).
+        assert!((slowest(0.3) - 25.9).abs() < 1e-9);
+        assert_eq!(run_on_speed(&gains, d, Controls::B1, 0.3), Some(26.0));
+        // Within the hover's range [-0.109, 0.041]: no run-on; beyond the top's: none either.
+        assert_eq!(run_on_speed(&gains, d, Controls::B1, 0.04), None);
+        assert_eq!(run_on_speed(&gains, d, Controls::B1, -0.1), None);
+        assert_eq!(run_on_speed(&gains, d, Controls::B1, 0.8), None);
+        // Another control's range: θ0 (i = 3) at 0.3 from 25.7 m/s on, at 0.29 from 24.7.
+        assert_eq!(run_on_speed(&gains, d, Controls::THETA0, 0.3), Some(26.0));
+        assert_eq!(run_on_speed(&gains, d, Controls::THETA0, 0.29), Some(25.0));
     }
 
     #[test]

@@ -213,6 +213,10 @@ pub struct GainNode {
     pub trim_state: Vec<f64>,
     /// U0: trim controls [A1 B1 Pd θ0 Pa δr] (rad).
     pub trim_controls_rad: Vec<f64>,
+    /// Per control [A1 B1 Pd θ0 Pa δr] held fixed (jammed), its positions [lowest, highest]
+    /// (rad) at which this node's level flight is still trimmable by the other channels
+    /// ([`crate::held_trim`]); each holds the node's trim position.
+    pub held_range_rad: Vec<[f64; 2]>,
     /// F: command increment per feedback perturbation, one row per channel (15 columns).
     pub feedback_gain: Vec<Vec<f64>>,
     /// H: integrator rate per tracking error, one row per channel (4 columns).
@@ -239,13 +243,19 @@ macro_rules! law_ref {
 }
 
 impl GainNode {
-    /// A node from its trim (X0, U0) and its designed law.
-    pub fn with_law(trim_state: Vec<f64>, trim_controls_rad: Vec<f64>, law: NodeLaw) -> Self {
+    /// A node from its trim (X0, U0), the held-control ranges about it and its designed law.
+    pub fn with_law(
+        trim_state: Vec<f64>,
+        trim_controls_rad: Vec<f64>,
+        held_range_rad: Vec<[f64; 2]>,
+        law: NodeLaw,
+    ) -> Self {
         Self {
             airspeed_m_s: law.airspeed_m_s,
             rotor_speed_rad_s: law.rotor_speed_rad_s,
             trim_state,
             trim_controls_rad,
+            held_range_rad,
             feedback_gain: law.feedback_gain,
             integral_gain: law.integral_gain,
             forward_accel_gain: law.forward_accel_gain,
@@ -333,6 +343,8 @@ pub struct Scheduled {
     pub feedback_gain: SMatrix<f64, CHANNEL_COUNT, FEEDBACK>,
     pub integral_gain: SMatrix<f64, CHANNEL_COUNT, TRACKED_COUNT>,
     pub forward_accel_gain: SVector<f64, CHANNEL_COUNT>,
+    /// Per control held fixed, its trimmable positions (rad, rows [lowest, highest]).
+    pub held_range_rad: SMatrix<f64, INPUTS, 2>,
     /// (V, Ω) was outside the grid: the values are those of the nearest edge.
     pub outside: bool,
 }
@@ -489,6 +501,13 @@ impl GainSchedule {
                 let name = format!("trim_controls_rad[{i}]");
                 check_range(f(&name), x, -TRIM_CONTROL_LIMIT_RAD, TRIM_CONTROL_LIMIT_RAD)?;
             }
+            check_len(f("held_range_rad"), n.held_range_rad.len(), INPUTS)?;
+            for (i, &[lo, hi]) in n.held_range_rad.iter().enumerate() {
+                let trim = n.trim_controls_rad[i];
+                let name = |side: usize| f(&format!("held_range_rad[{i}][{side}]"));
+                check_range(name(0), lo, -TRIM_CONTROL_LIMIT_RAD, trim)?;
+                check_range(name(1), hi, trim, TRIM_CONTROL_LIMIT_RAD)?;
+            }
             check_law(&f(""), &n.law())?;
         }
         let mut reallocated = [None; INPUTS];
@@ -622,6 +641,7 @@ impl GainSchedule {
             feedback_gain: SMatrix::zeros(),
             integral_gain: SMatrix::zeros(),
             forward_accel_gain: SVector::zeros(),
+            held_range_rad: SMatrix::zeros(),
             outside: weights.outside,
         };
         for &(k, wk) in &weights.nodes {
@@ -634,6 +654,9 @@ impl GainSchedule {
             }
             for i in 0..INPUTS {
                 s.trim_controls_rad[i] += wk * n.trim_controls_rad[i];
+                for side in 0..2 {
+                    s.held_range_rad[(i, side)] += wk * n.held_range_rad[i][side];
+                }
             }
             let law = realloc.map_or_else(|| n.law(), |r| r.node[k].law());
             for c in 0..CHANNEL_COUNT {
@@ -667,6 +690,9 @@ pub(crate) mod tests {
                     rotor_speed_rad_s: w,
                     trim_state: (0..STATES).map(|i| value(v, w, i)).collect(),
                     trim_controls_rad: (0..INPUTS).map(|i| value(v, w, i)).collect(),
+                    held_range_rad: (0..INPUTS)
+                        .map(|i| [value(v, w, i) - 0.05, value(v, w, i) + 0.1])
+                        .collect(),
                     feedback_gain: (0..CHANNEL_COUNT)
                         .map(|c| (0..FEEDBACK).map(|j| value(v, w, c * 20 + j)).collect())
                         .collect(),
@@ -717,7 +743,13 @@ pub(crate) mod tests {
     pub(crate) fn synthetic_with(name: &str, edit: impl Fn(&mut GainNode)) -> GainSchedule {
         let g = synthetic();
         let mut nodes = g.nodes().to_vec();
-        nodes.iter_mut().for_each(edit);
+        for n in &mut nodes {
+            edit(n);
+            // The held ranges about the (edited) trim, as `synthetic` draws them.
+            for (range, &trim) in n.held_range_rad.iter_mut().zip(&n.trim_controls_rad) {
+                *range = [trim - 0.05, trim + 0.1];
+            }
+        }
         let mut provenance = g.provenance().clone();
         provenance.aircraft_name = name.into();
         GainSchedule::new(
@@ -797,6 +829,26 @@ pub(crate) mod tests {
             e.to_string().contains("node[3].trim_controls_rad[4]` = 2"),
             "{e}"
         );
+        // A held range must hold the node's own trim position.
+        let mut g = synthetic();
+        let trim = g.raw.node[2].trim_controls_rad[1];
+        g.raw.node[2].held_range_rad[1] = [trim + 0.01, trim + 0.2];
+        let e = GainSchedule::from_toml_str(&g.to_toml_string()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "gains file: `node[2].held_range_rad[1][0]` = {} is out of range (allowed: \
+                 -1.5707963267948966 to {trim})",
+                trim + 0.01
+            )
+        );
+        let mut g = synthetic();
+        g.raw.node[5].held_range_rad.pop();
+        let e = GainSchedule::from_toml_str(&g.to_toml_string()).unwrap_err();
+        assert!(e.to_string().contains("node[5].held_range_rad"), "{e}");
+        let missing = text.replacen("held_range_rad = ", "held_range = ", 1);
+        let e = GainSchedule::from_toml_str(&missing).unwrap_err();
+        assert!(e.to_string().contains("held_range"), "{e}");
     }
 
     /// The synthetic schedule with a re-allocation without Pa whose every gain is `gain`.

@@ -8,6 +8,7 @@ pub mod failsafe;
 pub mod gains;
 pub mod goal;
 pub mod guidance;
+pub mod held_trim;
 pub mod reference;
 pub mod scas;
 pub mod state;
