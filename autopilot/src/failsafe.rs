@@ -463,6 +463,35 @@ mod tests {
         assert_eq!(run_on_speed(&gains, d, Controls::THETA0, 0.29), Some(25.0));
     }
 
+    /// A run-away B1 is followed as it moves (the synthetic schedule of the test above); a
+    /// lost Pd, δr or Pa holds nothing.
+    #[test]
+    fn a_held_control_is_followed_as_it_runs_away() {
+        let gains = crate::gains::tests::synthetic();
+        let aircraft = sim::aircraft::Aircraft::default_aircraft();
+        let d = &aircraft.drivetrain;
+        let at = |b1: f64| Controls {
+            b1_rad: b1,
+            ..Controls::default()
+        };
+        let mut held = HeldControl::after_loss(Controls::B1);
+        assert_eq!(held.run_on_speed(&gains, d, &at(0.04)), None);
+        assert_eq!(held.run_on_speed(&gains, d, &at(0.3)), Some(26.0));
+        assert_eq!(held.run_on_speed(&gains, d, &at(0.29)), Some(25.0));
+        // Other controls do not matter.
+        let mut moved = at(0.29);
+        moved.theta0_rad = 0.5;
+        assert_eq!(held.run_on_speed(&gains, d, &moved), Some(25.0));
+        for lost in [Controls::PD, Controls::DELTA_R, Controls::PA] {
+            let mut h = HeldControl::after_loss(lost);
+            let far = Controls::from_array([0.3; 6]);
+            assert_eq!(h.run_on_speed(&gains, d, &far), None, "{lost}");
+        }
+        assert_eq!(
+            HeldControl::default().run_on_speed(&gains, d, &at(0.3)),
+            None
+        );
+    }
     #[test]
     fn responses() {
         assert_eq!(
