@@ -336,6 +336,15 @@ pub fn grid_fit(lpv: &LpvPlant) -> Result<GridFit> {
     Ok(fit)
 }
 
+/// A trim in the order of [`TRIM_NAMES`]: φ, θ (rad), then the six controls (rad).
+fn trim_row(roll_rad: f64, pitch_rad: f64, controls: &[f64]) -> [f64; 8] {
+    let mut row = [0.0; 8];
+    row[0] = roll_rad;
+    row[1] = pitch_rad;
+    row[2..].copy_from_slice(controls);
+    row
+}
+
 /// Fresh nonlinear trims and point models at `speeds` (on the rotor-speed schedule) against
 /// the model interpolated there.
 pub fn sweep(lpv: &LpvPlant, plant: &NonlinearPlant, speeds: &[f64]) -> Result<Sweep> {
@@ -364,28 +373,16 @@ pub fn sweep(lpv: &LpvPlant, plant: &NonlinearPlant, speeds: &[f64]) -> Result<S
             .unwrap_or_else(|| plant.aircraft.drivetrain.reference_rad_s(v.abs()));
         // The grid's rotor speeds are the schedule's ends: clamp the last-bit excursions there.
         let i = m.interpolate(v, omega, EdgePolicy::Clamp)?;
-        let mut l = [
+        let l = trim_row(
             i.x0[PointState::ROLL],
             i.x0[PointState::PITCH],
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        l[2..].copy_from_slice(i.u0.as_slice());
-        let mut nl = [
+            i.u0.as_slice(),
+        );
+        let nl = trim_row(
             pm.trim.roll_rad,
             pm.trim.pitch_rad,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        ];
-        nl[2..].copy_from_slice(&pm.trim.controls.to_array());
+            &pm.trim.controls.to_array(),
+        );
         let ev_lpv =
             sim::linearize::eigenvalues(&DMatrix::from_fn(STATES, STATES, |r, c| i.a[(r, c)]));
         let ev_nl = pm.model.eigenvalues();

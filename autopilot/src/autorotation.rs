@@ -228,7 +228,7 @@ impl CollectiveLaw {
         state: &VehicleState,
         command: Controls,
     ) -> Controls {
-        let range = &aircraft.actuators.channels[3];
+        let range = &aircraft.actuators.channels[Controls::THETA0];
         let reference = aircraft.drivetrain.reference_rad_s(state.airspeed_m_s());
         let error = state.rotor_speed_rad_s() - reference;
         let integral = self
@@ -366,25 +366,14 @@ mod tests {
         let l = AutorotationLimits::default();
         let reference = ac.drivetrain.reference_rad_s(35.0);
         let mut law = CollectiveLaw::default();
+        let mut shape = |phase, state: VehicleState| {
+            law.shape(&ac, &l, 0.01, phase, &state, Controls::default())
+        };
         // Bumpless: the first command is the collective's position.
-        let first = law.shape(
-            &ac,
-            &l,
-            0.01,
-            Phase::Glide,
-            &state(35.0, 300.0, reference),
-            Controls::default(),
-        );
+        let first = shape(Phase::Glide, state(35.0, 300.0, reference));
         assert_eq!(first.theta0_rad, 0.2);
         // Overspeed by 2 rad/s: more collective (load the rotor), kp·2.
-        let fast = law.shape(
-            &ac,
-            &l,
-            0.01,
-            Phase::Glide,
-            &state(35.0, 300.0, reference + 2.0),
-            Controls::default(),
-        );
+        let fast = shape(Phase::Glide, state(35.0, 300.0, reference + 2.0));
         assert!((fast.theta0_rad - 0.2 - ROTOR_KP * 2.0).abs() < 1e-12);
         let pa = zero_thrust_pa_rad(&ac.propellers, 35.0, reference + 2.0);
         assert_eq!(fast.pa_rad, pa);
@@ -393,14 +382,7 @@ mod tests {
             "forward flight: the zero-thrust pitch is positive, {pa}"
         );
         // On the gear: flat pitch.
-        let ground = law.shape(
-            &ac,
-            &l,
-            0.01,
-            Phase::Ground,
-            &state(0.0, 0.0, reference),
-            Controls::default(),
-        );
+        let ground = shape(Phase::Ground, state(0.0, 0.0, reference));
         assert_eq!(ground.theta0_rad, ac.flat_pitch().theta0_rad);
     }
 }

@@ -668,6 +668,7 @@ fn pass_through(
 mod tests {
     use super::*;
     use crate::dialect::{MavCmd, MavFrame};
+    use crate::plan::MissionItem;
     use crate::testing::{do_item, fixture_home as home, mission_item as item};
     use nalgebra::UnitQuaternion;
     use sim::controls::Controls;
@@ -770,6 +771,25 @@ mod tests {
         (goals, events, f)
     }
 
+    /// Home, a take-off to `height_m` (item 1), then `items` (numbered from 2).
+    fn after_takeoff(height_m: f32, items: Vec<MissionItem>) -> Mission {
+        let mut all = vec![
+            home(),
+            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, height_m),
+        ];
+        all.extend(items);
+        Mission::validate(all).unwrap()
+    }
+
+    /// The time of the first event `want`.
+    fn time_of(events: &[(f64, ExecutorEvent)], want: ExecutorEvent) -> f64 {
+        events
+            .iter()
+            .find(|(_, e)| *e == want)
+            .map(|(t, _)| *t)
+            .unwrap()
+    }
+
     fn reached(events: &[(f64, ExecutorEvent)]) -> Vec<u16> {
         events
             .iter()
@@ -783,14 +803,14 @@ mod tests {
     #[test]
     fn takeoff_waypoints_and_land_in_order() {
         // 100 m north, then 100 m east of that: a right-angle turn at the first waypoint.
-        let m = Mission::validate(vec![
-            home(),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 20.0),
-            item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0009, 7.0, 30.0),
-            item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0009, 7.00127, 30.0),
-            item(4, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ])
-        .unwrap();
+        let m = after_takeoff(
+            20.0,
+            vec![
+                item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0009, 7.0, 30.0),
+                item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0009, 7.00127, 30.0),
+                item(4, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
+            ],
+        );
         let (goals, events, f) = fly(&m, 200.0, 12.0);
         assert_eq!(goals.len(), 4, "{goals:?}");
         assert_eq!(goals[0], Goal::Takeoff { height_m: 20.0 });
@@ -860,16 +880,16 @@ mod tests {
     #[test]
     fn do_jump_repeats_its_section() {
         // A triangle north (22 m), north-east, east, flown three times.
-        let m = Mission::validate(vec![
-            home(),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
-            item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.0, 10.0),
-            item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.00028, 10.0),
-            item(4, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0, 7.00028, 10.0),
-            do_item(5, MavCmd::MAV_CMD_DO_JUMP, 2.0, 2.0),
-            item(6, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ])
-        .unwrap();
+        let m = after_takeoff(
+            10.0,
+            vec![
+                item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.0, 10.0),
+                item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.00028, 10.0),
+                item(4, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0, 7.00028, 10.0),
+                do_item(5, MavCmd::MAV_CMD_DO_JUMP, 2.0, 2.0),
+                item(6, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
+            ],
+        );
         let (goals, events, _) = fly(&m, 500.0, 10.0);
         assert_eq!(
             reached(&events),
@@ -890,16 +910,16 @@ mod tests {
 
     #[test]
     fn nested_jumps_repeat_the_inner_loop_each_time_round() {
-        let m = Mission::validate(vec![
-            home(),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
-            item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.0, 10.0),
-            do_item(3, MavCmd::MAV_CMD_DO_JUMP, 2.0, 1.0),
-            item(4, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0, 7.0, 10.0),
-            do_item(5, MavCmd::MAV_CMD_DO_JUMP, 2.0, 1.0),
-            item(6, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ])
-        .unwrap();
+        let m = after_takeoff(
+            10.0,
+            vec![
+                item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0002, 7.0, 10.0),
+                do_item(3, MavCmd::MAV_CMD_DO_JUMP, 2.0, 1.0),
+                item(4, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0, 7.0, 10.0),
+                do_item(5, MavCmd::MAV_CMD_DO_JUMP, 2.0, 1.0),
+                item(6, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
+            ],
+        );
         let (_, events, _) = fly(&m, 500.0, 10.0);
         assert_eq!(
             reached(&events),
@@ -909,13 +929,13 @@ mod tests {
 
     #[test]
     fn change_speed_sets_the_cruise_of_the_following_legs() {
-        let m = Mission::validate(vec![
-            home(),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
-            do_item(2, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 30.0),
-            item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0003, 7.0, 10.0),
-        ])
-        .unwrap();
+        let m = after_takeoff(
+            10.0,
+            vec![
+                do_item(2, MavCmd::MAV_CMD_DO_CHANGE_SPEED, 1.0, 30.0),
+                item(3, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0003, 7.0, 10.0),
+            ],
+        );
         let (goals, events, _) = fly(&m, 200.0, 12.0);
         assert!(
             events
@@ -941,23 +961,16 @@ mod tests {
         let mut loiter = item(2, MavCmd::MAV_CMD_NAV_LOITER_TIME, REL, 0.0, 0.0, 10.0);
         loiter.param1 = 7.0;
         loiter.param4 = 90.0;
-        let m = Mission::validate(vec![
-            home(),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
-            loiter,
-            item(3, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
-        ])
-        .unwrap();
+        let m = after_takeoff(
+            10.0,
+            vec![
+                loiter,
+                item(3, MavCmd::MAV_CMD_NAV_LAND, REL, 0.0, 0.0, 0.0),
+            ],
+        );
         let (goals, events, _) = fly(&m, 200.0, 12.0);
-        let t_of = |want: ExecutorEvent| {
-            events
-                .iter()
-                .find(|(_, e)| *e == want)
-                .map(|(t, _)| *t)
-                .unwrap()
-        };
-        let t_takeoff = t_of(ExecutorEvent::Reached(1));
-        let t_loiter = t_of(ExecutorEvent::Reached(2));
+        let t_takeoff = time_of(&events, ExecutorEvent::Reached(1));
+        let t_loiter = time_of(&events, ExecutorEvent::Reached(2));
         // Already at the loiter point when the take-off ends: 7 s there (one period of slack).
         assert!(
             (t_loiter - t_takeoff - 7.0).abs() <= 2.0 * DT_S,
@@ -976,14 +989,14 @@ mod tests {
     fn delay_and_return_to_launch() {
         let mut delay = do_item(3, MavCmd::MAV_CMD_NAV_DELAY, 3.0, 0.0);
         delay.frame = MavFrame::MAV_FRAME_MISSION;
-        let m = Mission::validate(vec![
-            home(),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 5.0),
-            item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0003, 7.0, 5.0),
-            delay,
-            do_item(4, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0),
-        ])
-        .unwrap();
+        let m = after_takeoff(
+            5.0,
+            vec![
+                item(2, MavCmd::MAV_CMD_NAV_WAYPOINT, REL, 45.0003, 7.0, 5.0),
+                delay,
+                do_item(4, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0),
+            ],
+        );
         let (goals, events, f) = fly(&m, 300.0, 12.0);
         // RTL flies home at the minimum height (above the 5 m flown), then lands.
         let Goal::GoTo { position_ned_m, .. } = goals[goals.len() - 2] else {
@@ -1001,26 +1014,20 @@ mod tests {
         );
         // Landed where it came within the acceptance radius of home.
         assert!(f.state.on_ground && f.state.pos_ned_m.xy().norm() <= STOP_RADIUS_M + 0.5);
-        let t_of = |want: ExecutorEvent| {
-            events
-                .iter()
-                .find(|(_, e)| *e == want)
-                .map(|(t, _)| *t)
-                .unwrap()
-        };
-        let waited = t_of(ExecutorEvent::Reached(3)) - t_of(ExecutorEvent::Reached(2));
+        let waited = time_of(&events, ExecutorEvent::Reached(3))
+            - time_of(&events, ExecutorEvent::Reached(2));
         assert!((waited - 3.0).abs() <= 2.0 * DT_S, "delay {waited}");
     }
 
     #[test]
     fn set_home_here_and_set_current() {
-        let m = Mission::validate(vec![
-            home(),
-            item(1, MavCmd::MAV_CMD_NAV_TAKEOFF, REL, 0.0, 0.0, 10.0),
-            do_item(2, MavCmd::MAV_CMD_DO_SET_HOME, 1.0, 0.0),
-            item(3, MavCmd::MAV_CMD_NAV_LOITER_UNLIM, REL, 0.0, 0.0, 0.0),
-        ])
-        .unwrap();
+        let m = after_takeoff(
+            10.0,
+            vec![
+                do_item(2, MavCmd::MAV_CMD_DO_SET_HOME, 1.0, 0.0),
+                item(3, MavCmd::MAV_CMD_NAV_LOITER_UNLIM, REL, 0.0, 0.0, 0.0),
+            ],
+        );
         let (_, events, f) = fly(&m, 60.0, 12.0);
         let home_set = events
             .iter()

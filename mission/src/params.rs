@@ -447,13 +447,17 @@ impl Params {
         value: f64,
         flight: &mut dyn FlightSystem,
     ) -> Result<(), ParamError> {
-        let i = self
-            .index(name)
-            .ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        let i = self.known(name)?;
         let before = self.params[i].persisted.unwrap_or(self.params[i].value);
         self.apply(name, value, flight)?;
         self.params[i].persisted = Some(before);
         Ok(())
+    }
+
+    /// The index of parameter `name`, or [`ParamError::Unknown`].
+    fn known(&self, name: &str) -> Result<usize, ParamError> {
+        self.index(name)
+            .ok_or_else(|| ParamError::Unknown(name.to_string()))
     }
 
     fn apply(
@@ -462,9 +466,7 @@ impl Params {
         value: f64,
         flight: &mut dyn FlightSystem,
     ) -> Result<(), ParamError> {
-        let i = self
-            .index(name)
-            .ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        let i = self.known(name)?;
         let p = &mut self.params[i];
         if !(value.is_finite() && value >= p.min && value <= p.max) {
             return Err(ParamError::OutOfRange {

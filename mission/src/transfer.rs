@@ -151,32 +151,24 @@ impl MissionTransfer {
         ctx: &MissionContext,
         out: &mut Vec<Outgoing>,
     ) -> Handled {
+        // Every mission-protocol message is addressed alike.
+        macro_rules! addressing {
+            ($m:expr) => {
+                ($m.target_system, $m.target_component, $m.mission_type)
+            };
+        }
         let (target_system, target_component, mission_type) = match msg {
-            MavMessage::MISSION_COUNT(m) => (m.target_system, m.target_component, m.mission_type),
+            MavMessage::MISSION_COUNT(m) => addressing!(m),
             // current = 2 is a guided go-to, not part of an upload (the vehicle's).
-            MavMessage::MISSION_ITEM(m) if m.current != 2 => {
-                (m.target_system, m.target_component, m.mission_type)
-            }
-            MavMessage::MISSION_ITEM_INT(m) if m.current != 2 => {
-                (m.target_system, m.target_component, m.mission_type)
-            }
-            MavMessage::MISSION_REQUEST(m) => (m.target_system, m.target_component, m.mission_type),
-            MavMessage::MISSION_REQUEST_INT(m) => {
-                (m.target_system, m.target_component, m.mission_type)
-            }
-            MavMessage::MISSION_REQUEST_LIST(m) => {
-                (m.target_system, m.target_component, m.mission_type)
-            }
-            MavMessage::MISSION_CLEAR_ALL(m) => {
-                (m.target_system, m.target_component, m.mission_type)
-            }
-            MavMessage::MISSION_ACK(m) => (m.target_system, m.target_component, m.mission_type),
-            MavMessage::MISSION_WRITE_PARTIAL_LIST(m) => {
-                (m.target_system, m.target_component, m.mission_type)
-            }
-            MavMessage::MISSION_REQUEST_PARTIAL_LIST(m) => {
-                (m.target_system, m.target_component, m.mission_type)
-            }
+            MavMessage::MISSION_ITEM(m) if m.current != 2 => addressing!(m),
+            MavMessage::MISSION_ITEM_INT(m) if m.current != 2 => addressing!(m),
+            MavMessage::MISSION_REQUEST(m) => addressing!(m),
+            MavMessage::MISSION_REQUEST_INT(m) => addressing!(m),
+            MavMessage::MISSION_REQUEST_LIST(m) => addressing!(m),
+            MavMessage::MISSION_CLEAR_ALL(m) => addressing!(m),
+            MavMessage::MISSION_ACK(m) => addressing!(m),
+            MavMessage::MISSION_WRITE_PARTIAL_LIST(m) => addressing!(m),
+            MavMessage::MISSION_REQUEST_PARTIAL_LIST(m) => addressing!(m),
             _ => return Handled::Ignored,
         };
         let for_us = (target_system == 0 || target_system == self.own.system_id)

@@ -40,7 +40,7 @@ use mission::vehicle::Vehicle;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 use support::testing::PointMass;
-use support::{COMMANDS, FRAMES, Kind, build};
+use support::{COMMANDS, FRAMES, HOSTILE_FLOATS, Kind, build};
 
 /// Inputs per target under `cargo test`, and a time cap in case the machine is slow.
 const ITERATIONS: usize = 200_000;
@@ -94,25 +94,17 @@ impl Input<'_> {
         u32::from_le_bytes([self.u8(), self.u8(), self.u8(), self.u8()])
     }
 
-    /// A float: half the time a hostile value from a table, else arbitrary bits.
+    /// A float: half the time a hostile or an ordinary value from the tables, else arbitrary
+    /// bits.
     fn f32(&mut self) -> f32 {
-        const HOSTILE: [f32; 12] = [
-            f32::NAN,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            1e30,
-            -1e30,
-            -1.0,
-            0.0,
-            1.0,
-            4.0,
-            10.0,
-            f32::MAX,
-            f32::MIN_POSITIVE,
-        ];
+        const ORDINARY: [f32; 5] = [0.0, 1.0, 4.0, 10.0, f32::MIN_POSITIVE];
         let tag = self.u8();
         if tag < 128 {
-            HOSTILE[usize::from(tag) % HOSTILE.len()]
+            let i = usize::from(tag) % (HOSTILE_FLOATS.len() + ORDINARY.len());
+            match HOSTILE_FLOATS.get(i) {
+                Some(&v) => v,
+                None => ORDINARY[i - HOSTILE_FLOATS.len()],
+            }
         } else {
             f32::from_bits(self.u32())
         }

@@ -19,23 +19,9 @@ use mission::flight::FlightSystem;
 use mission::link::{Destination, Outgoing};
 use mission::vehicle::Vehicle;
 use support::testing::PointMass;
-use support::{COMMANDS, GCS, Kind, State, build};
+use support::{COMMANDS, GCS, HOSTILE_FLOATS as FLOATS, Kind, State, build};
 
 const NAN: f32 = f32::NAN;
-
-/// The hostile values of a float field.
-const FLOATS: [f32; 9] = [
-    f32::NAN,
-    f32::INFINITY,
-    f32::NEG_INFINITY,
-    1e30,
-    -1e30,
-    -1.0,
-    -1000.0,
-    // Beyond every parameter's range (the widest, MIS_MAX_DIST, ends at 1000 km).
-    1e7,
-    f32::MAX,
-];
 
 /// The hostile values of an integer field (coordinates in 1e-7 degrees, ids, counts).
 const INTS: [i32; 6] = [i32::MAX, i32::MIN, -1, 0, 900_000_001, 1_800_000_001];

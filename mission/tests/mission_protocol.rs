@@ -93,6 +93,16 @@ fn request_list(mission_type: MavMissionType) -> MavMessage {
     })
 }
 
+/// The MISSION_REQUEST_INT for item `seq` of the mission.
+fn request_int(seq: u16) -> MavMessage {
+    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq,
+        target_system: VEHICLE.system_id,
+        target_component: VEHICLE.component_id,
+        mission_type: MISSION,
+    })
+}
+
 fn gcs_ack(result: MavMissionResult) -> MavMessage {
     MavMessage::MISSION_ACK(MISSION_ACK_DATA {
         target_system: VEHICLE.system_id,
@@ -444,58 +454,19 @@ fn repeated_last_item_gets_the_same_ack_again() {
 fn download_answers_what_was_asked() {
     let stored = Mission::validate(mission_items()).unwrap();
     let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    assert_eq!(
-        t.handle(0.0, GCS, &request_list(MISSION), &stored, &CTX, &mut out),
-        Handled::Handled
-    );
-    let MavMessage::MISSION_COUNT(c) = &out[0].message else {
-        panic!("expected MISSION_COUNT, got {out:?}");
-    };
-    let downloaded = stored.with_home(&HOME);
-    assert_eq!((c.count, c.opaque_id), (5, downloaded.opaque_id()));
-    assert_eq!(out[0].destination, Destination::To(GCS));
-    let mut got = Vec::new();
-    for seq in 0..c.count {
-        out.clear();
-        let req = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-            seq,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-        });
-        t.handle(0.1, GCS, &req, &stored, &CTX, &mut out);
-        let MavMessage::MISSION_ITEM_INT(i) = &out[0].message else {
-            panic!("expected MISSION_ITEM_INT, got {out:?}");
-        };
-        assert_eq!((i.target_system, i.target_component), (255, 190));
-        got.push(MissionItem {
-            seq: i.seq,
-            frame: i.frame,
-            command: i.command,
-            current: i.current,
-            autocontinue: i.autocontinue,
-            param1: i.param1,
-            param2: i.param2,
-            param3: i.param3,
-            param4: i.param4,
-            x: i.x,
-            y: i.y,
-            z: i.z,
-        });
-    }
+    let got = download(&mut t, &stored, &CTX);
+    assert_eq!(got.len(), 5);
     // Items 1.. as stored, item 0 the vehicle's home (not the uploaded item 0).
-    assert_eq!(&got[1..], &stored.items()[1..]);
-    assert_eq!(got[0], Mission::home_item(&HOME));
-    assert_ne!(got[0], stored.items()[0]);
-    let round_trip = Mission::validate(got).unwrap();
+    assert_eq!(&got.items()[1..], &stored.items()[1..]);
+    assert_eq!(got.items()[0], Mission::home_item(&HOME));
+    assert_ne!(got.items()[0], stored.items()[0]);
     assert_eq!(
-        round_trip.opaque_id(),
-        downloaded.opaque_id(),
+        got.opaque_id(),
+        stored.with_home(&HOME).opaque_id(),
         "same contents"
     );
     // Legacy request → legacy item, in degrees.
-    out.clear();
+    let mut out = Vec::new();
     let legacy = MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
         seq: 2,
         target_system: 1,
@@ -509,12 +480,7 @@ fn download_answers_what_was_asked() {
     assert!((f64::from(i.x) - 45.0009).abs() < 1e-5, "lat {}", i.x);
     // Past the end: INVALID_SEQUENCE.
     out.clear();
-    let past = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-        seq: 5,
-        target_system: 1,
-        target_component: 1,
-        mission_type: MISSION,
-    });
+    let past = request_int(5);
     t.handle(0.3, GCS, &past, &stored, &CTX, &mut out);
     assert_eq!(
         the_ack(&out, GCS).mavtype,
@@ -719,38 +685,28 @@ fn guided_go_to_and_other_targets_are_not_ours() {
 /// `t` with `stored` and `ctx`.
 fn download(t: &mut MissionTransfer, stored: &Mission, ctx: &MissionContext) -> Mission {
     let mut out = Vec::new();
-    t.handle(0.0, GCS, &request_list(MISSION), stored, ctx, &mut out);
+    assert_eq!(
+        t.handle(0.0, GCS, &request_list(MISSION), stored, ctx, &mut out),
+        Handled::Handled
+    );
     let MavMessage::MISSION_COUNT(c) = &out[0].message else {
         panic!("expected MISSION_COUNT, got {out:?}");
     };
+    assert_eq!(out[0].destination, Destination::To(GCS));
     let (count, opaque_id) = (c.count, c.opaque_id);
     let mut items = Vec::new();
     for seq in 0..count {
         out.clear();
-        let req = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-            seq,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-        });
+        let req = request_int(seq);
         t.handle(0.1, GCS, &req, stored, ctx, &mut out);
         let MavMessage::MISSION_ITEM_INT(i) = &out[0].message else {
             panic!("expected MISSION_ITEM_INT, got {out:?}");
         };
-        items.push(MissionItem {
-            seq: i.seq,
-            frame: i.frame,
-            command: i.command,
-            current: i.current,
-            autocontinue: i.autocontinue,
-            param1: i.param1,
-            param2: i.param2,
-            param3: i.param3,
-            param4: i.param4,
-            x: i.x,
-            y: i.y,
-            z: i.z,
-        });
+        assert_eq!(
+            (i.target_system, i.target_component),
+            (GCS.system_id, GCS.component_id)
+        );
+        items.push(wire::item_from_int(i));
     }
     let m = Mission::validate(items).unwrap();
     assert_eq!(
@@ -775,12 +731,7 @@ fn an_empty_mission_downloads_as_home_alone() {
     assert_eq!(home.z, 300.0);
     // Past home: INVALID_SEQUENCE.
     let mut out = Vec::new();
-    let past = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-        seq: 1,
-        target_system: 1,
-        target_component: 1,
-        mission_type: MISSION,
-    });
+    let past = request_int(1);
     t.handle(0.0, GCS, &past, &Mission::default(), &CTX, &mut out);
     assert_eq!(
         the_ack(&out, GCS).mavtype,
@@ -903,12 +854,7 @@ fn the_vehicle_downloads_its_current_home_as_item_0() {
                 _ => None,
             })
             .expect("MISSION_COUNT");
-        let req = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-            seq: 0,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-        });
+        let req = request_int(0);
         let out = v.handle(0.1, GCS, &req, f);
         let item = out
             .iter()

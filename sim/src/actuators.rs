@@ -258,10 +258,13 @@ mod tests {
     #[test]
     fn file_values_are_converted_to_radians_in_names_order() {
         let a = actuators();
-        assert_relative_eq!(a.channels[3].max_rad, 20f64.to_radians());
-        assert_relative_eq!(a.channels[4].min_rad, (-5f64).to_radians());
-        assert_relative_eq!(a.channels[5].rate_limit_rad_s, 60f64.to_radians());
-        assert_relative_eq!(a.channels[2].time_constant_s, 0.1);
+        assert_relative_eq!(a.channels[Controls::THETA0].max_rad, 20f64.to_radians());
+        assert_relative_eq!(a.channels[Controls::PA].min_rad, (-5f64).to_radians());
+        assert_relative_eq!(
+            a.channels[Controls::DELTA_R].rate_limit_rad_s,
+            60f64.to_radians()
+        );
+        assert_relative_eq!(a.channels[Controls::PD].time_constant_s, 0.1);
     }
 
     #[test]

@@ -87,7 +87,7 @@ impl Aircraft {
     /// range.
     pub fn flat_pitch(&self) -> Controls {
         let twist = self.rotors.first().map_or(0.0, |r| r.twist_rad);
-        let range = &self.actuators.channels[3];
+        let range = &self.actuators.channels[Controls::THETA0];
         Controls {
             theta0_rad: (-0.75 * twist).clamp(range.min_rad, range.max_rad),
             ..Controls::default()

@@ -65,6 +65,14 @@ impl Controls {
         }
     }
 
+    /// The controls from the first six entries of `s`, in [`Controls::NAMES`] order (panics
+    /// when it has fewer).
+    pub fn from_slice(s: &[f64]) -> Self {
+        let mut a = [0.0; Self::COUNT];
+        a.copy_from_slice(&s[..Self::COUNT]);
+        Self::from_array(a)
+    }
+
     /// Whether every control is a finite number.
     pub fn is_finite(&self) -> bool {
         self.to_array().iter().all(|v| v.is_finite())

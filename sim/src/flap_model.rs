@@ -37,6 +37,7 @@ use crate::rigid_body;
 use crate::trim::Trim;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
+use std::ops::Range;
 
 /// Body states kept (the paper's nine).
 pub const BODY_STATES: usize = 9;
@@ -44,6 +45,14 @@ pub const BODY_STATES: usize = 9;
 pub const ROTOR_STATES: usize = 9;
 /// States of the model.
 pub const STATES: usize = BODY_STATES + ROTOR_STATES;
+/// The multiblade flap angles β0, β1c, β1s (rad) in the model's state.
+pub const FLAP: Range<usize> = BODY_STATES..BODY_STATES + MULTIBLADE_FLAP;
+/// Their rates (rad/s).
+pub const FLAP_RATES: Range<usize> = FLAP.end..FLAP.end + MULTIBLADE_FLAP;
+/// The main-rotor inflow λ0, λ1s, λ1c (non-dimensional by ΩR) in the model's state.
+pub const INFLOW: Range<usize> = FLAP_RATES.end..STATES;
+/// The multiblade flap coordinates kept: β0, β1c, β1s.
+const MULTIBLADE_FLAP: usize = 3;
 /// Names of the rotor states, with units (inflow non-dimensional by ΩR), in model order after
 /// the body states.
 pub const ROTOR_STATE_NAMES: [&str; ROTOR_STATES] = [
@@ -124,7 +133,7 @@ struct Layout {
     others: Vec<usize>,
     azimuth: usize,
     rotor_speed: usize,
-    actuators: usize,
+    actuators: Range<usize>,
     gear_ratio: f64,
 }
 
@@ -132,37 +141,70 @@ impl Layout {
     fn new(plant: &NonlinearPlant) -> Self {
         let lay = &plant.layout;
         let rotor = &plant.aircraft.rotors[0];
-        let blades = rotor.blades;
-        let flap = lay.rotors[0];
         // Ω is a scheduling parameter of the LPV model, held at trim as in the 9-state model;
         // the engine torque balances the rotor's load at it (Ω̇ = 0), so the airframe feels no
         // spurious spin-up reaction, and the governor integral does not enter.
-        let mut others: Vec<usize> = (flap + 2 * blades..flap + 2 * blades + 3).collect();
+        let mut others: Vec<usize> = plant.rotor_inflow(0).collect();
         others.push(lay.engine_torque());
         Self {
-            blades,
-            flap,
+            blades: rotor.blades,
+            flap: lay.rotors[0],
             others,
             azimuth: lay.azimuth(),
             rotor_speed: lay.rotor_speed(),
-            actuators: lay.actuators,
+            actuators: lay.actuator_states(),
             gear_ratio: rotor.gear_ratio,
         }
     }
 
+    /// The blades' flap angles β_k (rad) in the plant state.
+    fn beta(&self) -> Range<usize> {
+        self.flap..self.flap + self.blades
+    }
+
+    /// Their rates (rad/s) in the plant state.
+    fn beta_dot(&self) -> Range<usize> {
+        self.beta().end..self.beta().end + self.blades
+    }
+
+    /// The multiblade flap coordinates q in s.
+    fn q(&self) -> Range<usize> {
+        BODY_STATES..BODY_STATES + self.blades
+    }
+
+    /// Their rates q̇ in s.
+    fn q_dot(&self) -> Range<usize> {
+        self.q().end..self.q().end + self.blades
+    }
+
+    /// The non-flap variables ([`Layout::others`]) in s.
+    fn others_in_s(&self) -> Range<usize> {
+        self.q_dot().end..self.q_dot().end + self.others.len()
+    }
+
     /// Length of the full coordinate vector s.
     fn len(&self) -> usize {
-        BODY_STATES + 2 * self.blades + self.others.len()
+        self.others_in_s().end
+    }
+
+    /// Indices in s of the model's coordinates: the body, β0, β1c, β1s, their rates and the
+    /// inflow λ0, λ1s, λ1c.
+    fn kept(&self) -> Vec<usize> {
+        let (q, q_dot, inflow) = (self.q().start, self.q_dot().start, self.others_in_s().start);
+        (0..BODY_STATES)
+            .chain(q..q + FLAP.len())
+            .chain(q_dot..q_dot + FLAP_RATES.len())
+            .chain(inflow..inflow + INFLOW.len())
+            .collect()
     }
 }
 
 /// The full coordinates s of plant state `x` at its azimuth.
 fn coordinates(plant: &NonlinearPlant, lay: &Layout, mb: &Multiblade, x: &[f64]) -> Vec<f64> {
     let mut s = rigid_body_point(plant, x).to_vec();
-    let n = lay.blades;
     let omega = lay.gear_ratio * x[lay.rotor_speed];
-    let beta = DVector::from_column_slice(&x[lay.flap..lay.flap + n]);
-    let beta_dot = DVector::from_column_slice(&x[lay.flap + n..lay.flap + 2 * n]);
+    let beta = DVector::from_column_slice(&x[lay.beta()]);
+    let beta_dot = DVector::from_column_slice(&x[lay.beta_dot()]);
     let q = &mb.t_inv * &beta;
     let q_dot = &mb.t_inv * (beta_dot - &mb.t1 * &q * omega);
     s.extend(q.iter());
@@ -213,27 +255,26 @@ fn derivative(
     s: &[f64],
     u: &[f64],
 ) -> Vec<f64> {
-    let n = lay.blades;
     let mut x = base.to_vec();
     let mut rb = plant.rigid_body(&x);
     let point = PointState::from_slice(s);
     point.apply_to(&mut rb);
     plant.set_rigid_body(&mut x, &rb);
-    for (k, &i) in lay.others.iter().enumerate() {
-        x[i] = s[BODY_STATES + 2 * n + k];
+    for (&i, &v) in lay.others.iter().zip(&s[lay.others_in_s()]) {
+        x[i] = v;
     }
     let omega = lay.gear_ratio * x[lay.rotor_speed];
-    let q = DVector::from_column_slice(&s[BODY_STATES..BODY_STATES + n]);
-    let q_dot = DVector::from_column_slice(&s[BODY_STATES + n..BODY_STATES + 2 * n]);
+    let q = DVector::from_column_slice(&s[lay.q()]);
+    let q_dot = DVector::from_column_slice(&s[lay.q_dot()]);
     let beta = &mb.t * &q;
     let beta_dot = &mb.t * &q_dot + &mb.t1 * &q * omega;
-    x[lay.flap..lay.flap + n].copy_from_slice(beta.as_slice());
-    x[lay.flap + n..lay.flap + 2 * n].copy_from_slice(beta_dot.as_slice());
-    x[lay.actuators..lay.actuators + Controls::COUNT].copy_from_slice(&u[..Controls::COUNT]);
+    x[lay.beta()].copy_from_slice(beta.as_slice());
+    x[lay.beta_dot()].copy_from_slice(beta_dot.as_slice());
+    x[lay.actuators.clone()].copy_from_slice(&u[..Controls::COUNT]);
     let mut dx = vec![0.0; x.len()];
     plant.derivative(&x, &Controls::default(), env, &mut dx); // actuator rows unused
     settle_propeller_inflow(plant, env, &mut x, &mut dx);
-    let beta_ddot = DVector::from_column_slice(&dx[lay.flap + n..lay.flap + 2 * n]);
+    let beta_ddot = DVector::from_column_slice(&dx[lay.beta_dot()]);
     let q_ddot =
         &mb.t_inv * (beta_ddot - &mb.t1 * &q_dot * (2.0 * omega) - &mb.t2 * &q * (omega * omega));
     let mut out = Vec::with_capacity(s.len());
@@ -248,22 +289,12 @@ fn derivative(
     out
 }
 
-/// Indices of the kept coordinates of an N-bladed rotor's s: the body, β0, β1c, β1s, their
-/// rates and the inflow λ0, λ1s, λ1c.
-fn kept_coordinates(n: usize) -> Vec<usize> {
-    (0..BODY_STATES)
-        .chain(BODY_STATES..BODY_STATES + 3)
-        .chain(BODY_STATES + n..BODY_STATES + n + 3)
-        .chain(BODY_STATES + 2 * n..BODY_STATES + 2 * n + 3)
-        .collect()
-}
-
 /// The trim in model order from the orbit's mean coordinates. The body is frozen along the
 /// orbit: its mean is the trim's. The flap rates' mean over a periodic orbit is zero (the
 /// samples give it to about 1e-6 rad/s).
 fn trim_of(mean: &[f64], kept: &[usize]) -> Vec<f64> {
     let mut x0: Vec<f64> = kept.iter().map(|&i| mean[i]).collect();
-    x0[BODY_STATES + 3..BODY_STATES + 6].fill(0.0);
+    x0[FLAP_RATES].fill(0.0);
     x0
 }
 
@@ -311,7 +342,7 @@ pub fn rotor_trim(plant: &NonlinearPlant, trim: &Trim) -> Result<Vec<f64>, Linea
         });
     }
     let mean = along_orbit(plant, &lay, trim, |_, _, _| Ok(()))?;
-    Ok(trim_of(&mean, &kept_coordinates(lay.blades))[BODY_STATES..].to_vec())
+    Ok(trim_of(&mean, &lay.kept())[BODY_STATES..].to_vec())
 }
 
 /// The 18-state model of `plant` about `trim` (see the module documentation). Body and
@@ -357,7 +388,7 @@ pub fn flap_model(
     b *= scale;
 
     // Kept: body, then β0, β1c, β1s, their rates and the inflow; the rest residualised.
-    let kept = kept_coordinates(n);
+    let kept = lay.kept();
     let fast: Vec<usize> = (0..len).filter(|i| !kept.contains(i)).collect();
     let sub = |m: &DMatrix<f64>, rows: &[usize], cols: &[usize]| {
         DMatrix::from_fn(rows.len(), cols.len(), |r, c| m[(rows[r], cols[c])])
@@ -496,7 +527,7 @@ mod tests {
             * t.environment.rotor_speed_reference_rad_s.unwrap();
         let expected = hinged_blades_in_hover(&plant.aircraft, omega);
         // Inflow held (the closed form's condition): the flap block alone.
-        let (fl, inflow) = (BODY_STATES..BODY_STATES + 6, BODY_STATES + 6..STATES);
+        let (fl, inflow) = (FLAP.start..FLAP_RATES.end, INFLOW);
         let held = flap_modes(&sub(&m.a, fl.clone(), fl.clone()));
         // The inflow's quasi-static response residualised.
         let block = sub(&m.a, fl.clone(), fl.clone())
@@ -610,7 +641,8 @@ mod tests {
         for (a, b) in m.x0[..BODY_STATES].iter().zip(&qs.x0) {
             assert!((a - b).abs() < 1e-12, "{:?} {:?}", m.x0, qs.x0);
         }
-        assert!(m.x0[BODY_STATES + 1].is_finite() && m.x0[BODY_STATES + 3].abs() < 1e-3);
+        let (beta1c, beta0_dot) = (m.x0[FLAP][1], m.x0[FLAP_RATES][0]);
+        assert!(beta1c.is_finite() && beta0_dot.abs() < 1e-3);
     }
 
     #[test]
@@ -624,7 +656,8 @@ mod tests {
                 * sub(&m.a, f, k);
         // Nr: −0.268 against the quasi-static model's −0.279 1/s; with the propeller inflow
         // residualised linearly it was −0.05.
-        let (nr, nr_qs) = (a9[(5, 5)], qs.a[(5, 5)]);
+        let r = PointState::R;
+        let (nr, nr_qs) = (a9[(r, r)], qs.a[(r, r)]);
         assert!(
             (nr - nr_qs).abs() < 0.1 * nr_qs.abs(),
             "Nr {nr} against {nr_qs}"

@@ -17,8 +17,8 @@
 //!   the coupled flap–inflow response to a body rate, decays by about 0.3 per revolution, so 6
 //!   revolutions leave about 0.5 % of it in the worst (pitch-due-to-roll-rate) entry and far less
 //!   in the principal ones; [`step_check`] measures the residual by doubling them;
-//! - u̇ … ṙ are the body accelerations averaged over the following revolution (state indices
-//!   3..6 and 10..13 of the plant), φ̇ θ̇ ψ̇ follow from p, q, r and (φ, θ) through the 3-2-1
+//! - u̇ … ṙ are the body accelerations averaged over the following revolution (the plant's
+//!   [`rigid_body::VELOCITY`] and [`rigid_body::RATES`] rows), φ̇ θ̇ ψ̇ follow from p, q, r and (φ, θ) through the 3-2-1
 //!   Euler kinematics (Etkin & Reid, *Dynamics of Flight*, ch. 4):
 //!   φ̇ = p + (q sin φ + r cos φ) tan θ, θ̇ = q cos φ − r sin φ, ψ̇ = (q sin φ + r cos φ) / cos θ.
 //!
@@ -40,6 +40,7 @@
 //! doubling the settle revolutions, against [`STEP_CHECK_TOLERANCE`].
 
 use crate::controls::Controls;
+use crate::drivetrain::DrivetrainState;
 use crate::lpv::STATES;
 use crate::nonlinear::NonlinearPlant;
 use crate::periodic::{self, PeriodicOptions};
@@ -49,6 +50,7 @@ use crate::rigid_body;
 use crate::trim::Trim;
 use nalgebra::{Complex, DMatrix, SVector, Schur};
 use serde::Serialize;
+use std::ops::Range;
 use thiserror::Error;
 
 /// The states of the 9-state rigid-body model, with units, in the order of the model.
@@ -80,9 +82,10 @@ pub const FULL_EXTRA_STATE_NAMES: [&str; 6] = [
 pub const STEP_CHECK_TOLERANCE: f64 = 0.01;
 
 /// The full model's inflow λ0, λ1s, λ1c in its state (after the nine point states).
-const FULL_INFLOW: std::ops::Range<usize> = STATES..STATES + 3;
-/// The full model's rotor speed and engine states in its state (after the inflow).
-const FULL_ROTOR_SPEED: std::ops::Range<usize> = STATES + 3..STATES + 6;
+pub const FULL_INFLOW: Range<usize> = STATES..STATES + 3;
+/// The full model's rotor speed, engine torque and governor integral in its state (after the
+/// inflow).
+pub const FULL_DRIVETRAIN: Range<usize> = FULL_INFLOW.end..FULL_INFLOW.end + DrivetrainState::LEN;
 
 /// Which states the model keeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -99,7 +102,7 @@ impl ModelOrder {
     pub fn state_count(self) -> usize {
         match self {
             Self::RigidBody => STATES,
-            Self::Full => FULL_ROTOR_SPEED.end,
+            Self::Full => FULL_DRIVETRAIN.end,
         }
     }
 
@@ -370,21 +373,20 @@ struct Problem<'a> {
     periodic: PeriodicOptions,
     frozen: Vec<bool>,
     order: ModelOrder,
-    /// Index of λ0 of the main rotor.
-    inflow: usize,
-    /// Index of the rotor speed (engine torque and governor integral follow).
-    rotor_speed: usize,
+    /// The main rotor's inflow λ0, λ1s, λ1c in the plant state.
+    inflow: Range<usize>,
+    /// The rotor speed, engine torque and governor integral in the plant state.
+    drivetrain: Range<usize>,
 }
 
 impl<'a> Problem<'a> {
     fn new(plant: &'a NonlinearPlant, trim: &Trim, opts: &LinearizeOptions) -> Self {
-        let lay = &plant.layout;
-        let inflow = lay.rotors[0] + 2 * plant.aircraft.rotors[0].blades;
-        let rotor_speed = lay.rotor_speed();
+        let inflow = plant.rotor_inflow(0);
+        let drivetrain = plant.layout.drivetrain_state();
         let mut frozen = periodic::frozen_mask(plant);
         if opts.order == ModelOrder::Full {
-            frozen[inflow..inflow + 3].fill(true);
-            frozen[rotor_speed..rotor_speed + 3].fill(true);
+            frozen[inflow.clone()].fill(true);
+            frozen[drivetrain.clone()].fill(true);
         }
         Self {
             plant,
@@ -398,7 +400,7 @@ impl<'a> Problem<'a> {
             frozen,
             order: opts.order,
             inflow,
-            rotor_speed,
+            drivetrain,
         }
     }
 
@@ -406,8 +408,8 @@ impl<'a> Problem<'a> {
     fn x0(&self) -> Vec<f64> {
         let mut x = rigid_body_point(self.plant, &self.base).to_vec();
         if self.order == ModelOrder::Full {
-            x.extend_from_slice(&self.base[self.inflow..self.inflow + 3]);
-            x.extend_from_slice(&self.base[self.rotor_speed..self.rotor_speed + 3]);
+            x.extend_from_slice(&self.base[self.inflow.clone()]);
+            x.extend_from_slice(&self.base[self.drivetrain.clone()]);
         }
         x
     }
@@ -421,12 +423,10 @@ impl<'a> Problem<'a> {
         point.apply_to(&mut rb);
         plant.set_rigid_body(&mut x, &rb);
         if self.order == ModelOrder::Full {
-            x[self.inflow..self.inflow + 3].copy_from_slice(&z[FULL_INFLOW]);
-            x[self.rotor_speed..self.rotor_speed + 3].copy_from_slice(&z[FULL_ROTOR_SPEED]);
+            x[self.inflow.clone()].copy_from_slice(&z[FULL_INFLOW]);
+            x[self.drivetrain.clone()].copy_from_slice(&z[FULL_DRIVETRAIN]);
         }
-        let mut arr = [0.0; Controls::COUNT];
-        arr.copy_from_slice(&u[..Controls::COUNT]);
-        let controls = Controls::from_array(arr);
+        let controls = Controls::from_slice(u);
         let sol = periodic::converge_masked(
             plant,
             &x,
@@ -442,8 +442,8 @@ impl<'a> Problem<'a> {
         out.extend_from_slice(&md[rigid_body::RATES]);
         out.extend(point.euler_rates());
         if self.order == ModelOrder::Full {
-            out.extend_from_slice(&md[self.inflow..self.inflow + 3]);
-            out.extend_from_slice(&md[self.rotor_speed..self.rotor_speed + 3]);
+            out.extend_from_slice(&md[self.inflow.clone()]);
+            out.extend_from_slice(&md[self.drivetrain.clone()]);
         }
         out
     }
@@ -483,7 +483,7 @@ fn check_options(
     }
     let (_, theta, _) = plant.rigid_body(&trim.state).euler_rad();
     // Keep θ ± step away from ±90° (cos θ > 1e-3).
-    if theta.cos() - opts.state_step[7] < 1e-3 {
+    if theta.cos() - opts.state_step[PointState::PITCH] < 1e-3 {
         return Err(LinearizeError::EulerSingularity { pitch_rad: theta });
     }
     Ok(())
@@ -721,7 +721,7 @@ mod tests {
     fn bad_options_are_refused() {
         let (plant, t) = hover();
         let mut opts = LinearizeOptions::default();
-        opts.state_step[2] = 0.0;
+        opts.state_step[PointState::W] = 0.0;
         assert!(matches!(
             linearize(plant, t, &opts),
             Err(LinearizeError::BadOption {
@@ -758,7 +758,7 @@ mod tests {
         let a = |r, c| m.a_entry(r, c).expect("state names");
         let b = |r, c| m.b_entry(r, c).expect("names");
         let g = STANDARD_GRAVITY_M_S2;
-        let (phi0, theta0) = (m.x0[6], m.x0[7]);
+        let (phi0, theta0) = (m.x0[PointState::ROLL], m.x0[PointState::PITCH]);
         assert!((phi0 - t.roll_rad).abs() < 1e-9 && (theta0 - t.pitch_rad).abs() < 1e-9);
         // Gravity: ∂u̇/∂θ = −g cos θ0, ∂v̇/∂φ = g cos θ0 cos φ0 (≈ g cos θ0).
         let xt = a("u_m_s", "theta_rad");
@@ -778,7 +778,8 @@ mod tests {
         let n_pd = b("r_rad_s", "pd_rad");
         assert!(n_pd < 0.0, "∂ṙ/∂Pd {n_pd}");
         // Yaw angle enters nothing.
-        assert!(m.a.column(8).amax() < 1e-6, "{}", m.a.column(8));
+        let yaw = m.a.column(PointState::YAW);
+        assert!(yaw.amax() < 1e-6, "{yaw}");
         let check = step_check(plant, t, &opts).expect("linearises");
         assert!(check.passes(), "{check:?}");
         let csv = m.to_csv();
@@ -800,8 +801,8 @@ mod tests {
         )
         .expect("linearises");
         assert_eq!(full.a.shape(), (15, 15));
-        assert_eq!(full.state_names[9], "lambda0");
-        assert_eq!(full.state_names[12], "rotor_speed_rad_s");
+        assert_eq!(full.state_names[FULL_INFLOW.start], "lambda0");
+        assert_eq!(full.state_names[FULL_DRIVETRAIN.start], "rotor_speed_rad_s");
         // Uniform inflow: τ ≈ 0.1 s in hover; the harmonics faster still.
         let l0 = full.a_entry("lambda0", "lambda0").expect("names");
         assert!((-20.0..-5.0).contains(&l0), "∂λ̇0/∂λ0 {l0}");

@@ -66,6 +66,11 @@ impl StateLayout {
         self.rotor_speed() + 1
     }
 
+    /// The six actuator positions (rad), in the order of [`Controls::NAMES`].
+    pub fn actuator_states(&self) -> std::ops::Range<usize> {
+        self.actuators..self.actuators + Controls::COUNT
+    }
+
     /// The states of [`DrivetrainState`] (Ω, QE, governor integral), in its array's order.
     pub fn drivetrain_state(&self) -> std::ops::Range<usize> {
         self.rotor_speed()..self.rotor_speed() + DrivetrainState::LEN
@@ -366,6 +371,13 @@ impl NonlinearPlant {
         x[self.layout.azimuth()]
     }
 
+    /// Indices of rotor `i`'s inflow λ0, λ1s, λ1c (non-dimensional by ΩR) in the state.
+    pub fn rotor_inflow(&self, i: usize) -> std::ops::Range<usize> {
+        let start = self.layout.rotors[i];
+        let inflow = self.aircraft.rotors[i].inflow_states();
+        start + inflow.start..start + inflow.end
+    }
+
     /// Sets the drivetrain states of `x`.
     pub fn set_drivetrain_state(&self, x: &mut [f64], s: &DrivetrainState) {
         x[self.layout.drivetrain_state()].copy_from_slice(&s.to_array());
@@ -373,8 +385,7 @@ impl NonlinearPlant {
 
     /// Sets the actuator positions of `x`.
     pub fn set_actuator_positions(&self, x: &mut [f64], c: &Controls) {
-        let a = self.layout.actuators;
-        x[a..a + Controls::COUNT].copy_from_slice(&c.to_array());
+        x[self.layout.actuator_states()].copy_from_slice(&c.to_array());
     }
 
     /// A state with the rigid body `rb`, the rotor at the environment's reference speed (or the
@@ -393,9 +404,9 @@ impl NonlinearPlant {
             .rotor_speed_reference_rad_s
             .unwrap_or_else(|| self.aircraft.drivetrain.reference_rad_s(0.0));
         self.set_drivetrain_state(&mut x, &self.aircraft.drivetrain.trimmed_state(omega, 0.0));
-        for (r, &start) in self.aircraft.rotors.iter().zip(&self.layout.rotors) {
+        for i in 0..self.aircraft.rotors.len() {
             // A small uniform inflow so that the mass-flow parameter starts regular.
-            x[start + 2 * r.blades] = 0.02;
+            x[self.rotor_inflow(i).start] = 0.02;
         }
         for &p in &self.layout.propellers {
             x[p] = 0.01;
@@ -590,7 +601,7 @@ impl NonlinearPlant {
             dx[start + 2 * nb..start + 2 * nb + 3].copy_from_slice(&out.inflow_rates);
         }
         let act_dot = ac.actuators.derivative(&act, u, &env.failures.actuators);
-        dx[lay.actuators..lay.actuators + Controls::COUNT].copy_from_slice(&act_dot.to_array());
+        dx[lay.actuator_states()].copy_from_slice(&act_dot.to_array());
 
         if let Some(r) = report {
             r.airspeed_m_s = airspeed;
@@ -712,19 +723,8 @@ impl Plant for NonlinearPlant {
         self.evaluate(x, u, env, dx, None);
     }
 
-    fn rigid_body(&self, x: &[f64]) -> RigidBodyState {
-        RigidBodyState::from_slice(x)
-    }
-
-    fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState) {
-        rb.write(x);
-    }
-
     fn actuator_positions(&self, x: &[f64]) -> Controls {
-        let a = self.layout.actuators;
-        let mut arr = [0.0; Controls::COUNT];
-        arr.copy_from_slice(&x[a..a + Controls::COUNT]);
-        Controls::from_array(arr)
+        Controls::from_slice(&x[self.layout.actuator_states()])
     }
 
     fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls) {

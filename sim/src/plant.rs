@@ -98,10 +98,17 @@ pub trait Plant {
     fn state_names(&self) -> Vec<String>;
     /// Writes ẋ = f(x, u, env) into `dx`. Pure: no hidden state.
     fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]);
-    /// The rigid-body part of a state.
-    fn rigid_body(&self, x: &[f64]) -> RigidBodyState;
-    /// Overwrites the rigid-body part of a state.
-    fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState);
+    /// The rigid-body part of a state (by default its first
+    /// [`crate::rigid_body::RIGID_BODY_STATES`], in the ranges of [`crate::rigid_body`], as
+    /// both plants keep it).
+    fn rigid_body(&self, x: &[f64]) -> RigidBodyState {
+        RigidBodyState::from_slice(x)
+    }
+    /// Overwrites the rigid-body part of a state (by default its first
+    /// [`crate::rigid_body::RIGID_BODY_STATES`]).
+    fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState) {
+        rb.write(x);
+    }
     /// Actuator positions (the controls actually applied) of a state.
     fn actuator_positions(&self, x: &[f64]) -> Controls;
     /// Overwrites the actuator positions of a state (rad).

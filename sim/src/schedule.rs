@@ -46,6 +46,7 @@
 //! 270.3 rpm where V would ask 271.6 rpm (0.5 %, inside the grid's two rotor speeds).
 
 use crate::plant::Environment;
+use crate::point_state::PointState;
 use crate::rigid_body::RigidBodyState;
 use crate::rigid_body::ned_from_body_euler;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -68,8 +69,9 @@ pub fn of_state(rb: &RigidBodyState, env: &Environment) -> f64 {
 /// The scheduling speed V (m/s) of a point model's trim state in still air, the 9 states
 /// [u, v, w (m/s, body), p, q, r (rad/s), φ, θ, ψ (rad)] of [`crate::lpv::STATES`].
 pub fn of_point_trim(x0: &[f64]) -> f64 {
-    let att = ned_from_body_euler(x0[6], x0[7], x0[8]);
-    airspeed_m_s(&att, &Vector3::new(x0[0], x0[1], x0[2]))
+    let z = PointState::from_slice(x0);
+    let att = ned_from_body_euler(z.roll_rad, z.pitch_rad, z.yaw_rad);
+    airspeed_m_s(&att, &z.velocity())
 }
 
 #[cfg(test)]

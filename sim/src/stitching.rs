@@ -145,7 +145,7 @@ mod tests {
     #[test]
     fn attitude_columns_are_gravitys_in_the_tabulated_rows() {
         let mut x0 = vec![0.0; 18];
-        x0[7] = 0.1;
+        x0[PointState::PITCH] = 0.1;
         let cols: Vec<_> = attitude_columns(&x0).collect();
         assert_eq!(cols.len(), (BODY_ROWS + 18 - STATES - FLAP_ANGLES) * 3);
         assert!(

@@ -25,7 +25,7 @@ use crate::nonlinear::{NonlinearPlant, Report};
 use crate::periodic::{self, PeriodicOptions};
 use crate::plant::{Environment, Plant};
 use crate::propeller::zero_thrust_pa_rad;
-use crate::rigid_body::{RigidBodyState, ned_from_body_euler};
+use crate::rigid_body::{self, RigidBodyState, ned_from_body_euler};
 use crate::table::Table1;
 use crate::validate::{self, ConfigError};
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -201,21 +201,69 @@ impl Trim {
     }
 
     /// The unknowns of this trim, to warm-start a neighbouring one.
-    pub fn unknowns(&self, plant: &NonlinearPlant) -> [f64; 6] {
+    pub fn unknowns(&self, plant: &NonlinearPlant) -> TrimUnknowns {
         let scheduled = plant.aircraft.trim.pitch_rad.is_some();
-        let free = if scheduled {
-            self.controls.pa_rad
-        } else {
-            self.pitch_rad
-        };
+        TrimUnknowns {
+            theta0_rad: self.controls.theta0_rad,
+            a1_rad: self.controls.a1_rad,
+            b1_rad: self.controls.b1_rad,
+            yaw_command_rad: self.yaw_command_rad,
+            free_rad: if scheduled {
+                self.controls.pa_rad
+            } else {
+                self.pitch_rad
+            },
+            roll_rad: self.roll_rad,
+        }
+    }
+}
+
+/// The six unknowns of the Newton iteration (its vector: `Vector6`, in the order of
+/// `TrimUnknowns::entries`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrimUnknowns {
+    /// Collective θ0 (rad).
+    pub theta0_rad: f64,
+    /// Lateral cyclic A1 (rad).
+    pub a1_rad: f64,
+    /// Longitudinal cyclic B1 (rad).
+    pub b1_rad: f64,
+    /// The shared yaw command c (rad): Pd = k_pd·c, δr = k_r·c.
+    pub yaw_command_rad: f64,
+    /// The mean propeller pitch Pa when the pitch attitude is scheduled, else the pitch
+    /// attitude θ (rad).
+    pub free_rad: f64,
+    /// Roll attitude φ (rad).
+    pub roll_rad: f64,
+}
+
+impl TrimUnknowns {
+    /// The unknowns in the order of the iteration's vector: the one place that order is written.
+    fn entries(&mut self) -> [&mut f64; 6] {
         [
-            self.controls.theta0_rad,
-            self.controls.a1_rad,
-            self.controls.b1_rad,
-            self.yaw_command_rad,
-            free,
-            self.roll_rad,
+            &mut self.theta0_rad,
+            &mut self.a1_rad,
+            &mut self.b1_rad,
+            &mut self.yaw_command_rad,
+            &mut self.free_rad,
+            &mut self.roll_rad,
         ]
+    }
+}
+
+impl From<Vector6<f64>> for TrimUnknowns {
+    fn from(z: Vector6<f64>) -> Self {
+        let mut u = Self::default();
+        for (entry, v) in u.entries().into_iter().zip(z.iter()) {
+            *entry = *v;
+        }
+        u
+    }
+}
+
+impl From<TrimUnknowns> for Vector6<f64> {
+    fn from(mut u: TrimUnknowns) -> Self {
+        Vector6::from_iterator(u.entries().map(|entry| *entry))
     }
 }
 
@@ -261,20 +309,21 @@ impl Unknowns<'_> {
     fn decode(&self, z: &Vector6<f64>) -> (Controls, f64, f64) {
         let s = &self.plant.aircraft.trim;
         let v = self.cond.airspeed_m_s;
-        let yaw = z[3];
+        let z = TrimUnknowns::from(*z);
+        let yaw = z.yaw_command_rad;
         let (pa, pitch) = match &s.pitch_rad {
-            Some(p) => (z[4], p.at(v)),
-            None => (0.0, z[4]),
+            Some(p) => (z.free_rad, p.at(v)),
+            None => (0.0, z.free_rad),
         };
         let controls = Controls {
-            theta0_rad: z[0],
-            a1_rad: z[1],
-            b1_rad: z[2],
+            theta0_rad: z.theta0_rad,
+            a1_rad: z.a1_rad,
+            b1_rad: z.b1_rad,
             pd_rad: s.yaw_pd_factor.at(v) * yaw,
             pa_rad: pa,
             delta_r_rad: s.yaw_rudder_factor.at(v) * yaw,
         };
-        (controls, pitch, z[5])
+        (controls, pitch, z.roll_rad)
     }
 
     /// The plant state for unknowns `z`, from `warm` when given.
@@ -316,10 +365,8 @@ impl Unknowns<'_> {
         };
         let sol = periodic::converge(self.plant, &x, &controls, env, &opts, false);
         let d = &sol.mean_derivative;
-        (
-            Vector6::new(d[3], d[4], d[5], d[10], d[11], d[12]),
-            sol.state,
-        )
+        let accelerations = d[rigid_body::VELOCITY].iter().chain(&d[rigid_body::RATES]);
+        (Vector6::from_iterator(accelerations.copied()), sol.state)
     }
 }
 
@@ -328,7 +375,7 @@ impl Unknowns<'_> {
 pub fn trim(
     plant: &NonlinearPlant,
     cond: &TrimCondition,
-    guess: Option<[f64; 6]>,
+    guess: Option<TrimUnknowns>,
 ) -> Result<Trim, TrimError> {
     let check = |field, v: f64, lo: f64, hi: f64, allowed| {
         if v.is_finite() && (lo..=hi).contains(&v) {
@@ -376,21 +423,21 @@ pub fn trim(
         ..Environment::free_air()
     };
     let u = Unknowns { plant, cond };
-    let theta0 = &ac.actuators.channels[3];
-    let mut z = Vector6::from(guess.unwrap_or([
-        0.5 * (theta0.min_rad + theta0.max_rad),
-        0.0,
-        0.0,
-        0.0,
-        match ac.trim.pitch_rad {
+    let theta0 = &ac.actuators.channels[Controls::THETA0];
+    let mut z = Vector6::from(guess.unwrap_or(TrimUnknowns {
+        theta0_rad: 0.5 * (theta0.min_rad + theta0.max_rad),
+        a1_rad: 0.0,
+        b1_rad: 0.0,
+        yaw_command_rad: 0.0,
+        free_rad: match ac.trim.pitch_rad {
             // A cold start at the propellers' zero-thrust pitch: from Pa = 0 at high speed
             // their sections sit past negative stall, where the thrust falls as the pitch
             // rises, and Newton walked the wrong way (above 65 m/s it did not converge).
             Some(_) => zero_thrust_pa_rad(&ac.propellers, cond.airspeed_m_s, omega),
             None => 0.0,
         },
-        0.0,
-    ]));
+        roll_rad: 0.0,
+    }));
     let (mut r, mut x) = u.residual(&z, None, &env);
     let mut iterations = 0;
     while r.amax() >= TOLERANCE {
@@ -479,9 +526,9 @@ fn finish(
         controls,
         pitch_rad: pitch,
         roll_rad: roll,
-        yaw_command_rad: z[3],
+        yaw_command_rad: TrimUnknowns::from(z).yaw_command_rad,
         state: x,
-        residual: [r[0], r[1], r[2], r[3], r[4], r[5]],
+        residual: r.into(),
         iterations,
         environment: env,
     })

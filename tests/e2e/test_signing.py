@@ -85,12 +85,14 @@ def param_value(gcs, name=PARAM):
     return m.param_value
 
 
-def sent_and_captured(gcs, value):
-    """A signed PARAM_SET of PARAM to `value`, sent once and seen acted on; its frame, to replay."""
+def sent_and_captured(gcs, value, then):
+    """A signed PARAM_SET of PARAM to `value`, sent once and seen acted on, then PARAM set to
+    `then`; the first frame, to replay."""
     ts, tc = gcs.conn.target_system, gcs.conn.target_component
     frame = gcs.mav.param_set_encode(ts, tc, PARAM.encode(), value, REAL32).pack(gcs.mav)
     gcs.conn.write(frame)
     assert gcs.recv("PARAM_VALUE", 5, lambda m: m.param_value == value) is not None
+    assert gcs.param_set(PARAM, then).param_value == then
     return frame
 
 
@@ -139,15 +141,20 @@ def test_unsigned_and_wrong_key_gcs_get_nothing_and_change_nothing(tmp_path):
     assert " 0 unsigned dropped" not in log and " 0 bad signature dropped" not in log
 
 
+def replay_is_not_acted_on(gcs, captured, replayed, current):
+    """Sends the captured PARAM_SET (of `replayed`) again: no PARAM_VALUE of it comes back
+    and the parameter keeps `current`."""
+    gcs.conn.write(captured)
+    assert gcs.recv("PARAM_VALUE", 1.5, lambda m: m.param_value == replayed) is None
+    assert param_value(gcs) == current, "the replay was acted on"
+
+
 def test_a_replayed_frame_is_not_acted_on_twice(tmp_path):
     sitl = start_signed(tmp_path)
     try:
         gcs = sitl.connect(signing_key=KEY)
-        captured = sent_and_captured(gcs, 21.0)
-        assert gcs.param_set(PARAM, 22.0).param_value == 22.0
-        gcs.conn.write(captured)
-        assert gcs.recv("PARAM_VALUE", 1.5, lambda m: m.param_value == 21.0) is None
-        assert param_value(gcs) == 22.0, "the replay was acted on"
+        captured = sent_and_captured(gcs, 21.0, then=22.0)
+        replay_is_not_acted_on(gcs, captured, 21.0, 22.0)
         gcs.close()
     finally:
         log = stop_and_log(sitl)
@@ -211,8 +218,7 @@ def test_a_replay_from_before_a_restart_is_refused(tmp_path):
     sitl = start_signed(tmp_path)
     try:
         gcs = sitl.connect(signing_key=KEY)
-        captured = sent_and_captured(gcs, 27.0)
-        assert gcs.param_set(PARAM, 28.0).param_value == 28.0
+        captured = sent_and_captured(gcs, 27.0, then=28.0)
         gcs.close()
     finally:
         sitl.stop()
@@ -221,9 +227,7 @@ def test_a_replay_from_before_a_restart_is_refused(tmp_path):
     try:
         gcs = sitl.connect(signing_key=KEY)
         assert param_value(gcs) == 28.0
-        gcs.conn.write(captured)
-        assert gcs.recv("PARAM_VALUE", 1.5, lambda m: m.param_value == 27.0) is None
-        assert param_value(gcs) == 28.0, "a frame from before the restart was acted on"
+        replay_is_not_acted_on(gcs, captured, 27.0, 28.0)
         gcs.close()
     finally:
         log = stop_and_log(sitl)

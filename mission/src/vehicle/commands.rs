@@ -98,7 +98,7 @@ impl Vehicle {
             }
             MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
                 let seq = cmd.params[0];
-                if open(seq) || seq < 0.0 || seq.fract() != 0.0 {
+                if !whole(seq) {
                     denied(format!("DO_SET_MISSION_CURRENT: {seq} is not an item"))
                 } else {
                     match self.set_current(seq as u16, flight) {
@@ -112,7 +112,7 @@ impl Vehicle {
             }
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
                 let id = cmd.params[0];
-                if open(id) || id < 0.0 || id.fract() != 0.0 {
+                if !whole(id) {
                     denied(format!(
                         "SET_MESSAGE_INTERVAL: message id {id} is not an id"
                     ))
@@ -124,7 +124,7 @@ impl Vehicle {
                     ) {
                         Ok(()) => accepted(),
                         Err(e @ streams::IntervalError::NotStreamed(_)) => {
-                            (MavResult::MAV_RESULT_UNSUPPORTED, Some(e.to_string()))
+                            unsupported(e.to_string())
                         }
                         Err(e) => denied(e.to_string()),
                     }
@@ -132,19 +132,14 @@ impl Vehicle {
             }
             MavCmd::MAV_CMD_REQUEST_MESSAGE => {
                 let id = cmd.params[0];
-                let known = !open(id)
-                    && id >= 0.0
-                    && id.fract() == 0.0
+                let known = whole(id)
                     && (id as u32 == AUTOPILOT_VERSION_DATA::ID
                         || self.scheduler.streams(id as u32));
                 if known {
                     follow_up = Some((Destination::To(from), id as u32));
                     accepted()
                 } else {
-                    (
-                        MavResult::MAV_RESULT_UNSUPPORTED,
-                        Some(format!("REQUEST_MESSAGE: message {id} is not available")),
-                    )
+                    unsupported(format!("REQUEST_MESSAGE: message {id} is not available"))
                 }
             }
             MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
@@ -157,7 +152,7 @@ impl Vehicle {
             }
             MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL => {
                 let id = cmd.params[0];
-                if open(id) || !(0.0..=65_535.0).contains(&id) || id.fract() != 0.0 {
+                if !(whole(id) && id <= 65_535.0) {
                     denied(format!(
                         "GET_MESSAGE_INTERVAL: message id {id} is not an id"
                     ))
@@ -192,10 +187,7 @@ impl Vehicle {
                 command_name(cmd.command)
             )),
             other => match absent_equipment(other) {
-                Some(why) => (
-                    MavResult::MAV_RESULT_UNSUPPORTED,
-                    Some(format!("{}: unsupported, {why}", command_name(other))),
-                ),
+                Some(why) => unsupported(format!("{}: unsupported, {why}", command_name(other))),
                 None => (MavResult::MAV_RESULT_UNSUPPORTED, None),
             },
         };
@@ -305,21 +297,15 @@ impl Vehicle {
         if cmd.command == MavCmd::MAV_CMD_DO_SET_ROI {
             let mode = cmd.params[0];
             if !(open(mode) || mode == 0.0 || mode == 3.0) {
-                return (
-                    MavResult::MAV_RESULT_UNSUPPORTED,
-                    Some(format!(
-                        "{name}: ROI mode {mode} unsupported, only a location (3)"
-                    )),
-                );
+                return unsupported(format!(
+                    "{name}: ROI mode {mode} unsupported, only a location (3)"
+                ));
             }
         }
         let (lat, lon, ..) = match cmd.global() {
             Ok(g) => g,
             Err(e) => {
-                return (
-                    MavResult::MAV_RESULT_UNSUPPORTED,
-                    Some(format!("{name}: {e}")),
-                );
+                return unsupported(format!("{name}: {e}"));
             }
         };
         let unset = |v: f64| v.is_nan() || v == 0.0;
@@ -398,12 +384,9 @@ impl Vehicle {
     pub(super) fn change_speed(&mut self, cmd: &Command, flight: &mut dyn FlightSystem) -> Reply {
         let [kind, speed, ..] = cmd.params;
         if !(open(kind) || kind == 0.0 || kind == 1.0) {
-            return (
-                MavResult::MAV_RESULT_UNSUPPORTED,
-                Some(format!(
-                    "DO_CHANGE_SPEED type {kind}: only air (0) and ground (1) speed"
-                )),
-            );
+            return unsupported(format!(
+                "DO_CHANGE_SPEED type {kind}: only air (0) and ground (1) speed"
+            ));
         }
         if open(speed) || speed == -1.0 || speed == -2.0 {
             return accepted();
@@ -450,7 +433,7 @@ impl Vehicle {
         }
         let (lat, lon, z, alt_ref) = match cmd.global() {
             Ok(g) => g,
-            Err(e) => return (MavResult::MAV_RESULT_UNSUPPORTED, Some(e.to_string())),
+            Err(e) => return unsupported(e.to_string()),
         };
         let state = flight.state();
         let here = self.config.origin.to_geodetic(&state.pos_ned_m);
@@ -495,7 +478,7 @@ impl Vehicle {
         } else {
             let (lat, lon, z, alt_ref) = match cmd.global() {
                 Ok(g) => g,
-                Err(e) => return (MavResult::MAV_RESULT_UNSUPPORTED, Some(e.to_string())),
+                Err(e) => return unsupported(e.to_string()),
             };
             let alt = if open(z) {
                 f64::NAN
@@ -539,103 +522,67 @@ mod tests {
         let (mut v, mut f) = airborne();
         use MavCmd::*;
         use MavResult::*;
-        let cases: [(MavCmd, [f32; 7], MavResult); 17] = [
-            (
-                MAV_CMD_DO_SET_MODE,
-                [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                MAV_RESULT_UNSUPPORTED,
-            ),
-            (
-                MAV_CMD_DO_SET_MODE,
-                [0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                MAV_RESULT_DENIED,
-            ),
-            (
-                MAV_CMD_DO_SET_MODE,
-                [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                MAV_RESULT_ACCEPTED,
-            ),
+        let cases: [(MavCmd, &[f32], MavResult); 17] = [
+            (MAV_CMD_DO_SET_MODE, &[1.0, 1.0], MAV_RESULT_UNSUPPORTED),
+            (MAV_CMD_DO_SET_MODE, &[0.0, 4.0], MAV_RESULT_DENIED),
+            (MAV_CMD_DO_SET_MODE, &[1.0, 4.0], MAV_RESULT_ACCEPTED),
             (
                 MAV_CMD_DO_CHANGE_SPEED,
-                [1.0, 80.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                &[1.0, 80.0, -1.0],
                 MAV_RESULT_DENIED,
             ),
             (
                 MAV_CMD_DO_CHANGE_SPEED,
-                [1.0, 30.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                &[1.0, 30.0, -1.0],
                 MAV_RESULT_ACCEPTED,
             ),
             (
                 MAV_CMD_DO_CHANGE_SPEED,
-                [1.0, NAN, -1.0, 0.0, 0.0, 0.0, 0.0],
+                &[1.0, NAN, -1.0],
                 MAV_RESULT_ACCEPTED,
             ),
             (
                 MAV_CMD_DO_CHANGE_SPEED,
-                [2.0, 3.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                &[2.0, 3.0, -1.0],
                 MAV_RESULT_UNSUPPORTED,
             ),
             (
                 MAV_CMD_SET_MESSAGE_INTERVAL,
-                [30.0, 20000.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                &[30.0, 20000.0],
                 MAV_RESULT_ACCEPTED,
             ),
             (
                 MAV_CMD_SET_MESSAGE_INTERVAL,
-                [147.0, 20000.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                &[147.0, 20000.0],
                 MAV_RESULT_UNSUPPORTED,
             ),
             (
                 MAV_CMD_SET_MESSAGE_INTERVAL,
-                [30.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                &[30.0, 5.0],
                 MAV_RESULT_DENIED,
             ),
-            (
-                MAV_CMD_REQUEST_MESSAGE,
-                [148.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                MAV_RESULT_ACCEPTED,
-            ),
-            (
-                MAV_CMD_REQUEST_MESSAGE,
-                [9999.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                MAV_RESULT_UNSUPPORTED,
-            ),
+            (MAV_CMD_REQUEST_MESSAGE, &[148.0], MAV_RESULT_ACCEPTED),
+            (MAV_CMD_REQUEST_MESSAGE, &[9999.0], MAV_RESULT_UNSUPPORTED),
             (
                 MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                &[1.0],
                 MAV_RESULT_ACCEPTED,
             ),
-            (MAV_CMD_GET_HOME_POSITION, [0.0; 7], MAV_RESULT_ACCEPTED),
+            (MAV_CMD_GET_HOME_POSITION, &[], MAV_RESULT_ACCEPTED),
+            (MAV_CMD_DO_SET_HOME, &[1.0], MAV_RESULT_ACCEPTED),
             (
                 MAV_CMD_DO_SET_HOME,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                MAV_RESULT_ACCEPTED,
-            ),
-            (
-                MAV_CMD_DO_SET_HOME,
-                [0.0, 0.0, 0.0, 0.0, NAN, NAN, NAN],
+                &[0.0, 0.0, 0.0, 0.0, NAN, NAN, NAN],
                 MAV_RESULT_DENIED,
             ),
-            (
-                MAV_CMD_DO_FLIGHTTERMINATION,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                MAV_RESULT_UNSUPPORTED,
-            ),
+            (MAV_CMD_DO_FLIGHTTERMINATION, &[1.0], MAV_RESULT_UNSUPPORTED),
         ];
         for (cmd, p, expected) in cases {
             assert_eq!(send(&mut v, &mut f, cmd, p), expected, "{cmd:?} {p:?}");
         }
         assert_eq!(v.cruise_speed_m_s(), 30.0, "NaN speed kept the last one");
         // REQUEST_MESSAGE answers with the message, to the requester, after the ACK
-        let out = v.handle(
-            0.0,
-            GCS,
-            &long(
-                MAV_CMD_REQUEST_MESSAGE,
-                [148.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            ),
-            &mut f,
-        );
+        let out = command(&mut v, &mut f, MAV_CMD_REQUEST_MESSAGE, &[148.0]);
         let version = out.iter().find_map(|o| match &o.message {
             MavMessage::AUTOPILOT_VERSION(a) => Some((o.destination, a.clone())),
             _ => None,
@@ -657,14 +604,14 @@ mod tests {
             telemetry::CUSTOM_VERSION_TAG
         );
         // commands for another system are ignored
-        let mut other = long(MAV_CMD_NAV_LAND, [0.0; 7]);
+        let mut other = long(MAV_CMD_NAV_LAND, &[]);
         if let MavMessage::COMMAND_LONG(c) = &mut other {
             c.target_system = 7;
         }
         assert!(v.handle(0.0, GCS, &other, &mut f).is_empty());
         // RTL flies home and lands
         assert_eq!(
-            send(&mut v, &mut f, MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 7]),
+            send(&mut v, &mut f, MAV_CMD_NAV_RETURN_TO_LAUNCH, &[]),
             MAV_RESULT_ACCEPTED
         );
         assert_eq!(v.mode(), FlightMode::Rtl);
@@ -683,7 +630,7 @@ mod tests {
                 &mut v,
                 &mut f,
                 MavCmd::MAV_CMD_CONDITION_YAW,
-                [90.0, 10.0, 1.0, 0.0, 0.0, 0.0, 0.0]
+                &[90.0, 10.0, 1.0]
             ),
             MavResult::MAV_RESULT_ACCEPTED
         );
@@ -700,7 +647,7 @@ mod tests {
             &mut v,
             &mut f,
             MavCmd::MAV_CMD_CONDITION_YAW,
-            [0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+            &[0.0, 0.0, -1.0],
         );
         fly(&mut v, &mut f, 1.0);
         let h = goal_heading(&f).to_degrees();
@@ -712,7 +659,7 @@ mod tests {
             &mut v,
             &mut f,
             MavCmd::MAV_CMD_CONDITION_YAW,
-            [90.0, 30.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+            &[90.0, 30.0, -1.0],
         );
         fly(&mut v, &mut f, 3.0);
         assert!(
@@ -727,7 +674,7 @@ mod tests {
             &mut v,
             &mut f,
             MavCmd::MAV_CMD_CONDITION_YAW,
-            [45.0, 0.0, -1.0, 1.0, 0.0, 0.0, 0.0],
+            &[45.0, 0.0, -1.0, 1.0],
         );
         fly(&mut v, &mut f, 5.0);
         assert!((goal_heading(&f).to_degrees() - 45.0).abs() < 1e-6);
@@ -739,12 +686,7 @@ mod tests {
             [10.0, 0.0, 0.0, 3.0],
         ] {
             assert_eq!(
-                send(
-                    &mut v,
-                    &mut f,
-                    MavCmd::MAV_CMD_CONDITION_YAW,
-                    [p[0], p[1], p[2], p[3], 0.0, 0.0, 0.0]
-                ),
+                send(&mut v, &mut f, MavCmd::MAV_CMD_CONDITION_YAW, &p),
                 MavResult::MAV_RESULT_DENIED,
                 "{p:?}"
             );
@@ -762,15 +704,7 @@ mod tests {
                 &mut v,
                 &mut f,
                 MavCmd::MAV_CMD_DO_SET_ROI_LOCATION,
-                [
-                    0.0,
-                    0.0,
-                    0.0,
-                    0.0,
-                    east.lat_deg as f32,
-                    east.lon_deg as f32,
-                    0.0
-                ]
+                &[0.0, 0.0, 0.0, 0.0, east.lat_deg as f32, east.lon_deg as f32]
             ),
             MavResult::MAV_RESULT_ACCEPTED
         );
@@ -787,12 +721,12 @@ mod tests {
                 &mut v,
                 &mut f,
                 MavCmd::MAV_CMD_DO_SET_ROI,
-                [4.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0]
+                &[4.0, 0.0, 0.0, 0.0, 1.0, 1.0]
             ),
             MavResult::MAV_RESULT_UNSUPPORTED
         );
         assert_eq!(
-            send(&mut v, &mut f, MavCmd::MAV_CMD_DO_SET_ROI, [0.0; 7]),
+            send(&mut v, &mut f, MavCmd::MAV_CMD_DO_SET_ROI, &[]),
             MavResult::MAV_RESULT_ACCEPTED
         );
         let before = f.goal;
@@ -809,18 +743,10 @@ mod tests {
             &mut v,
             &mut f,
             MavCmd::MAV_CMD_DO_SET_ROI_LOCATION,
-            [
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                east.lat_deg as f32,
-                east.lon_deg as f32,
-                0.0,
-            ],
+            &[0.0, 0.0, 0.0, 0.0, east.lat_deg as f32, east.lon_deg as f32],
         );
         assert_eq!(
-            send(&mut v, &mut f, MavCmd::MAV_CMD_NAV_LOITER_UNLIM, [0.0; 7]),
+            send(&mut v, &mut f, MavCmd::MAV_CMD_NAV_LOITER_UNLIM, &[]),
             MavResult::MAV_RESULT_ACCEPTED
         );
         assert_eq!(v.mode(), FlightMode::Loiter);
@@ -833,15 +759,7 @@ mod tests {
     fn message_intervals_equipment_refusals_and_legacy_guided_items() {
         let (mut v, mut f) = airborne();
         let interval = |v: &mut Vehicle, f: &mut PointMass, id: f32| {
-            let out = v.handle(
-                0.0,
-                GCS,
-                &long(
-                    MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL,
-                    [id, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                ),
-                f,
-            );
+            let out = command(v, f, MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL, &[id]);
             assert_eq!(
                 ack(&out, MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL),
                 MavResult::MAV_RESULT_ACCEPTED
@@ -863,19 +781,11 @@ mod tests {
             &mut v,
             &mut f,
             MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-            [30.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            &[30.0, -1.0],
         );
         assert_eq!(interval(&mut v, &mut f, 30.0), (30, -1));
         // no servos, relays, fence: refused with the reason
-        let out = v.handle(
-            0.0,
-            GCS,
-            &long(
-                MavCmd::MAV_CMD_DO_SET_SERVO,
-                [9.0, 1500.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            ),
-            &mut f,
-        );
+        let out = command(&mut v, &mut f, MavCmd::MAV_CMD_DO_SET_SERVO, &[9.0, 1500.0]);
         assert_eq!(
             ack(&out, MavCmd::MAV_CMD_DO_SET_SERVO),
             MavResult::MAV_RESULT_DENIED
@@ -885,15 +795,7 @@ mod tests {
             "{:?}",
             texts(&out)
         );
-        let out = v.handle(
-            0.0,
-            GCS,
-            &long(
-                MavCmd::MAV_CMD_DO_FENCE_ENABLE,
-                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            ),
-            &mut f,
-        );
+        let out = command(&mut v, &mut f, MavCmd::MAV_CMD_DO_FENCE_ENABLE, &[1.0]);
         assert_eq!(
             ack(&out, MavCmd::MAV_CMD_DO_FENCE_ENABLE),
             MavResult::MAV_RESULT_UNSUPPORTED
@@ -957,7 +859,7 @@ mod tests {
         let target = origin().to_geodetic(&Vector3::new(100.0, 50.0, -20.0));
         let mut cmd = long(
             MavCmd::MAV_CMD_DO_REPOSITION,
-            [15.0, 1.0, 0.0, NAN, 0.0, 0.0, target.alt_m as f32],
+            &[15.0, 1.0, 0.0, NAN, 0.0, 0.0, target.alt_m as f32],
         );
         if let MavMessage::COMMAND_LONG(c) = &mut cmd {
             c.param5 = target.lat_deg as f32;
@@ -983,14 +885,11 @@ mod tests {
         }
         // above the envelope: denied, goal unchanged
         let before = f.goal;
-        let out = v.handle(
-            0.0,
-            GCS,
-            &long(
-                MavCmd::MAV_CMD_DO_REPOSITION,
-                [80.0, 1.0, 0.0, NAN, NAN, NAN, NAN],
-            ),
+        let out = command(
+            &mut v,
             &mut f,
+            MavCmd::MAV_CMD_DO_REPOSITION,
+            &[80.0, 1.0, 0.0, NAN, NAN, NAN, NAN],
         );
         assert_eq!(
             ack(&out, MavCmd::MAV_CMD_DO_REPOSITION),

@@ -187,9 +187,18 @@ fn denied(why: impl Into<String>) -> Reply {
     (MavResult::MAV_RESULT_DENIED, Some(why.into()))
 }
 
+fn unsupported(why: impl Into<String>) -> Reply {
+    (MavResult::MAV_RESULT_UNSUPPORTED, Some(why.into()))
+}
+
 /// A float parameter left open: NaN (the MAVLink convention), or −1 where a command uses it.
 fn open(v: f32) -> bool {
     v.is_nan()
+}
+
+/// A float parameter that is a whole number, 0 or more (an item, a message id).
+fn whole(v: f32) -> bool {
+    !open(v) && v >= 0.0 && v.fract() == 0.0
 }
 
 impl Vehicle {
@@ -795,10 +804,7 @@ mod tests {
         let out = v.handle(
             1.0,
             GCS,
-            &long(
-                MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-                [30.0, 20_000.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            ),
+            &long(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, &[30.0, 20_000.0]),
             &mut f,
         );
         assert_eq!(
@@ -817,21 +823,13 @@ mod tests {
         let mid = 0.5 * (theta0.min_rad + theta0.max_rad);
         f.pos_ned_m.z = 0.0;
         let servo = |v: &mut Vehicle, f: &mut PointMass| {
-            v.handle(
-                0.0,
-                GCS,
-                &long(
-                    MavCmd::MAV_CMD_REQUEST_MESSAGE,
-                    [36.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                ),
-                f,
-            )
-            .into_iter()
-            .find_map(|o| match o.message {
-                MavMessage::SERVO_OUTPUT_RAW(s) => Some(s),
-                _ => None,
-            })
-            .unwrap()
+            command(v, f, MavCmd::MAV_CMD_REQUEST_MESSAGE, &[36.0])
+                .into_iter()
+                .find_map(|o| match o.message {
+                    MavMessage::SERVO_OUTPUT_RAW(s) => Some(s),
+                    _ => None,
+                })
+                .unwrap()
         };
         // the double's θ0 is 0.1 rad
         let s = servo(&mut v, &mut f);

@@ -138,10 +138,7 @@ impl Vehicle {
             .flatten();
         match mode {
             Some(m) => self.set_mode(m, flight),
-            None => (
-                MavResult::MAV_RESULT_UNSUPPORTED,
-                Some(format!("mode {number} is not flown by this vehicle")),
-            ),
+            None => unsupported(format!("mode {number} is not flown by this vehicle")),
         }
     }
 
@@ -480,12 +477,7 @@ mod tests {
         assert!(matches!(f.goal, Goal::Hold { .. }));
         // disarming in flight is refused without the force magic
         assert_eq!(
-            send(
-                &mut v,
-                &mut f,
-                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-                [0.0; 7]
-            ),
+            send(&mut v, &mut f, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, &[]),
             MavResult::MAV_RESULT_DENIED
         );
         // a second take-off while flying is refused
@@ -495,7 +487,7 @@ mod tests {
                 &mut v,
                 &mut f,
                 MavCmd::MAV_CMD_NAV_LAND,
-                [0.0, 0.0, 0.0, NAN, NAN, NAN, NAN]
+                &[0.0, 0.0, 0.0, NAN, NAN, NAN, NAN]
             ),
             MavResult::MAV_RESULT_ACCEPTED
         );
@@ -523,7 +515,7 @@ mod tests {
                 &mut v,
                 &mut f,
                 MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-                [1.0, 2989.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+                &[1.0, 2989.0]
             ),
             MavResult::MAV_RESULT_ACCEPTED
         );

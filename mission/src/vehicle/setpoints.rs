@@ -387,13 +387,9 @@ mod tests {
             );
             assert_eq!(f.goal, before, "refused setpoint {bad:?} changed the goal");
         }
+        let forward = velocity_setpoint([5.0, 0.0, 0.0], VELOCITY_ONLY);
         f.time_s = t0 + 10.0;
-        v.handle(
-            0.0,
-            GCS,
-            &velocity_setpoint([5.0, 0.0, 0.0], VELOCITY_ONLY),
-            &mut f,
-        );
+        v.handle(0.0, GCS, &forward, &mut f);
         assert_eq!(
             f.goal,
             Goal::Velocity {
@@ -418,12 +414,7 @@ mod tests {
         set_mode(&mut v, &mut f, FlightMode::PosHold);
         let before = f.goal;
         f.time_s = t0 + 20.0;
-        v.handle(
-            0.0,
-            GCS,
-            &velocity_setpoint([5.0, 0.0, 0.0], VELOCITY_ONLY),
-            &mut f,
-        );
+        v.handle(0.0, GCS, &forward, &mut f);
         assert_eq!(f.goal, before);
         // attitude targets are refused
         f.time_s = t0 + 21.0;

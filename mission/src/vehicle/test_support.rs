@@ -28,7 +28,10 @@ pub(super) fn vehicle(flight: &PointMass, state_dir: Option<&std::path::Path>) -
     Vehicle::new(config, Params::new(flight.tunables(), state_dir))
 }
 
-pub(super) fn long(command: MavCmd, p: [f32; 7]) -> MavMessage {
+/// A COMMAND_LONG to system 1 with params 1, 2, ... `leading`, the rest zero.
+pub(super) fn long(command: MavCmd, leading: &[f32]) -> MavMessage {
+    let mut p = [0.0; 7];
+    p[..leading.len()].copy_from_slice(leading);
     MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
         target_system: 1,
         target_component: 1,
@@ -63,9 +66,19 @@ pub(super) fn ack(out: &[Outgoing], command: MavCmd) -> MavResult {
     a.result
 }
 
-pub(super) fn send(v: &mut Vehicle, f: &mut PointMass, cmd: MavCmd, p: [f32; 7]) -> MavResult {
-    let out = v.handle(0.0, GCS, &long(cmd, p), f);
-    ack(&out, cmd)
+/// What the vehicle answers to [`long`]`(cmd, leading)`.
+pub(super) fn command(
+    v: &mut Vehicle,
+    f: &mut PointMass,
+    cmd: MavCmd,
+    leading: &[f32],
+) -> Vec<Outgoing> {
+    v.handle(0.0, GCS, &long(cmd, leading), f)
+}
+
+/// The result of [`long`]`(cmd, leading)` (its one ACK checked).
+pub(super) fn send(v: &mut Vehicle, f: &mut PointMass, cmd: MavCmd, leading: &[f32]) -> MavResult {
+    ack(&command(v, f, cmd, leading), cmd)
 }
 
 /// Steps the flight for `seconds` of simulation time; returns the STATUSTEXTs.
@@ -87,17 +100,12 @@ pub(super) fn set_mode(v: &mut Vehicle, f: &mut PointMass, mode: FlightMode) -> 
         v,
         f,
         MavCmd::MAV_CMD_DO_SET_MODE,
-        [1.0, mode.custom_mode() as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        &[1.0, mode.custom_mode() as f32],
     )
 }
 
 pub(super) fn arm(v: &mut Vehicle, f: &mut PointMass) -> MavResult {
-    send(
-        v,
-        f,
-        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    )
+    send(v, f, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, &[1.0])
 }
 
 pub(super) fn takeoff(v: &mut Vehicle, f: &mut PointMass, height: f32) -> MavResult {
@@ -105,7 +113,7 @@ pub(super) fn takeoff(v: &mut Vehicle, f: &mut PointMass, height: f32) -> MavRes
         v,
         f,
         MavCmd::MAV_CMD_NAV_TAKEOFF,
-        [0.0, 0.0, 0.0, NAN, NAN, NAN, height],
+        &[0.0, 0.0, 0.0, NAN, NAN, NAN, height],
     )
 }
 

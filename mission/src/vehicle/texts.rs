@@ -85,15 +85,7 @@ mod tests {
         );
         // a text longer than 50 bytes goes in chunks with one id
         f.time_s = t0 + 20.0;
-        let out = v.handle(
-            0.0,
-            GCS,
-            &long(
-                MavCmd::MAV_CMD_DO_SET_SERVO,
-                [9.0, 1500.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            ),
-            &mut f,
-        );
+        let out = command(&mut v, &mut f, MavCmd::MAV_CMD_DO_SET_SERVO, &[9.0, 1500.0]);
         let chunks: Vec<_> = out
             .iter()
             .filter_map(|o| match &o.message {

@@ -117,6 +117,20 @@ impl State {
     }
 }
 
+/// The hostile values of a float field.
+pub const HOSTILE_FLOATS: [f32; 9] = [
+    f32::NAN,
+    f32::INFINITY,
+    f32::NEG_INFINITY,
+    1e30,
+    -1e30,
+    -1.0,
+    -1000.0,
+    // Beyond every parameter's range (the widest, MIS_MAX_DIST, ends at 1000 km).
+    1e7,
+    f32::MAX,
+];
+
 /// Every command the vehicle answers other than UNSUPPORTED.
 pub const COMMANDS: [MavCmd; 19] = [
     MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,

@@ -477,6 +477,7 @@ impl LpvModel {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::point_state::PointState;
 
     /// A synthetic model whose every entry is an affine function of (V, Ω) with a node-specific
     /// offset pattern, on a non-uniform grid.
@@ -524,21 +525,33 @@ pub(crate) mod tests {
                 .interpolate(n.airspeed_m_s, n.rotor_speed_rad_s, EdgePolicy::Refuse)
                 .unwrap();
             assert!(!p.outside);
-            assert_eq!(p.a[(3, 4)], n.a[(3, 4)]);
-            assert_eq!(p.b[(8, 5)], n.b[(8, 5)]);
-            assert_eq!(p.x0[7], n.x0[7]);
-            assert_eq!(p.u0[3], n.u0[3]);
+            assert_eq!(
+                p.a[(PointState::P, PointState::Q)],
+                n.a[(PointState::P, PointState::Q)]
+            );
+            assert_eq!(
+                p.b[(PointState::YAW, Controls::DELTA_R)],
+                n.b[(PointState::YAW, Controls::DELTA_R)]
+            );
+            assert_eq!(p.x0[PointState::PITCH], n.x0[PointState::PITCH]);
+            assert_eq!(p.u0[Controls::THETA0], n.u0[Controls::THETA0]);
         }
         // The synthetic entries are affine in (V, Ω) with a cross term of zero, so bilinear
         // interpolation reproduces them anywhere inside.
         let (v, w) = (7.5, 31.2);
         let p = m.interpolate(v, w, EdgePolicy::Refuse).unwrap();
         let expect = (4.0 + 1.0) * 0.1 * v + (2.0 - 2.0) * 0.01 * w + 42.0;
-        assert!((p.a[(4, 2)] - expect).abs() < 1e-12, "{}", p.a[(4, 2)]);
+        assert!(
+            (p.a[(PointState::Q, PointState::W)] - expect).abs() < 1e-12,
+            "{}",
+            p.a[(PointState::Q, PointState::W)]
+        );
         // Midway between two nodes: their mean.
         let mid = m.interpolate(27.5, 28.0, EdgePolicy::Refuse).unwrap();
-        let mean = 0.5 * (m.nodes[4].b[(1, 1)] + m.nodes[6].b[(1, 1)]);
-        assert!((mid.b[(1, 1)] - mean).abs() < 1e-12);
+        let mean = 0.5
+            * (m.nodes[4].b[(PointState::V, Controls::B1)]
+                + m.nodes[6].b[(PointState::V, Controls::B1)]);
+        assert!((mid.b[(PointState::V, Controls::B1)] - mean).abs() < 1e-12);
     }
 
     /// With trim slopes the trims follow a cubic Hermite in V: exact at the nodes, with each
@@ -553,7 +566,7 @@ pub(crate) mod tests {
         let df = |v: f64| 3.0 * v * v / 100.0 - 1.0;
         for n in &mut m.nodes {
             let v = n.airspeed_m_s;
-            n.x0[3] = if v >= 0.0 { f(v) } else { -2.0 * v };
+            n.x0[PointState::P] = if v >= 0.0 { f(v) } else { -2.0 * v };
             let (below, above) = if v > 0.0 {
                 (df(v), df(v))
             } else if v == 0.0 {
@@ -577,21 +590,25 @@ pub(crate) mod tests {
         assert!(m.has_trim_slopes());
         let at = |v: f64| m.interpolate(v, 40.0, EdgePolicy::Refuse).unwrap();
         for v in [0.0, 3.0, 7.5, 14.0] {
-            assert!((at(v).x0[3] - f(v)).abs() < 1e-12, "V {v}: {}", at(v).x0[3]);
+            assert!(
+                (at(v).x0[PointState::P] - f(v)).abs() < 1e-12,
+                "V {v}: {}",
+                at(v).x0[PointState::P]
+            );
         }
         // Either side of the corner at 0: the one-sided slopes.
         let h = 1e-6;
-        assert!(((at(h).x0[3] - at(0.0).x0[3]) / h - df(0.0)).abs() < 1e-4);
-        assert!(((at(0.0).x0[3] - at(-h).x0[3]) / h - 2.0).abs() < 1e-4);
+        assert!(((at(h).x0[PointState::P] - at(0.0).x0[PointState::P]) / h - df(0.0)).abs() < 1e-4);
+        assert!(((at(0.0).x0[PointState::P] - at(-h).x0[PointState::P]) / h - 2.0).abs() < 1e-4);
         // A table whose slopes disagree with its values bends between nodes (Hermite, not
         // linear), and still meets the nodes.
-        let u = at(3.0).u0[2];
-        let linear = 0.8 * m.nodes[1].u0[2] + 0.2 * m.nodes[2].u0[2];
+        let u = at(3.0).u0[Controls::PD];
+        let linear = 0.8 * m.nodes[1].u0[Controls::PD] + 0.2 * m.nodes[2].u0[Controls::PD];
         assert!((u - linear).abs() > 1e-3, "{u} {linear}");
-        assert_eq!(at(15.0).u0[2], m.nodes[2].u0[2]);
+        assert_eq!(at(15.0).u0[Controls::PD], m.nodes[2].u0[Controls::PD]);
         // The matrices stay bilinear: affine entries reproduced.
         let expect = (4.0 + 1.0) * 0.1 * 7.5 + (2.0 - 2.0) * 0.01 * 40.0 + 42.0;
-        assert!((at(7.5).a[(4, 2)] - expect).abs() < 1e-12);
+        assert!((at(7.5).a[(PointState::Q, PointState::W)] - expect).abs() < 1e-12);
         // Slopes on some nodes only: refused.
         m.nodes[1].x0_per_m_s = None;
         assert!(m.validate().is_err());
@@ -625,7 +642,7 @@ pub(crate) mod tests {
         assert_eq!(a, b);
         assert!(!a.outside);
         let expect = 0.5 * 20.0 + 42.0 + 0.0 * 40.0;
-        assert!((a.a[(4, 2)] - expect).abs() < 1e-12);
+        assert!((a.a[(PointState::Q, PointState::W)] - expect).abs() < 1e-12);
     }
 
     #[test]

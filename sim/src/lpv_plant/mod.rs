@@ -417,18 +417,8 @@ impl Plant for LpvPlant {
         self.derivative_at(x, u, env, &self.schedule_of(x, env), dx);
     }
 
-    fn rigid_body(&self, x: &[f64]) -> RigidBodyState {
-        RigidBodyState::from_slice(x)
-    }
-
-    fn set_rigid_body(&self, x: &mut [f64], rb: &RigidBodyState) {
-        rb.write(x);
-    }
-
     fn actuator_positions(&self, x: &[f64]) -> Controls {
-        let mut arr = [0.0; Controls::COUNT];
-        arr.copy_from_slice(&x[ACTUATOR_POSITIONS]);
-        Controls::from_array(arr)
+        Controls::from_slice(&x[ACTUATOR_POSITIONS])
     }
 
     fn set_actuator_positions(&self, x: &mut [f64], controls: &Controls) {
@@ -579,9 +569,7 @@ pub fn point_derivative(
     env: &Environment,
     rho: Option<&Schedule>,
 ) -> Vec<f64> {
-    let mut uu = [0.0; INPUTS];
-    uu.copy_from_slice(&u[..INPUTS]);
-    let controls = Controls::from_array(uu);
+    let controls = Controls::from_slice(u);
     let mut x = plant.body_state_from_point(z, &controls);
     let rho_z = rho.copied().unwrap_or_else(|| plant.schedule_of(&x, env));
     plant.set_rotor_from_point(&mut x, z, &rho_z);

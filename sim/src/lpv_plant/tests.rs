@@ -85,14 +85,15 @@ fn heading_and_wind_leave_the_trim_alone() {
     let n = &p.model.nodes[0];
     let mut env = env_at(n.rotor_speed_rad_s);
     env.wind_ned = Vector3::new(6.0, -4.0, 0.0);
-    let controls = Controls::from_array([n.u0[0], n.u0[1], n.u0[2], n.u0[3], n.u0[4], n.u0[5]]);
+    let controls = Controls::from_array(n.u0.into());
+    let trim = PointState::from(n.x0);
     let heading = 2.5;
     let mut rb = RigidBodyState {
-        ned_from_body: rigid_body::ned_from_body_euler(n.x0[6], n.x0[7], heading),
+        ned_from_body: rigid_body::ned_from_body_euler(trim.roll_rad, trim.pitch_rad, heading),
         ..Default::default()
     };
     // Earth-relative velocity = air-relative trim velocity + the wind in body axes.
-    rb.vel_body = Vector3::new(n.x0[0], n.x0[1], n.x0[2]) + env.wind_body(&rb);
+    rb.vel_body = trim.velocity() + env.wind_body(&rb);
     let mut x = vec![0.0; STATE_LEN];
     rb.write(&mut x);
     x[ACTUATORS..].copy_from_slice(&controls.to_array());
@@ -103,8 +104,8 @@ fn heading_and_wind_leave_the_trim_alone() {
     let s = p.schedule(&x, &env);
     assert!((s.airspeed_m_s - n.airspeed_m_s).abs() < 1e-6, "{s:?}");
     let (phi, theta, psi) = p.rigid_body(&x).euler_rad();
-    assert!((psi - heading).abs() < 1e-9 && (phi - n.x0[6]).abs() < 1e-9);
-    assert!((theta - n.x0[7]).abs() < 1e-9);
+    assert!((psi - heading).abs() < 1e-9 && (phi - trim.roll_rad).abs() < 1e-9);
+    assert!((theta - trim.pitch_rad).abs() < 1e-9);
     // Ten seconds flown over the ground: air velocity plus wind.
     let pos = p.rigid_body(&x).pos_ned;
     let vel_ned = p.rigid_body(&x).vel_ned();

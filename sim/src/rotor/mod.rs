@@ -259,6 +259,11 @@ impl Rotor {
         2 * self.blades + 3
     }
 
+    /// Where λ0, λ1s, λ1c sit among the rotor's states (after the flap angles and rates).
+    pub fn inflow_states(&self) -> std::ops::Range<usize> {
+        2 * self.blades..self.state_len()
+    }
+
     /// Solidity σ = Nb c / (π R).
     pub fn solidity(&self) -> f64 {
         self.blades as f64 * self.chord_m / (PI * self.radius_m)
