@@ -880,15 +880,16 @@ mod tests {
     /// eigenvalues gives them back, paired with published values near each.
     #[test]
     fn eigenvalues_of_a_synthetic_matrix_match_their_published_values() {
+        use sim::point_state::PointState as S;
         let mut a = DMatrix::zeros(9, 9);
-        a[(3, 3)] = -10.0; // p: roll subsidence
-        a[(2, 2)] = -0.3; // w: heave subsidence
+        a[(S::P, S::P)] = -10.0; // roll subsidence
+        a[(S::W, S::W)] = -0.3; // heave subsidence
         // u–θ: an oscillation −0.1 ± 0.5i.
-        a[(0, 0)] = -0.1;
-        a[(0, 7)] = -0.5;
-        a[(7, 0)] = 0.5;
-        a[(7, 7)] = -0.1;
-        a[(8, 5)] = 1.0; // ψ̇ = r: ψ's column stays zero
+        a[(S::U, S::U)] = -0.1;
+        a[(S::U, S::PITCH)] = -0.5;
+        a[(S::PITCH, S::U)] = 0.5;
+        a[(S::PITCH, S::PITCH)] = -0.1;
+        a[(S::YAW, S::R)] = 1.0; // ψ̇ = r: ψ's column stays zero
         let ev = body_eigenvalues(&synthetic_model(a)).unwrap();
         assert_eq!(ev.len(), 7, "8 states, one complex pair: {ev:?}");
         let published = [

@@ -159,10 +159,10 @@ mod tests {
     use super::*;
     use crate::dialect::*;
     use crate::endpoint::EndpointSpec;
-    use crate::geo::{GeoOrigin, Geodetic};
+    use crate::geo::Geodetic;
     use crate::params::{Params, names};
     use crate::testing::PointMass;
-    use crate::vehicle::{COMPONENT_ID, VehicleConfig};
+    use crate::vehicle::COMPONENT_ID;
     use mavlink::{MavHeader, MavlinkReader};
     use tokio::net::UdpSocket;
 
@@ -172,18 +172,12 @@ mod tests {
         params
             .set_transient(names::SIM_SPEEDUP, speedup, flight)
             .unwrap();
-        let config = VehicleConfig {
-            system_id: 1,
-            origin: GeoOrigin::new(Geodetic {
-                lat_deg: 0.0,
-                lon_deg: 0.0,
-                alt_m: 0.0,
-            }),
-            actuators: sim::aircraft::Aircraft::default_aircraft().actuators,
-            start_unix_us: 0,
-            state_dir: None,
+        let origin = Geodetic {
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
         };
-        Vehicle::new(config, params)
+        Vehicle::new(crate::testing::vehicle_config(origin, 0), params)
     }
 
     #[tokio::test]

@@ -1,16 +1,21 @@
 //! Test code only: a kinematic stand-in for the real flight, so that the vehicle protocol and
 //! the SITL loop are tested without the plant and the SCAS. It moves a point mass straight at
 //! the goal with fixed speed limits; nothing of it is a flight model. Also the mission-item
-//! builders and the small mission every mission test starts from.
+//! builders and the small mission every mission test starts from, and the vehicle
+//! configuration of the tests.
 
 use crate::flight::{FlightSystem, Tunable};
+use crate::geo::{GeoOrigin, Geodetic};
 use crate::plan::{Mission, MissionItem};
+use crate::vehicle::VehicleConfig;
 use crate::wire::deg_to_e7;
 use autopilot::failsafe::{Detected, FailureKind};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
 use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame, MavMessage};
 use nalgebra::{UnitQuaternion, Vector3};
+use sim::actuators::Actuators;
+use sim::aircraft::Aircraft;
 use sim::controls::Controls;
 use sim::failures::{EngineFailure, Failures};
 use sim::plant::Schedule;
@@ -287,4 +292,26 @@ pub fn item_int(it: &MissionItem) -> MavMessage {
             component_id: 1,
         },
     ))
+}
+
+/// Where the vehicle fixtures stand: Toulouse, ground at 150 m above sea level.
+pub const FIXTURE_ORIGIN: Geodetic = Geodetic {
+    lat_deg: 43.6,
+    lon_deg: 1.45,
+    alt_m: 150.0,
+};
+
+/// The default aircraft's actuators, read once.
+static ACTUATORS: std::sync::OnceLock<Actuators> = std::sync::OnceLock::new();
+
+/// A test vehicle's configuration: system 1, the NED origin at `origin`, the default
+/// aircraft's actuators, started at `start_unix_us` (µs), nothing stored on disk.
+pub fn vehicle_config(origin: Geodetic, start_unix_us: u64) -> VehicleConfig {
+    VehicleConfig {
+        system_id: 1,
+        origin: GeoOrigin::new(origin),
+        actuators: *ACTUATORS.get_or_init(|| Aircraft::default_aircraft().actuators),
+        start_unix_us,
+        state_dir: None,
+    }
 }

@@ -5,7 +5,7 @@
 // The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect but still sent.
 #![allow(deprecated)]
 
-use mission::{flight, link, plan, wire}; // the shared test code names these as `crate::...`
+use mission::{flight, geo, link, plan, vehicle, wire}; // the shared test code names these as `crate::...`
 mod support;
 
 use mission::dialect::{
@@ -83,6 +83,22 @@ fn item_legacy(it: &MissionItem) -> MavMessage {
         autocontinue: it.autocontinue,
         mission_type: MISSION,
     })
+}
+
+/// A transfer to which GCS has announced an upload of `n` items (nothing stored), and its
+/// answer.
+fn announced(n: u16) -> (MissionTransfer, Vec<Outgoing>) {
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(
+        0.0,
+        GCS,
+        &count(n, MISSION),
+        &Mission::default(),
+        &CTX,
+        &mut out,
+    );
+    (t, out)
 }
 
 fn request_list(mission_type: MavMissionType) -> MavMessage {
@@ -197,16 +213,7 @@ fn upload(
 #[test]
 fn upload_with_mission_item_int_replaces_the_mission() {
     let items = mission_items();
-    let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    t.handle(
-        0.0,
-        GCS,
-        &count(5, MISSION),
-        &Mission::default(),
-        &CTX,
-        &mut out,
-    );
+    let (mut t, out) = announced(5);
     assert_eq!(
         requests(&out, GCS),
         vec![(0, false)],
@@ -590,16 +597,7 @@ fn a_second_peer_is_denied_while_an_upload_runs_and_the_first_restarts_at_will()
 
 #[test]
 fn too_many_items_is_no_space() {
-    let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    t.handle(
-        0.0,
-        GCS,
-        &count(701, MISSION),
-        &Mission::default(),
-        &CTX,
-        &mut out,
-    );
+    let (t, out) = announced(701);
     assert_eq!(
         the_ack(&out, GCS).mavtype,
         MavMissionResult::MAV_MISSION_NO_SPACE
@@ -609,16 +607,7 @@ fn too_many_items_is_no_space() {
 
 #[test]
 fn the_peer_cancelling_ends_the_upload() {
-    let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    t.handle(
-        0.0,
-        GCS,
-        &count(5, MISSION),
-        &Mission::default(),
-        &CTX,
-        &mut out,
-    );
+    let (mut t, mut out) = announced(5);
     out.clear();
     let cancel = gcs_ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED);
     assert_eq!(

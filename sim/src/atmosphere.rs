@@ -95,42 +95,36 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// `isa(h)` against an ISA table row: density (kg/m³), pressure (Pa) and temperature (K),
+    /// each as (table value, relative tolerance).
+    fn matches_table(h: f64, density: (f64, f64), pressure: (f64, f64), temperature: (f64, f64)) {
+        let a = isa(h, 0.0);
+        assert_relative_eq!(a.density_kg_m3, density.0, max_relative = density.1);
+        assert_relative_eq!(a.pressure_pa, pressure.0, max_relative = pressure.1);
+        assert_relative_eq!(a.temperature_k, temperature.0, max_relative = temperature.1);
+    }
+
     #[test]
     fn sea_level_matches_the_isa_table() {
-        let a = isa(0.0, 0.0);
-        assert_relative_eq!(a.density_kg_m3, 1.225, max_relative = 1e-4);
-        assert_relative_eq!(a.pressure_pa, 101_325.0, max_relative = 1e-9);
-        assert_relative_eq!(a.temperature_k, 288.15, max_relative = 1e-9);
-        assert_relative_eq!(a.sound_speed_m_s, 340.29, max_relative = 1e-4);
+        matches_table(0.0, (1.225, 1e-4), (101_325.0, 1e-9), (288.15, 1e-9));
+        assert_relative_eq!(isa(0.0, 0.0).sound_speed_m_s, 340.29, max_relative = 1e-4);
     }
 
     #[test]
     fn five_km_matches_the_isa_tables_by_geopotential_and_geometric_altitude() {
         // Table by geopotential altitude, H = 5000 m.
-        let a = isa(5_000.0, 0.0);
-        assert_relative_eq!(a.density_kg_m3, 0.7361, max_relative = 2e-4);
-        assert_relative_eq!(a.pressure_pa, 54_020.0, max_relative = 1e-4);
-        assert_relative_eq!(a.temperature_k, 255.65, max_relative = 1e-9);
+        matches_table(5_000.0, (0.7361, 2e-4), (54_020.0, 1e-4), (255.65, 1e-9));
         // Table by geometric height, z = 5000 m (H = 4996.07 m).
         let h = geopotential_altitude_m(5_000.0);
         assert_relative_eq!(h, 4_996.07, max_relative = 1e-6);
-        let b = isa(h, 0.0);
-        assert_relative_eq!(b.density_kg_m3, 0.7364, max_relative = 2e-4);
-        assert_relative_eq!(b.pressure_pa, 54_048.0, max_relative = 1e-4);
-        assert_relative_eq!(b.temperature_k, 255.68, max_relative = 1e-4);
+        matches_table(h, (0.7364, 2e-4), (54_048.0, 1e-4), (255.68, 1e-4));
     }
 
     #[test]
     fn tropopause_and_isothermal_layer_match_the_isa_table() {
-        let a = isa(11_000.0, 0.0);
-        assert_relative_eq!(a.density_kg_m3, 0.3639, max_relative = 2e-4);
-        assert_relative_eq!(a.pressure_pa, 22_632.0, max_relative = 1e-4);
-        assert_relative_eq!(a.temperature_k, 216.65, max_relative = 1e-9);
+        matches_table(11_000.0, (0.3639, 2e-4), (22_632.0, 1e-4), (216.65, 1e-9));
         // ISA table at 20 km: 5474.9 Pa, 0.08803 kg/m³, still 216.65 K.
-        let b = isa(20_000.0, 0.0);
-        assert_relative_eq!(b.pressure_pa, 5_474.9, max_relative = 2e-4);
-        assert_relative_eq!(b.density_kg_m3, 0.088_03, max_relative = 5e-4);
-        assert_relative_eq!(b.temperature_k, 216.65, max_relative = 1e-9);
+        matches_table(20_000.0, (0.088_03, 5e-4), (5_474.9, 2e-4), (216.65, 1e-9));
     }
 
     #[test]

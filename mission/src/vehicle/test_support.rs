@@ -10,20 +10,13 @@ pub(super) const GCS: Address = Address {
 };
 
 pub(super) fn origin() -> GeoOrigin {
-    GeoOrigin::new(Geodetic {
-        lat_deg: 43.6,
-        lon_deg: 1.45,
-        alt_m: 150.0,
-    })
+    GeoOrigin::new(crate::testing::FIXTURE_ORIGIN)
 }
 
 pub(super) fn vehicle(flight: &PointMass, state_dir: Option<&std::path::Path>) -> Vehicle {
     let config = VehicleConfig {
-        system_id: 1,
-        origin: origin(),
-        actuators: sim::aircraft::Aircraft::default_aircraft().actuators,
-        start_unix_us: 1_700_000_000_000_000,
         state_dir: state_dir.map(|d| d.to_path_buf()),
+        ..crate::testing::vehicle_config(crate::testing::FIXTURE_ORIGIN, 1_700_000_000_000_000)
     };
     Vehicle::new(config, Params::new(flight.tunables(), state_dir))
 }

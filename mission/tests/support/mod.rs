@@ -11,12 +11,11 @@ pub mod testing;
 use autopilot::goal::Goal;
 use mission::dialect::*;
 use mission::flight::FlightSystem;
-use mission::geo::{GeoOrigin, Geodetic};
 use mission::link::{Address, Outgoing};
 use mission::params::Params;
 use mission::plan::MissionItem;
 use mission::telemetry::FlightMode;
-use mission::vehicle::{Vehicle, VehicleConfig};
+use mission::vehicle::Vehicle;
 use testing::PointMass;
 
 /// The ground station of the tests.
@@ -25,22 +24,9 @@ pub const GCS: Address = Address {
     component_id: 190,
 };
 
-/// The default aircraft's actuators, read once.
-static ACTUATORS: std::sync::OnceLock<sim::actuators::Actuators> = std::sync::OnceLock::new();
-
 /// A vehicle with system id 1, home at Toulouse, nothing stored on disk.
 pub fn vehicle(flight: &mut PointMass) -> Vehicle {
-    let config = VehicleConfig {
-        system_id: 1,
-        origin: GeoOrigin::new(Geodetic {
-            lat_deg: 43.6,
-            lon_deg: 1.45,
-            alt_m: 150.0,
-        }),
-        actuators: *ACTUATORS.get_or_init(|| sim::aircraft::Aircraft::default_aircraft().actuators),
-        start_unix_us: 1_700_000_000_000_000,
-        state_dir: None,
-    };
+    let config = testing::vehicle_config(testing::FIXTURE_ORIGIN, 1_700_000_000_000_000);
     let mut v = Vehicle::new(config, Params::new(flight.tunables(), None));
     v.start(flight);
     v

@@ -127,6 +127,7 @@ pub use sweep::{
     Analysis, MAX_CONTINUATION_MOVE, Sweep, SweepPoint, TrackEvent, TrackEventKind, sweep,
 };
 
+use crate::point_state::PointState;
 use nalgebra::{Complex, DVector};
 use serde::{Deserialize, Serialize, Serializer};
 use std::fmt;
@@ -193,15 +194,16 @@ const REAL_TOLERANCE: f64 = 1e-9;
 /// Below this |Re λ| (1/s) a mode is neutrally stable: neither t½ nor t2 is given.
 const NEUTRAL_TOLERANCE: f64 = 1e-12;
 
-const U: usize = 0;
-const V: usize = 1;
-const W: usize = 2;
-const P: usize = 3;
-const Q: usize = 4;
-const R: usize = 5;
-const PHI: usize = 6;
-const THETA: usize = 7;
-const PSI: usize = 8;
+// The point states' indices, short.
+const U: usize = PointState::U;
+const V: usize = PointState::V;
+const W: usize = PointState::W;
+const P: usize = PointState::P;
+const Q: usize = PointState::Q;
+const R: usize = PointState::R;
+const PHI: usize = PointState::ROLL;
+const THETA: usize = PointState::PITCH;
+const PSI: usize = PointState::YAW;
 
 /// The longitudinal subsystem's states (u, w, q, θ).
 const LONGITUDINAL_STATES: [usize; 4] = [U, W, Q, THETA];

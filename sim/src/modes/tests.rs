@@ -2,6 +2,7 @@
 //! brute force, and sweeps with coalescences, crossings, jumps and missing points.
 
 use super::*;
+use crate::linearize::FULL_INFLOW;
 use nalgebra::{Complex, DMatrix};
 use std::collections::HashSet;
 
@@ -210,14 +211,19 @@ fn full_order_extra_states_are_rotor_inflow() {
     a.view_mut((0, 0), (9, 9)).copy_from(&known_model());
     // Three fast extra states, coupled among themselves and driven by q, p and w (one way,
     // so that the eigenvalues are those of the blocks).
-    a[(9, 9)] = -20.0;
-    a[(10, 10)] = -35.0;
-    a[(11, 11)] = -50.0;
-    a[(10, 9)] = 5.0;
-    a[(11, 10)] = -3.0;
-    a[(9, Q)] = 2.0;
-    a[(10, P)] = -1.5;
-    a[(11, W)] = 0.05;
+    let (l0, l1s, l1c) = (
+        FULL_INFLOW.start,
+        FULL_INFLOW.start + 1,
+        FULL_INFLOW.start + 2,
+    );
+    a[(l0, l0)] = -20.0;
+    a[(l1s, l1s)] = -35.0;
+    a[(l1c, l1c)] = -50.0;
+    a[(l1s, l0)] = 5.0;
+    a[(l1c, l1s)] = -3.0;
+    a[(l0, Q)] = 2.0;
+    a[(l1s, P)] = -1.5;
+    a[(l1c, W)] = 0.05;
     let modes = modes(&a).unwrap();
     let inflow: Vec<&Mode> = modes
         .iter()
