@@ -5,7 +5,7 @@
 // The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect but still sent.
 #![allow(deprecated)]
 
-use mission::{flight, link, plan, wire}; // the shared test code names these as `crate::...`
+use mission::{flight, geo, link, plan, vehicle, wire}; // the shared test code names these as `crate::...`
 mod support;
 
 use mission::dialect::{
@@ -85,11 +85,37 @@ fn item_legacy(it: &MissionItem) -> MavMessage {
     })
 }
 
+/// A transfer to which GCS has announced an upload of `n` items (nothing stored), and its
+/// answer.
+fn announced(n: u16) -> (MissionTransfer, Vec<Outgoing>) {
+    let mut t = MissionTransfer::new(VEHICLE);
+    let mut out = Vec::new();
+    t.handle(
+        0.0,
+        GCS,
+        &count(n, MISSION),
+        &Mission::default(),
+        &CTX,
+        &mut out,
+    );
+    (t, out)
+}
+
 fn request_list(mission_type: MavMissionType) -> MavMessage {
     MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
         target_system: VEHICLE.system_id,
         target_component: VEHICLE.component_id,
         mission_type,
+    })
+}
+
+/// The MISSION_REQUEST_INT for item `seq` of the mission.
+fn request_int(seq: u16) -> MavMessage {
+    MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq,
+        target_system: VEHICLE.system_id,
+        target_component: VEHICLE.component_id,
+        mission_type: MISSION,
     })
 }
 
@@ -187,16 +213,7 @@ fn upload(
 #[test]
 fn upload_with_mission_item_int_replaces_the_mission() {
     let items = mission_items();
-    let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    t.handle(
-        0.0,
-        GCS,
-        &count(5, MISSION),
-        &Mission::default(),
-        &CTX,
-        &mut out,
-    );
+    let (mut t, out) = announced(5);
     assert_eq!(
         requests(&out, GCS),
         vec![(0, false)],
@@ -444,58 +461,19 @@ fn repeated_last_item_gets_the_same_ack_again() {
 fn download_answers_what_was_asked() {
     let stored = Mission::validate(mission_items()).unwrap();
     let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    assert_eq!(
-        t.handle(0.0, GCS, &request_list(MISSION), &stored, &CTX, &mut out),
-        Handled::Handled
-    );
-    let MavMessage::MISSION_COUNT(c) = &out[0].message else {
-        panic!("expected MISSION_COUNT, got {out:?}");
-    };
-    let downloaded = stored.with_home(&HOME);
-    assert_eq!((c.count, c.opaque_id), (5, downloaded.opaque_id()));
-    assert_eq!(out[0].destination, Destination::To(GCS));
-    let mut got = Vec::new();
-    for seq in 0..c.count {
-        out.clear();
-        let req = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-            seq,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-        });
-        t.handle(0.1, GCS, &req, &stored, &CTX, &mut out);
-        let MavMessage::MISSION_ITEM_INT(i) = &out[0].message else {
-            panic!("expected MISSION_ITEM_INT, got {out:?}");
-        };
-        assert_eq!((i.target_system, i.target_component), (255, 190));
-        got.push(MissionItem {
-            seq: i.seq,
-            frame: i.frame,
-            command: i.command,
-            current: i.current,
-            autocontinue: i.autocontinue,
-            param1: i.param1,
-            param2: i.param2,
-            param3: i.param3,
-            param4: i.param4,
-            x: i.x,
-            y: i.y,
-            z: i.z,
-        });
-    }
+    let got = download(&mut t, &stored, &CTX);
+    assert_eq!(got.len(), 5);
     // Items 1.. as stored, item 0 the vehicle's home (not the uploaded item 0).
-    assert_eq!(&got[1..], &stored.items()[1..]);
-    assert_eq!(got[0], Mission::home_item(&HOME));
-    assert_ne!(got[0], stored.items()[0]);
-    let round_trip = Mission::validate(got).unwrap();
+    assert_eq!(&got.items()[1..], &stored.items()[1..]);
+    assert_eq!(got.items()[0], Mission::home_item(&HOME));
+    assert_ne!(got.items()[0], stored.items()[0]);
     assert_eq!(
-        round_trip.opaque_id(),
-        downloaded.opaque_id(),
+        got.opaque_id(),
+        stored.with_home(&HOME).opaque_id(),
         "same contents"
     );
     // Legacy request → legacy item, in degrees.
-    out.clear();
+    let mut out = Vec::new();
     let legacy = MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
         seq: 2,
         target_system: 1,
@@ -509,12 +487,7 @@ fn download_answers_what_was_asked() {
     assert!((f64::from(i.x) - 45.0009).abs() < 1e-5, "lat {}", i.x);
     // Past the end: INVALID_SEQUENCE.
     out.clear();
-    let past = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-        seq: 5,
-        target_system: 1,
-        target_component: 1,
-        mission_type: MISSION,
-    });
+    let past = request_int(5);
     t.handle(0.3, GCS, &past, &stored, &CTX, &mut out);
     assert_eq!(
         the_ack(&out, GCS).mavtype,
@@ -624,16 +597,7 @@ fn a_second_peer_is_denied_while_an_upload_runs_and_the_first_restarts_at_will()
 
 #[test]
 fn too_many_items_is_no_space() {
-    let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    t.handle(
-        0.0,
-        GCS,
-        &count(701, MISSION),
-        &Mission::default(),
-        &CTX,
-        &mut out,
-    );
+    let (t, out) = announced(701);
     assert_eq!(
         the_ack(&out, GCS).mavtype,
         MavMissionResult::MAV_MISSION_NO_SPACE
@@ -643,16 +607,7 @@ fn too_many_items_is_no_space() {
 
 #[test]
 fn the_peer_cancelling_ends_the_upload() {
-    let mut t = MissionTransfer::new(VEHICLE);
-    let mut out = Vec::new();
-    t.handle(
-        0.0,
-        GCS,
-        &count(5, MISSION),
-        &Mission::default(),
-        &CTX,
-        &mut out,
-    );
+    let (mut t, mut out) = announced(5);
     out.clear();
     let cancel = gcs_ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED);
     assert_eq!(
@@ -719,38 +674,28 @@ fn guided_go_to_and_other_targets_are_not_ours() {
 /// `t` with `stored` and `ctx`.
 fn download(t: &mut MissionTransfer, stored: &Mission, ctx: &MissionContext) -> Mission {
     let mut out = Vec::new();
-    t.handle(0.0, GCS, &request_list(MISSION), stored, ctx, &mut out);
+    assert_eq!(
+        t.handle(0.0, GCS, &request_list(MISSION), stored, ctx, &mut out),
+        Handled::Handled
+    );
     let MavMessage::MISSION_COUNT(c) = &out[0].message else {
         panic!("expected MISSION_COUNT, got {out:?}");
     };
+    assert_eq!(out[0].destination, Destination::To(GCS));
     let (count, opaque_id) = (c.count, c.opaque_id);
     let mut items = Vec::new();
     for seq in 0..count {
         out.clear();
-        let req = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-            seq,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-        });
+        let req = request_int(seq);
         t.handle(0.1, GCS, &req, stored, ctx, &mut out);
         let MavMessage::MISSION_ITEM_INT(i) = &out[0].message else {
             panic!("expected MISSION_ITEM_INT, got {out:?}");
         };
-        items.push(MissionItem {
-            seq: i.seq,
-            frame: i.frame,
-            command: i.command,
-            current: i.current,
-            autocontinue: i.autocontinue,
-            param1: i.param1,
-            param2: i.param2,
-            param3: i.param3,
-            param4: i.param4,
-            x: i.x,
-            y: i.y,
-            z: i.z,
-        });
+        assert_eq!(
+            (i.target_system, i.target_component),
+            (GCS.system_id, GCS.component_id)
+        );
+        items.push(wire::item_from_int(i));
     }
     let m = Mission::validate(items).unwrap();
     assert_eq!(
@@ -775,12 +720,7 @@ fn an_empty_mission_downloads_as_home_alone() {
     assert_eq!(home.z, 300.0);
     // Past home: INVALID_SEQUENCE.
     let mut out = Vec::new();
-    let past = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-        seq: 1,
-        target_system: 1,
-        target_component: 1,
-        mission_type: MISSION,
-    });
+    let past = request_int(1);
     t.handle(0.0, GCS, &past, &Mission::default(), &CTX, &mut out);
     assert_eq!(
         the_ack(&out, GCS).mavtype,
@@ -903,12 +843,7 @@ fn the_vehicle_downloads_its_current_home_as_item_0() {
                 _ => None,
             })
             .expect("MISSION_COUNT");
-        let req = MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
-            seq: 0,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-        });
+        let req = request_int(0);
         let out = v.handle(0.1, GCS, &req, f);
         let item = out
             .iter()
