@@ -20,8 +20,13 @@
 //! `envelope_<plant>_wall_s` (with the analysis figures): wall time of the built-in `envelope`
 //! scenario flown headless on each plant (target: under 1 s on the nonlinear plant).
 //!
+//! `step_accuracy_*` (with the analysis figures): the nonlinear plant's own steps against a
+//! 0.5 ms reference ([`crate::step_accuracy`]: the envelope's RMS differences and 1° doublets,
+//! with `step_accuracy_within_thresholds`); `--step-study S,...` adds the same for other air
+//! steps (`step_study`), the study a change of step is accepted by.
+//!
 //! `nonlinear_real_time_factor`: simulated seconds per wall-clock second of the nonlinear plant
-//! on one core at the given step, every blade flapping, from a hovering start with the controls
+//! on one core at its own step in the air (or `--dt`), every blade flapping, from a hovering start with the controls
 //! held (the aircraft drifts, which does not change the cost of a step).
 //!
 //! With `--plot DIR` every step is also timed on its own (two clock reads per step, small next
@@ -32,12 +37,12 @@ use crate::aircraft_arg;
 use crate::cli::BenchArgs;
 use crate::plot::{self, Panel, PanelKind, Series};
 use anyhow::{Result, bail};
-use serde_json::json;
+use serde_json::{Value, json};
 use sim::controls::Controls;
 use sim::grid::Grid;
 use sim::integrator::{Propagator, Rk4};
 use sim::linearize::{LinearizeOptions, ModelOrder};
-use sim::nonlinear::NonlinearPlant;
+use sim::nonlinear::{NonlinearPlant, Steps};
 use sim::plant::{Environment, Plant};
 use sim::point_model;
 use sim::rigid_body::RigidBodyState;
@@ -65,8 +70,16 @@ const HISTOGRAM_BINS: usize = 60;
 const HISTOGRAM_TOP_QUANTILE: f64 = 0.995;
 
 pub fn run(args: &BenchArgs) -> Result<()> {
-    if !(args.dt.is_finite() && (1e-4..=0.01).contains(&args.dt)) {
-        bail!("--dt = {} is out of range: allowed 0.0001 to 0.01", args.dt);
+    let dt = args.dt.unwrap_or(Steps::OWN.air_s);
+    if !(dt.is_finite() && (1e-4..=0.01).contains(&dt)) {
+        bail!("--dt = {dt} is out of range: allowed 0.0001 to 0.01");
+    }
+    if let Some(&s) = args
+        .step_study
+        .iter()
+        .find(|s| !(s.is_finite() && (1e-4..=0.01).contains(*s)))
+    {
+        bail!("--step-study step {s} is out of range: allowed 0.0001 to 0.01");
     }
     if !(args.seconds.is_finite() && (0.1..=3600.0).contains(&args.seconds)) {
         bail!(
@@ -88,7 +101,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         ..Default::default()
     };
     let mut rk = Rk4::new(plant.state_len());
-    let steps = (args.seconds / args.dt).round() as usize;
+    let steps = (args.seconds / dt).round() as usize;
     let mut step_wall_s = Vec::with_capacity(if args.plot.is_some() { steps } else { 0 });
     // The first run times every step when a figure is asked for.
     let mut x = Vec::new();
@@ -98,30 +111,30 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         if run == 0 && args.plot.is_some() {
             for _ in 0..steps {
                 let t0 = Instant::now();
-                rk.step(&plant, &mut x, &controls, &env, args.dt);
+                rk.step(&plant, &mut x, &controls, &env, dt);
                 step_wall_s.push(t0.elapsed().as_secs_f64());
             }
         } else {
             for _ in 0..steps {
-                rk.step(&plant, &mut x, &controls, &env, args.dt);
+                rk.step(&plant, &mut x, &controls, &env, dt);
             }
         }
-        steps as f64 * args.dt / start.elapsed().as_secs_f64()
+        steps as f64 * dt / start.elapsed().as_secs_f64()
     });
     let figures = match &args.plot {
-        Some(dir) => step_time_figure(dir, &plant.aircraft.name, args.dt, &step_wall_s)?,
+        Some(dir) => step_time_figure(dir, &plant.aircraft.name, dt, &step_wall_s)?,
         None => Vec::new(),
     };
     let rtf = runs.median;
     let blades: usize = plant.aircraft.rotors.iter().map(|r| r.blades).sum();
     let mut out = json!({
         "aircraft": plant.aircraft.name,
-        "step_s": args.dt,
+        "step_s": dt,
         "blades_flapping": blades,
         "states": plant.state_len(),
         "nonlinear_real_time_factor": rtf,
         "nonlinear_real_time_factor_range": runs.range,
-        "nonlinear_step_us": 1e6 * args.dt / rtf,
+        "nonlinear_step_us": 1e6 * dt / rtf,
         "final_state_finite": x.iter().all(|v| v.is_finite()),
     });
     if !figures.is_empty() {
@@ -199,6 +212,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 aircraft: plant.aircraft.clone(),
                 gains: gains.clone(),
                 lpv: model,
+                nonlinear_steps: Steps::OWN,
                 seed: envelope.seed,
             };
             let t0 = Instant::now();
@@ -206,6 +220,25 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             out[format!("envelope_{name}_wall_s")] = json!(t0.elapsed().as_secs_f64());
             out[format!("envelope_{name}_passed")] = json!(run.verdict.passed);
             out[format!("envelope_{name}_simulated_s")] = json!(run.verdict.figures.flight_time_s);
+        }
+        // The plant's own steps, and those of the study, against the reference step.
+        let candidates: Vec<Steps> = std::iter::once(Steps::OWN)
+            .chain(args.step_study.iter().map(|&air_s| Steps {
+                air_s,
+                ..Steps::OWN
+            }))
+            .collect();
+        let t0 = Instant::now();
+        let accuracy = crate::step_accuracy::compare(&plant.aircraft, &gains, &candidates)?;
+        out["step_accuracy_s"] = json!(t0.elapsed().as_secs_f64());
+        for (k, v) in accuracy[0].to_json() {
+            out[format!("step_accuracy_{k}")] = v;
+        }
+        if accuracy.len() > 1 {
+            out["step_study"] = accuracy[1..]
+                .iter()
+                .map(|a| Value::Object(a.to_json()))
+                .collect();
         }
     }
     if let Some(peer) = args.peer_rtf {

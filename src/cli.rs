@@ -412,9 +412,10 @@ pub struct LoadsArgs {
 pub struct BenchArgs {
     #[command(flatten)]
     pub aircraft: AircraftArg,
-    /// Physics step (s).
-    #[arg(long, default_value_t = 0.002)]
-    pub dt: f64,
+    /// Physics step of the real-time factor (s); default: the nonlinear plant's own step in the
+    /// air.
+    #[arg(long)]
+    pub dt: Option<f64>,
     /// Simulated seconds per measurement.
     #[arg(long, default_value_t = 20.0)]
     pub seconds: f64,
@@ -422,9 +423,15 @@ pub struct BenchArgs {
     /// `.svg`) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-    /// Skip the analysis figures (default-grid trim and linearisation, 79-speed modal sweep).
+    /// Skip the analysis figures (default-grid trim and linearisation, 79-speed modal sweep,
+    /// the envelope on both plants, the step-accuracy comparison).
     #[arg(long)]
     pub skip_analysis: bool,
+    /// Also compare these air steps (s, comma-separated) with the 0.5 ms reference, as the
+    /// plant's own steps are (`step_study`: the envelope and the doublets at each, 2 ms near the
+    /// ground).
+    #[arg(long, value_name = "S,...", value_delimiter = ',')]
+    pub step_study: Vec<f64>,
     /// Real-time factor of a peer flight model measured beside this run (e.g. a rotor-disc
     /// model on the same machine in the same minute); adds `nonlinear_over_peer` and
     /// `lpv_over_peer`.

@@ -22,7 +22,7 @@ use sim::failures::{ActuatorFault, EngineFailure, Failures};
 use sim::integrator::{Propagator, Rk4};
 use sim::lpv::LpvModel;
 use sim::lpv_plant::LpvPlant;
-use sim::nonlinear::NonlinearPlant;
+use sim::nonlinear::{NonlinearPlant, Steps};
 use sim::plant::Schedule;
 use sim::plant::{Environment, Plant};
 use sim::rigid_body::{RigidBodyState, ned_from_body_euler};
@@ -31,6 +31,12 @@ use std::sync::Arc;
 
 /// Control period of the autopilot (s): 100 Hz.
 pub const CONTROL_PERIOD_S: f64 = 0.01;
+/// How many equal steps a control period is cut into for a plant whose step is `step_s` (s):
+/// the fewest no longer than it.
+pub fn period_substeps(step_s: f64) -> usize {
+    (CONTROL_PERIOD_S / step_s).ceil() as usize
+}
+
 /// Body rate beyond which the state counts as diverged (rad/s).
 const DIVERGED_RATE_RAD_S: f64 = 10.0;
 /// Speed beyond which the state counts as diverged (m/s).
@@ -79,6 +85,9 @@ pub struct FlightSetup {
     pub aircraft: Aircraft,
     /// The LPV model when the LPV plant flies; `None` flies the nonlinear plant.
     pub lpv: Option<LpvModel>,
+    /// The nonlinear plant's steps ([`Steps::OWN`]; a shorter reference for the step-accuracy
+    /// comparison); the LPV plant takes its own.
+    pub nonlinear_steps: Steps,
     pub gains: GainSchedule,
     pub guidance: GuidanceLimits,
     pub wind: WindConfig,
@@ -130,7 +139,9 @@ impl Flight {
         let aircraft = setup.aircraft;
         let plant: Arc<dyn Plant + Send + Sync> = match setup.lpv {
             Some(m) => Arc::new(LpvPlant::new(m, aircraft.clone())),
-            None => Arc::new(NonlinearPlant::new(aircraft.clone())),
+            None => {
+                Arc::new(NonlinearPlant::new(aircraft.clone()).with_steps(setup.nonlinear_steps))
+            }
         };
         let ground_controls = aircraft.flat_pitch();
         let env = Environment::default();
@@ -355,7 +366,7 @@ impl FlightSystem for Flight {
         }
         // The plant's own step, chosen at the start of the period, a whole number per period.
         let plant = self.plant.0.as_ref();
-        let substeps = (CONTROL_PERIOD_S / plant.step_s(&self.x, &self.env)).ceil() as usize;
+        let substeps = period_substeps(plant.step_s(&self.x, &self.env));
         let h = CONTROL_PERIOD_S / substeps as f64;
         for _ in 0..substeps {
             self.wind
@@ -719,6 +730,7 @@ mod tests {
             gains: GainSchedule::builtin("x3").unwrap(),
             aircraft: a,
             lpv: None,
+            nonlinear_steps: Steps::OWN,
             guidance: GuidanceLimits::default(),
             wind: WindConfig::default(),
             seed: 0,
@@ -752,6 +764,7 @@ mod tests {
             gains: GainSchedule::builtin("x3").unwrap(),
             aircraft: Aircraft::default_aircraft(),
             lpv: None,
+            nonlinear_steps: Steps::OWN,
             guidance: GuidanceLimits::default(),
             wind: WindConfig::default(),
             seed: 0,

@@ -46,16 +46,16 @@ const PULSE_S: f64 = 1.0;
 pub const WINDOW_S: f64 = 5.0;
 /// On-axis peaks below this (m/s or rad/s, per degree of doublet) mean the control has no
 /// authority at that speed (the rudder in hover): such a doublet is reported but not judged.
-const AUTHORITY_FLOOR: f64 = 0.005;
+pub(crate) const AUTHORITY_FLOOR: f64 = 0.005;
 /// On-axis peaks below this (SI) are round-off (the rudder in hover): their error, a ratio of
 /// round-off, is not printed.
 const ROUND_OFF_PEAK: f64 = 1e-9;
-/// Integration step (s).
+/// Integration step of both plants (s).
 const STEP_S: f64 = 0.002;
 
 /// The on-axis response of each control (index into the rigid-body state u v w p q r) and
 /// whether it is judged.
-const ON_AXIS: [(usize, &str, bool); 6] = [
+pub(crate) const ON_AXIS: [(usize, &str, bool); 6] = [
     (3, "p", true),  // A1
     (4, "q", true),  // B1
     (5, "r", true),  // Pd
@@ -102,19 +102,21 @@ fn doublet(t: f64, amplitude_rad: f64) -> f64 {
     }
 }
 
-/// The body velocity and rates (u v w p q r) over the window, flown from `x0` with `trim`
-/// controls plus a doublet of `amplitude_rad` on `control` (`None`: undisturbed).
-fn fly<P: Plant + ?Sized>(
+/// The body velocity and rates (u v w p q r) after every step of `step_s` (s) over the window,
+/// and at its start, flown from `x0` with `trim` controls plus a doublet of `amplitude_rad` on
+/// `control` (`None`: undisturbed), the doublet's value at the middle of each step held over it.
+pub(crate) fn fly<P: Plant + ?Sized>(
     plant: &P,
     x0: &[f64],
     trim: &Controls,
     env: &Environment,
     control: Option<usize>,
     amplitude_rad: f64,
+    step_s: f64,
 ) -> Vec<[f64; 6]> {
     let mut x = x0.to_vec();
     let mut rk = Rk4::new(x.len());
-    let steps = (WINDOW_S / STEP_S).round() as usize;
+    let steps = (WINDOW_S / step_s).round() as usize;
     let mut out = Vec::with_capacity(steps + 1);
     let sample = |x: &[f64]| {
         let rb = plant.rigid_body(x);
@@ -131,9 +133,9 @@ fn fly<P: Plant + ?Sized>(
     for k in 0..steps {
         let mut u = trim.to_array();
         if let Some(i) = control {
-            u[i] += doublet(k as f64 * STEP_S, amplitude_rad);
+            u[i] += doublet((k as f64 + 0.5) * step_s, amplitude_rad);
         }
-        rk.step(plant, &mut x, &Controls::from_array(u), env, STEP_S);
+        rk.step(plant, &mut x, &Controls::from_array(u), env, step_s);
         out.push(sample(&x));
     }
     out
@@ -192,7 +194,7 @@ impl Plant for Frozen<'_> {
 
 /// The largest on-axis perturbation of `flown` from `base` against the nonlinear one's, and
 /// the perturbation's history at the figure samples.
-fn on_axis_error(
+pub(crate) fn on_axis_error(
     axis: usize,
     nl: &[[f64; 6]],
     nl_base: &[[f64; 6]],
@@ -242,13 +244,29 @@ fn at_speed(
         rotor_speed_reference_rad_s: Some(omega),
         ..env
     };
-    let nl_base = fly(plant, &t.state, &t.controls, &env, None, 0.0);
-    let lpv_base = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, None, 0.0);
-    let frozen_base = fly(&frozen, &lpv_x0, &lpv_trim, &lpv_env, None, 0.0);
+    let nl_base = fly(plant, &t.state, &t.controls, &env, None, 0.0, STEP_S);
+    let lpv_base = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, None, 0.0, STEP_S);
+    let frozen_base = fly(&frozen, &lpv_x0, &lpv_trim, &lpv_env, None, 0.0, STEP_S);
     let mut out = Vec::new();
     for (c, &(axis, response, judged)) in ON_AXIS.iter().enumerate() {
-        let nl = fly(plant, &t.state, &t.controls, &env, Some(c), amplitude_rad);
-        let lp = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, Some(c), amplitude_rad);
+        let nl = fly(
+            plant,
+            &t.state,
+            &t.controls,
+            &env,
+            Some(c),
+            amplitude_rad,
+            STEP_S,
+        );
+        let lp = fly(
+            lpv,
+            &lpv_x0,
+            &lpv_trim,
+            &lpv_env,
+            Some(c),
+            amplitude_rad,
+            STEP_S,
+        );
         let fr = fly(
             &frozen,
             &lpv_x0,
@@ -256,6 +274,7 @@ fn at_speed(
             &lpv_env,
             Some(c),
             amplitude_rad,
+            STEP_S,
         );
         let (peak, _, nonlinear) = on_axis_error(axis, &nl, &nl_base, &nl, &nl_base);
         let (_, error, lpv_history) = on_axis_error(axis, &nl, &nl_base, &lp, &lpv_base);

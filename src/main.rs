@@ -25,6 +25,7 @@ mod scas_check;
 mod scenario_command;
 mod scenario_output;
 mod sitl;
+mod step_accuracy;
 mod sweep_arg;
 mod trim;
 mod validate;

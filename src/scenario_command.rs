@@ -22,6 +22,7 @@ pub fn prepare(plant: &PlantArgs, scenario: &Scenario, seed: u64) -> Result<RunS
         aircraft: r.aircraft,
         gains: r.gains,
         lpv: r.lpv,
+        nonlinear_steps: sim::nonlinear::Steps::OWN,
         seed,
     })
 }

@@ -224,6 +224,7 @@ fn build_flight(plant: &PlantArgs, home: &HomeArg) -> anyhow::Result<(Flight, Ac
     let flight = Flight::new(FlightSetup {
         aircraft,
         lpv,
+        nonlinear_steps: sim::nonlinear::Steps::OWN,
         gains,
         guidance: GuidanceLimits::default(),
         wind: WindConfig::default(),

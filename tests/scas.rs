@@ -199,6 +199,7 @@ fn hover_flight(lpv: Option<LpvModel>, guidance: GuidanceLimits) -> Flight {
     Flight::new(FlightSetup {
         aircraft: Aircraft::default_aircraft(),
         lpv,
+        nonlinear_steps: sim::nonlinear::Steps::OWN,
         gains: GainSchedule::builtin("x3").unwrap(),
         guidance,
         wind: WindConfig::default(),

@@ -36,6 +36,14 @@ use serde::Deserialize;
 ///   v_ε·atanh(F/(μ·N)), 5 mm/s at F = 0.1·μ·N (there is no true sticking).
 pub const FRICTION_SPEED_EPS_M_S: f64 = 0.05;
 
+/// Integration step near the ground of either plant (s): gear friction makes the lateral and
+/// roll contact motion a stiff mode (|λ| of a few hundred 1/s, see [`FRICTION_SPEED_EPS_M_S`])
+/// that a longer air step would not resolve.
+pub const GROUND_STEP_S: f64 = 0.002;
+/// Gear clearance (m) below which a plant takes [`GROUND_STEP_S`] ([`near_ground`]): no leg
+/// reaches the ground within one air step (10 ms at most) at a sink rate under 50 m/s.
+pub const GROUND_STEP_CLEARANCE_M: f64 = 0.5;
+
 /// Accepted range of each contact-point coordinate (m from the CG).
 const MAX_POSITION_M: f64 = 30.0;
 /// Accepted upper bounds of the leg coefficients.
@@ -150,6 +158,18 @@ pub fn gear_height_m(
         .map(|leg| (pos_ned + ned_from_body * leg.contact_body).z)
         .fold(pos_ned.z, f64::max);
     ground_down_m - lowest_down
+}
+
+/// Whether the gear of a body at `pos_ned` (CG, NED, m) with attitude `ned_from_body` is within
+/// [`GROUND_STEP_CLEARANCE_M`] of the ground at `ground_down_m`: where a plant integrates at
+/// [`GROUND_STEP_S`] instead of its air step.
+pub fn near_ground(
+    legs: &[GearLeg],
+    pos_ned: &Vector3<f64>,
+    ned_from_body: &UnitQuaternion<f64>,
+    ground_down_m: f64,
+) -> bool {
+    gear_height_m(legs, pos_ned, ned_from_body, ground_down_m) < GROUND_STEP_CLEARANCE_M
 }
 
 /// Gear force and moment about the CG (body axes) and the contact summary.

@@ -72,9 +72,43 @@ impl StateLayout {
     }
 }
 
-/// Integration step (s): 3.8° of rotor azimuth at 318 rpm, which resolves the blade loads
-/// around the disc; the flap modes (≈ 1/rev) and the gear are well inside RK4's stability there.
-pub const STEP_S: f64 = 0.002;
+/// Integration step in the air (s): 3.8° of rotor azimuth at 318 rpm, which resolves the blade
+/// loads around the disc; the flap modes (≈ 1/rev) are well inside RK4's stability there.
+pub const AIR_STEP_S: f64 = 0.002;
+
+/// The nonlinear plant's fixed RK4 steps (s): [`Plant::step_s`] is `ground_s` where the gear is
+/// near the ground ([`ground::near_ground`]), `air_s` elsewhere. [`Steps::OWN`] is the plant's
+/// own; the step-accuracy comparison flies a shorter reference ([`Steps::uniform`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Steps {
+    /// Step with the gear clear of the ground (s).
+    pub air_s: f64,
+    /// Step near the ground (s).
+    pub ground_s: f64,
+}
+
+impl Steps {
+    /// The plant's own steps: [`AIR_STEP_S`] in the air, [`ground::GROUND_STEP_S`] near the
+    /// ground.
+    pub const OWN: Self = Self {
+        air_s: AIR_STEP_S,
+        ground_s: ground::GROUND_STEP_S,
+    };
+
+    /// The same step `step_s` (s) everywhere.
+    pub fn uniform(step_s: f64) -> Self {
+        Self {
+            air_s: step_s,
+            ground_s: step_s,
+        }
+    }
+}
+
+impl Default for Steps {
+    fn default() -> Self {
+        Self::OWN
+    }
+}
 
 /// Drivetrain states: azimuth, then the three of [`DrivetrainState`].
 pub const DRIVETRAIN_STATES: usize = 1 + DrivetrainState::LEN;
@@ -100,6 +134,8 @@ pub struct NonlinearPlant {
     /// The airframe's first mass moment about the CG (kg m, body axes): see
     /// [`Aircraft::airframe_first_moment_body`].
     airframe_first_moment_body: Vector3<f64>,
+    /// The fixed steps a flight integrates this plant at ([`Plant::step_s`]).
+    steps: Steps,
 }
 
 /// Everything the derivative computed on the way, for the `loads` command and logs.
@@ -351,7 +387,18 @@ impl NonlinearPlant {
             airframe_first_moment_body: aircraft.airframe_first_moment_body(),
             aircraft,
             layout,
+            steps: Steps::OWN,
         }
+    }
+
+    /// The same plant integrated at `steps` instead of its own ([`Steps::OWN`]).
+    pub fn with_steps(self, steps: Steps) -> Self {
+        Self { steps, ..self }
+    }
+
+    /// The steps a flight integrates this plant at.
+    pub fn steps(&self) -> Steps {
+        self.steps
     }
 
     /// The drivetrain states of `x`.
@@ -761,8 +808,19 @@ impl Plant for NonlinearPlant {
         }
     }
 
-    fn step_s(&self, _x: &[f64], _env: &Environment) -> f64 {
-        STEP_S
+    /// [`Steps::ground_s`] near the ground ([`ground::near_ground`]), else [`Steps::air_s`].
+    fn step_s(&self, x: &[f64], env: &Environment) -> f64 {
+        let rb = RigidBodyState::from_slice(x);
+        if ground::near_ground(
+            &self.aircraft.gear,
+            &rb.pos_ned,
+            &rb.ned_from_body,
+            env.ground_down_m,
+        ) {
+            self.steps.ground_s
+        } else {
+            self.steps.air_s
+        }
     }
 }
 

@@ -101,6 +101,9 @@ pub struct RunSetup {
     pub aircraft: Aircraft,
     pub gains: GainSchedule,
     pub lpv: Option<LpvModel>,
+    /// The nonlinear plant's steps (its own, [`sim::nonlinear::Steps::OWN`], but in the
+    /// step-accuracy comparison).
+    pub nonlinear_steps: sim::nonlinear::Steps,
     pub seed: u64,
 }
 
@@ -148,6 +151,7 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
     let mut flight = Flight::new(FlightSetup {
         aircraft,
         lpv: setup.lpv,
+        nonlinear_steps: setup.nonlinear_steps,
         gains: setup.gains,
         guidance: GuidanceLimits::default(),
         wind: scenario.wind.clone(),

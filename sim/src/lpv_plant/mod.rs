@@ -63,7 +63,7 @@ use crate::aircraft::Aircraft;
 use crate::controls::Controls;
 use crate::failures::{EngineFailure, Failures};
 use crate::flap_model;
-use crate::ground;
+use crate::ground::{self, GROUND_STEP_S};
 use crate::integrator::Equations;
 use crate::loads::Loads;
 use crate::lpv::{EdgePolicy, INPUTS, LpvModel, STATES};
@@ -94,12 +94,6 @@ pub const STABLE_LAMBDA_H: f64 = 2.0;
 /// −h d beyond which a rotor state's own decay d (its diagonal entry of A, d < 0) is
 /// integrated exactly ([`crate::integrator::Rk4::step_exponential`]) rather than by RK4.
 pub const EXPONENTIAL_MIN_DECAY: f64 = 1.0;
-/// Integration step near the ground (s): gear friction, μ·N·tanh(|v|/v_ε), makes the lateral and
-/// roll contact motion a stiff mode (a few hundred 1/s) that a 10 ms step would not resolve.
-pub const GROUND_STEP_S: f64 = 0.002;
-/// Gear clearance (m) below which the ground step is used: no leg reaches the ground within one
-/// air step at a sink rate under 50 m/s.
-pub const GROUND_STEP_CLEARANCE_M: f64 = 0.5;
 
 /// Point states of the flap tables: the nine body states, β0, β1c, β1s with their rates, and the
 /// inflow λ0, λ1s, λ1c.
@@ -488,13 +482,12 @@ impl Plant for LpvPlant {
 
     fn step_s(&self, x: &[f64], env: &Environment) -> f64 {
         let rb = RigidBodyState::from_slice(x);
-        let clearance = ground::gear_height_m(
+        if ground::near_ground(
             &self.aircraft.gear,
             &rb.pos_ned,
             &rb.ned_from_body,
             env.ground_down_m,
-        );
-        if clearance < GROUND_STEP_CLEARANCE_M {
+        ) {
             return GROUND_STEP_S;
         }
         // The shortest step of the nodes interpolated at this ρ.

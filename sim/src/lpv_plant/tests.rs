@@ -1,6 +1,7 @@
 use super::*;
 use crate::aircraft::Aircraft;
 use crate::grid::Grid;
+use crate::ground::GROUND_STEP_CLEARANCE_M;
 use crate::integrator::{Exact, Propagator, Rk4};
 use crate::linearize::central_differences;
 use crate::lpv::row_relative_difference;
