@@ -72,9 +72,14 @@ impl StateLayout {
     }
 }
 
-/// Integration step in the air (s): 3.8° of rotor azimuth at 318 rpm, which resolves the blade
-/// loads around the disc; the flap modes (≈ 1/rev) are well inside RK4's stability there.
-pub const AIR_STEP_S: f64 = 0.002;
+/// Integration step in the air (s), half the control period: 9.5° of rotor azimuth at 318 rpm.
+/// Chosen by the step-accuracy comparison against 0.5 ms (the binary's `step_accuracy`, the
+/// bench's `--step-study`): at 5 ms the envelope stays within 1e-5 m/s, 2e-6 m and 3e-5° RMS
+/// and 1° doublets within 6e-5 of their peak, over a hundred times inside the thresholds; at
+/// the next longer step a control period allows, 10 ms, the differences grow a thousandfold
+/// (0.009 m/s, 0.008 m, 0.03°; doublets 7e-4) where RK4's h⁴ would give 16×: past the step at
+/// which RK4 follows the plant's fastest modes, with no margin left.
+pub const AIR_STEP_S: f64 = 0.005;
 
 /// The nonlinear plant's fixed RK4 steps (s): [`Plant::step_s`] is `ground_s` where the gear is
 /// near the ground ([`ground::near_ground`]), `air_s` elsewhere. [`Steps::OWN`] is the plant's
