@@ -124,16 +124,16 @@ fn the_envelope_flies_on_both_plants_within_the_known_lpv_limit() {
 /// still air).
 /// `jam_pa_40`: both propellers stuck at their 40 m/s pitch (15.5°) push with about half the
 /// weight at low speed; the rotor balances it tilted back, so the hover before the touch-down
-/// needs 28–29° nose-up and the deceleration peaks at 38.6° against the 25° asked.
+/// needs 28–29° nose-up and the deceleration peaks at 39.2° against the 25° asked.
 /// `jam_pd_40`: with Pd stuck at 1.1° (the hover needs 8.7°) yaw is the rudder's alone, which
 /// needs airflow: the landing runs on at the speed where the rudder's reserve is spent, and
 /// touches down at 21.7 m/s over the ground (1.3 m/s vertical, |pitch| at most 12°).
 /// `jam_theta0_40`: with the collective stuck at 12.5° (the trim at 45 m/s; the hover needs
 /// 17.4°) there is no vertical landing: the run-on at the slowest speed whose held range holds
-/// it touches down at 21.0 m/s over the ground (2.1 m/s vertical).
+/// it touches down at 21.0 m/s over the ground (2.5 m/s vertical).
 /// `jam_b1_40`: with the cyclic stuck at 1.27° (the hover needs −0.9 to −1.2°; the held range
 /// in hover is 0.02° wide) there is no vertical landing either: the run-on touches down at
-/// 11.9 m/s over the ground (0.6 m/s vertical, |pitch| at most 21.9°).
+/// 11.7 m/s over the ground (0.3 m/s vertical, |pitch| at most 24.3°).
 /// `engine_failure_hover`: a 10 m hover is in the height-velocity diagram's avoid region; the
 /// touch-down is 7.4 m/s vertical with the rotor down to 0.77 of its reference.
 ///
