@@ -102,6 +102,8 @@ class Gcs:
         deadline = time.monotonic() + 20
         hb = None
         while hb is None:
+            exited = sitl.proc is not None and sitl.proc.poll() is not None
+            assert not exited, f"the vehicle exited: {sitl.stderr()}"
             assert time.monotonic() < deadline, "no HEARTBEAT from the vehicle"
             self.heartbeat()
             hb = self.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
@@ -163,7 +165,19 @@ class Gcs:
         self.conn.close()
 
 
-_instance = [20 + os.getpid() % 50]
+# Instances handed to the tests' vehicles: 20..89 (the vehicle accepts 0..=99; 3 and 4 and
+# 90..98 are taken by tests that choose their own), starting where this process's id puts it
+# so that two test sessions on one machine are unlikely to share ports, and wrapping round
+# (a session starts more than 70 vehicles only if tests are added: they then reuse instances
+# of vehicles long stopped).
+_INSTANCES = range(20, 90)
+_instance_count = [os.getpid()]
+
+
+def next_instance():
+    """The instance for the next vehicle a test starts."""
+    _instance_count[0] += 1
+    return _INSTANCES[_instance_count[0] % len(_INSTANCES)]
 
 
 @pytest.fixture(scope="session")
@@ -189,8 +203,7 @@ def lpv_cache_home(tmp_path_factory):
 @pytest.fixture
 def sitl(tmp_path):
     """A started vehicle; stopped (SIGTERM) at the end of the test."""
-    _instance[0] += 1
-    s = Sitl(tmp_path / "state", _instance[0]).start()
+    s = Sitl(tmp_path / "state", next_instance()).start()
     yield s
     s.stop()
 

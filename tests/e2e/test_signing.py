@@ -20,14 +20,9 @@ REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 PARAM = "CRUISE_SPEED"  # default 20 m/s, 1..68
 
 
-def next_instance():
-    conftest._instance[0] += 1
-    return conftest._instance[0]
-
-
 def start_signed(tmp_path, *extra):
     """A vehicle signing with the passphrase."""
-    s = Sitl(tmp_path / "state", next_instance(), ["--signing-passphrase", PASSPHRASE, *extra])
+    s = Sitl(tmp_path / "state", conftest.next_instance(), ["--signing-passphrase", PASSPHRASE, *extra])
     return s.start()
 
 
@@ -184,7 +179,7 @@ def test_an_allow_unsigned_link_serves_an_unsigned_gcs(tmp_path):
 def test_setup_signing_only_from_a_trusted_link(tmp_path):
     # no key at the start; the fixture's port is trusted, the second one is not
     untrusted = free_udp_port()
-    sitl = Sitl(tmp_path / "state", next_instance(), ["--listen", f"udp:127.0.0.1:{untrusted}"])
+    sitl = Sitl(tmp_path / "state", conftest.next_instance(), ["--listen", f"udp:127.0.0.1:{untrusted}"])
     sitl.extra += ["--signing-trusted", f"udp:127.0.0.1:{sitl.port}"]
     sitl.start()
     try:
