@@ -158,12 +158,6 @@ impl Plant for Frozen<'_> {
     fn derivative(&self, x: &[f64], u: &Controls, env: &Environment, dx: &mut [f64]) {
         self.lpv.derivative_at(x, u, env, &self.rho, dx);
     }
-    fn rigid_body(&self, x: &[f64]) -> sim::rigid_body::RigidBodyState {
-        self.lpv.rigid_body(x)
-    }
-    fn set_rigid_body(&self, x: &mut [f64], rb: &sim::rigid_body::RigidBodyState) {
-        self.lpv.set_rigid_body(x, rb);
-    }
     fn actuator_positions(&self, x: &[f64]) -> Controls {
         self.lpv.actuator_positions(x)
     }

@@ -20,6 +20,7 @@
 //! `friction_coefficient` and `max_compression_m`.
 
 use crate::loads::Loads;
+use crate::rigid_body::RigidBodyState;
 use crate::validate::{self, ConfigError};
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use serde::Deserialize;
@@ -160,16 +161,11 @@ pub fn gear_height_m(
     ground_down_m - lowest_down
 }
 
-/// Whether the gear of a body at `pos_ned` (CG, NED, m) with attitude `ned_from_body` is within
-/// [`GROUND_STEP_CLEARANCE_M`] of the ground at `ground_down_m`: where a plant integrates at
-/// [`GROUND_STEP_S`] instead of its air step.
-pub fn near_ground(
-    legs: &[GearLeg],
-    pos_ned: &Vector3<f64>,
-    ned_from_body: &UnitQuaternion<f64>,
-    ground_down_m: f64,
-) -> bool {
-    gear_height_m(legs, pos_ned, ned_from_body, ground_down_m) < GROUND_STEP_CLEARANCE_M
+/// Whether the gear of the rigid body `rb` is within [`GROUND_STEP_CLEARANCE_M`] of the ground
+/// at `ground_down_m` (NED down, m): where a plant integrates at [`GROUND_STEP_S`] instead of
+/// its air step.
+pub fn near_ground(legs: &[GearLeg], rb: &RigidBodyState, ground_down_m: f64) -> bool {
+    gear_height_m(legs, &rb.pos_ned, &rb.ned_from_body, ground_down_m) < GROUND_STEP_CLEARANCE_M
 }
 
 /// Gear force and moment about the CG (body axes) and the contact summary.

@@ -472,12 +472,7 @@ impl Plant for LpvPlant {
 
     fn step_s(&self, x: &[f64], env: &Environment) -> f64 {
         let rb = RigidBodyState::from_slice(x);
-        if ground::near_ground(
-            &self.aircraft.gear,
-            &rb.pos_ned,
-            &rb.ned_from_body,
-            env.ground_down_m,
-        ) {
+        if ground::near_ground(&self.aircraft.gear, &rb, env.ground_down_m) {
             return GROUND_STEP_S;
         }
         // The shortest step of the nodes interpolated at this ρ.
