@@ -117,7 +117,7 @@ fn held_range(node: &Node, aircraft: &Aircraft, held: usize) -> [f64; 2] {
         rhs[r] = -b[(row, held)];
     }
     let svd = m.clone().svd(true, true);
-    let Some(v_t) = svd.v_t.clone() else {
+    let Some(v_t) = &svd.v_t else {
         return [u0[held]; 2];
     };
     let largest = svd.singular_values.max();

@@ -120,12 +120,6 @@ impl Steps {
     }
 }
 
-impl Default for Steps {
-    fn default() -> Self {
-        Self::OWN
-    }
-}
-
 /// Drivetrain states: azimuth, then the three of [`DrivetrainState`].
 pub const DRIVETRAIN_STATES: usize = 1 + DrivetrainState::LEN;
 
@@ -197,11 +191,6 @@ impl NonlinearPlant {
     /// The same plant integrated at `steps` instead of its own ([`Steps::OWN`]).
     pub fn with_steps(self, steps: Steps) -> Self {
         Self { steps, ..self }
-    }
-
-    /// The steps a flight integrates this plant at.
-    pub fn steps(&self) -> Steps {
-        self.steps
     }
 
     /// The drivetrain states of `x`.
