@@ -47,9 +47,12 @@ pub fn run(args: &DesignGainsArgs) -> Result<()> {
             .map(|n| n.closed_loop_abscissa_per_s)
             .fold(f64::NEG_INFINITY, f64::max);
         let worst_residual = r.node.iter().map(|n| n.care_residual).fold(0.0, f64::max);
+        let from = r
+            .min_airspeed_m_s
+            .map_or_else(String::new, |v| format!(" (flown from {v} m/s up)"));
         println!(
-            "  re-allocated without {}: worst CARE residual {worst_residual:.2e}, slowest design \
-             pole Re λ = {slowest:.4} 1/s",
+            "  re-allocated without {}{from}: worst CARE residual {worst_residual:.2e}, slowest \
+             design pole Re λ = {slowest:.4} 1/s",
             r.lost
         );
     }

@@ -411,14 +411,20 @@ impl FlightSystem for Flight {
             let mut description = kind.describe(&names);
             if let FailureKind::ActuatorFailed(lost) = kind {
                 let designed = self.scas.reallocate(lost, &self.state);
-                description.push_str(&failsafe::reallocation_note(lost, designed));
+                let from = self.scas.gains().reallocation_min_airspeed_m_s(lost);
+                description.push_str(&failsafe::reallocation_note(lost, designed, from));
                 self.yaw_reserve = YawReserve::after_actuator_loss(lost);
-                self.held = HeldControl::after_loss(lost);
+                self.held = HeldControl::after_loss(lost, self.scas.gains());
             }
             if let FailureKind::PropellerLost(_) = kind {
                 let designed = self.scas.set_aside(Controls::PA, &self.state);
-                description.push_str(&failsafe::propeller_loss_note(designed));
+                let from = self
+                    .scas
+                    .gains()
+                    .reallocation_min_airspeed_m_s(Controls::PA);
+                description.push_str(&failsafe::propeller_loss_note(designed, from));
                 self.yaw_reserve = YawReserve::after_propeller_loss();
+                self.held = HeldControl::after_loss(Controls::PA, self.scas.gains());
             }
             self.detected.push(Detected {
                 time_s: self.time_s,

@@ -3,7 +3,8 @@
 //! linearisations: closed-loop eigenvalues (all stable, oscillatory modes ζ ≥ 0.35) and the
 //! broken-loop gain and phase margins of every command channel (≥ 6 dB, ≥ 45°) with the
 //! actuator lags ([`autopilot::closed_loop`]); and each re-allocated schedule of the gain file
-//! on the LPV model with its actuator lost (`lpv without pd`, ...). Prints the worst cases and
+//! on the LPV model with its actuator lost (`lpv without pd`, ...), from the schedule's lowest
+//! airspeed up where it has one. Prints the worst cases and
 //! where, writes `scas_check.csv` (every point, the `model` column naming the schedule) and
 //! figures (the nominal schedule), and fails when a threshold does.
 
@@ -84,7 +85,12 @@ fn lpv_points(model: &LpvModel, setup: Setup) -> Result<Vec<Point>> {
         Some(i) => format!("lpv without {}", Controls::NAMES[i]),
         None => "lpv".to_string(),
     };
-    let vs = speeds(1.0);
+    // A re-allocated schedule from its lowest airspeed up, where it flies.
+    let floor = setup
+        .lost
+        .and_then(|i| setup.gains.reallocation_min_airspeed_m_s(i));
+    let mut vs = speeds(1.0);
+    vs.retain(|&v| floor.is_none_or(|f| v >= f));
     sim::parallel::chunked(&vs, sim::parallel::available_threads(), |chunk| {
         chunk
             .iter()

@@ -67,28 +67,35 @@ fn committed_gains_are_the_design_output() {
     let aircraft = Aircraft::default_aircraft();
     let (designed, refused) = design::design(lpv(), &aircraft, &design::default_weights()).unwrap();
     let committed = GainSchedule::builtin("x3").unwrap();
-    // Without the lateral cyclic, the longitudinal cyclic or the collective some point of the
-    // envelope keeps a pole on the axis (no other control gives roll at 29 m/s, pitch or
-    // height in hover), so the design ships no schedule without them.
-    let refused: Vec<(&str, String)> = refused
-        .iter()
-        .map(|(i, e)| (Controls::NAMES[*i], e.to_string()))
-        .collect();
-    assert_eq!(
-        refused.iter().map(|r| r.0).collect::<Vec<_>>(),
-        ["a1", "b1", "theta0"],
-        "{refused:?}"
-    );
-    assert!(
-        refused.iter().all(|r| r.1.contains("not stable")),
-        "{refused:?}"
-    );
-    let lost: Vec<&str> = committed
+    // Every actuator gets a re-allocated schedule, but without the lateral cyclic, the
+    // longitudinal cyclic or the collective some speed keeps a pole on the axis (no other
+    // control gives roll at 29 m/s, pitch or height in backward flight at -2.5 m/s), so those
+    // fly only from the next checked speed above it: 30, 28 and 0 m/s (nodes and midpoints
+    // are checked).
+    assert!(refused.is_empty(), "{refused:?}");
+    let floors: Vec<(&str, Option<f64>)> = committed
         .reallocations()
         .iter()
-        .map(|r| r.lost.as_str())
+        .map(|r| (r.lost.as_str(), r.min_airspeed_m_s))
         .collect();
-    assert_eq!(lost, ["pd", "pa", "delta_r"]);
+    assert_eq!(
+        floors,
+        [
+            ("a1", Some(30.0)),
+            ("b1", Some(28.0)),
+            ("pd", None),
+            ("theta0", Some(0.0)),
+            ("pa", None),
+            ("delta_r", None)
+        ]
+    );
+    // Only the schedule without the lateral cyclic has weights of its own.
+    for r in committed.reallocations() {
+        let lost = Controls::NAMES.iter().position(|n| *n == r.lost).unwrap();
+        let own = design::reallocation_weights(committed.weights(), lost);
+        assert_eq!(r.weights.is_some(), lost == Controls::A1, "{}", r.lost);
+        assert_eq!(r.weights.unwrap_or(*committed.weights()), own);
+    }
     assert_eq!(
         designed.reallocations().len(),
         committed.reallocations().len()
@@ -128,6 +135,8 @@ fn committed_gains_are_the_design_output() {
         .zip(committed.reallocations())
     {
         assert_eq!(rd.lost, rc.lost);
+        assert_eq!(rd.min_airspeed_m_s, rc.min_airspeed_m_s);
+        assert_eq!(rd.weights, rc.weights);
         for (d, c) in rd.node.iter().zip(&rc.node) {
             let gains = |n: &autopilot::gains::NodeLaw| -> Vec<f64> {
                 n.feedback_gain
@@ -150,15 +159,18 @@ fn committed_gains_are_the_design_output() {
 }
 
 /// Each shipped re-allocated schedule, on the LPV model at hover, 30 and 68 m/s with its
-/// actuator lost: stable and within the check's damping and margins, and no loop moves the
-/// lost actuator (its design-model input column is zero).
+/// actuator lost (from its lowest airspeed up, and at that speed): stable and within the
+/// check's damping and margins, and no loop moves the lost actuator (its design-model input
+/// column is zero).
 #[test]
 fn reallocated_schedules_meet_the_thresholds_without_their_actuator() {
     let aircraft = Aircraft::default_aircraft();
     let gains = GainSchedule::builtin("x3").unwrap();
     for r in gains.reallocations() {
         let lost = Controls::NAMES.iter().position(|n| *n == r.lost).unwrap();
-        for v in [0.0, 30.0, 68.0] {
+        let floor = r.min_airspeed_m_s.unwrap_or(0.0);
+        let speeds = [0.0, 30.0, 68.0, floor];
+        for v in speeds.into_iter().filter(|&v| v >= floor) {
             let omega = aircraft.drivetrain.reference_rad_s(v);
             let i = lpv().interpolate(v, omega, EdgePolicy::Clamp).unwrap();
             let cl = closed_loop::analyse_point(frozen(&i, omega), &aircraft, &gains, Some(lost))

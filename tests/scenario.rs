@@ -130,16 +130,20 @@ fn the_envelope_flies_on_both_plants_within_the_known_lpv_limit() {
 /// touches down at 21.7 m/s over the ground (1.3 m/s vertical, |pitch| at most 12°).
 /// `jam_theta0_40`: with the collective stuck at 12.5° (the trim at 45 m/s; the hover needs
 /// 17.4°) there is no vertical landing: the run-on at the slowest speed whose held range holds
-/// it touches down at 21.0 m/s over the ground (2.5 m/s vertical).
+/// it touches down at 21.6 m/s over the ground (1.1 m/s vertical).
 /// `jam_b1_40`: with the cyclic stuck at 1.27° (the hover needs −0.9 to −1.2°; the held range
-/// in hover is 0.02° wide) there is no vertical landing either: the run-on touches down at
-/// 11.7 m/s over the ground (0.3 m/s vertical, |pitch| at most 24.3°).
+/// in hover is 0.02° wide) there is no vertical landing either; the schedule re-allocated
+/// without B1 flies from 28 m/s up, and the run-on there touches down at 28.1 m/s over the
+/// ground (1.1 m/s vertical, |pitch| at most 4.4°).
+/// `jam_a1_40`: without the lateral cyclic roll is held through sideslip, and the schedule
+/// re-allocated without A1 flies from 30 m/s up: the run-on touches down at 30.2 m/s over the
+/// ground (0.9 m/s vertical, |roll| at most 8.0°).
 /// `engine_failure_hover`: a 10 m hover is in the height-velocity diagram's avoid region; the
 /// touch-down is 7.4 m/s vertical with the rotor down to 0.77 of its reference.
 ///
 /// Each bound is a limit the value must stay within: at most for the `_max_` criteria, at least
 /// for the `_min_` ones.
-const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 7] = [
+const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 8] = [
     (
         "engine_failure_60",
         "touchdown_horizontal_speed_max_m_s",
@@ -150,7 +154,8 @@ const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 7] = [
     ("jam_pa_40", "pitch_max_deg", 40.0),
     ("jam_pd_40", "touchdown_horizontal_speed_max_m_s", 25.0),
     ("jam_theta0_40", "touchdown_horizontal_speed_max_m_s", 25.0),
-    ("jam_b1_40", "touchdown_horizontal_speed_max_m_s", 15.0),
+    ("jam_b1_40", "touchdown_horizontal_speed_max_m_s", 30.0),
+    ("jam_a1_40", "touchdown_horizontal_speed_max_m_s", 35.0),
 ];
 
 #[test]
@@ -160,6 +165,7 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
         ("engine_failure_60", "total power loss"),
         ("engine_failure_hover", "total power loss"),
         ("one_engine_out_68", "one engine out"),
+        ("jam_a1_40", "a1 not following"),
         ("jam_b1_40", "b1 not following"),
         ("jam_delta_r_40", "delta_r not following"),
         ("jam_pa_40", "pa not following"),

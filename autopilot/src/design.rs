@@ -315,19 +315,17 @@ fn design_node(
 /// LQR gains at every node of an LPV model for `aircraft`, with the given weights: the
 /// schedule with every actuator and, for each actuator, the re-allocated schedule without it
 /// (the same weights and design with that actuator's commands removed, [`command_mix`]).
-/// An actuator without which some node cannot be stabilised gets no re-allocated schedule;
-/// the reasons are returned beside the schedule, one per such actuator.
+/// A re-allocated schedule flies from the lowest speed above which its frozen-point check
+/// passes ([`Reallocation::min_airspeed_m_s`]); an actuator without which some node cannot
+/// be designed, or the top speed not stabilised, gets none: the reasons are returned beside
+/// the schedule, one per such actuator.
 pub fn design(
     lpv: &LpvModel,
     aircraft: &Aircraft,
     weights: &DesignWeights,
 ) -> Result<(GainSchedule, Vec<(usize, DesignError)>), DesignError> {
     weights.validate()?;
-    let mut q_diag = vec![0.0; DESIGN_STATES];
-    q_diag[..STATES].copy_from_slice(&bryson(&weights.state_max()));
-    q_diag[FEEDBACK..].copy_from_slice(&bryson(&weights.integral_max()));
-    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(q_diag));
-    let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(bryson(&weights.command_max())));
+    let (q, r) = cost_matrices(weights);
     let mut nodes = Vec::with_capacity(lpv.nodes.len());
     for n in &lpv.nodes {
         let law = design_node(n, aircraft, &q, &r, None)?;
@@ -353,20 +351,24 @@ pub fn design(
     let mut reallocations = Vec::new();
     let mut refused = Vec::new();
     for lost in 0..INPUTS {
+        let own = reallocation_weights(weights, lost);
+        let (q, r) = cost_matrices(&own);
         let checked = lpv
             .nodes
             .iter()
             .map(|n| design_node(n, aircraft, &q, &r, Some(lost)))
             .collect::<Result<Vec<NodeLaw>, DesignError>>()
             .and_then(|node| {
-                let candidate = Reallocation {
+                let mut candidate = Reallocation {
                     lost: Controls::NAMES[lost].to_string(),
+                    weights: (own != *weights).then_some(own),
+                    min_airspeed_m_s: None,
                     node,
                 };
                 let single = nominal
                     .clone()
                     .with_reallocations(vec![candidate.clone()])?;
-                check_reallocation(lpv, aircraft, &single, lost)?;
+                candidate.min_airspeed_m_s = check_reallocation(lpv, aircraft, &single, lost)?;
                 Ok(candidate)
             });
         match checked {
@@ -377,21 +379,63 @@ pub fn design(
     Ok((nominal.with_reallocations(reallocations)?, refused))
 }
 
+/// The LQR cost matrices (Q over the design states, R over the command channels) of Bryson's
+/// rule for `weights`.
+fn cost_matrices(weights: &DesignWeights) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut q_diag = vec![0.0; DESIGN_STATES];
+    q_diag[..STATES].copy_from_slice(&bryson(&weights.state_max()));
+    q_diag[FEEDBACK..].copy_from_slice(&bryson(&weights.integral_max()));
+    let q = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(q_diag));
+    let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(bryson(&weights.command_max())));
+    (q, r)
+}
+
+/// Largest lateral speed (m/s), roll attitude (rad) and integrated lateral-speed error (m)
+/// asked of the schedule re-allocated without the lateral cyclic, when the nominal weights ask
+/// for less.
+const WITHOUT_A1_LATERAL_MAX: (f64, f64, f64) = (3.0, 8.0_f64.to_radians(), 20.0);
+
+/// The weights of the schedule re-allocated without `lost`: the nominal ones, except without
+/// the lateral cyclic, where roll and lateral speed are held only through sideslip (the yaw
+/// controls' coupling with the wing's and rotor's dihedral effect) and are asked less of
+/// ([`WITHOUT_A1_LATERAL_MAX`]: v 3 m/s, φ 8°, lateral integral 20 m against the nominal 1 m/s,
+/// 3°, 5 m). With the nominal weights the law held them by saturating both yaw controls in
+/// light turbulence: an A1 jammed at 40 m/s then touched down at 2.4–5.4 m/s on turbulence
+/// seeds 0–3 and two seeds upset on the ground; with these, at 0.7–1.2 m/s.
+pub fn reallocation_weights(nominal: &DesignWeights, lost: usize) -> DesignWeights {
+    let mut w = *nominal;
+    if lost == Controls::A1 {
+        let (v, phi, lateral) = WITHOUT_A1_LATERAL_MAX;
+        w.v_max_m_s = w.v_max_m_s.max(v);
+        w.phi_max_rad = w.phi_max_rad.max(phi);
+        w.lateral_integral_max_m = w.lateral_integral_max_m.max(lateral);
+    }
+    w
+}
+
 /// The frozen-point closed loop of the schedule re-allocated without `lost`, on the LPV model
 /// at every airspeed node and halfway between neighbours (at the reference rotor speed): it
 /// must be stable with every oscillatory pole damped to the check's threshold
 /// ([`Thresholds`]). A design stabilises its nodes' point models by construction; between
 /// them, a lost control without a substitute at some speed shows as a pole on the axis.
+///
+/// Checked from the grid's top speed down: where a speed fails, the schedule flies from the
+/// next checked speed above it (returned; `None` when every speed passes), since a substitute
+/// that works through the airflow (the wing's lift, the fin's sideslip) may work only above
+/// some speed. A failure at the top speed refuses the schedule.
 fn check_reallocation(
     lpv: &LpvModel,
     aircraft: &Aircraft,
     gains: &GainSchedule,
     lost: usize,
-) -> Result<(), DesignError> {
+) -> Result<Option<f64>, DesignError> {
     let speeds = &lpv.airspeed_m_s;
     let midpoints = speeds.windows(2).map(|w| 0.5 * (w[0] + w[1]));
+    let mut checked: Vec<f64> = speeds.iter().copied().chain(midpoints).collect();
+    checked.sort_by(|a, b| b.total_cmp(a));
     let min_damping = Thresholds::default().min_damping;
-    for v in speeds.iter().copied().chain(midpoints) {
+    let mut lowest_passed = None;
+    for v in checked {
         let refuse = |what: String| DesignError::Reallocation {
             lost: Controls::NAMES[lost],
             airspeed_m_s: v,
@@ -406,20 +450,26 @@ fn check_reallocation(
         let law = law_matrix(&s.feedback_gain, &s.integral_gain);
         let (abscissa, damping, pole) = closed_loop::poles(&model, &law)
             .ok_or_else(|| refuse("closed-loop eigenvalues not computable".into()))?;
-        if abscissa.is_nan() || abscissa >= -closed_loop::ON_AXIS_PER_S {
-            return Err(refuse(format!(
+        let failure = if abscissa.is_nan() || abscissa >= -closed_loop::ON_AXIS_PER_S {
+            Some(format!(
                 "not stable: max Re λ = {abscissa:.2e} 1/s (on the axis within {:.0e})",
                 closed_loop::ON_AXIS_PER_S
-            )));
-        }
-        if damping.is_nan() || damping < min_damping {
-            return Err(refuse(format!(
+            ))
+        } else if damping.is_nan() || damping < min_damping {
+            Some(format!(
                 "damping ζ = {damping:.3} < {min_damping} at λ = {:.3}{:+.3}i",
                 pole.re, pole.im
-            )));
+            ))
+        } else {
+            None
+        };
+        match (failure, lowest_passed) {
+            (None, _) => lowest_passed = Some(v),
+            (Some(what), None) => return Err(refuse(what)),
+            (Some(_), Some(_)) => return Ok(lowest_passed),
         }
     }
-    Ok(())
+    Ok(None)
 }
 
 #[cfg(test)]
@@ -472,6 +522,34 @@ mod tests {
             (command_mix(0.7, 0.3, Some(4)) * v).as_slice(),
             &[0.1, 0.2, 0.7, 0.3, 0.0, 0.3]
         );
+    }
+
+    /// Without A1 only the lateral speed, roll and lateral-integral limits grow, to 3 m/s, 8°
+    /// and 20 m; limits already looser stay; every other lost actuator keeps the weights.
+    #[test]
+    fn only_the_schedule_without_the_lateral_cyclic_asks_less_of_the_lateral_states() {
+        let nominal = default_weights();
+        let w = reallocation_weights(&nominal, Controls::A1);
+        assert_eq!(w.v_max_m_s, 3.0);
+        assert!((w.phi_max_rad - 8f64.to_radians()).abs() < 1e-15);
+        assert_eq!(w.lateral_integral_max_m, 20.0);
+        let same = |a: &DesignWeights| {
+            let mut a = *a;
+            a.v_max_m_s = nominal.v_max_m_s;
+            a.phi_max_rad = nominal.phi_max_rad;
+            a.lateral_integral_max_m = nominal.lateral_integral_max_m;
+            a
+        };
+        assert_eq!(same(&w), nominal);
+        let loose = DesignWeights {
+            v_max_m_s: 4.0,
+            ..nominal
+        };
+        assert_eq!(reallocation_weights(&loose, Controls::A1).v_max_m_s, 4.0);
+        for lost in [Controls::B1, Controls::PD, Controls::THETA0, Controls::PA] {
+            assert_eq!(reallocation_weights(&nominal, lost), nominal);
+        }
+        assert_eq!(reallocation_weights(&nominal, Controls::DELTA_R), nominal);
     }
 
     #[test]

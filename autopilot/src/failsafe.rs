@@ -59,8 +59,10 @@ impl FailureKind {
 
 /// What the SCAS re-allocated without actuator `lost` ([`Controls::NAMES`] order) can no
 /// longer do, appended to the failure's description; `designed` says whether the gain file
-/// had a schedule designed without it (else the nominal gains fly on without its row).
-pub fn reallocation_note(lost: usize, designed: bool) -> String {
+/// had a schedule designed without it (else the nominal gains fly on without its row), and
+/// `from_m_s` the lowest speed it flies at when it does not fly at every speed
+/// ([`GainSchedule::reallocation_min_airspeed_m_s`]).
+pub fn reallocation_note(lost: usize, designed: bool, from_m_s: Option<f64>) -> String {
     let what = match lost {
         Controls::A1 => {
             "no lateral cyclic: roll and lateral speed through the yaw controls' coupling only"
@@ -77,13 +79,18 @@ pub fn reallocation_note(lost: usize, designed: bool) -> String {
         Controls::PA => "no mean propeller pitch: speed by pitch attitude only",
         _ => "no rudder: yaw by differential propeller pitch only",
     };
-    reallocated("it", designed, what)
+    reallocated("it", designed, from_m_s, what)
 }
 
 /// "; SCAS re-allocated (which gains): what", the gains named for the actuator `without`.
-fn reallocated(without: &str, designed: bool, what: &str) -> String {
+fn reallocated(without: &str, designed: bool, from_m_s: Option<f64>, what: &str) -> String {
     let gains = if designed {
-        format!("gains designed without {without}")
+        match from_m_s {
+            Some(v) => format!(
+                "gains designed without {without}, flown from {v} m/s up: a landing runs on at it"
+            ),
+            None => format!("gains designed without {without}"),
+        }
     } else {
         format!("no gains designed without {without}, the nominal ones without its row")
     };
@@ -94,10 +101,11 @@ fn reallocated(without: &str, designed: bool, what: &str) -> String {
 /// Pa and Pd then move the one propeller left, so the law sets Pa aside (at its trim) and
 /// keeps that propeller's pitch for yaw, with the rudder; `designed` as for
 /// [`reallocation_note`].
-pub fn propeller_loss_note(designed: bool) -> String {
+pub fn propeller_loss_note(designed: bool, from_m_s: Option<f64>) -> String {
     reallocated(
         Controls::NAMES[Controls::PA],
         designed,
+        from_m_s,
         "the remaining propeller's pitch for yaw with the rudder, speed by pitch attitude only",
     )
 }
@@ -132,51 +140,63 @@ pub fn run_on_speed(
 /// runaway travels to its limit, a jam stands still.
 const HELD_MOVE_RAD: f64 = 1e-4;
 
-/// After a control jams or runs away: the run-on speed ([`run_on_speed`]) its position
-/// allows, followed as it moves. `default()` holds nothing.
+/// After a control jams or runs away: the speed below which a landing runs on. The larger of
+/// the run-on speed ([`run_on_speed`]) its position allows, followed as it moves, and the
+/// lowest speed at which the schedule re-allocated without it flies
+/// ([`GainSchedule::reallocation_min_airspeed_m_s`]). `default()` holds nothing.
 #[derive(Debug, Clone, Default)]
 pub struct HeldControl {
     /// The held control ([`Controls::NAMES`] order), the position last looked up (rad) and
     /// its run-on speed (m/s).
     held: Option<(usize, f64, Option<f64>)>,
+    /// The re-allocated schedule's lowest airspeed (m/s).
+    reallocation_floor_m_s: Option<f64>,
 }
 
 impl HeldControl {
-    /// Holds control `lost` (index in [`Controls::NAMES`] order) when nothing else stands in
-    /// for it at low speed: A1, B1, θ0. A lost yaw control (Pd, δr) holds nothing: the other's
-    /// reserve decides there ([`YawReserve`]), since a gust needs yaw travel that a steady
-    /// trim does not show (a Pd jam run on at the 21 m/s its held range admits, with the
-    /// rudder near 10°, departed in yaw in light turbulence). Nor does Pa: the pitch attitude
-    /// stands in for it down to the hover (at 28–29° nose-up for a Pa jammed at its 40 m/s
-    /// pitch, beyond the held range's 20°); run on at the 22 m/s where 20° suffice, the
-    /// landing touched down at 2.3–4.4 m/s on turbulence seeds 0–3 (the climb loop with the
-    /// rotor unloaded), the vertical one at 0.2–1.0 m/s.
-    pub fn after_loss(lost: usize) -> Self {
-        if matches!(lost, Controls::PD | Controls::DELTA_R | Controls::PA) {
-            return Self::default();
-        }
+    /// After control `lost` (index in [`Controls::NAMES`] order) is lost, with the gains
+    /// flown from then on. Its position is held when nothing else stands in for it at low
+    /// speed: A1, B1, θ0. A lost yaw control (Pd, δr) is not: the other's reserve decides
+    /// there ([`YawReserve`]), since a gust needs yaw travel that a steady trim does not show
+    /// (a Pd jam run on at the 21 m/s its held range admits, with the rudder near 10°,
+    /// departed in yaw in light turbulence). Nor is Pa: the pitch attitude stands in for it
+    /// down to the hover (at 28–29° nose-up for a Pa jammed at its 40 m/s pitch, beyond the
+    /// held range's 20°); run on at the 22 m/s where 20° suffice, the landing touched down at
+    /// 2.3–4.4 m/s on turbulence seeds 0–3 (the climb loop with the rotor unloaded), the
+    /// vertical one at 0.2–1.0 m/s.
+    pub fn after_loss(lost: usize, gains: &GainSchedule) -> Self {
+        let held = (!matches!(lost, Controls::PD | Controls::DELTA_R | Controls::PA)).then_some((
+            lost,
+            f64::INFINITY,
+            None,
+        ));
         Self {
-            held: Some((lost, f64::NAN, None)),
+            held,
+            reallocation_floor_m_s: gains.reallocation_min_airspeed_m_s(lost),
         }
     }
 
     /// The run-on speed (m/s) with the held control at its position in `positions`; `None`
-    /// when nothing is held or the position allows a vertical landing.
+    /// when neither the position nor a re-allocated schedule's lowest speed asks for one.
     pub fn run_on_speed(
         &mut self,
         gains: &GainSchedule,
         drivetrain: &Drivetrain,
         positions: &Controls,
     ) -> Option<f64> {
-        let (lost, looked_up, speed) = self.held.as_mut()?;
-        let p = positions.to_array()[*lost];
-        // The first call compares with NaN: looked up.
-        if (p - *looked_up).abs() < HELD_MOVE_RAD {
-            return *speed;
+        let held = self.held.as_mut().and_then(|(lost, looked_up, speed)| {
+            let p = positions.to_array()[*lost];
+            // The first call compares with infinity: looked up.
+            if (p - *looked_up).abs() >= HELD_MOVE_RAD {
+                *looked_up = p;
+                *speed = run_on_speed(gains, drivetrain, *lost, p);
+            }
+            *speed
+        });
+        match (held, self.reallocation_floor_m_s) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
         }
-        *looked_up = p;
-        *speed = run_on_speed(gains, drivetrain, *lost, p);
-        *speed
     }
 }
 
@@ -342,6 +362,7 @@ pub fn response(kind: FailureKind, autorotation: bool, return_on_propeller_loss:
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gains::{NodeLaw, Reallocation};
 
     fn monitor() -> Monitor {
         Monitor::new(
@@ -464,7 +485,7 @@ mod tests {
     }
 
     /// A run-away B1 is followed as it moves (the synthetic schedule of the test above); a
-    /// lost Pd, δr or Pa holds nothing.
+    /// lost Pd, δr or Pa holds nothing; a re-allocated schedule's lowest speed is a floor.
     #[test]
     fn a_held_control_is_followed_as_it_runs_away() {
         let gains = crate::gains::tests::synthetic();
@@ -474,7 +495,7 @@ mod tests {
             b1_rad: b1,
             ..Controls::default()
         };
-        let mut held = HeldControl::after_loss(Controls::B1);
+        let mut held = HeldControl::after_loss(Controls::B1, &gains);
         assert_eq!(held.run_on_speed(&gains, d, &at(0.04)), None);
         assert_eq!(held.run_on_speed(&gains, d, &at(0.3)), Some(26.0));
         assert_eq!(held.run_on_speed(&gains, d, &at(0.29)), Some(25.0));
@@ -483,7 +504,7 @@ mod tests {
         moved.theta0_rad = 0.5;
         assert_eq!(held.run_on_speed(&gains, d, &moved), Some(25.0));
         for lost in [Controls::PD, Controls::DELTA_R, Controls::PA] {
-            let mut h = HeldControl::after_loss(lost);
+            let mut h = HeldControl::after_loss(lost, &gains);
             let far = Controls::from_array([0.3; 6]);
             assert_eq!(h.run_on_speed(&gains, d, &far), None, "{lost}");
         }
@@ -491,6 +512,40 @@ mod tests {
             HeldControl::default().run_on_speed(&gains, d, &at(0.3)),
             None
         );
+        // A schedule re-allocated without B1 from 30 m/s up: the larger of the two, also for
+        // a lost Pa (whose position is not held) with such a schedule.
+        let floor = |lost: &str| {
+            let node = gains
+                .nodes()
+                .iter()
+                .map(|n| NodeLaw {
+                    airspeed_m_s: n.airspeed_m_s,
+                    rotor_speed_rad_s: n.rotor_speed_rad_s,
+                    feedback_gain: n.feedback_gain.clone(),
+                    integral_gain: n.integral_gain.clone(),
+                    forward_accel_gain: n.forward_accel_gain.clone(),
+                    care_residual: n.care_residual,
+                    closed_loop_abscissa_per_s: n.closed_loop_abscissa_per_s,
+                })
+                .collect();
+            gains
+                .clone()
+                .with_reallocations(vec![Reallocation {
+                    lost: lost.into(),
+                    weights: None,
+                    min_airspeed_m_s: Some(30.0),
+                    node,
+                }])
+                .unwrap()
+        };
+        let b1 = floor("b1");
+        let mut held = HeldControl::after_loss(Controls::B1, &b1);
+        assert_eq!(held.run_on_speed(&b1, d, &at(0.3)), Some(30.0));
+        let mut held = HeldControl::after_loss(Controls::B1, &b1);
+        assert_eq!(held.run_on_speed(&b1, d, &at(0.36)), Some(32.0));
+        let pa = floor("pa");
+        let mut held = HeldControl::after_loss(Controls::PA, &pa);
+        assert_eq!(held.run_on_speed(&pa, d, &at(0.3)), Some(30.0));
     }
     #[test]
     fn responses() {

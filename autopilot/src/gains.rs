@@ -305,6 +305,16 @@ struct LawRef<'a> {
 pub struct Reallocation {
     /// The lost actuator, a name of [`sim::controls::Controls::NAMES`].
     pub lost: String,
+    /// The design weights of this schedule where they differ from the nominal ones
+    /// ([`crate::design::reallocation_weights`]); `None`: the nominal weights.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<DesignWeights>,
+    /// Lowest scheduling speed (m/s) from which up to the grid's top the design's
+    /// frozen-point check found this schedule's closed loop stable ([`crate::design`]); below
+    /// it the law flies the nominal gains without the lost actuator's row, and a landing runs
+    /// on at it. `None`: every speed of the grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_airspeed_m_s: Option<f64>,
     /// One law per grid node, in the nominal nodes' order.
     pub node: Vec<NodeLaw>,
 }
@@ -529,6 +539,32 @@ impl GainSchedule {
                     what: format!("a second re-allocation without `{}`", realloc.lost),
                 });
             }
+            if let Some(w) = &realloc.weights {
+                w.validate().map_err(|e| match e {
+                    GainsError::OutOfRange {
+                        field: f,
+                        value,
+                        allowed,
+                    } => GainsError::OutOfRange {
+                        field: format!("{field}.{f}"),
+                        value,
+                        allowed,
+                    },
+                    other => other,
+                })?;
+            }
+            if let Some(v) = realloc.min_airspeed_m_s {
+                let (first, last) = (
+                    raw.airspeed_m_s.first().copied().unwrap_or(f64::NAN),
+                    raw.airspeed_m_s.last().copied().unwrap_or(f64::NAN),
+                );
+                if !(v.is_finite() && (first..=last).contains(&v)) {
+                    return Err(GainsError::Invalid {
+                        field: format!("{field}.min_airspeed_m_s"),
+                        what: format!("{v} is outside the grid's airspeeds {first} to {last} m/s"),
+                    });
+                }
+            }
             check_len(format!("{field}.node"), realloc.node.len(), raw.node.len())?;
             for (k, (n, nominal)) in realloc.node.iter().zip(&raw.node).enumerate() {
                 let prefix = format!("{field}.node[{k}].");
@@ -581,6 +617,17 @@ impl GainSchedule {
         self.reallocated.get(lost).copied().flatten().is_some()
     }
 
+    /// The lowest scheduling speed (m/s) at which the schedule re-allocated without `lost`
+    /// flies, when it does not fly at every speed ([`Reallocation::min_airspeed_m_s`]).
+    pub fn reallocation_min_airspeed_m_s(&self, lost: usize) -> Option<f64> {
+        self.reallocation(lost)?.min_airspeed_m_s
+    }
+
+    fn reallocation(&self, lost: usize) -> Option<&Reallocation> {
+        let r = self.reallocated.get(lost).copied().flatten()?;
+        Some(&self.raw.reallocation[r])
+    }
+
     /// The re-allocated schedules.
     pub fn reallocations(&self) -> &[Reallocation] {
         &self.raw.reallocation
@@ -615,8 +662,8 @@ impl GainSchedule {
     }
 
     /// As [`GainSchedule::at`], with the gains of the schedule re-allocated without actuator
-    /// `lost` where the file has it (else the nominal gains); the trim is always the nominal
-    /// nodes'.
+    /// `lost` where the file has it and from its lowest airspeed up (else the nominal gains);
+    /// the trim is always the nominal nodes'.
     pub fn at_without(
         &self,
         lost: Option<usize>,
@@ -624,8 +671,8 @@ impl GainSchedule {
         rotor_speed_rad_s: f64,
     ) -> Scheduled {
         let realloc = lost
-            .and_then(|i| self.reallocated.get(i).copied().flatten())
-            .map(|r| &self.raw.reallocation[r]);
+            .and_then(|i| self.reallocation(i))
+            .filter(|r| r.min_airspeed_m_s.is_none_or(|floor| airspeed_m_s >= floor));
         let weights = self
             .axes
             .weights(airspeed_m_s, rotor_speed_rad_s, EdgePolicy::Clamp)
@@ -869,6 +916,8 @@ pub(crate) mod tests {
             .collect();
         g.with_reallocations(vec![Reallocation {
             lost: "pa".into(),
+            weights: None,
+            min_airspeed_m_s: None,
             node,
         }])
         .unwrap()
@@ -890,6 +939,33 @@ pub(crate) mod tests {
         assert_eq!(g.at_without(Some(2), v, w), nominal);
         let back = GainSchedule::from_toml_str(&g.to_toml_string()).unwrap();
         assert_eq!(back, g);
+    }
+
+    /// A schedule re-allocated from 20 m/s up flies the nominal gains below that speed, and a
+    /// lowest speed outside the grid's airspeeds is refused naming the field.
+    #[test]
+    fn a_reallocated_schedule_flies_from_its_lowest_airspeed_up() {
+        let mut g = with_pa_reallocation(0.25);
+        g.raw.reallocation[0].min_airspeed_m_s = Some(20.0);
+        let g = GainSchedule::from_toml_str(&g.to_toml_string()).unwrap();
+        assert_eq!(g.reallocation_min_airspeed_m_s(Controls::PA), Some(20.0));
+        assert_eq!(g.reallocation_min_airspeed_m_s(Controls::PD), None);
+        let w = 27.0;
+        assert_eq!(g.at_without(Some(Controls::PA), 19.9, w), g.at(19.9, w));
+        assert_eq!(
+            g.at_without(Some(Controls::PA), 20.0, w).feedback_gain[(3, 11)],
+            0.25
+        );
+        for bad in [-10.5, 68.5, f64::NAN] {
+            let mut e = g.clone();
+            e.raw.reallocation[0].min_airspeed_m_s = Some(bad);
+            let err = GainSchedule::from_raw(e.raw).unwrap_err().to_string();
+            assert!(
+                err.contains("reallocation[0].min_airspeed_m_s")
+                    && err.contains("outside the grid's airspeeds -10 to 68 m/s"),
+                "{err}"
+            );
+        }
     }
 
     #[test]

@@ -25,7 +25,7 @@ use sim::aircraft::Aircraft;
 use sim::lpv::LpvModel;
 
 /// Built-in scenarios: name and file text.
-pub const BUILTIN: [(&str, &str); 13] = [
+pub const BUILTIN: [(&str, &str); 14] = [
     ("envelope", include_str!("envelope.toml")),
     ("engine_failure_60", include_str!("engine_failure_60.toml")),
     (
@@ -33,6 +33,7 @@ pub const BUILTIN: [(&str, &str); 13] = [
         include_str!("engine_failure_hover.toml"),
     ),
     ("one_engine_out_68", include_str!("one_engine_out_68.toml")),
+    ("jam_a1_40", include_str!("jam_a1_40.toml")),
     ("jam_b1_40", include_str!("jam_b1_40.toml")),
     ("jam_delta_r_40", include_str!("jam_delta_r_40.toml")),
     ("jam_pa_40", include_str!("jam_pa_40.toml")),
