@@ -96,10 +96,17 @@ def connect_via(port):
     return conn
 
 
-def robust_upload(conn, items, timeout_s=60.0):
+#: Seconds of silence from the vehicle mid-upload after which the ground station starts again.
+RESTART_AFTER_S = 5.0
+
+
+def robust_upload(conn, items, stall_s=20.0):
     """A ground station's side of an upload on a lossy link: MISSION_COUNT is repeated until
     the first request comes, and the last item until the MISSION_ACK comes (the vehicle drives
-    the rest with its own retries). Returns the ACK's result."""
+    the rest with its own retries); when the vehicle falls silent mid-transfer (it gave up
+    after its own retries) the upload starts again. Gives up only after `stall_s` seconds
+    without a new item requested, so that a busy machine slows it down without failing it.
+    Returns the ACK's result."""
     ts, tc = conn.target_system, conn.target_component
 
     def send_count():
@@ -108,13 +115,16 @@ def robust_upload(conn, items, timeout_s=60.0):
     send_count()
     requested = False
     last_sent = None
-    last_activity = time.monotonic()
-    deadline = time.monotonic() + timeout_s
+    furthest = -1
+    last_activity = last_heard = time.monotonic()
+    deadline = time.monotonic() + stall_s
     while time.monotonic() < deadline:
         m = conn.recv_match(type=["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"],
                             blocking=True, timeout=0.3)
         now = time.monotonic()
         if m is None:
+            if requested and now - last_heard > RESTART_AFTER_S:
+                requested = False  # the vehicle gave up: start again from the count
             if now - last_activity > 1.0:
                 last_activity = now
                 if not requested:
@@ -122,7 +132,7 @@ def robust_upload(conn, items, timeout_s=60.0):
                 elif last_sent == len(items) - 1:
                     send_item(conn, items, last_sent)
             continue
-        last_activity = now
+        last_activity = last_heard = now
         if m.get_type() == "MISSION_ACK":
             if last_sent == len(items) - 1 or not requested:
                 return m.type
@@ -131,6 +141,9 @@ def robust_upload(conn, items, timeout_s=60.0):
         if m.seq < len(items):
             send_item(conn, items, m.seq)
             last_sent = m.seq
+            if m.seq > furthest:
+                furthest = m.seq
+                deadline = now + stall_s
     return None
 
 
@@ -141,11 +154,11 @@ def send_item(conn, items, seq):
                                    mavlink.MAV_MISSION_TYPE_MISSION)
 
 
-def robust_download(conn, timeout_s=60.0):
+def robust_download(conn, stall_s=20.0):
     """The stored mission over a lossy link: every request repeated until its answer comes,
-    duplicates and strays ignored."""
+    duplicates and strays ignored; gives up after `stall_s` seconds without a new item."""
     ts, tc = conn.target_system, conn.target_component
-    deadline = time.monotonic() + timeout_s
+    deadline = time.monotonic() + stall_s
     count = None
     while count is None and time.monotonic() < deadline:
         conn.mav.mission_request_list_send(ts, tc, mavlink.MAV_MISSION_TYPE_MISSION)
@@ -164,6 +177,7 @@ def robust_download(conn, timeout_s=60.0):
                     break
         assert got is not None, f"item {seq} never arrived"
         items.append(got)
+        deadline = time.monotonic() + stall_s
     conn.mav.mission_ack_send(ts, tc, mavlink.MAV_MISSION_ACCEPTED,
                               mavlink.MAV_MISSION_TYPE_MISSION)
     return items
