@@ -362,7 +362,6 @@ pub fn response(kind: FailureKind, autorotation: bool, return_on_propeller_loss:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gains::{NodeLaw, Reallocation};
 
     fn monitor() -> Monitor {
         Monitor::new(
@@ -515,28 +514,7 @@ mod tests {
         // A schedule re-allocated without B1 from 30 m/s up: the larger of the two, also for
         // a lost Pa (whose position is not held) with such a schedule.
         let floor = |lost: &str| {
-            let node = gains
-                .nodes()
-                .iter()
-                .map(|n| NodeLaw {
-                    airspeed_m_s: n.airspeed_m_s,
-                    rotor_speed_rad_s: n.rotor_speed_rad_s,
-                    feedback_gain: n.feedback_gain.clone(),
-                    integral_gain: n.integral_gain.clone(),
-                    forward_accel_gain: n.forward_accel_gain.clone(),
-                    care_residual: n.care_residual,
-                    closed_loop_abscissa_per_s: n.closed_loop_abscissa_per_s,
-                })
-                .collect();
-            gains
-                .clone()
-                .with_reallocations(vec![Reallocation {
-                    lost: lost.into(),
-                    weights: None,
-                    min_airspeed_m_s: Some(30.0),
-                    node,
-                }])
-                .unwrap()
+            crate::gains::tests::with_reallocation(gains.clone(), lost, 0.25, Some(30.0))
         };
         let b1 = floor("b1");
         let mut held = HeldControl::after_loss(Controls::B1, &b1);

@@ -900,7 +900,17 @@ pub(crate) mod tests {
 
     /// The synthetic schedule with a re-allocation without Pa whose every gain is `gain`.
     fn with_pa_reallocation(gain: f64) -> GainSchedule {
-        let g = synthetic();
+        with_reallocation(synthetic(), "pa", gain, None)
+    }
+
+    /// `g` with a re-allocation without `lost` whose every gain is `gain`, flown from
+    /// `min_airspeed_m_s` up.
+    pub(crate) fn with_reallocation(
+        g: GainSchedule,
+        lost: &str,
+        gain: f64,
+        min_airspeed_m_s: Option<f64>,
+    ) -> GainSchedule {
         let node = g
             .nodes()
             .iter()
@@ -915,9 +925,9 @@ pub(crate) mod tests {
             })
             .collect();
         g.with_reallocations(vec![Reallocation {
-            lost: "pa".into(),
+            lost: lost.into(),
             weights: None,
-            min_airspeed_m_s: None,
+            min_airspeed_m_s,
             node,
         }])
         .unwrap()
