@@ -102,10 +102,10 @@
 //! neighbouring points, and a branch is called by the family that fits it best over its whole
 //! length (in hover and at speed alike). A point without a matrix breaks every branch.
 //!
-//! The eigen decomposition is faer's dense real nonsymmetric solver (Hessenberg reduction,
-//! QR iteration to real Schur form, back substitution for the eigenvectors). Mode naming follows
-//! the usual helicopter flight-dynamics vocabulary (Padfield, *Helicopter Flight Dynamics*,
-//! ch. 4).
+//! The eigen decomposition is nalgebra's real Schur form (Hessenberg reduction, implicit
+//! double-shift QR), its 2×2 blocks rotated to complex triangular form and the eigenvectors by
+//! back substitution ([`eigen_pairs`]). Mode naming follows the usual helicopter
+//! flight-dynamics vocabulary (Padfield, *Helicopter Flight Dynamics*, ch. 4).
 //!
 //! # Where it lives
 //! [`eigen`]: the eigen decomposition and each eigenvalue's derived quantities and shape;
