@@ -14,9 +14,15 @@
 //!   Pd = k_pd(V)·c and δr = k_r(V)·c, with the two non-dimensional factors in [0, 1] the paper
 //!   schedules on speed (Pd in hover, the rudder at speed).
 //!
-//! Unknowns: θ0, A1, B1, c, φ and either Pa (scheduled pitch) or θ. Newton iteration with a
-//! forward-difference Jacobian and a backtracking line search; every residual re-converges blade flap and inflow from the last
-//! solution (warm start), and sweeps warm-start each speed from the previous trim. A condition
+//! Unknowns: θ0, A1, B1, c, φ and either Pa (scheduled pitch) or θ. Quasi-Newton iteration
+//! with a backtracking line search: a forward-difference Jacobian (its columns settled for
+//! fewer revolutions than a residual: it only steers the steps) carried between iterations by
+//! Broyden's rank-one updates while each step at least halves the residual, taken afresh after
+//! one that does not or after a carried one that gives no descent. Every residual re-converges
+//! blade flap and inflow from the last solution (warm start); a sweep starts each condition
+//! from the previous trim ([`trim_from`]): its unknowns, its periodic rotor state and its
+//! Jacobian. Convergence is judged on the residual alone ([`TOLERANCE`]), however the
+//! Jacobian was had. A condition
 //! that cannot be trimmed within the actuator, propeller-pitch or power limits is reported with
 //! the limiting quantity, never returned as a trim.
 
@@ -164,6 +170,10 @@ pub struct Trim {
     /// Remaining mean accelerations u̇ v̇ ẇ (m/s²) and ṗ q̇ ṙ (rad/s²).
     pub residual: [f64; 6],
     pub iterations: usize,
+    /// ∂(residual)/∂(unknowns) near the trim: rows u̇ v̇ ẇ (m/s² per rad) and ṗ q̇ ṙ (rad/s² per
+    /// rad), columns in the order of [`TrimUnknowns`]' vector. A forward difference, or its
+    /// Broyden updates along the last steps: the first Jacobian of a neighbouring trim.
+    pub jacobian: Matrix6<f64>,
     /// The environment the trim holds in (altitude, rotor-speed reference).
     pub environment: Environment,
 }
@@ -295,8 +305,16 @@ pub const TOLERANCE: f64 = 1e-4;
 const MAX_ITERATIONS: usize = 30;
 /// Forward-difference step of every unknown (rad).
 const JACOBIAN_STEP_RAD: f64 = 1e-4;
+/// Revolutions settled before the averaging one in every forward-difference column (from the
+/// current periodic state): a column's mean accelerations are then within about 0.6 % of their
+/// settled change (a 1e-4 rad collective step at 30 m/s, the slowest-settling case measured;
+/// 3 % after one revolution, 1e-4 after six), ample for the Jacobian of a Newton step.
+const JACOBIAN_SETTLE_REVOLUTIONS: usize = 2;
 /// Largest Newton step of any unknown (rad): the Jacobian is only locally valid.
 const MAX_STEP_RAD: f64 = 0.0873;
+/// A step with a carried (Broyden) Jacobian must bring the residual norm below this fraction
+/// of its last value, else the next iteration takes a fresh forward difference.
+const BROYDEN_MIN_REDUCTION: f64 = 0.5;
 
 /// Maps the unknowns to controls and attitudes.
 struct Unknowns<'a> {
@@ -351,16 +369,46 @@ impl Unknowns<'_> {
         (x, controls)
     }
 
-    /// Mean body accelerations for `z`, and the converged state.
+    /// Mean body accelerations for `z`, and the converged state: from `warm` (settling 6
+    /// revolutions) or cold (14).
     fn residual(
         &self,
         z: &Vector6<f64>,
         warm: Option<&[f64]>,
         env: &Environment,
     ) -> (Vector6<f64>, Vec<f64>) {
+        self.residual_settled(z, warm, env, if warm.is_some() { 6 } else { 14 })
+    }
+
+    /// Forward-difference Jacobian ∂r/∂z at `z` (residual `r`, periodic state `x`).
+    fn jacobian(
+        &self,
+        z: &Vector6<f64>,
+        r: &Vector6<f64>,
+        x: &[f64],
+        env: &Environment,
+    ) -> Matrix6<f64> {
+        let mut jac = Matrix6::zeros();
+        for j in 0..6 {
+            let mut zp = *z;
+            zp[j] += JACOBIAN_STEP_RAD;
+            let (rp, _) = self.residual_settled(&zp, Some(x), env, JACOBIAN_SETTLE_REVOLUTIONS);
+            jac.set_column(j, &((rp - r) / JACOBIAN_STEP_RAD));
+        }
+        jac
+    }
+
+    /// As [`Self::residual`] with `settle` revolutions before the averaging one.
+    fn residual_settled(
+        &self,
+        z: &Vector6<f64>,
+        warm: Option<&[f64]>,
+        env: &Environment,
+        settle: usize,
+    ) -> (Vector6<f64>, Vec<f64>) {
         let (x, controls) = self.state(z, warm, env);
         let opts = PeriodicOptions {
-            settle_revolutions: if warm.is_some() { 6 } else { 14 },
+            settle_revolutions: settle,
             ..Default::default()
         };
         let sol = periodic::converge(self.plant, &x, &controls, env, &opts, false);
@@ -371,11 +419,33 @@ impl Unknowns<'_> {
 }
 
 /// Trims `plant` for `cond`, starting from `guess` (the unknowns of a neighbouring trim, see
-/// [`Trim::unknowns`]) or a hover-like default.
+/// [`Trim::unknowns`]) or a hover-like default, with the rotor started cold.
 pub fn trim(
     plant: &NonlinearPlant,
     cond: &TrimCondition,
     guess: Option<TrimUnknowns>,
+) -> Result<Trim, TrimError> {
+    solve(plant, cond, guess, None)
+}
+
+/// Trims `plant` for `cond` starting from a neighbouring trim: from `guess` (or the
+/// neighbour's unknowns), with the rotor warm-started from the neighbour's periodic state and
+/// the neighbour's Jacobian as the first one (see the module documentation).
+pub fn trim_from(
+    plant: &NonlinearPlant,
+    cond: &TrimCondition,
+    neighbour: &Trim,
+    guess: Option<TrimUnknowns>,
+) -> Result<Trim, TrimError> {
+    let guess = guess.unwrap_or_else(|| neighbour.unknowns(plant));
+    solve(plant, cond, Some(guess), Some(neighbour))
+}
+
+fn solve(
+    plant: &NonlinearPlant,
+    cond: &TrimCondition,
+    guess: Option<TrimUnknowns>,
+    neighbour: Option<&Trim>,
 ) -> Result<Trim, TrimError> {
     let check = |field, v: f64, lo: f64, hi: f64, allowed| {
         if v.is_finite() && (lo..=hi).contains(&v) {
@@ -438,7 +508,20 @@ pub fn trim(
         },
         roll_rad: 0.0,
     }));
-    let (mut r, mut x) = u.residual(&z, None, &env);
+    // The neighbour's rotor, at this condition's rotor speed (the first revolution's
+    // drivetrain balance sets the engine to the load).
+    let warm = neighbour.map(|n| {
+        let mut x = n.state.clone();
+        plant.set_drivetrain_state(&mut x, &ac.drivetrain.trimmed_state(omega, 0.0));
+        x
+    });
+    let (mut r, mut x) = u.residual(&z, warm.as_deref(), &env);
+    // The Jacobian ∂r/∂z: a forward difference at the current unknowns (`fresh`), or carried
+    // from the neighbour or the last iteration by Broyden updates.
+    let mut jac = neighbour.map(|n| n.jacobian);
+    // The latest estimate, kept for the trim even where the next iteration would refresh it.
+    let mut estimate = jac;
+    let mut fresh = false;
     let mut iterations = 0;
     while r.amax() >= TOLERANCE {
         if iterations == MAX_ITERATIONS {
@@ -447,33 +530,59 @@ pub fn trim(
                 residual: r.amax(),
             });
         }
-        let mut jac = Matrix6::zeros();
-        for j in 0..6 {
-            let mut zp = z;
-            zp[j] += JACOBIAN_STEP_RAD;
-            let (rp, _) = u.residual(&zp, Some(&x), &env);
-            jac.set_column(j, &((rp - r) / JACOBIAN_STEP_RAD));
-        }
-        let dz = jac.lu().solve(&(-r)).ok_or(TrimError::NotConverged {
-            iterations,
-            residual: r.amax(),
-        })?;
+        let j = match jac {
+            Some(j) => j,
+            None => {
+                fresh = true;
+                u.jacobian(&z, &r, &x, &env)
+            }
+        };
+        let Some(dz) = j.lu().solve(&(-r)) else {
+            if fresh {
+                return Err(TrimError::NotConverged {
+                    iterations,
+                    residual: r.amax(),
+                });
+            }
+            jac = None;
+            continue;
+        };
         let dz = dz / (dz.amax() / MAX_STEP_RAD).max(1.0);
         // Backtracking: halve the step until the residual falls (the loads are strongly
         // nonlinear where the rotor wake sweeps over the tail in transition).
         let mut alpha = 1.0;
-        loop {
+        let (zt, rt, xt) = loop {
             let zt = z + dz * alpha;
             let (rt, xt) = u.residual(&zt, Some(&x), &env);
             if rt.norm() < r.norm() || alpha < 1.0 / 32.0 {
-                (z, r, x) = (zt, rt, xt);
-                break;
+                break (zt, rt, xt);
+            }
+            if !fresh {
+                // A carried Jacobian that does not give a descent direction: take a fresh one
+                // here rather than backtracking along it.
+                break (z, r, x.clone());
             }
             alpha *= 0.5;
-        }
+        };
         iterations += 1;
+        if zt == z {
+            jac = None;
+            continue;
+        }
+        // Broyden's rank-one update along the step taken; a step that did not at least
+        // halve the residual takes a fresh Jacobian at the next iteration.
+        let s = zt - z;
+        let updated = j + (rt - r - j * s) * s.transpose() / s.norm_squared();
+        jac = (rt.norm() < BROYDEN_MIN_REDUCTION * r.norm()).then_some(updated);
+        estimate = Some(updated);
+        fresh = false;
+        (z, r, x) = (zt, rt, xt);
     }
-    finish(&u, z, x, r, iterations, env)
+    let jacobian = match estimate {
+        Some(j) => j,
+        None => u.jacobian(&z, &r, &x, &env),
+    };
+    finish(&u, z, x, r, iterations, jacobian, env)
 }
 
 fn finish(
@@ -482,6 +591,7 @@ fn finish(
     mut x: Vec<f64>,
     r: Vector6<f64>,
     iterations: usize,
+    jacobian: Matrix6<f64>,
     env: Environment,
 ) -> Result<Trim, TrimError> {
     let plant = u.plant;
@@ -530,6 +640,7 @@ fn finish(
         state: x,
         residual: r.into(),
         iterations,
+        jacobian,
         environment: env,
     })
 }
@@ -541,17 +652,21 @@ pub fn sweep(
     conditions: &[TrimCondition],
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<Trim, TrimError>> {
-    let mut guess = None;
+    let mut last: Option<Trim> = None;
     conditions
         .iter()
         .map(|c| {
-            let t = trim(plant, c, guess).or_else(|e| match (&e, guess) {
+            let t = match &last {
+                Some(n) => trim_from(plant, c, n, None),
+                None => trim(plant, c, None),
+            }
+            .or_else(|e| match (&e, &last) {
                 // A warm start can lead Newton astray after a large jump: retry cold.
                 (TrimError::NotConverged { .. }, Some(_)) => trim(plant, c, None),
                 _ => Err(e),
             });
             if let Ok(t) = &t {
-                guess = Some(t.unknowns(plant));
+                last = Some(t.clone());
             }
             progress();
             t
@@ -568,4 +683,43 @@ pub fn sweep_parallel(
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<Trim, TrimError>> {
     crate::parallel::chunked(conditions, threads, |chunk| sweep(plant, chunk, progress))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aircraft::Aircraft;
+    use crate::nonlinear::evaluations;
+
+    #[test]
+    fn a_trim_from_its_neighbour_meets_the_cold_trim_for_a_fraction_of_the_cost() {
+        let plant = NonlinearPlant::new(Aircraft::default_aircraft());
+        let neighbour = trim(&plant, &TrimCondition::level(30.0), None).expect("30 m/s trims");
+        let cond = TrimCondition::level(31.0);
+        let before = evaluations();
+        let cold = trim(&plant, &cond, None).expect("31 m/s trims");
+        let cold_cost = evaluations() - before;
+        let before = evaluations();
+        let warm = trim_from(&plant, &cond, &neighbour, None).expect("31 m/s trims warm");
+        let warm_cost = evaluations() - before;
+        assert!(warm.residual.iter().all(|r| r.abs() < TOLERANCE));
+        assert!(2 * warm_cost < cold_cost, "{warm_cost} vs {cold_cost}");
+        // Both within the tolerance of one trim: the same controls and attitudes to far less
+        // than the periodic solution's 0.01°.
+        let (a, b) = (warm.controls.to_array(), cold.controls.to_array());
+        for (i, (a, b)) in a.iter().zip(&b).enumerate() {
+            assert!((a - b).abs() < 1e-5, "{}: {a} vs {b}", Controls::NAMES[i]);
+        }
+        assert!((warm.roll_rad - cold.roll_rad).abs() < 1e-5);
+        // The carried Jacobian is near a fresh forward difference at the trim.
+        let u = Unknowns {
+            plant: &plant,
+            cond: &cond,
+        };
+        let z = Vector6::from(warm.unknowns(&plant));
+        let r = Vector6::from(warm.residual);
+        let fresh = u.jacobian(&z, &r, &warm.state, &warm.environment);
+        let error = (warm.jacobian - fresh).amax() / fresh.amax();
+        assert!(error < 0.1, "{error}: {} vs {fresh}", warm.jacobian);
+    }
 }

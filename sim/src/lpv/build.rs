@@ -38,8 +38,7 @@ fn node_of(
     // Point states, controls and rotor trims of the trims either side.
     let side = |dv: f64| -> Result<Vec<f64>, LpvError> {
         let cond = TrimCondition::level_at(v + dv, w);
-        let t = trim::trim(plant, &cond, Some(pm.trim.unknowns(plant)))
-            .map_err(|e| failed(e.into()))?;
+        let t = trim::trim_from(plant, &cond, &pm.trim, None).map_err(|e| failed(e.into()))?;
         let mut out = linearize::rigid_body_point(plant, &t.state).to_vec();
         out.extend(t.controls.to_array());
         out.extend(flap_model::rotor_trim(plant, &t).map_err(|e| failed(e.into()))?);
