@@ -52,6 +52,7 @@ use sim::angle::wrap_pi;
 use sim::controls::Controls;
 use sim::lpv::{INPUTS, STATES};
 use sim::plant::Schedule;
+use sim::point_state::PointState;
 use sim::rigid_body::STANDARD_GRAVITY_M_S2;
 use sim::trim::TrimSchedule;
 use thiserror::Error;
@@ -306,9 +307,9 @@ impl Scas {
         let mix = command_mix(k_pd, k_r, self.lost);
         let (phi, theta, psi) = state.euler_rad();
         let turn = reference.turn_rate_rad_s;
-        let phi_t =
-            s.trim_state[6] + (reference.forward_speed_m_s * turn / STANDARD_GRAVITY_M_S2).atan();
-        let theta_t = s.trim_state[7] + reference.pitch_offset_rad;
+        let phi_t = s.trim_state[PointState::ROLL]
+            + (reference.forward_speed_m_s * turn / STANDARD_GRAVITY_M_S2).atan();
+        let theta_t = s.trim_state[PointState::PITCH] + reference.pitch_offset_rad;
         // Body rates of a steady turn at the current attitude.
         let rates_t = Vector3::new(
             -turn * theta.sin(),
@@ -331,12 +332,12 @@ impl Scas {
         let heading_error = wrap_pi(psi - reference.heading_rad);
         let mut delta = SVector::<f64, FEEDBACK>::zeros();
         for i in 0..3 {
-            delta[i] = v_body[i] - v_ref[i];
-            delta[3 + i] = state.omega_body_rad_s[i] - rates_t[i];
+            delta[PointState::VELOCITY.start + i] = v_body[i] - v_ref[i];
+            delta[PointState::RATES.start + i] = state.omega_body_rad_s[i] - rates_t[i];
         }
-        delta[6] = phi - phi_t;
-        delta[7] = theta - theta_t;
-        delta[8] = heading_error;
+        delta[PointState::ROLL] = phi - phi_t;
+        delta[PointState::PITCH] = theta - theta_t;
+        delta[PointState::YAW] = heading_error;
         let position = state.controls.to_array();
         for i in 0..INPUTS {
             delta[STATES + i] = position[i] - s.trim_controls_rad[i];

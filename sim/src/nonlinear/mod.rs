@@ -291,7 +291,7 @@ impl NonlinearPlant {
         // Rotors.
         let mut rotor_out: [RotorOutput; MAX_ROTORS] = Default::default();
         for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(rotor_out.iter_mut()) {
-            let nb = rotor.blades;
+            let own = &x[start..start + rotor.state_len()];
             let input = RotorInput {
                 air: &air,
                 gravity_body,
@@ -300,13 +300,9 @@ impl NonlinearPlant {
                 theta0_rad: act.theta0_rad,
                 a1_rad: act.a1_rad,
                 b1_rad: act.b1_rad,
-                flap: &x[start..start + nb],
-                flap_rate: &x[start + nb..start + 2 * nb],
-                inflow: [
-                    x[start + 2 * nb],
-                    x[start + 2 * nb + 1],
-                    x[start + 2 * nb + 2],
-                ],
+                flap: &own[rotor.flap_states()],
+                flap_rate: &own[rotor.flap_rate_states()],
+                inflow: rotor.inflow(own),
                 hub_height_m: env.ground_down_m
                     - (rb.pos_ned + rb.ned_from_body * rotor.hub_body).z,
             };
@@ -315,7 +311,7 @@ impl NonlinearPlant {
             first_moment += out.blades_first_moment_body;
             inertia += out.blades_inertia_body;
             load_torque += rotor.gear_ratio * out.torque_n_m;
-            for k in 0..nb {
+            for k in rotor.flap_states() {
                 let b = out.flap_coupling[k];
                 m_eff -= b * b.transpose() * out.flap_inertia_kg_m2;
                 rhs += b * (out.flap_inertia_kg_m2 * out.flap_free[k]);
@@ -427,12 +423,17 @@ impl NonlinearPlant {
         dx[lay.azimuth()] = omega;
         dx[lay.drivetrain_state()].copy_from_slice(&dt_dot.to_array());
         for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(&rotor_out) {
-            let nb = rotor.blades;
-            for k in 0..nb {
-                dx[start + k] = x[start + nb + k];
-                dx[start + nb + k] = out.flap_free[k] + out.flap_coupling[k].dot(&y);
+            let (flap, rate, inflow) = (
+                rotor.flap_states(),
+                rotor.flap_rate_states(),
+                rotor.inflow_states(),
+            );
+            let (x, dx) = (&x[start..], &mut dx[start..]);
+            dx[flap.clone()].copy_from_slice(&x[rate.clone()]);
+            for (k, d) in flap.zip(&mut dx[rate]) {
+                *d = out.flap_free[k] + out.flap_coupling[k].dot(&y);
             }
-            dx[start + 2 * nb..start + 2 * nb + 3].copy_from_slice(&out.inflow_rates);
+            dx[inflow].copy_from_slice(&out.inflow_rates);
         }
         let act_dot = ac.actuators.derivative(&act, u, &env.failures.actuators);
         dx[lay.actuator_states()].copy_from_slice(&act_dot.to_array());
@@ -483,11 +484,7 @@ impl NonlinearPlant {
                     rotor_speed_rad_s: out.rotor_speed_rad_s,
                     thrust_coefficient: out.forcing.ct,
                     advance_ratio: out.forcing.mu,
-                    inflow: [
-                        x[start + 2 * rotor.blades],
-                        x[start + 2 * rotor.blades + 1],
-                        x[start + 2 * rotor.blades + 2],
-                    ],
+                    inflow: rotor.inflow(&x[start..start + rotor.state_len()]),
                     flapping_rad: [b0, b1c, b1s],
                     aero: out.aero.into(),
                     inertial: (out.inertial + flap_loads).into(),

@@ -259,9 +259,25 @@ impl Rotor {
         2 * self.blades + 3
     }
 
+    /// Where the blades' flap angles β_k (rad) sit among the rotor's states.
+    pub fn flap_states(&self) -> std::ops::Range<usize> {
+        0..self.blades
+    }
+
+    /// Where the blades' flap rates β̇_k (rad/s) sit among the rotor's states.
+    pub fn flap_rate_states(&self) -> std::ops::Range<usize> {
+        self.blades..2 * self.blades
+    }
+
     /// Where λ0, λ1s, λ1c sit among the rotor's states (after the flap angles and rates).
     pub fn inflow_states(&self) -> std::ops::Range<usize> {
         2 * self.blades..self.state_len()
+    }
+
+    /// λ0, λ1s, λ1c from the rotor's own states `x` (the [`Rotor::state_len`] of them).
+    pub fn inflow(&self, x: &[f64]) -> [f64; 3] {
+        let i = self.inflow_states().start;
+        [x[i], x[i + 1], x[i + 2]]
     }
 
     /// Solidity σ = Nb c / (π R).

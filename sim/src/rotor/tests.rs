@@ -108,23 +108,23 @@ fn settle_with(
             drivetrain_azimuth_rad: psi,
             drivetrain_speed_rad_s: omega,
             theta0_rad: theta0,
-            inflow: [x[2 * nb], x[2 * nb + 1], x[2 * nb + 2]],
-            ..input(&air, &x[0..nb], &x[nb..2 * nb])
+            inflow: rotor.inflow(x),
+            ..input(&air, &x[rotor.flap_states()], &x[rotor.flap_rate_states()])
         };
         let mut out = RotorOutput::default();
         rotor.evaluate(&input, &mut out);
         let mut dx = vec![0.0; n];
-        dx[..nb].copy_from_slice(&x[nb..2 * nb]);
-        dx[nb..2 * nb].copy_from_slice(&out.flap_free[..nb]);
-        dx[2 * nb..].copy_from_slice(&out.inflow_rates);
+        dx[rotor.flap_states()].copy_from_slice(&x[rotor.flap_rate_states()]);
+        dx[rotor.flap_rate_states()].copy_from_slice(&out.flap_free[..nb]);
+        dx[rotor.inflow_states()].copy_from_slice(&out.inflow_rates);
         if uniform_inflow {
-            dx[2 * nb + 1] = 0.0;
-            dx[2 * nb + 2] = 0.0;
+            // λ1s and λ1c held at zero.
+            dx[rotor.inflow_states()][1..].fill(0.0);
         }
         (dx, out)
     };
     let mut x = vec![0.0; n];
-    x[2 * nb] = 0.05;
+    x[rotor.inflow_states().start] = 0.05;
     let mut t = 0.0;
     let steps_per_rev = (2.0 * PI / omega / dt).round() as usize;
     let revs = 60;
@@ -146,7 +146,7 @@ fn settle_with(
         t += dt;
         if i >= (revs - 1) * steps_per_rev {
             let (_, out) = deriv(&x, omega * t);
-            flap.push(x[0..nb].to_vec());
+            flap.push(x[rotor.flap_states()].to_vec());
             psi.push(omega * t);
             last = out;
         }
@@ -155,7 +155,7 @@ fn settle_with(
         out: last,
         flap,
         psi,
-        inflow: [x[2 * nb], x[2 * nb + 1], x[2 * nb + 2]],
+        inflow: rotor.inflow(&x),
     }
 }
 
