@@ -193,10 +193,9 @@ impl HeldControl {
             }
             *speed
         });
-        match (held, self.reallocation_floor_m_s) {
-            (Some(a), Some(b)) => Some(a.max(b)),
-            (a, b) => a.or(b),
-        }
+        held.into_iter()
+            .chain(self.reallocation_floor_m_s)
+            .reduce(f64::max)
     }
 }
 

@@ -190,10 +190,15 @@ impl DesignWeights {
 
     /// Every weight finite and in (0, 1e6].
     pub fn validate(&self) -> Result<(), GainsError> {
+        self.validate_in("weights")
+    }
+
+    /// As [`DesignWeights::validate`], an error naming the field within `section`.
+    fn validate_in(&self, section: &str) -> Result<(), GainsError> {
         for (name, v) in self.named() {
             if !(v.is_finite() && v > 0.0 && v <= 1e6) {
                 return Err(GainsError::OutOfRange {
-                    field: format!("weights.{name}"),
+                    field: format!("{section}.{name}"),
                     value: v,
                     allowed: "greater than 0 and at most 1e6".into(),
                 });
@@ -540,18 +545,7 @@ impl GainSchedule {
                 });
             }
             if let Some(w) = &realloc.weights {
-                w.validate().map_err(|e| match e {
-                    GainsError::OutOfRange {
-                        field: f,
-                        value,
-                        allowed,
-                    } => GainsError::OutOfRange {
-                        field: format!("{field}.{f}"),
-                        value,
-                        allowed,
-                    },
-                    other => other,
-                })?;
+                w.validate_in(&format!("{field}.weights"))?;
             }
             if let Some(v) = realloc.min_airspeed_m_s {
                 let (first, last) = (

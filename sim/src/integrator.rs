@@ -63,6 +63,15 @@ pub trait Propagator {
     }
 }
 
+/// Zeroes the derivatives of the `frozen` states (held by [`Rk4::step_masked`]).
+pub fn zero_frozen(dx: &mut [f64], frozen: &[bool]) {
+    for (di, &fi) in dx.iter_mut().zip(frozen) {
+        if fi {
+            *di = 0.0;
+        }
+    }
+}
+
 /// RK4 stepper for state vectors of one length.
 #[derive(Debug, Clone)]
 pub struct Rk4 {
@@ -169,11 +178,7 @@ impl Rk4 {
         self.step_with(
             |x, dx| {
                 plant.derivative(x, u, env, dx);
-                for (di, &fi) in dx.iter_mut().zip(frozen) {
-                    if fi {
-                        *di = 0.0;
-                    }
-                }
+                zero_frozen(dx, frozen);
             },
             x,
             dt_s,

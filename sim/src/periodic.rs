@@ -10,7 +10,7 @@
 //! linearisation) that keep the rotor speed as a state of its own.
 
 use crate::controls::Controls;
-use crate::integrator::Rk4;
+use crate::integrator::{Rk4, zero_frozen};
 use crate::nonlinear::{NonlinearPlant, Report};
 use crate::plant::{Environment, Plant};
 use crate::rigid_body::RIGID_BODY_STATES;
@@ -112,7 +112,7 @@ struct Revolutions<'a> {
     steps_per_rev: usize,
     dt_s: f64,
     /// The flap angles of every rotor in the state.
-    flap_ranges: Vec<(usize, usize)>,
+    flap_ranges: Vec<std::ops::Range<usize>>,
 }
 
 impl<'a> Revolutions<'a> {
@@ -136,7 +136,10 @@ impl<'a> Revolutions<'a> {
             .rotors
             .iter()
             .zip(&plant.layout.rotors)
-            .map(|(r, &s)| (s, s + r.blades))
+            .map(|(r, &s)| {
+                let flap = r.flap_states();
+                s + flap.start..s + flap.end
+            })
             .collect();
         Self {
             plant,
@@ -182,7 +185,7 @@ impl<'a> Revolutions<'a> {
     fn flaps(&self) -> Vec<f64> {
         self.flap_ranges
             .iter()
-            .flat_map(|&(a, b)| self.x[a..b].to_vec())
+            .flat_map(|r| self.x[r.clone()].to_vec())
             .collect()
     }
 
@@ -224,11 +227,7 @@ impl<'a> Revolutions<'a> {
                             start.copy_from_slice(d);
                         }
                         stage += 1;
-                        for (di, &fi) in d.iter_mut().zip(frozen) {
-                            if fi {
-                                *di = 0.0;
-                            }
-                        }
+                        zero_frozen(d, frozen);
                     },
                     &mut self.x,
                     self.dt_s,

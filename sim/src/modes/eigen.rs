@@ -18,14 +18,18 @@ fn check_matrix(a: &DMatrix<f64>) -> Result<(), ModesError> {
     if rows < POINT_STATES {
         return Err(ModesError::TooSmall { n: rows });
     }
-    for col in 0..cols {
-        for row in 0..rows {
-            if !a[(row, col)].is_finite() {
-                return Err(ModesError::NonFinite { row, col });
-            }
-        }
+    all_finite(a)
+}
+
+/// `NonFinite` naming the first entry (column by column) that is NaN or infinite.
+fn all_finite(a: &DMatrix<f64>) -> Result<(), ModesError> {
+    match a.iter().position(|x| !x.is_finite()) {
+        Some(k) => Err(ModesError::NonFinite {
+            row: k % a.nrows(),
+            col: k / a.nrows(),
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Iterations of the Schur decomposition's QR sweeps allowed per state (LAPACK allows 30
@@ -56,12 +60,7 @@ pub fn eigen_pairs(a: &DMatrix<f64>) -> Result<Vec<EigenPair>, ModesError> {
     if n == 0 {
         return Ok(Vec::new());
     }
-    if let Some(k) = a.iter().position(|x| !x.is_finite()) {
-        return Err(ModesError::NonFinite {
-            row: k % n,
-            col: k / n,
-        });
-    }
+    all_finite(a)?;
     let max_sweeps = SCHUR_SWEEPS_PER_STATE * n.max(10);
     let (q, t) = Schur::try_new(a.clone(), f64::EPSILON, max_sweeps)
         .ok_or(ModesError::NoConvergence)?
