@@ -238,38 +238,19 @@ fn at_speed(
         rotor_speed_reference_rad_s: Some(omega),
         ..env
     };
-    let nl_base = fly(plant, &t.state, &t.controls, &env, None, 0.0, STEP_S);
-    let lpv_base = fly(lpv, &lpv_x0, &lpv_trim, &lpv_env, None, 0.0, STEP_S);
-    let frozen_base = fly(&frozen, &lpv_x0, &lpv_trim, &lpv_env, None, 0.0, STEP_S);
+    // The nonlinear plant from its trim, the LPV plant and its frozen copy from theirs.
+    let starts: [(&dyn Plant, &[f64], &Controls, &Environment); 3] = [
+        (plant, &t.state, &t.controls, &env),
+        (lpv, &lpv_x0, &lpv_trim, &lpv_env),
+        (&frozen, &lpv_x0, &lpv_trim, &lpv_env),
+    ];
+    let fly_all = |control: Option<usize>, amplitude_rad: f64| {
+        starts.map(|(p, x0, u, e)| fly(p, x0, u, e, control, amplitude_rad, STEP_S))
+    };
+    let [nl_base, lpv_base, frozen_base] = fly_all(None, 0.0);
     let mut out = Vec::new();
     for (c, &(axis, response, judged)) in ON_AXIS.iter().enumerate() {
-        let nl = fly(
-            plant,
-            &t.state,
-            &t.controls,
-            &env,
-            Some(c),
-            amplitude_rad,
-            STEP_S,
-        );
-        let lp = fly(
-            lpv,
-            &lpv_x0,
-            &lpv_trim,
-            &lpv_env,
-            Some(c),
-            amplitude_rad,
-            STEP_S,
-        );
-        let fr = fly(
-            &frozen,
-            &lpv_x0,
-            &lpv_trim,
-            &lpv_env,
-            Some(c),
-            amplitude_rad,
-            STEP_S,
-        );
+        let [nl, lp, fr] = fly_all(Some(c), amplitude_rad);
         let (peak, _, nonlinear) = on_axis_error(axis, &nl, &nl_base, &nl, &nl_base);
         let (_, error, lpv_history) = on_axis_error(axis, &nl, &nl_base, &lp, &lpv_base);
         let (_, frozen_error, _) = on_axis_error(axis, &nl, &nl_base, &fr, &frozen_base);

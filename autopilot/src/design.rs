@@ -32,8 +32,9 @@
 use crate::care::{self, CareError};
 use crate::closed_loop::{self, Thresholds};
 use crate::gains::{
-    B1, CHANNEL_COUNT, DesignWeights, FEEDBACK, GainNode, GainSchedule, GainsError,
-    GainsProvenance, NodeLaw, PA, Reallocation, THETA0, TRACKED_COUNT,
+    A1, B1, CHANNEL_COUNT, CLIMB_RATE, DesignWeights, FEEDBACK, FORWARD_SPEED, GainNode,
+    GainSchedule, GainsError, GainsProvenance, HEADING, LATERAL_SPEED, NodeLaw, PA, Reallocation,
+    THETA0, TRACKED_COUNT, YAW,
 };
 use crate::held_trim;
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -129,12 +130,12 @@ pub fn command_mix(
         _ => (k_pd, k_r),
     };
     let mut m = SMatrix::<f64, INPUTS, CHANNEL_COUNT>::zeros();
-    m[(0, 0)] = 1.0;
-    m[(1, 1)] = 1.0;
-    m[(2, 2)] = k_pd;
-    m[(3, 3)] = 1.0;
-    m[(4, 4)] = 1.0;
-    m[(Controls::DELTA_R, 2)] = k_r;
+    m[(Controls::A1, A1)] = 1.0;
+    m[(Controls::B1, B1)] = 1.0;
+    m[(Controls::PD, YAW)] = k_pd;
+    m[(Controls::THETA0, THETA0)] = 1.0;
+    m[(Controls::PA, PA)] = 1.0;
+    m[(Controls::DELTA_R, YAW)] = k_r;
     if let Some(i) = lost {
         m.row_mut(i).fill(0.0);
     }
@@ -160,25 +161,26 @@ pub fn tracked_jacobian(z: &SVector<f64, STATES>) -> SMatrix<f64, TRACKED_COUNT,
     let (st, ct) = theta.sin_cos();
     let vz = v * sp + w * cp;
     let dvz_dphi = v * cp - w * sp;
+    let (zu, zv, zw) = (PointState::U, PointState::V, PointState::W);
+    let (zphi, ztheta) = (PointState::ROLL, PointState::PITCH);
     let mut c = SMatrix::zeros();
     // forward = u cθ + (v sφ + w cφ) sθ
-    c[(0, 0)] = ct;
-    c[(0, 1)] = sp * st;
-    c[(0, 2)] = cp * st;
-    c[(0, 6)] = dvz_dphi * st;
-    c[(0, 7)] = -u * st + vz * ct;
+    c[(FORWARD_SPEED, zu)] = ct;
+    c[(FORWARD_SPEED, zv)] = sp * st;
+    c[(FORWARD_SPEED, zw)] = cp * st;
+    c[(FORWARD_SPEED, zphi)] = dvz_dphi * st;
+    c[(FORWARD_SPEED, ztheta)] = -u * st + vz * ct;
     // lateral = v cφ − w sφ
-    c[(1, 1)] = cp;
-    c[(1, 2)] = -sp;
-    c[(1, 6)] = -v * sp - w * cp;
+    c[(LATERAL_SPEED, zv)] = cp;
+    c[(LATERAL_SPEED, zw)] = -sp;
+    c[(LATERAL_SPEED, zphi)] = -v * sp - w * cp;
     // climb = u sθ − (v sφ + w cφ) cθ
-    c[(2, 0)] = st;
-    c[(2, 1)] = -sp * ct;
-    c[(2, 2)] = -cp * ct;
-    c[(2, 6)] = -dvz_dphi * ct;
-    c[(2, 7)] = u * ct + vz * st;
-    // heading
-    c[(3, 8)] = 1.0;
+    c[(CLIMB_RATE, zu)] = st;
+    c[(CLIMB_RATE, zv)] = -sp * ct;
+    c[(CLIMB_RATE, zw)] = -cp * ct;
+    c[(CLIMB_RATE, zphi)] = -dvz_dphi * ct;
+    c[(CLIMB_RATE, ztheta)] = u * ct + vz * st;
+    c[(HEADING, PointState::YAW)] = 1.0;
     c
 }
 
@@ -510,16 +512,16 @@ mod tests {
         let v = SVector::<f64, CHANNEL_COUNT>::from_column_slice(&[0.1, 0.2, 1.0, 0.3, 0.4]);
         // Without Pd the whole yaw command is the rudder's; without the rudder, Pd's.
         assert_eq!(
-            (command_mix(0.7, 0.3, Some(2)) * v).as_slice(),
+            (command_mix(0.7, 0.3, Some(Controls::PD)) * v).as_slice(),
             &[0.1, 0.2, 0.0, 0.3, 0.4, 1.0]
         );
         assert_eq!(
-            (command_mix(0.7, 0.3, Some(5)) * v).as_slice(),
+            (command_mix(0.7, 0.3, Some(Controls::DELTA_R)) * v).as_slice(),
             &[0.1, 0.2, 1.0, 0.3, 0.4, 0.0]
         );
         // Without Pa its channel moves nothing; the rest is as with every actuator.
         assert_eq!(
-            (command_mix(0.7, 0.3, Some(4)) * v).as_slice(),
+            (command_mix(0.7, 0.3, Some(Controls::PA)) * v).as_slice(),
             &[0.1, 0.2, 0.7, 0.3, 0.0, 0.3]
         );
     }

@@ -394,7 +394,7 @@ mod tests {
         let fly = |fault: ActuatorFault, step_at: usize| {
             let mut m = Monitor::new(actuators, Controls::default());
             let mut f = Failures::NONE;
-            f.actuators[4] = fault;
+            f.actuators[Controls::PA] = fault;
             let mut position = Controls::default();
             for k in 0..200 {
                 let command = Controls {
@@ -433,7 +433,10 @@ mod tests {
             (0..periods).any(|_| r.update(0.01, &command, &actuators))
         };
         let pd_lost = || YawReserve::after_actuator_loss(Controls::PD);
-        assert_eq!(actuators.channels[5].max_rad, 25f64.to_radians());
+        assert_eq!(
+            actuators.channels[Controls::DELTA_R].max_rad,
+            25f64.to_radians()
+        );
         assert!(run(pd_lost(), rudder(10.5), 101));
         assert!(run(pd_lost(), rudder(-10.5), 101));
         assert!(!run(pd_lost(), rudder(10.5), 99));

@@ -35,6 +35,14 @@ pub const TRACKED: [&str; 4] = [
 ];
 /// Number of integrated tracking errors.
 pub const TRACKED_COUNT: usize = TRACKED.len();
+/// Index of the heading-frame forward speed in [`TRACKED`].
+pub const FORWARD_SPEED: usize = 0;
+/// Index of the heading-frame lateral speed.
+pub const LATERAL_SPEED: usize = 1;
+/// Index of the climb rate.
+pub const CLIMB_RATE: usize = 2;
+/// Index of the heading.
+pub const HEADING: usize = 3;
 /// Feedback columns: point states, then actuator positions.
 pub const FEEDBACK: usize = STATES + INPUTS;
 

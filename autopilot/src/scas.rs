@@ -41,7 +41,7 @@
 
 use crate::design::{command_mix, yaw_split};
 use crate::gains::{
-    CHANNEL_COUNT, CHANNELS, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT,
+    CHANNEL_COUNT, CHANNELS, CLIMB_RATE, FEEDBACK, GainSchedule, Scheduled, THETA0, TRACKED_COUNT,
 };
 use crate::reference::Reference;
 use crate::state::VehicleState;
@@ -58,7 +58,6 @@ use sim::trim::TrimSchedule;
 use thiserror::Error;
 
 /// Column of the climb-rate error among the tracked outputs.
-const CLIMB: usize = 2;
 /// Washout time constant of the bumpless-transfer offset (s): slower than the attitude loops
 /// (closed-loop poles faster than −1 1/s), so an engage does not jolt the attitude, and faster
 /// than the speed integrators (slowest pole about −0.13 1/s), which take over the steady part.
@@ -371,7 +370,7 @@ impl Scas {
         if state.on_ground {
             channel_rates = SVector::zeros();
             channel_rates[THETA0] =
-                scale[THETA0] * s.integral_gain[(THETA0, CLIMB)] * errors[CLIMB];
+                scale[THETA0] * s.integral_gain[(THETA0, CLIMB_RATE)] * errors[CLIMB_RATE];
         }
         LawOutput {
             command,

@@ -318,85 +318,61 @@ impl GuidedItem {
     }
 }
 
+/// `$ty { .. }` with the fields a mission item and both its messages share (sequence, frame,
+/// command, flags, params 1–4, z) copied from `$src`, and the others as given: one list for
+/// the four conversions below.
+macro_rules! item_fields {
+    ($ty:ident, $src:expr, { $($field:ident: $value:expr),* $(,)? }) => {{
+        let s = $src;
+        $ty {
+            seq: s.seq,
+            frame: s.frame,
+            command: s.command,
+            current: s.current,
+            autocontinue: s.autocontinue,
+            param1: s.param1,
+            param2: s.param2,
+            param3: s.param3,
+            param4: s.param4,
+            z: s.z,
+            $($field: $value),*
+        }
+    }};
+}
+
 /// The mission item a MISSION_ITEM_INT carries.
 pub fn item_from_int(m: &MISSION_ITEM_INT_DATA) -> MissionItem {
-    MissionItem {
-        seq: m.seq,
-        frame: m.frame,
-        command: m.command,
-        current: m.current,
-        autocontinue: m.autocontinue,
-        param1: m.param1,
-        param2: m.param2,
-        param3: m.param3,
-        param4: m.param4,
-        x: m.x,
-        y: m.y,
-        z: m.z,
-    }
+    item_fields!(MissionItem, m, { x: m.x, y: m.y })
 }
 
 /// Converts a legacy float item; a non-finite or out-of-range x/y becomes `i32::MAX`, which
 /// validation refuses as an invalid latitude/longitude.
 pub fn item_from_legacy(m: &MISSION_ITEM_DATA) -> MissionItem {
     let int = |v: f32| xy_to_int(m.frame, f64::from(v)).unwrap_or(i32::MAX);
-    MissionItem {
-        seq: m.seq,
-        frame: m.frame,
-        command: m.command,
-        current: m.current,
-        autocontinue: m.autocontinue,
-        param1: m.param1,
-        param2: m.param2,
-        param3: m.param3,
-        param4: m.param4,
-        x: int(m.x),
-        y: int(m.y),
-        z: m.z,
-    }
+    item_fields!(MissionItem, m, { x: int(m.x), y: int(m.y) })
 }
 
 /// The MISSION_ITEM_INT that carries `it` to `to`.
 pub fn item_to_int(it: &MissionItem, to: Address) -> MISSION_ITEM_INT_DATA {
-    MISSION_ITEM_INT_DATA {
-        param1: it.param1,
-        param2: it.param2,
-        param3: it.param3,
-        param4: it.param4,
+    item_fields!(MISSION_ITEM_INT_DATA, it, {
         x: it.x,
         y: it.y,
-        z: it.z,
-        seq: it.seq,
-        command: it.command,
         target_system: to.system_id,
         target_component: to.component_id,
-        frame: it.frame,
-        current: it.current,
-        autocontinue: it.autocontinue,
         mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    }
+    })
 }
 
 /// The legacy MISSION_ITEM (x and y as floats, degrees in the global frames) that carries
 /// `it` to `to`.
 pub fn item_to_legacy(it: &MissionItem, to: Address) -> MISSION_ITEM_DATA {
-    MISSION_ITEM_DATA {
-        param1: it.param1,
-        param2: it.param2,
-        param3: it.param3,
-        param4: it.param4,
+    item_fields!(MISSION_ITEM_DATA, it, {
         x: xy_from_int(it.frame, it.x) as f32,
         y: xy_from_int(it.frame, it.y) as f32,
-        z: it.z,
-        seq: it.seq,
-        command: it.command,
         target_system: to.system_id,
         target_component: to.component_id,
-        frame: it.frame,
-        current: it.current,
-        autocontinue: it.autocontinue,
         mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -409,6 +385,66 @@ mod tests {
         assert_eq!(deg_to_e7(-0.00000005), -1); // rounds half away from zero
         assert_eq!(deg_from_e7(-1_234_567_890), -123.456789);
         assert_eq!(deg_to_e7(deg_from_e7(1_799_999_999)), 1_799_999_999);
+    }
+
+    /// Every field of an item survives MISSION_ITEM_INT both ways; the legacy item carries
+    /// degrees as floats (45.1234567° to f32's 7 digits) and a non-global frame's x and y
+    /// unscaled; a NaN latitude becomes `i32::MAX`; both messages are addressed and typed.
+    #[test]
+    fn mission_items_go_to_and_from_both_messages() {
+        let to = Address {
+            system_id: 255,
+            component_id: 190,
+        };
+        let item = MissionItem {
+            seq: 3,
+            frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            current: 1,
+            autocontinue: 1,
+            param1: 1.5,
+            param2: 2.5,
+            param3: 3.5,
+            param4: 90.0,
+            x: 451_234_567,
+            y: 71_234_567,
+            z: 30.0,
+        };
+        let int = item_to_int(&item, to);
+        assert_eq!((int.target_system, int.target_component), (255, 190));
+        assert_eq!(int.mission_type, MavMissionType::MAV_MISSION_TYPE_MISSION);
+        assert_eq!(item_from_int(&int), item);
+        let legacy = item_to_legacy(&item, to);
+        assert_eq!((legacy.target_system, legacy.target_component), (255, 190));
+        assert_eq!(legacy.x, 45.123_456_7_f64 as f32);
+        let back = item_from_legacy(&legacy);
+        // Half an f32 step at 45° (32 to 64: steps of 2⁻¹⁸): 2⁻¹⁹ ° = 1.9e-6 °, 19 in 10⁻⁷ °.
+        assert!(
+            (back.x - item.x).abs() <= 19,
+            "{} against {}",
+            back.x,
+            item.x
+        );
+        assert_eq!(
+            MissionItem {
+                x: item.x,
+                y: item.y,
+                ..back
+            },
+            item
+        );
+        let local = MissionItem {
+            frame: MavFrame::MAV_FRAME_MISSION,
+            x: 12_345,
+            ..item
+        };
+        assert_eq!(item_to_legacy(&local, to).x, 12_345.0);
+        assert_eq!(item_from_legacy(&item_to_legacy(&local, to)).x, 12_345);
+        let nan = MISSION_ITEM_DATA {
+            x: f32::NAN,
+            ..legacy
+        };
+        assert_eq!(item_from_legacy(&nan).x, i32::MAX);
     }
 
     #[test]
