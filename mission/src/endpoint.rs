@@ -445,10 +445,7 @@ mod tests {
     use crate::signing::Verdict;
     use mavlink::{MAVLinkMessageRaw, MavlinkReader};
 
-    const GCS1: Address = Address {
-        system_id: 255,
-        component_id: 190,
-    };
+    use crate::testing::GCS as GCS1;
     const GCS2: Address = Address {
         system_id: 254,
         component_id: 1,
@@ -521,11 +518,7 @@ mod tests {
         let gcs = UdpSocket::bind("127.0.0.1:0").await.unwrap();
         // a MAVLink 1 heartbeat and a MAVLink 2 system time in one datagram
         let mut bytes = Vec::new();
-        let header = MavHeader {
-            system_id: 255,
-            component_id: 190,
-            sequence: 0,
-        };
+        let header = crate::testing::gcs_header(0);
         mavlink::write_v1_msg(
             &mut bytes,
             header,
@@ -587,11 +580,7 @@ mod tests {
         .with_signing(signing);
         let (required, lenient) = (links.local_addrs()[0], links.local_addrs()[1]);
         let gcs = UdpSocket::bind("127.0.0.1:0").await.unwrap();
-        let header = MavHeader {
-            system_id: 255,
-            component_id: 190,
-            sequence: 0,
-        };
+        let header = crate::testing::gcs_header(0);
         let heartbeat = MavMessage::HEARTBEAT(HEARTBEAT_DATA::DEFAULT);
         let mut unsigned = Vec::new();
         mavlink::write_v2_msg(&mut unsigned, header, &heartbeat).unwrap();

@@ -361,10 +361,7 @@ mod tests {
     use crate::params::{ParamKind, names};
     use crate::testing::PointMass;
 
-    const GCS: Address = Address {
-        system_id: 255,
-        component_id: 190,
-    };
+    use crate::testing::GCS;
 
     fn request(
         opcode: u8,

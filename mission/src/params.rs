@@ -377,11 +377,7 @@ impl Params {
         let mut warnings = Vec::new();
         for (name, value) in stored {
             match self.apply(&name, value, flight) {
-                Ok(()) => {
-                    if let Some(i) = self.index(&name) {
-                        self.params[i].persisted = None;
-                    }
-                }
+                Ok(i) => self.params[i].persisted = None,
                 Err(e) => warnings.push(format!("{}: {e}", path.display())),
             }
         }
@@ -421,10 +417,8 @@ impl Params {
         value: f64,
         flight: &mut dyn FlightSystem,
     ) -> Result<(), ParamError> {
-        self.apply(name, value, flight)?;
-        if let Some(i) = self.index(name) {
-            self.params[i].persisted = None;
-        }
+        let i = self.apply(name, value, flight)?;
+        self.params[i].persisted = None;
         self.save()
     }
 
@@ -436,7 +430,7 @@ impl Params {
         value: f64,
         flight: &mut dyn FlightSystem,
     ) -> Result<(), ParamError> {
-        self.apply(name, value, flight)
+        self.apply(name, value, flight).map(|_| ())
     }
 
     /// Sets a parameter for this run only (a command-line override): later saves keep the
@@ -460,12 +454,14 @@ impl Params {
             .ok_or_else(|| ParamError::Unknown(name.to_string()))
     }
 
+    /// Sets parameter `name` to `value` when it is known, in range and (for an integer one)
+    /// whole, and `flight` accepts it for its tunables; returns its index.
     fn apply(
         &mut self,
         name: &str,
         value: f64,
         flight: &mut dyn FlightSystem,
-    ) -> Result<(), ParamError> {
+    ) -> Result<usize, ParamError> {
         let i = self.known(name)?;
         let p = &mut self.params[i];
         if !(value.is_finite() && value >= p.min && value <= p.max) {
@@ -497,7 +493,7 @@ impl Params {
                 })?;
         }
         p.value = value;
-        Ok(())
+        Ok(i)
     }
 
     fn save(&self) -> Result<(), ParamError> {

@@ -779,11 +779,7 @@ mod tests {
         let mut ours = on(vec![]);
         let mut frame = MAVLinkV2MessageRaw::new();
         frame.serialize_message_for_signing(
-            MavHeader {
-                system_id: 255,
-                component_id: 190,
-                sequence: 7,
-            },
+            crate::testing::gcs_header(7),
             &MavMessage::PARAM_SET(p),
         );
         ours.sign(&mut frame, 3, v2.signature_timestamp());

@@ -163,7 +163,7 @@ mod tests {
     use crate::params::{Params, names};
     use crate::testing::PointMass;
     use crate::vehicle::COMPONENT_ID;
-    use mavlink::{MavHeader, MavlinkReader};
+    use mavlink::MavlinkReader;
     use tokio::net::UdpSocket;
 
     /// A vehicle (system 1, origin at 0°, 0°, in memory) flying `flight` at `speedup`.
@@ -207,11 +207,7 @@ mod tests {
                 ..COMMAND_LONG_DATA::DEFAULT
             });
             let mut frame = Vec::new();
-            let header = MavHeader {
-                system_id: 255,
-                component_id: 190,
-                sequence: 0,
-            };
+            let header = crate::testing::gcs_header(0);
             mavlink::write_v2_msg(&mut frame, header, &cmd).unwrap();
             let sent = Instant::now();
             gcs.send_to(&frame, vehicle_addr).await.unwrap();

@@ -6,12 +6,14 @@
 
 use crate::flight::{FlightSystem, Tunable};
 use crate::geo::{GeoOrigin, Geodetic};
+use crate::link::Address;
 use crate::plan::{Mission, MissionItem};
 use crate::vehicle::VehicleConfig;
 use crate::wire::deg_to_e7;
 use autopilot::failsafe::{Detected, FailureKind};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::state::VehicleState;
+use mavlink::MavHeader;
 use mavlink::dialects::ardupilotmega::{MavCmd, MavFrame, MavMessage};
 use nalgebra::{UnitQuaternion, Vector3};
 use sim::actuators::Actuators;
@@ -19,6 +21,21 @@ use sim::aircraft::Aircraft;
 use sim::controls::Controls;
 use sim::failures::{EngineFailure, Failures};
 use sim::plant::Schedule;
+
+/// The ground station of the tests: MAVProxy's system and component ids.
+pub const GCS: Address = Address {
+    system_id: 255,
+    component_id: 190,
+};
+
+/// The header of frame `sequence` from [`GCS`].
+pub fn gcs_header(sequence: u8) -> MavHeader {
+    MavHeader {
+        system_id: u32::from(GCS.system_id),
+        component_id: GCS.component_id,
+        sequence,
+    }
+}
 
 /// Climb and descent rate of the double (m/s).
 const VERTICAL_SPEED_M_S: f64 = 3.0;

@@ -392,10 +392,7 @@ mod tests {
     /// unscaled; a NaN latitude becomes `i32::MAX`; both messages are addressed and typed.
     #[test]
     fn mission_items_go_to_and_from_both_messages() {
-        let to = Address {
-            system_id: 255,
-            component_id: 190,
-        };
+        let to = crate::testing::GCS;
         let item = MissionItem {
             seq: 3,
             frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,

@@ -39,7 +39,7 @@ use mission::signing::{Key, LinkConfig, Signing};
 use mission::vehicle::Vehicle;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-use support::testing::PointMass;
+use support::testing::{self, PointMass};
 use support::{COMMANDS, FRAMES, HOSTILE_FLOATS, Kind, build};
 
 /// Inputs per target under `cargo test`, and a time cap in case the machine is slow.
@@ -149,11 +149,7 @@ fn fuzz(name: &str, max_len: usize, target: impl Fn(&[u8]) + std::panic::RefUnwi
 }
 
 fn encode(version: MavlinkVersion, message: &MavMessage) -> Vec<u8> {
-    let header = MavHeader {
-        system_id: 255,
-        component_id: 190,
-        sequence: 0,
-    };
+    let header = testing::gcs_header(0);
     let mut bytes = Vec::new();
     match version {
         MavlinkVersion::V1 => mavlink::write_v1_msg(&mut bytes, header, message),
@@ -258,11 +254,7 @@ fn signed_datagram() {
         vehicle.override_key(key());
         let mut stream = Vec::new();
         let mut well_signed = Vec::new();
-        let header = MavHeader {
-            system_id: 255,
-            component_id: 190,
-            sequence: 0,
-        };
+        let header = testing::gcs_header(0);
         while !input.0.is_empty() {
             let tag = input.u8() % 3;
             let Some(m) = payload_message(&mut input, MavlinkVersion::V2) else {

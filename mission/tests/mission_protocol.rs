@@ -18,15 +18,11 @@ use mission::geo::Geodetic;
 use mission::link::{Address, Destination, Outgoing};
 use mission::plan::{Mission, MissionItem};
 use mission::transfer::{Handled, MissionContext, MissionTransfer, STALL_TIMEOUT_S};
-use support::testing::{do_item, item_int, small_mission};
+use support::testing::{GCS, do_item, item_int, small_mission};
 
 const VEHICLE: Address = Address {
     system_id: 1,
     component_id: 1,
-};
-const GCS: Address = Address {
-    system_id: 255,
-    component_id: 190,
 };
 const OTHER_GCS: Address = Address {
     system_id: 246,

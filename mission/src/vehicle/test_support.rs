@@ -4,10 +4,7 @@
 use super::*;
 pub(super) use crate::testing::PointMass;
 
-pub(super) const GCS: Address = Address {
-    system_id: 255,
-    component_id: 190,
-};
+pub(super) use crate::testing::GCS;
 
 pub(super) fn origin() -> GeoOrigin {
     GeoOrigin::new(crate::testing::FIXTURE_ORIGIN)

@@ -11,18 +11,14 @@ pub mod testing;
 use autopilot::goal::Goal;
 use mission::dialect::*;
 use mission::flight::FlightSystem;
-use mission::link::{Address, Outgoing};
+use mission::link::Outgoing;
 use mission::params::Params;
 use mission::plan::MissionItem;
 use mission::telemetry::FlightMode;
 use mission::vehicle::Vehicle;
 use testing::PointMass;
 
-/// The ground station of the tests.
-pub const GCS: Address = Address {
-    system_id: 255,
-    component_id: 190,
-};
+pub use testing::GCS;
 
 /// A vehicle with system id 1, home at Toulouse, nothing stored on disk.
 pub fn vehicle(flight: &mut PointMass) -> Vehicle {
