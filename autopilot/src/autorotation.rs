@@ -10,7 +10,9 @@
 //!
 //! - **glide** (above `flare_height_m`): toward a point (home) or straight ahead at
 //!   `glide_speed_m_s`; the flight path is what the power balance gives;
-//! - **flare** (down to `cushion_height_m`): the speed target falls linearly with height to
+//! - **flare** (below `flare_height_m`, or earlier when the ground is nearer than
+//!   `flare_time_s` at the present sink rate; down to the cushion): the speed target starts at
+//!   the forward speed of the flare's entry and falls at `flare_decel_m_s2` to
 //!   `touchdown_speed_m_s`, nose up: the aircraft's kinetic energy goes into the rotor and the
 //!   sink slows;
 //! - **cushion** (below `cushion_height_m`): the collective rises to hold a touch-down sink of
@@ -18,9 +20,31 @@
 //! - on the gear: collective down (flat pitch), the landing detector of guidance disarms.
 //!
 //! The speed loop: a pitch-attitude offset from the SCAS's scheduled attitude, PI on the
-//! forward-speed error, clamped to `pitch_offset_max_deg`. The SCAS is given the measured
-//! forward speed and climb rate as its references, so that its own speed and climb channels,
-//! whose actuators (Pa, θ0) are flown here instead, see no error and their integrators rest.
+//! forward-speed error, clamped to `pitch_offset_max_deg` and slewed at no more than 20°/s. While
+//! the flare's speed target is still falling, the offset has a feed-forward of
+//! atan(`flare_decel_m_s2` / g), the tilt of a thrust equal to the weight that gives that
+//! deceleration (2 m/s² → 11.5°), so that the flare's attitude is reached in the first second
+//! instead of waiting for a speed error to build. The SCAS is given the measured forward speed
+//! and climb rate as its references, so that its own speed and climb channels, whose actuators
+//! (Pa, θ0) are flown here instead, see no error and their integrators rest.
+//!
+//! The flare's constants, measured on the nonlinear plant (`engine_failure_60`, still air and
+//! turbulence seeds 0–3, touch-down figures): it starts about 2.5 s above the ground, the time
+//! a flare from the 35 m/s, 10 m/s-sink glide needs to pitch up (under 1 s at 20°/s) and to
+//! slow the sink; by a height of 22 m alone the gusty seeds 1 and 3 flared late and touched
+//! down at 4.4–4.6 m/s vertical, with the time trigger at 1.7–2.3 m/s. Without the
+//! feed-forward the same seeds touched down at 6.3–6.6 m/s, and at the former 10°/s seed 3
+//! pitched to 26°. The deceleration trades the touch-down speed over the ground against the
+//! sink: 1.5 m/s² gave 18–24 m/s at 1.5–2.1 m/s vertical, 2.0 gives 16–22 m/s at
+//! 1.7–2.3 m/s, 2.5 gave 15–19 m/s at up to 2.8 m/s.
+//!
+//! Why the 8 m/s is out of reach, an energy estimate: below about 25 m/s the
+//! deceleration of a pitch attitude within 25° (about 3.5 m/s² at 22°, measured) no longer
+//! pays the power the rotor needs (the level-flight rotor power of `trim`, 517 kW at 25 m/s to
+//! 910 kW in the hover, against m·a·V), and the deficit must come from the rotor's energy above
+//! 85 % of 318 rpm (0.62 MJ with its polar inertia of 4000 kg m²) and a sink of at most
+//! 2.5 m/s: that budget is spent at about 13 m/s (14 m/s with the propellers' 60 kW at zero
+//! thrust), not 8 m/s.
 //!
 //! The rotor-speed loop: θ0 = θ0_i + kp·(Ω − Ω_ref), θ̇0_i = ki·(Ω − Ω_ref), started at the
 //! collective's position at entry; Ω_ref is the governor's schedule at the airspeed. Its gains
@@ -53,6 +77,12 @@ pub struct AutorotationLimits {
     pub glide_speed_m_s: f64,
     /// Height above the ground at which the flare starts (m).
     pub flare_height_m: f64,
+    /// The flare starts earlier when the ground is nearer than this at the present sink rate
+    /// (s).
+    pub flare_time_s: f64,
+    /// Deceleration the flare's speed target falls at (m/s², along the heading over the
+    /// ground).
+    pub flare_decel_m_s2: f64,
     /// Height above the ground below which the collective cushions the touch-down (m).
     pub cushion_height_m: f64,
     /// The cushion starts earlier when the ground is nearer than this at the present sink
@@ -74,6 +104,8 @@ impl Default for AutorotationLimits {
         Self {
             glide_speed_m_s: 35.0,
             flare_height_m: 25.0,
+            flare_time_s: 2.5,
+            flare_decel_m_s2: 2.0,
             cushion_height_m: 6.0,
             cushion_time_s: 1.0,
             touchdown_speed_m_s: 5.0,
@@ -94,8 +126,9 @@ const ROTOR_KP: f64 = 0.03;
 const ROTOR_KI: f64 = 0.01;
 /// Cushion: collective per m/s of sink in excess of the target (rad per m/s).
 const CUSHION_KP: f64 = 0.03;
-/// Fastest change of the pitch-attitude offset (rad/s): 10°/s.
-const PITCH_OFFSET_RATE_RAD_S: f64 = 0.1745;
+/// Fastest change of the pitch-attitude offset (rad/s): 20°/s, so that the flare's attitude
+/// (about 18° above the glide's) is reached in under 1 s of its 2.5 s.
+const PITCH_OFFSET_RATE_RAD_S: f64 = 0.349;
 /// Bank of the glide's turn toward its point (deg).
 const GLIDE_BANK_DEG: f64 = 15.0;
 /// The glide turns toward its point only when it lies within this of the heading (deg);
@@ -115,6 +148,8 @@ pub struct Glide {
     speed_integral_rad: f64,
     /// The pitch-attitude offset asked of the SCAS (rad), rate-limited.
     pitch_offset_rad: f64,
+    /// The flare's forward-speed target over the ground (m/s); `None` until the flare.
+    flare_speed_m_s: Option<f64>,
 }
 
 impl Glide {
@@ -126,6 +161,7 @@ impl Glide {
             heading_rad: state.euler_rad().2,
             speed_integral_rad: 0.0,
             pitch_offset_rad: 0.0,
+            flare_speed_m_s: None,
         }
     }
 
@@ -139,14 +175,16 @@ impl Glide {
     ) -> (Phase, Reference) {
         let l = self.limits;
         let h = state.height_agl_m;
+        // Sink rate (m/s, positive down).
+        let sink = state.vel_ned_m_s.z;
         self.phase = if state.on_ground {
             Phase::Ground
         } else if self.phase == Phase::Cushion
             || h < l.cushion_height_m
-            || (self.phase == Phase::Flare && h < state.vel_ned_m_s.z * l.cushion_time_s)
+            || (self.phase == Phase::Flare && h < sink * l.cushion_time_s)
         {
             Phase::Cushion
-        } else if h < l.flare_height_m || self.phase == Phase::Flare {
+        } else if h < l.flare_height_m || h < sink * l.flare_time_s || self.phase == Phase::Flare {
             Phase::Flare
         } else {
             Phase::Glide
@@ -155,9 +193,13 @@ impl Glide {
         let speed_target = match self.phase {
             Phase::Glide => l.glide_speed_m_s,
             Phase::Flare => {
-                let f = ((h - l.cushion_height_m) / (l.flare_height_m - l.cushion_height_m))
-                    .clamp(0.0, 1.0);
-                l.touchdown_speed_m_s + f * (l.glide_speed_m_s - l.touchdown_speed_m_s)
+                let target = match self.flare_speed_m_s {
+                    Some(v) => v - l.flare_decel_m_s2 * dt_s,
+                    None => hv.x,
+                }
+                .max(l.touchdown_speed_m_s);
+                self.flare_speed_m_s = Some(target);
+                target
             }
             Phase::Cushion | Phase::Ground => l.touchdown_speed_m_s.min(hv.x.max(0.0)),
         };
@@ -168,7 +210,13 @@ impl Glide {
             _ => l.pitch_offset_max_deg,
         }
         .to_radians();
-        let p = SPEED_KP_RAD_PER_M_S * excess;
+        // While the flare's target falls: the attitude of its deceleration, fed forward.
+        let feed_forward = if self.phase == Phase::Flare && speed_target > l.touchdown_speed_m_s {
+            (l.flare_decel_m_s2 / sim::rigid_body::STANDARD_GRAVITY_M_S2).atan()
+        } else {
+            0.0
+        };
+        let p = feed_forward + SPEED_KP_RAD_PER_M_S * excess;
         if (p + self.speed_integral_rad).abs() < max || excess * self.speed_integral_rad < 0.0 {
             self.speed_integral_rad += SPEED_KI_RAD_PER_M * excess * dt_s;
         }
@@ -343,6 +391,55 @@ mod tests {
         let mut s = state(5.0, 0.0, 30.0);
         s.on_ground = true;
         assert_eq!(g.update(0.01, &s, None).0, Phase::Ground);
+    }
+
+    #[test]
+    fn the_flare_starts_by_height_or_by_time_to_the_ground() {
+        let l = AutorotationLimits::default();
+        let at = |height: f64, sink: f64| {
+            let mut s = state(35.0, height, 30.0);
+            s.vel_ned_m_s.z = sink;
+            let mut g = Glide::new(l, &s);
+            g.update(0.01, &s, None).0
+        };
+        // 30 m up at 10 m/s: 3 s to the ground, beyond the flare's 2.5 s.
+        assert_eq!(at(30.0, 10.0), Phase::Glide);
+        // 30 m up at 13 m/s: 2.31 s to the ground.
+        assert_eq!(at(30.0, 13.0), Phase::Flare);
+        // 24 m up, below the flare height, at any sink.
+        assert_eq!(at(24.0, 2.0), Phase::Flare);
+    }
+
+    #[test]
+    fn the_flare_decelerates_at_its_rate_with_its_attitude_fed_forward() {
+        let l = AutorotationLimits::default();
+        // Into the flare at 35 m/s, 20 m up, and staying at 35 m/s.
+        let s = state(35.0, 20.0, 30.0);
+        let mut g = Glide::new(l, &s);
+        let mut r = g.update(0.01, &s, None).1;
+        for _ in 0..99 {
+            r = g.update(0.01, &s, None).1;
+        }
+        // After 1 s (100 periods, the first at the entry speed) the target is
+        // 35 − 2 m/s² × 0.99 s = 33.02 m/s, 1.98 m/s below the speed; the integral holds
+        // ki × Σ 0.02·k m/s × 0.01 s (k = 0…99) = 0.004 × 0.99 m. The offset (slewed at
+        // 20°/s, it caught up in 0.75 s) is atan(2 / 9.80665) = 0.20113 rad, plus
+        // 0.04 × 1.98 = 0.0792 rad, plus 0.00396 rad: 0.28429 rad (16.3°, within 18°).
+        assert!(
+            (r.pitch_offset_rad - 0.28429).abs() < 1e-4,
+            "{}",
+            r.pitch_offset_rad
+        );
+        // A flare entered in the hover asks for the touch-down speed, without feed-forward:
+        // 5 m/s short of it, the nose goes down.
+        let s = state(0.0, 9.0, 30.0);
+        let mut g = Glide::new(l, &s);
+        let r = g.update(0.01, &s, None).1;
+        assert!(
+            (r.pitch_offset_rad + PITCH_OFFSET_RATE_RAD_S * 0.01).abs() < 1e-12,
+            "{}",
+            r.pitch_offset_rad
+        );
     }
 
     #[test]
