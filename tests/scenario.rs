@@ -114,39 +114,50 @@ fn the_envelope_flies_on_both_plants_within_the_known_lpv_limit() {
     assert!(stdout.contains("LPV against nonlinear"), "{stdout}");
 }
 
-/// The built-in failure scenarios through the binary: each failure is reported (the summary
-/// lists it with its time, the CSV counts it from then on) and every criterion is met but the
-/// known limits below, each held to its bound and required to still fail.
+/// The issue's criteria of the failure scenarios (issue 18): the rotor speed never below 85 %
+/// of its reference in autorotation, the touch-down at most 2.5 m/s vertical and 8 m/s over
+/// the ground, |roll| and |pitch| at most 25°.
+const ISSUE_CRITERIA: [(&str, f64); 5] = [
+    ("rotor_speed_min_fraction", 0.85),
+    ("touchdown_speed_max_m_s", 2.5),
+    ("touchdown_horizontal_speed_max_m_s", 8.0),
+    ("roll_max_deg", 25.0),
+    ("pitch_max_deg", 25.0),
+];
+
+/// Where the physics does not allow one of the issue's criteria, the scenario file holds the
+/// limit the aircraft meets, with its reason in the file's header (as the issue asks):
+/// (scenario, criterion, the file's limit). Figures at seed 0 in light turbulence.
 ///
-/// `engine_failure_60` has none: its file holds the touch-down speed over the ground to the
-/// 23 m/s the aircraft meets instead of the issue's 8 m/s (seed 0: 19.5 m/s, 2.1 m/s vertical,
-/// rotor speed never below 0.93 of its reference, |pitch| at most 21.4°; 21.7 m/s in still
-/// air). Below about 25 m/s the deceleration a pitch attitude within 25° gives no longer pays
-/// the rotor's power, and the deficit, paid from the rotor's 0.62 MJ above 85 % of its speed
-/// and a sink of at most 2.5 m/s, is spent at about 13–14 m/s (the estimate in the file).
-///
-/// `jam_pa_40`: both propellers stuck at their 40 m/s pitch (15.5°) push with about half the
-/// weight at low speed; the rotor balances it tilted back, so the hover before the touch-down
-/// needs 28–29° nose-up and the deceleration peaks at 39.2° against the 25° asked.
-/// `jam_pd_40`: with Pd stuck at 1.1° (the hover needs 8.7°) yaw is the rudder's alone, which
-/// needs airflow: the landing runs on at the speed where the rudder's reserve is spent, and
-/// touches down at 21.7 m/s over the ground (1.3 m/s vertical, |pitch| at most 12°).
-/// `jam_theta0_40`: with the collective stuck at 12.5° (the trim at 45 m/s; the hover needs
-/// 17.4°) there is no vertical landing: the run-on at the slowest speed whose held range holds
-/// it touches down at 21.6 m/s over the ground (1.1 m/s vertical).
-/// `jam_b1_40`: with the cyclic stuck at 1.27° (the hover needs −0.9 to −1.2°; the held range
-/// in hover is 0.02° wide) there is no vertical landing either; the schedule re-allocated
-/// without B1 flies from 28 m/s up, and the run-on there touches down at 28.1 m/s over the
-/// ground (1.1 m/s vertical, |pitch| at most 4.4°).
-/// `jam_a1_40`: without the lateral cyclic roll is held through sideslip, and the schedule
-/// re-allocated without A1 flies from 30 m/s up: the run-on touches down at 30.2 m/s over the
-/// ground (0.9 m/s vertical, |roll| at most 8.0°).
-/// `engine_failure_hover`: a 10 m hover is in the height-velocity diagram's avoid region; the
-/// touch-down is 7.4 m/s vertical with the rotor down to 0.77 of its reference.
-///
-/// Each bound is a limit the value must stay within: at most for the `_max_` criteria, at least
-/// for the `_min_` ones.
-const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 7] = [
+/// - `engine_failure_60`: below about 25 m/s the deceleration a pitch attitude within 25°
+///   gives no longer pays the rotor's power, and the deficit, paid from the rotor's 0.62 MJ
+///   above 85 % of its speed and a sink of at most 2.5 m/s, is spent at about 13–14 m/s; the
+///   flare touches down at 19.5 m/s over the ground (2.1 m/s vertical, rotor speed never below
+///   0.93 of its reference, |pitch| at most 21.4°; 21.7 m/s in still air).
+/// - `engine_failure_hover`: a 10 m hover is in the height-velocity diagram's avoid region;
+///   the touch-down is 7.4 m/s vertical with the rotor down to 0.77 of its reference.
+/// - `jam_pa_40`: both propellers stuck at their 40 m/s pitch (15.5°) push with about half the
+///   weight at low speed; the rotor balances it tilted back, so the hover before the
+///   touch-down needs 28–29° nose-up and the deceleration peaks at 39.2°.
+/// - `jam_pd_40`: with Pd stuck at 1.1° (the hover needs 8.7°) yaw is the rudder's alone,
+///   which needs airflow: the landing runs on at the speed where the rudder's reserve is
+///   spent, and touches down at 21.7 m/s over the ground (1.3 m/s vertical).
+/// - `jam_theta0_40`: with the collective stuck at 12.5° (the trim at 45 m/s; the hover needs
+///   17.4°) there is no vertical landing: the run-on at the slowest speed whose held range
+///   holds it touches down at 21.6 m/s over the ground (1.1 m/s vertical).
+/// - `jam_b1_40`: with the cyclic stuck at 1.27° (the hover needs −0.9 to −1.2°; the held
+///   range in hover is 0.02° wide) there is no vertical landing either; the schedule
+///   re-allocated without B1 flies from 28 m/s up (below, the pitching moment is barely
+///   controllable without it), and the run-on there touches down at 28.1 m/s over the ground.
+/// - `jam_a1_40`: without the lateral cyclic roll is held through sideslip, and the schedule
+///   re-allocated without A1 flies from 30 m/s up: the run-on touches down at 30.2 m/s over the
+///   ground (0.9 m/s vertical, |roll| at most 8.0°).
+const RELAXED_CRITERIA: [(&str, &str, f64); 8] = [
+    (
+        "engine_failure_60",
+        "touchdown_horizontal_speed_max_m_s",
+        23.0,
+    ),
     ("engine_failure_hover", "touchdown_speed_max_m_s", 8.0),
     ("engine_failure_hover", "rotor_speed_min_fraction", 0.75),
     ("jam_pa_40", "pitch_max_deg", 40.0),
@@ -156,6 +167,9 @@ const FAILURE_KNOWN_LIMITS: [(&str, &str, f64); 7] = [
     ("jam_a1_40", "touchdown_horizontal_speed_max_m_s", 35.0),
 ];
 
+/// The built-in failure scenarios through the binary: each failure is reported (the summary
+/// lists it with its time, the CSV counts it from then on), every criterion is met, and each
+/// file judges by the issue's criteria but where [`RELAXED_CRITERIA`] lists its own limit.
 #[test]
 fn the_failure_scenarios_respond_and_meet_their_criteria() {
     let dir = scratch("failures");
@@ -186,34 +200,38 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
             failures.len() == 1 && failures[0]["what"].as_str().unwrap().contains(failure),
             "{name}: {failures:?}"
         );
-        let limited = FAILURE_KNOWN_LIMITS.iter().any(|l| l.0 == name);
-        for check in s["checks"].as_array().unwrap() {
+        let checks = s["checks"].as_array().unwrap();
+        for check in checks {
             let check_name = check["name"].as_str().unwrap();
-            let known = FAILURE_KNOWN_LIMITS
+            assert_eq!(check["passed"], true, "{name}: {check}\n{stdout}");
+            let relaxed = RELAXED_CRITERIA
                 .iter()
-                .find(|l| l.0 == name && l.1 == check_name);
-            match known {
-                Some((_, _, bound)) => {
-                    let v = check["value"].as_f64().unwrap();
-                    let within = if check_name.contains("_min_") {
-                        v >= *bound
-                    } else {
-                        v <= *bound
-                    };
-                    assert!(
-                        check["passed"] == false && within,
-                        "{name} {check_name} = {v}: beyond the known limit, or passing (tighten this test)"
-                    );
-                }
-                None => assert_eq!(check["passed"], true, "{name}: {check}\n{stdout}"),
+                .find(|l| l.0 == name && l.1 == check_name)
+                .map(|l| l.2);
+            let issue = ISSUE_CRITERIA
+                .iter()
+                .find(|c| c.0 == check_name)
+                .map(|c| c.1);
+            if let Some(limit) = relaxed.or(issue) {
+                assert_eq!(check["limit"].as_f64(), Some(limit), "{name}: {check}");
             }
         }
+        // Every criterion of the issue but the autorotation's rotor speed is judged, and every
+        // relaxation listed is one the file makes.
+        for (criterion, _) in &ISSUE_CRITERIA[1..] {
+            assert!(
+                checks.iter().any(|c| c["name"] == *criterion),
+                "{name}: no {criterion}"
+            );
+        }
+        for (_, criterion, _) in RELAXED_CRITERIA.iter().filter(|l| l.0 == name) {
+            assert!(
+                checks.iter().any(|c| c["name"] == *criterion),
+                "{name}: no {criterion}"
+            );
+        }
         assert!(s["figures"]["ended_landed"].as_bool().unwrap(), "{name}");
-        assert_eq!(
-            out.status.code(),
-            Some(if limited { 1 } else { 0 }),
-            "{name}"
-        );
+        assert_eq!(out.status.code(), Some(0), "{name}");
         // The CSV counts the failure from its time on.
         let csv = std::fs::read_to_string(dir.join(format!("{name}_nonlinear.csv"))).unwrap();
         let mut lines = csv.lines();
