@@ -18,6 +18,12 @@
 //! grid (α −180…180°, M 0…1, clamped above M = 1), so a lookup is O(1) with no branching on the
 //! model. A table given in the file is resampled onto that grid at load by bilinear
 //! interpolation of its own breakpoints; values at breakpoints on the grid are kept exactly.
+//!
+//! The table is kept by cell ([`Cell`]): the four corners' CL and CD of each 1° × 0.05 cell in
+//! one 64-byte cache line, so that a lookup ([`grid_position`], [`Aerofoil::cell`], then
+//! [`Cell::interpolate`]) reads one line (a row-major grid of corners needs two to four, and
+//! the blade-element loops look up ≈ 10⁵ elements per simulated second). The cells are shared
+//! between clones of an aerofoil.
 
 use crate::angle::wrap_pi;
 use crate::table::Table2;
@@ -30,6 +36,7 @@ const MACH_POINTS: usize = 21;
 use crate::validate::{self, ConfigError};
 use serde::Deserialize;
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// An aerofoil section as written in the aircraft file.
 #[derive(Debug, Clone, Deserialize)]
@@ -90,8 +97,34 @@ impl RawAerofoil {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Aerofoil {
     pub name: String,
-    /// (CL, CD) at α = −180° + i·1°, M = j·0.05, row-major in α.
-    grid: Vec<[f64; 2]>,
+    /// The cell from α = −180° + i·1°, M = j·0.05 at `i * (MACH_POINTS - 1) + j`.
+    cells: Arc<[Cell]>,
+}
+
+/// One cell of the stored grid, α_i…α_(i+1) × M_j…M_(j+1): CL and CD at its corners
+/// (α_i, M_j), (α_i, M_(j+1)), (α_(i+1), M_j), (α_(i+1), M_(j+1)), in one cache line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub struct Cell {
+    pub cl: [f64; 4],
+    pub cd: [f64; 4],
+}
+
+impl Cell {
+    /// (CL, CD) at the fractions `ta` across the cell in α and `tm` in Mach (each in [0, 1]).
+    #[inline(always)]
+    pub fn interpolate(&self, ta: f64, tm: f64) -> (f64, f64) {
+        (bilinear(&self.cl, ta, tm), bilinear(&self.cd, ta, tm))
+    }
+}
+
+/// Bilinear interpolation between corners `c` (in [`Cell`]'s order): along Mach on both α
+/// edges, then along α.
+#[inline(always)]
+fn bilinear(c: &[f64; 4], ta: f64, tm: f64) -> f64 {
+    let lo = c[0] + tm * (c[1] - c[0]);
+    let hi = c[2] + tm * (c[3] - c[2]);
+    lo + ta * (hi - lo)
 }
 
 impl Aerofoil {
@@ -163,41 +196,69 @@ impl Aerofoil {
         }
     }
 
-    /// Samples a section model onto the stored grid.
+    /// Samples a section model onto the stored grid, cell by cell.
     fn sampled(name: &str, f: impl Fn(f64, f64) -> (f64, f64)) -> Self {
         let mut grid = Vec::with_capacity(ALPHA_POINTS * MACH_POINTS);
         for i in 0..ALPHA_POINTS {
             let a = (-180.0 + ALPHA_STEP_DEG * i as f64).to_radians();
             for j in 0..MACH_POINTS {
-                let (cl, cd) = f(a, MACH_STEP * j as f64);
-                grid.push([cl, cd]);
+                grid.push(f(a, MACH_STEP * j as f64));
+            }
+        }
+        let at = |i: usize, j: usize| grid[i * MACH_POINTS + j];
+        let mut cells = Vec::with_capacity((ALPHA_POINTS - 1) * (MACH_POINTS - 1));
+        for i in 0..ALPHA_POINTS - 1 {
+            for j in 0..MACH_POINTS - 1 {
+                let c = [at(i, j), at(i, j + 1), at(i + 1, j), at(i + 1, j + 1)];
+                cells.push(Cell {
+                    cl: c.map(|(cl, _)| cl),
+                    cd: c.map(|(_, cd)| cd),
+                });
             }
         }
         Self {
             name: name.to_string(),
-            grid,
+            cells: cells.into(),
         }
+    }
+
+    /// The cell at index `index` (from [`grid_position`]).
+    #[inline(always)]
+    pub fn cell(&self, index: i32) -> &Cell {
+        &self.cells[index as usize]
     }
 
     /// (CL, CD) at angle of attack `alpha_rad` (any value; wrapped to ±π) and Mach number.
     #[inline]
     pub fn coefficients(&self, alpha_rad: f64, mach: f64) -> (f64, f64) {
-        let fa = (wrap_pi(alpha_rad) + PI) * (180.0 / PI / ALPHA_STEP_DEG);
-        let i = (fa as usize).min(ALPHA_POINTS - 2);
-        let ta = fa - i as f64;
-        let fm = mach.clamp(0.0, MACH_STEP * (MACH_POINTS - 1) as f64) / MACH_STEP;
-        let j = (fm as usize).min(MACH_POINTS - 2);
-        let tm = fm - j as f64;
-        let row0 = i * MACH_POINTS + j;
-        let row1 = row0 + MACH_POINTS;
-        let g = &self.grid;
-        let lerp = |k: usize| {
-            let lo = g[row0][k] + tm * (g[row0 + 1][k] - g[row0][k]);
-            let hi = g[row1][k] + tm * (g[row1 + 1][k] - g[row1][k]);
-            lo + ta * (hi - lo)
-        };
-        (lerp(0), lerp(1))
+        let (index, ta, tm) = grid_position(wrap_pi(alpha_rad), mach);
+        self.cell(index).interpolate(ta, tm)
     }
+}
+
+/// Where angle of attack `alpha_rad`, already in (−π, π] ([`wrap_pi`]), and Mach number `mach`
+/// (clamped to the grid) fall in the stored grid: the index of their cell (for
+/// [`Aerofoil::cell`]; a valid one for NaN input, whose fractions are NaN) and the fractions across it
+/// in α and in Mach. Branch-free and without library calls, so that the blade-element kernel
+/// runs it in vector lanes.
+#[inline(always)]
+pub fn grid_position(alpha_rad: f64, mach: f64) -> (i32, f64, f64) {
+    let fa = (alpha_rad + PI) * (180.0 / PI / ALPHA_STEP_DEG);
+    let i = floor_non_negative(fa).min((ALPHA_POINTS - 2) as f64);
+    let fm = mach.clamp(0.0, MACH_STEP * (MACH_POINTS - 1) as f64) / MACH_STEP;
+    let j = floor_non_negative(fm).min((MACH_POINTS - 2) as f64);
+    let index = (i * (MACH_POINTS - 1) as f64 + j) as i32;
+    (index, fa - i, fm - j)
+}
+
+/// ⌊x⌋ for 0 ≤ x < 2⁵² (the grid's coordinates), NaN for NaN: adding and taking away 2⁵²
+/// rounds x to the nearest integer, one less if that is above x. (`f64::floor` is a library
+/// call on CPUs without SSE4.1.)
+#[inline(always)]
+fn floor_non_negative(x: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let r = (x + TWO_52) - TWO_52;
+    if r > x { r - 1.0 } else { r }
 }
 
 /// The parametric section model (see the module docs).
@@ -267,6 +328,73 @@ mod tests {
         )
         .unwrap();
         Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
+    }
+
+    #[test]
+    fn the_branch_free_floor_is_the_floor() {
+        let mut xs = vec![
+            0.0,
+            1e-300,
+            0.5,
+            1.0 - f64::EPSILON / 2.0,
+            1.0,
+            19.999999999999996,
+        ];
+        xs.extend([20.0, 358.99999999999994, 359.0, 359.5, 360.0]);
+        xs.extend((0..20_000).map(|i| i as f64 * 0.018_3));
+        for x in xs {
+            assert_eq!(floor_non_negative(x), x.floor(), "{x}");
+        }
+        assert!(floor_non_negative(f64::NAN).is_nan());
+    }
+
+    /// A lookup is the bilinear interpolation of the section model at the four grid nodes
+    /// around (α, M), bit for bit: the cells hold the right corners and `grid_position`
+    /// finds the cell and the fractions as the row-major grid's truncating index did.
+    #[test]
+    fn a_lookup_interpolates_the_nodes_around_it() {
+        let model = Parametric {
+            a0: 5.73,
+            cl_max: 1.2,
+            cd0: 0.008,
+            cd_cl2: 0.3,
+            cd_max: 2.0,
+            mdd: 0.8,
+            blend: 8f64.to_radians(),
+            prandtl_glauert: true,
+        };
+        let f = Aerofoil::sampled("test", |a, m| model.eval(a, m));
+        let node = |i: usize, j: usize| {
+            model.eval(
+                (-180.0 + ALPHA_STEP_DEG * i as f64).to_radians(),
+                MACH_STEP * j as f64,
+            )
+        };
+        for k in 0..4000 {
+            let alpha = -PI
+                + 2.0 * PI * (k as f64 + 0.5) / 4000.0
+                + if k % 7 == 0 { 2.0 * PI } else { 0.0 };
+            for mach in [-0.1f64, 0.0, 0.123, 0.5, 0.87, 1.0, 1.3] {
+                let fa = (wrap_pi(alpha) + PI) * (180.0 / PI / ALPHA_STEP_DEG);
+                let i = (fa as usize).min(ALPHA_POINTS - 2);
+                let fm = mach.clamp(0.0, MACH_STEP * (MACH_POINTS - 1) as f64) / MACH_STEP;
+                let j = (fm as usize).min(MACH_POINTS - 2);
+                let (ta, tm) = (fa - i as f64, fm - j as f64);
+                let c = [
+                    node(i, j),
+                    node(i, j + 1),
+                    node(i + 1, j),
+                    node(i + 1, j + 1),
+                ];
+                let want = (
+                    bilinear(&c.map(|v| v.0), ta, tm),
+                    bilinear(&c.map(|v| v.1), ta, tm),
+                );
+                assert_eq!(f.coefficients(alpha, mach), want, "α {alpha}, M {mach}");
+            }
+        }
+        let (cl, cd) = f.coefficients(f64::NAN, 0.3);
+        assert!(cl.is_nan() && cd.is_nan());
     }
 
     #[test]

@@ -9,45 +9,99 @@
 //! element's lift fraction (tip loss), q = (k W) w_j with k the caller's ½ρ-based scale and
 //! w_j the element's weight, then F_T = −q (CL UP + CD UT) and F_N = q (CL UT − CD UP) (N).
 //!
-//! The work is split in three passes over a chunk of up to [`CHUNK`] elements: velocities,
-//! angle of attack and Mach (branch-free, including the `atan2`, so the loop runs in vector
-//! lanes), the aerofoil lookup (one gather per element), and the forces (in lanes again). The
-//! kernel is compiled twice from the same source: a portable copy and, on x86-64, one with
-//! AVX2/FMA enabled, chosen at run time from the CPU's features. Neither copy fuses a
-//! multiply and an add (Rust never contracts `a * b + c`), so both give the same bits as the
-//! scalar arithmetic written here, and the portable copy calls no library function.
+//! The work is split in passes over a chunk of up to [`CHUNK`] elements: velocities, angle of
+//! attack and Mach (branch-free, including the `atan2`, so the loop runs in vector lanes),
+//! where each element falls in the aerofoil table (in lanes, [`aerofoil::grid_position`]; an
+//! angle of attack outside (−π, π] is wrapped first, one element at a time), the table lookup
+//! (one cache line per element, [`Aerofoil::cell`]), and the forces (in lanes again). The lane
+//! passes run over whole groups of [`LANES`] elements: a blade's element arrays are padded to
+//! a multiple of it with elements of no weight and no lift, whose forces (zero) are computed
+//! and not handed on. The kernel is compiled twice from the same source: a portable copy and,
+//! on x86-64, one with AVX2/FMA enabled, chosen at run time from the CPU's features. Neither
+//! copy fuses a multiply and an add (Rust never contracts `a * b + c`), so both give the same
+//! bits as the scalar arithmetic written here, and the portable copy calls no library
+//! function.
 
-use crate::aerofoil::Aerofoil;
+use crate::aerofoil::{self, Aerofoil};
+use crate::angle::wrap_pi;
 use crate::fastmath;
+use std::f64::consts::PI;
 
-/// Elements per pass (the scratch arrays' length); a blade of more is done in chunks.
+/// Elements per group of the lane passes (four f64 in an AVX2 register).
+pub const LANES: usize = 4;
+/// Elements per pass (the scratch arrays' length, a multiple of [`LANES`]); a blade of more
+/// is done in chunks.
 pub const CHUNK: usize = 16;
 
 /// One blade's elements, structure of arrays: radius (m), twist added to the blade pitch
 /// (rad), fraction of the element carrying lift, and weight of the dynamic-pressure scale.
+/// The arrays are padded to a multiple of [`LANES`] with zeros (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BladeElements {
-    pub radius_m: Vec<f64>,
-    pub twist_rad: Vec<f64>,
-    pub lift: Vec<f64>,
-    pub weight: Vec<f64>,
+    len: usize,
+    radius_m: Vec<f64>,
+    twist_rad: Vec<f64>,
+    lift: Vec<f64>,
+    weight: Vec<f64>,
 }
 
 impl BladeElements {
+    /// The elements from their radii, twists, lift fractions and weights (one of each per
+    /// element).
+    pub fn new(radius_m: Vec<f64>, twist_rad: Vec<f64>, lift: Vec<f64>, weight: Vec<f64>) -> Self {
+        let len = radius_m.len();
+        assert!(
+            twist_rad.len() == len && lift.len() == len && weight.len() == len,
+            "one radius, twist, lift fraction and weight per element"
+        );
+        let padded = len.div_ceil(LANES) * LANES;
+        let pad = |mut v: Vec<f64>| {
+            v.resize(padded, 0.0);
+            v
+        };
+        Self {
+            len,
+            radius_m: pad(radius_m),
+            twist_rad: pad(twist_rad),
+            lift: pad(lift),
+            weight: pad(weight),
+        }
+    }
+
     /// Number of elements.
     pub fn len(&self) -> usize {
-        self.radius_m.len()
+        self.len
     }
 
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
-        self.radius_m.is_empty()
+        self.len == 0
+    }
+
+    /// Each element's radius (m).
+    pub fn radius_m(&self) -> &[f64] {
+        &self.radius_m[..self.len]
+    }
+
+    /// Each element's twist (rad).
+    pub fn twist_rad(&self) -> &[f64] {
+        &self.twist_rad[..self.len]
+    }
+
+    /// Each element's lift fraction.
+    pub fn lift(&self) -> &[f64] {
+        &self.lift[..self.len]
+    }
+
+    /// Each element's weight.
+    pub fn weight(&self) -> &[f64] {
+        &self.weight[..self.len]
     }
 }
 
 /// The air velocity along one blade: UT = `along_m_s` + r `along_per_m` (direction of motion)
 /// and UP = `normal_m_s` + r `normal_per_m` (blade normal), m/s and 1/s.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BladeFlow {
     pub along_m_s: f64,
     pub along_per_m: f64,
@@ -62,31 +116,32 @@ pub struct BladeFlow {
 }
 
 /// Every element's force along the direction of motion F_T and along the blade normal F_N
-/// (N; see the module docs), handed to `sink(j, F_T, F_N)` in element order, so the caller
-/// sums them in the order it always has.
+/// (N; see the module docs) for each of several blades (rows) over the same elements, one
+/// [`BladeFlow`] each: handed to `sink(row, j, F_T, F_N)` blade by blade and in element order
+/// within each, so the caller sums them in the order it always has.
 pub fn section_forces(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flow: &BladeFlow,
-    sink: impl FnMut(usize, f64, f64),
+    flows: &[BladeFlow],
+    sink: impl FnMut(usize, usize, f64, f64),
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU has the features the copy was compiled for (checked just above).
-        unsafe { section_forces_avx2(aerofoil, elements, flow, sink) };
+        unsafe { section_forces_avx2(aerofoil, elements, flows, sink) };
         return;
     }
-    section_forces_portable(aerofoil, elements, flow, sink);
+    section_forces_portable(aerofoil, elements, flows, sink);
 }
 
 /// The kernel compiled for any CPU of the target.
 fn section_forces_portable(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flow: &BladeFlow,
-    sink: impl FnMut(usize, f64, f64),
+    flows: &[BladeFlow],
+    sink: impl FnMut(usize, usize, f64, f64),
 ) {
-    kernel(aerofoil, elements, flow, sink);
+    kernel(aerofoil, elements, flows, sink);
 }
 
 /// The kernel compiled with AVX2 and FMA (four lanes of f64).
@@ -95,58 +150,121 @@ fn section_forces_portable(
 fn section_forces_avx2(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flow: &BladeFlow,
-    sink: impl FnMut(usize, f64, f64),
+    flows: &[BladeFlow],
+    sink: impl FnMut(usize, usize, f64, f64),
 ) {
-    kernel(aerofoil, elements, flow, sink);
+    kernel(aerofoil, elements, flows, sink);
+}
+
+/// The lane passes' arrays, one entry per element of a chunk.
+struct Scratch {
+    ut: [f64; CHUNK],
+    up: [f64; CHUNK],
+    w: [f64; CHUNK],
+    alpha: [f64; CHUNK],
+    mach: [f64; CHUNK],
+    cell: [i32; CHUNK],
+    ta: [f64; CHUNK],
+    tm: [f64; CHUNK],
+    cl: [f64; CHUNK],
+    cd: [f64; CHUNK],
+    ft: [f64; CHUNK],
+    fn_: [f64; CHUNK],
 }
 
 #[inline(always)]
 fn kernel(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flow: &BladeFlow,
-    mut sink: impl FnMut(usize, f64, f64),
+    flows: &[BladeFlow],
+    mut sink: impl FnMut(usize, usize, f64, f64),
 ) {
     let n = elements.len();
-    let mut start = 0;
-    while start < n {
-        let end = (start + CHUNK).min(n);
-        chunk(
-            aerofoil,
-            &elements.radius_m[start..end],
-            &elements.twist_rad[start..end],
-            &elements.lift[start..end],
-            &elements.weight[start..end],
-            flow,
-            start,
-            &mut sink,
-        );
-        start = end;
+    let mut scratch = Scratch {
+        ut: [0.0; CHUNK],
+        up: [0.0; CHUNK],
+        w: [0.0; CHUNK],
+        alpha: [0.0; CHUNK],
+        mach: [0.0; CHUNK],
+        cell: [0; CHUNK],
+        ta: [0.0; CHUNK],
+        tm: [0.0; CHUNK],
+        cl: [0.0; CHUNK],
+        cd: [0.0; CHUNK],
+        ft: [0.0; CHUNK],
+        fn_: [0.0; CHUNK],
+    };
+    for (row, flow) in flows.iter().enumerate() {
+        let mut start = 0;
+        while start < n {
+            let end = (start + CHUNK).min(n);
+            // The chunk's lanes run on to the padded end (a multiple of LANES, within CHUNK).
+            let lanes_end = end.div_ceil(LANES) * LANES;
+            let lanes = start..lanes_end;
+            chunk(
+                aerofoil,
+                [
+                    &elements.radius_m[lanes.clone()],
+                    &elements.twist_rad[lanes.clone()],
+                    &elements.lift[lanes.clone()],
+                    &elements.weight[lanes],
+                ],
+                flow,
+                &mut scratch,
+                end - start,
+                |j, ft, fn_| sink(row, start + j, ft, fn_),
+            );
+            start = end;
+        }
     }
 }
 
-/// One chunk of at most [`CHUNK`] elements (all slices of one length).
+/// One chunk of at most [`CHUNK`] elements: their radii, twists, lift fractions and weights,
+/// padded to whole groups of [`LANES`], of which the first `n` are real elements.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn chunk(
     aerofoil: &Aerofoil,
-    radius: &[f64],
-    twist: &[f64],
-    lift: &[f64],
-    weight: &[f64],
+    [radius, twist, lift, weight]: [&[f64]; 4],
     flow: &BladeFlow,
-    start: usize,
-    sink: &mut impl FnMut(usize, f64, f64),
+    scratch: &mut Scratch,
+    n: usize,
+    mut sink: impl FnMut(usize, f64, f64),
 ) {
-    let n = radius.len();
-    let mut ut = [0.0; CHUNK];
-    let mut up = [0.0; CHUNK];
-    let mut w = [0.0; CHUNK];
-    let mut alpha = [0.0; CHUNK];
-    let mut mach = [0.0; CHUNK];
+    // Every slice of the lane passes has the same whole number of groups, so that they run
+    // without bounds checks and without a scalar remainder.
+    let m = radius.len() / LANES * LANES;
+    let (radius, twist, lift, weight) = (&radius[..m], &twist[..m], &lift[..m], &weight[..m]);
+    let Scratch {
+        ut,
+        up,
+        w,
+        alpha,
+        mach,
+        cell,
+        ta,
+        tm,
+        cl,
+        cd,
+        ft,
+        fn_,
+    } = scratch;
+    let (ut, up, w, alpha, mach) = (
+        &mut ut[..m],
+        &mut up[..m],
+        &mut w[..m],
+        &mut alpha[..m],
+        &mut mach[..m],
+    );
+    let (cell, ta, tm, cl, cd) = (
+        &mut cell[..m],
+        &mut ta[..m],
+        &mut tm[..m],
+        &mut cl[..m],
+        &mut cd[..m],
+    );
+    let (ft, fn_) = (&mut ft[..m], &mut fn_[..m]);
     // Velocities, angle of attack and Mach, in lanes.
-    for j in 0..n {
+    for j in 0..m {
         let t = flow.along_m_s + radius[j] * flow.along_per_m;
         let p = flow.normal_m_s + radius[j] * flow.normal_per_m;
         let s = (t * t + p * p).sqrt();
@@ -156,23 +274,30 @@ fn chunk(
         alpha[j] = flow.pitch_rad + twist[j] - fastmath::atan2(p, t);
         mach[j] = s * flow.inv_sound_s_m;
     }
-    // The aerofoil lookup, one element at a time.
-    let mut cl = [0.0; CHUNK];
-    let mut cd = [0.0; CHUNK];
+    // An angle of attack past ±π (the blade pitch added to reverse flow) wrapped.
+    if alpha.iter().fold(false, |o, &a| o | !(a > -PI && a <= PI)) {
+        for a in alpha.iter_mut() {
+            *a = wrap_pi(*a);
+        }
+    }
+    // Where each element falls in the aerofoil table, in lanes.
+    for j in 0..m {
+        (cell[j], ta[j], tm[j]) = aerofoil::grid_position(alpha[j], mach[j]);
+    }
+    // The lookup, one element (and one cache line) at a time; the padding is not looked up
+    // (its forces, from whatever CL and CD its lanes hold, are not handed on).
     for j in 0..n {
-        (cl[j], cd[j]) = aerofoil.coefficients(alpha[j], mach[j]);
+        (cl[j], cd[j]) = aerofoil.cell(cell[j]).interpolate(ta[j], tm[j]);
     }
     // Forces, in lanes.
-    let mut ft = [0.0; CHUNK];
-    let mut fn_ = [0.0; CHUNK];
-    for j in 0..n {
+    for j in 0..m {
         let l = cl[j] * lift[j];
         let q = flow.scale * w[j] * weight[j];
         ft[j] = -q * (l * up[j] + cd[j] * ut[j]);
         fn_[j] = q * (l * ut[j] - cd[j] * up[j]);
     }
     for j in 0..n {
-        sink(start + j, ft[j], fn_[j]);
+        sink(j, ft[j], fn_[j]);
     }
 }
 
@@ -198,87 +323,145 @@ mod tests {
         Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
     }
 
-    /// 37 elements (more than two chunks), with tip loss and uneven weights.
-    fn blade() -> BladeElements {
-        let n = 37;
-        BladeElements {
-            radius_m: (0..n).map(|j| 0.4 + 0.17 * j as f64).collect(),
-            twist_rad: (0..n).map(|j| -0.005 * j as f64).collect(),
-            lift: (0..n).map(|j| if j + 2 >= n { 0.3 } else { 1.0 }).collect(),
-            weight: (0..n).map(|j| 1.0 + 0.01 * j as f64).collect(),
-        }
+    /// Elements with tip loss and uneven weights: 37 (two chunks and a padded one) and 6 (one
+    /// padded group and a half).
+    fn blades() -> Vec<BladeElements> {
+        [37, 6]
+            .into_iter()
+            .map(|n| {
+                BladeElements::new(
+                    (0..n).map(|j| 0.4 + 0.17 * j as f64).collect(),
+                    (0..n).map(|j| -0.005 * j as f64).collect(),
+                    (0..n).map(|j| if j + 2 >= n { 0.3 } else { 1.0 }).collect(),
+                    (0..n).map(|j| 1.0 + 0.01 * j as f64).collect(),
+                )
+            })
+            .collect()
     }
 
     /// Flows over the whole circle of angle of attack: reverse flow, the normal velocity
-    /// dominating, both signs of each component.
+    /// dominating, both signs of each component; pitches of ±2.9 rad take the angle of attack
+    /// past ±π (to be wrapped).
     fn flows() -> Vec<BladeFlow> {
         let mut v = Vec::new();
-        for (at, bt) in [(60.0, 25.0), (-80.0, 20.0), (-150.0, -3.0), (5.0, 0.1)] {
-            for (an, bn) in [(-8.0, 0.5), (12.0, -1.5), (0.0, 0.0), (-200.0, 2.0)] {
-                v.push(BladeFlow {
-                    along_m_s: at,
-                    along_per_m: bt,
-                    normal_m_s: an,
-                    normal_per_m: bn,
-                    pitch_rad: 0.2,
-                    inv_sound_s_m: 1.0 / 340.0,
-                    scale: 0.5 * 1.225 * 0.6 * 0.55,
-                });
+        for pitch_rad in [0.2, 2.9, -2.9] {
+            for (at, bt) in [(60.0, 25.0), (-80.0, 20.0), (-150.0, -3.0), (5.0, 0.1)] {
+                for (an, bn) in [(-8.0, 0.5), (12.0, -1.5), (0.0, 0.0), (-200.0, 2.0)] {
+                    v.push(BladeFlow {
+                        along_m_s: at,
+                        along_per_m: bt,
+                        normal_m_s: an,
+                        normal_per_m: bn,
+                        pitch_rad,
+                        inv_sound_s_m: 1.0 / 340.0,
+                        scale: 0.5 * 1.225 * 0.6 * 0.55,
+                    });
+                }
             }
         }
         v
+    }
+
+    /// Every row's forces from `run` (a copy of the kernel), checked to come blade by blade
+    /// and in element order.
+    fn forces(
+        el: &BladeElements,
+        flows: &[BladeFlow],
+        run: impl FnOnce(&mut dyn FnMut(usize, usize, f64, f64)),
+    ) -> Vec<(f64, f64)> {
+        let mut out = Vec::new();
+        run(&mut |row, j, t, p| {
+            assert_eq!(row * el.len() + j, out.len(), "out of order");
+            out.push((t, p));
+        });
+        assert_eq!(out.len(), flows.len() * el.len());
+        out
     }
 
     #[test]
     fn each_element_is_the_section_at_its_own_flow() {
         // Independent of the kernel's passes: the library atan2 and the formulas element by
         // element (the fast atan2 is within 1e-8 rad of it).
-        let (foil, el) = (section(), blade());
-        let n = el.len();
-        for f in flows() {
-            let (mut ft, mut fn_) = (vec![0.0; n], vec![0.0; n]);
-            section_forces(&foil, &el, &f, |j, t, p| (ft[j], fn_[j]) = (t, p));
+        let foil = section();
+        let fl = flows();
+        for el in blades() {
+            let n = el.len();
+            let got = forces(&el, &fl, |s| section_forces(&foil, &el, &fl, s));
+            for (row, f) in fl.iter().enumerate() {
+                for j in 0..n {
+                    let (ft, fn_) = got[row * n + j];
+                    let ut = f.along_m_s + el.radius_m()[j] * f.along_per_m;
+                    let up = f.normal_m_s + el.radius_m()[j] * f.normal_per_m;
+                    let w = ut.hypot(up);
+                    let alpha = f.pitch_rad + el.twist_rad()[j] - up.atan2(ut);
+                    let (cl, cd) = foil.coefficients(alpha, w / 340.0);
+                    let q = f.scale * w * el.weight()[j];
+                    let want_t = -q * (el.lift()[j] * cl * up + cd * ut);
+                    let want_n = q * (el.lift()[j] * cl * ut - cd * up);
+                    let tol = 1e-6 * q * w + 1e-12;
+                    assert!((ft - want_t).abs() < tol, "{row} {j}: {ft} vs {want_t}");
+                    assert!((fn_ - want_n).abs() < tol, "{row} {j}: {fn_} vs {want_n}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_element_does_not_depend_on_its_chunk_or_padding() {
+        // Each element alone (one lane of a padded group) gives the same bits as in its blade.
+        let foil = section();
+        let fl = flows();
+        for el in blades() {
+            let n = el.len();
+            let all = forces(&el, &fl, |s| section_forces(&foil, &el, &fl, s));
             for j in 0..n {
-                let ut = f.along_m_s + el.radius_m[j] * f.along_per_m;
-                let up = f.normal_m_s + el.radius_m[j] * f.normal_per_m;
-                let w = ut.hypot(up);
-                let alpha = f.pitch_rad + el.twist_rad[j] - up.atan2(ut);
-                let (cl, cd) = foil.coefficients(alpha, w / 340.0);
-                let q = f.scale * w * el.weight[j];
-                let want_t = -q * (el.lift[j] * cl * up + cd * ut);
-                let want_n = q * (el.lift[j] * cl * ut - cd * up);
-                let tol = 1e-6 * q * w + 1e-12;
-                assert!((ft[j] - want_t).abs() < tol, "{j}: {} vs {want_t}", ft[j]);
-                assert!((fn_[j] - want_n).abs() < tol, "{j}: {} vs {want_n}", fn_[j]);
+                let one = BladeElements::new(
+                    vec![el.radius_m()[j]],
+                    vec![el.twist_rad()[j]],
+                    vec![el.lift()[j]],
+                    vec![el.weight()[j]],
+                );
+                let alone = forces(&one, &fl, |s| section_forces(&foil, &one, &fl, s));
+                for (row, f) in alone.iter().enumerate() {
+                    assert_eq!(f, &all[row * n + j], "row {row}, element {j} of {n}");
+                }
             }
         }
     }
 
     #[test]
     fn both_compiled_copies_agree() {
-        let (foil, el) = (section(), blade());
-        let n = el.len();
+        let foil = section();
+        let fl = flows();
         #[cfg(target_arch = "x86_64")]
         let vector = std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma");
         #[cfg(not(target_arch = "x86_64"))]
         let vector = false;
-        for f in flows() {
-            let (mut t0, mut n0) = (vec![0.0; n], vec![0.0; n]);
-            let (mut t1, mut n1) = (vec![0.0; n], vec![0.0; n]);
-            section_forces_portable(&foil, &el, &f, |j, t, p| (t0[j], n0[j]) = (t, p));
-            section_forces(&foil, &el, &f, |j, t, p| (t1[j], n1[j]) = (t, p));
+        let mut worst: f64 = 0.0;
+        for el in blades() {
+            let portable = forces(&el, &fl, |s| section_forces_portable(&foil, &el, &fl, s));
+            let dispatched = forces(&el, &fl, |s| section_forces(&foil, &el, &fl, s));
             #[cfg(target_arch = "x86_64")]
-            if vector {
+            let dispatched = if vector {
                 // SAFETY: the features were detected above.
-                unsafe { section_forces_avx2(&foil, &el, &f, |j, t, p| (t1[j], n1[j]) = (t, p)) };
-            }
-            for (a, b) in t0.iter().chain(&n0).zip(t1.iter().chain(&n1)) {
-                assert!(
-                    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()),
-                    "portable {a} vs dispatched {b} (vector copy: {vector})"
-                );
+                forces(&el, &fl, |s| unsafe {
+                    section_forces_avx2(&foil, &el, &fl, s)
+                })
+            } else {
+                dispatched
+            };
+            for (a, b) in portable.iter().zip(&dispatched) {
+                for (a, b) in [(a.0, b.0), (a.1, b.1)] {
+                    let scale = a.abs().max(b.abs());
+                    if scale > 0.0 {
+                        worst = worst.max((a - b).abs() / scale);
+                    }
+                    assert!(a.is_finite() && b.is_finite());
+                }
             }
         }
+        println!("worst relative difference, portable vs vector copy ({vector}): {worst:e}");
+        assert!(worst <= 1e-12, "{worst}");
     }
 }

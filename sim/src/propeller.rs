@@ -61,6 +61,9 @@ use std::f64::consts::PI;
 pub const MASS_FLOW_MIN: f64 = 1e-3;
 /// Floor on the tip speed used to make thrust and inflow non-dimensional (m/s).
 pub const TIP_SPEED_MIN_M_S: f64 = 1.0;
+/// Most azimuth stations a propeller may have (fixed-size per-station scratch in the hot
+/// path).
+pub const MAX_AZIMUTH_STATIONS: usize = 24;
 /// Apparent-mass coefficient of the uniform Pitt–Peters inflow, 8/(3π).
 const APPARENT_MASS: f64 = 8.0 / (3.0 * PI);
 
@@ -260,22 +263,18 @@ impl Propeller {
             &k("azimuth_stations"),
             f64::from(raw.azimuth_stations),
             3.0,
-            24.0,
+            MAX_AZIMUTH_STATIONS as f64,
         )? as usize;
 
         let dr = (radius_m - root_cutout_m) / n_el as f64;
         let radius: Vec<f64> = (0..n_el)
             .map(|i| root_cutout_m + (i as f64 + 0.5) * dr)
             .collect();
-        let elements = BladeElements {
-            twist_rad: radius
-                .iter()
-                .map(|r| twist_rad * (r / radius_m - 0.75))
-                .collect(),
-            lift: vec![1.0; n_el],
-            weight: vec![chord_m * dr; n_el],
-            radius_m: radius,
-        };
+        let twist: Vec<f64> = radius
+            .iter()
+            .map(|r| twist_rad * (r / radius_m - 0.75))
+            .collect();
+        let elements = BladeElements::new(radius, twist, vec![1.0; n_el], vec![chord_m * dr; n_el]);
         // In-plane basis: any unit vector normal to the thrust axis, and the third of the triad.
         let helper = if thrust_axis_body.x.abs() < 0.9 {
             Vector3::x()
@@ -355,32 +354,35 @@ impl Propeller {
         let mut lever_moment_body = Vector3::zeros();
         let mut thrust_sum = 0.0;
         let mut torque_sum = 0.0;
-        for st in &self.stations {
-            let ut_hub = vel_hub_body.dot(&st.tangential_body);
-            let up_rate = air.omega_body.dot(&st.thrust_lever_body);
-            let (mut t, mut f, mut rt) = (0.0, 0.0, 0.0);
-            let flow = BladeFlow {
-                along_m_s: ut_hub,
+        let mut flows = [BladeFlow::default(); MAX_AZIMUTH_STATIONS];
+        for (st, flow) in self.stations.iter().zip(&mut flows) {
+            *flow = BladeFlow {
+                along_m_s: vel_hub_body.dot(&st.tangential_body),
                 along_per_m: spin,
                 normal_m_s: up_hub,
-                normal_per_m: up_rate,
+                normal_per_m: air.omega_body.dot(&st.thrust_lever_body),
                 pitch_rad,
                 inv_sound_s_m: inv_a,
                 scale: half_rho,
             };
-            let radius = &self.elements.radius_m;
-            blade_element::section_forces(
-                &self.aerofoil,
-                &self.elements,
-                &flow,
-                |j, d_tangential, d_thrust| {
-                    let r = radius[j];
-                    t += d_thrust;
-                    f += d_tangential;
-                    rt += r * d_thrust;
-                    torque_sum -= r * d_tangential;
-                },
-            );
+        }
+        // Per station, the sums over the blade's elements of thrust, tangential force and
+        // radius times thrust.
+        let mut sums = [[0.0; 3]; MAX_AZIMUTH_STATIONS];
+        let radius = self.elements.radius_m();
+        blade_element::section_forces(
+            &self.aerofoil,
+            &self.elements,
+            &flows[..self.stations.len()],
+            |k, j, d_tangential, d_thrust| {
+                let (r, sum) = (radius[j], &mut sums[k]);
+                sum[0] += d_thrust;
+                sum[1] += d_tangential;
+                sum[2] += r * d_thrust;
+                torque_sum -= r * d_tangential;
+            },
+        );
+        for (st, &[t, f, rt]) in self.stations.iter().zip(&sums) {
             thrust_sum += t;
             force_body += st.tangential_body * f;
             lever_moment_body += st.thrust_lever_body * rt;
@@ -975,7 +977,7 @@ mod tests {
         let sense = p.spin_axis_body.dot(&p.thrust_axis_body);
         let mut total = Loads::default();
         for st in &p.stations {
-            for (j, &radius) in p.elements.radius_m.iter().enumerate() {
+            for (j, &radius) in p.elements.radius_m().iter().enumerate() {
                 let point = p.position_body + st.radial_body * radius;
                 let vel_el = a.point_vel_air_body(&point)
                     + (p.spin_axis_body * speed).cross(&(st.radial_body * radius));
@@ -986,10 +988,10 @@ mod tests {
                 let lift_dir = drag_dir.cross(&st.radial_body) * sense;
                 let ut = -wind.dot(&st.tangential_body);
                 let up = -wind.dot(&p.thrust_axis_body);
-                let alpha = pitch + p.elements.twist_rad[j] - fastmath::atan2(up, ut);
+                let alpha = pitch + p.elements.twist_rad()[j] - fastmath::atan2(up, ut);
                 let (cl, cd) = p.aerofoil.coefficients(alpha, u / SOUND);
                 let f = (lift_dir * cl + drag_dir * cd)
-                    * (0.5 * RHO * u * u * p.elements.weight[j] * p.blade_weight);
+                    * (0.5 * RHO * u * u * p.elements.weight()[j] * p.blade_weight);
                 total += Loads::at_point(f, &point);
             }
         }

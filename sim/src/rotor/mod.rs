@@ -243,12 +243,7 @@ impl Rotor {
             tip_loss_factor: tip,
             gear_ratio: gear,
             aerofoil,
-            elements: BladeElements {
-                weight: vec![1.0; n],
-                radius_m: element_rho_m,
-                twist_rad: element_twist,
-                lift: element_lift,
-            },
+            elements: BladeElements::new(element_rho_m, element_twist, element_lift, vec![1.0; n]),
             element_width_m: width,
             blade_spacing_sin_cos: (2.0 * PI / raw.blades as f64).sin_cos(),
         })
@@ -414,34 +409,34 @@ impl Rotor {
         let mut inertia_h = Matrix3::zeros();
         let (mut thrust, mut c_s, mut c_c) = (0.0, 0.0, 0.0);
 
+        // Each blade's azimuth and flap (sine and cosine) and the air velocity along it.
         let (sin_step, cos_step) = self.blade_spacing_sin_cos;
+        let mut azimuth = [(0.0, 0.0); MAX_BLADES];
+        let mut flap = [(0.0, 0.0); MAX_BLADES];
+        let mut flows = [BladeFlow::default(); MAX_BLADES];
         let (mut sp, mut cp) = psi0.sin_cos();
         for k in 0..nb {
             if k > 0 {
                 // The next blade's azimuth, ψ_k = ψ_{k−1} + 2π/Nb.
                 (sp, cp) = (sp * cos_step + cp * sin_step, cp * cos_step - sp * sin_step);
             }
-            let beta = input.flap[k];
-            let beta_dot = input.flap_rate[k];
-            let (sb, cb) = beta.sin_cos();
-            let e_r = Vector3::new(-cp, s * sp, 0.0);
-            let e_t = Vector3::new(sp, s * cp, 0.0); // direction of motion, = ∂e_r/∂ψ
-            let e_s = e_r * cb - z_h * sb;
-            let e_n = -e_r * sb - z_h * cb;
+            let (sb, cb) = input.flap[k].sin_cos();
+            (azimuth[k], flap[k]) = ((sp, cp), (sb, cb));
+            let BladeAxes { e_r, e_t, e_s, e_n } = BladeAxes::new(s, azimuth[k], flap[k]);
             let h = e_r * e;
 
             // Affine element velocity relative to the air: V(ρ) = A + ρ B.
             let h1 = l1s * sp + l1c * cp;
             let a_vec = v_hub_h + omega_h.cross(&h) + e_t * (omega * e)
                 - z_h * (k_ground * (l0 + e * h1 / r) * omega_r);
-            let b_vec = omega_h.cross(&e_s) + e_t * (omega * cb) + e_n * beta_dot
+            let b_vec = omega_h.cross(&e_s) + e_t * (omega * cb) + e_n * input.flap_rate[k]
                 - z_h * (k_ground * cb * h1 * omega);
             let (at, an) = (a_vec.dot(&e_t), a_vec.dot(&e_n));
             let (bt, bn) = (b_vec.dot(&e_t), b_vec.dot(&e_n));
             let cyclic = -s * input.a1_rad * cp - input.b1_rad * sp;
             let pitch_base = input.theta0_rad + cyclic;
 
-            let flow = BladeFlow {
+            flows[k] = BladeFlow {
                 along_m_s: at,
                 along_per_m: bt,
                 normal_m_s: an,
@@ -450,17 +445,32 @@ impl Rotor {
                 inv_sound_s_m: inv_sound,
                 scale: half_rho_c_dr,
             };
-            let (mut sft, mut sfn, mut srft, mut srfn, mut st_r) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            let radius = &self.elements.radius_m;
-            blade_element::section_forces(&self.aerofoil, &self.elements, &flow, |j, ft, fn_| {
-                let rho = radius[j];
-                sft += ft;
-                sfn += fn_;
-                srft += rho * ft;
-                srfn += rho * fn_;
-                // Thrust of the element times its radius in the disc plane.
-                st_r += fn_ * cb * (e + rho * cb);
-            });
+        }
+        // Per blade, the sums over its elements of F_T, F_N, ρ F_T, ρ F_N and of the element's
+        // thrust times its radius in the disc plane.
+        let mut sums = [[0.0; 5]; MAX_BLADES];
+        let radius = self.elements.radius_m();
+        blade_element::section_forces(
+            &self.aerofoil,
+            &self.elements,
+            &flows[..nb],
+            |k, j, ft, fn_| {
+                let (rho, cb, sum) = (radius[j], flap[k].1, &mut sums[k]);
+                sum[0] += ft;
+                sum[1] += fn_;
+                sum[2] += rho * ft;
+                sum[3] += rho * fn_;
+                sum[4] += fn_ * cb * (e + rho * cb);
+            },
+        );
+
+        for k in 0..nb {
+            let ((sp, cp), (sb, cb)) = (azimuth[k], flap[k]);
+            let BladeAxes { e_r, e_t, e_s, e_n } = BladeAxes::new(s, azimuth[k], flap[k]);
+            let h = e_r * e;
+            let beta = input.flap[k];
+            let beta_dot = input.flap_rate[k];
+            let [sft, sfn, srft, srfn, st_r] = sums[k];
             let f_blade = e_t * sft + e_n * sfn;
             force_h += f_blade;
             moment_hub_h += h.cross(&f_blade) + e_s.cross(&(e_t * srft + e_n * srfn));
@@ -553,6 +563,31 @@ impl Rotor {
             b1s += 2.0 * b * psi.sin() / nb;
         }
         (b0, b1c, b1s)
+    }
+}
+
+/// A blade's unit vectors in the hub frame at azimuth ψ and flap β: e_r radial in the disc
+/// plane, e_t the direction of motion (∂e_r/∂ψ), e_s along the flapped blade and e_n normal
+/// to it.
+struct BladeAxes {
+    e_r: Vector3<f64>,
+    e_t: Vector3<f64>,
+    e_s: Vector3<f64>,
+    e_n: Vector3<f64>,
+}
+
+impl BladeAxes {
+    /// The axes of a rotor of rotation sense `s` (±1) from (sin ψ, cos ψ) and (sin β, cos β).
+    #[inline(always)]
+    fn new(s: f64, (sp, cp): (f64, f64), (sb, cb): (f64, f64)) -> Self {
+        let z_h = Vector3::z();
+        let e_r = Vector3::new(-cp, s * sp, 0.0);
+        Self {
+            e_r,
+            e_t: Vector3::new(sp, s * cp, 0.0),
+            e_s: e_r * cb - z_h * sb,
+            e_n: -e_r * sb - z_h * cb,
+        }
     }
 }
 

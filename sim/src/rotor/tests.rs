@@ -321,12 +321,12 @@ fn tip_loss_removes_lift_outboard_of_b_r() {
     raw.tip_loss_factor = 0.97;
     let r = Rotor::from_raw("rotor[0]", &raw, aerofoil(0.009)).unwrap();
     // Elements 0.4 m wide from 1 m: the last spans 4.6–5.0 m and lifts inboard of 4.85 m only.
-    let lifting_span: f64 = r.elements.lift.iter().sum::<f64>() * r.element_width_m;
+    let lifting_span: f64 = r.elements.lift().iter().sum::<f64>() * r.element_width_m;
     assert_relative_eq!(lifting_span, 0.97 * 5.0 - 1.0, max_relative = 1e-12);
-    assert_relative_eq!(r.elements.lift[9], 0.625, max_relative = 1e-12);
+    assert_relative_eq!(r.elements.lift()[9], 0.625, max_relative = 1e-12);
     raw.tip_loss_factor = 1.0;
     let r = Rotor::from_raw("rotor[0]", &raw, aerofoil(0.009)).unwrap();
-    assert!(r.elements.lift.iter().all(|&f| (f - 1.0).abs() < 1e-12));
+    assert!(r.elements.lift().iter().all(|&f| (f - 1.0).abs() < 1e-12));
 }
 
 #[test]
