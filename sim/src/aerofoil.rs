@@ -101,30 +101,35 @@ pub struct Aerofoil {
     cells: Arc<[Cell]>,
 }
 
-/// One cell of the stored grid, α_i…α_(i+1) × M_j…M_(j+1): CL and CD at its corners
-/// (α_i, M_j), (α_i, M_(j+1)), (α_(i+1), M_j), (α_(i+1), M_(j+1)), in one cache line.
+/// One cell of the stored grid, α_i…α_(i+1) × M_j…M_(j+1), in one cache line: CL and CD at its
+/// corners, `(CL, CD)(α_i), (CL, CD)(α_(i+1))` at M_j in `mach_lo` and the same at M_(j+1) in
+/// `mach_hi`, so that one interpolation in Mach gives both coefficients on both α edges at
+/// once (four lanes).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 pub struct Cell {
-    pub cl: [f64; 4],
-    pub cd: [f64; 4],
+    mach_lo: [f64; 4],
+    mach_hi: [f64; 4],
 }
 
 impl Cell {
-    /// (CL, CD) at the fractions `ta` across the cell in α and `tm` in Mach (each in [0, 1]).
+    /// The cell from (CL, CD) at its corners (α_i, M_j), (α_i, M_(j+1)), (α_(i+1), M_j),
+    /// (α_(i+1), M_(j+1)).
+    fn new([c00, c01, c10, c11]: [(f64, f64); 4]) -> Self {
+        Self {
+            mach_lo: [c00.0, c00.1, c10.0, c10.1],
+            mach_hi: [c01.0, c01.1, c11.0, c11.1],
+        }
+    }
+
+    /// (CL, CD) at the fractions `ta` across the cell in α and `tm` in Mach (each in [0, 1]):
+    /// bilinear, along Mach on both α edges, then along α.
     #[inline(always)]
     pub fn interpolate(&self, ta: f64, tm: f64) -> (f64, f64) {
-        (bilinear(&self.cl, ta, tm), bilinear(&self.cd, ta, tm))
+        let (lo, hi) = (&self.mach_lo, &self.mach_hi);
+        let e: [f64; 4] = std::array::from_fn(|k| lo[k] + tm * (hi[k] - lo[k]));
+        (e[0] + ta * (e[2] - e[0]), e[1] + ta * (e[3] - e[1]))
     }
-}
-
-/// Bilinear interpolation between corners `c` (in [`Cell`]'s order): along Mach on both α
-/// edges, then along α.
-#[inline(always)]
-fn bilinear(c: &[f64; 4], ta: f64, tm: f64) -> f64 {
-    let lo = c[0] + tm * (c[1] - c[0]);
-    let hi = c[2] + tm * (c[3] - c[2]);
-    lo + ta * (hi - lo)
 }
 
 impl Aerofoil {
@@ -209,11 +214,12 @@ impl Aerofoil {
         let mut cells = Vec::with_capacity((ALPHA_POINTS - 1) * (MACH_POINTS - 1));
         for i in 0..ALPHA_POINTS - 1 {
             for j in 0..MACH_POINTS - 1 {
-                let c = [at(i, j), at(i, j + 1), at(i + 1, j), at(i + 1, j + 1)];
-                cells.push(Cell {
-                    cl: c.map(|(cl, _)| cl),
-                    cd: c.map(|(_, cd)| cd),
-                });
+                cells.push(Cell::new([
+                    at(i, j),
+                    at(i, j + 1),
+                    at(i + 1, j),
+                    at(i + 1, j + 1),
+                ]));
             }
         }
         Self {
@@ -386,10 +392,12 @@ mod tests {
                     node(i + 1, j),
                     node(i + 1, j + 1),
                 ];
-                let want = (
-                    bilinear(&c.map(|v| v.0), ta, tm),
-                    bilinear(&c.map(|v| v.1), ta, tm),
-                );
+                let bilinear = |c: [f64; 4]| {
+                    let lo = c[0] + tm * (c[1] - c[0]);
+                    let hi = c[2] + tm * (c[3] - c[2]);
+                    lo + ta * (hi - lo)
+                };
+                let want = (bilinear(c.map(|v| v.0)), bilinear(c.map(|v| v.1)));
                 assert_eq!(f.coefficients(alpha, mach), want, "α {alpha}, M {mach}");
             }
         }

@@ -117,13 +117,14 @@ pub struct BladeFlow {
 
 /// Every element's force along the direction of motion F_T and along the blade normal F_N
 /// (N; see the module docs) for each of several blades (rows) over the same elements, one
-/// [`BladeFlow`] each: handed to `sink(row, j, F_T, F_N)` blade by blade and in element order
-/// within each, so the caller sums them in the order it always has.
+/// [`BladeFlow`] each: handed to `sink(row, start, F_T, F_N)` blade by blade, in runs of
+/// consecutive elements (from element `start`, one slice entry each) in element order, so the
+/// caller sums them in the order it always has.
 pub fn section_forces(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
     flows: &[BladeFlow],
-    sink: impl FnMut(usize, usize, f64, f64),
+    sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
@@ -139,7 +140,7 @@ fn section_forces_portable(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
     flows: &[BladeFlow],
-    sink: impl FnMut(usize, usize, f64, f64),
+    sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     kernel(aerofoil, elements, flows, sink);
 }
@@ -151,7 +152,7 @@ fn section_forces_avx2(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
     flows: &[BladeFlow],
-    sink: impl FnMut(usize, usize, f64, f64),
+    sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     kernel(aerofoil, elements, flows, sink);
 }
@@ -177,7 +178,7 @@ fn kernel(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
     flows: &[BladeFlow],
-    mut sink: impl FnMut(usize, usize, f64, f64),
+    mut sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     let n = elements.len();
     let mut scratch = Scratch {
@@ -212,7 +213,12 @@ fn kernel(
                 flow,
                 &mut scratch,
                 end - start,
-                |j, ft, fn_| sink(row, start + j, ft, fn_),
+            );
+            sink(
+                row,
+                start,
+                &scratch.ft[..end - start],
+                &scratch.fn_[..end - start],
             );
             start = end;
         }
@@ -220,7 +226,8 @@ fn kernel(
 }
 
 /// One chunk of at most [`CHUNK`] elements: their radii, twists, lift fractions and weights,
-/// padded to whole groups of [`LANES`], of which the first `n` are real elements.
+/// padded to whole groups of [`LANES`], of which the first `n` are real elements; their
+/// forces are left in the scratch's `ft` and `fn_`.
 #[inline(always)]
 fn chunk(
     aerofoil: &Aerofoil,
@@ -228,7 +235,6 @@ fn chunk(
     flow: &BladeFlow,
     scratch: &mut Scratch,
     n: usize,
-    mut sink: impl FnMut(usize, f64, f64),
 ) {
     // Every slice of the lane passes has the same whole number of groups, so that they run
     // without bounds checks and without a scalar remainder.
@@ -295,9 +301,6 @@ fn chunk(
         let q = flow.scale * w[j] * weight[j];
         ft[j] = -q * (l * up[j] + cd[j] * ut[j]);
         fn_[j] = q * (l * ut[j] - cd[j] * up[j]);
-    }
-    for j in 0..n {
-        sink(j, ft[j], fn_[j]);
     }
 }
 
@@ -367,12 +370,13 @@ mod tests {
     fn forces(
         el: &BladeElements,
         flows: &[BladeFlow],
-        run: impl FnOnce(&mut dyn FnMut(usize, usize, f64, f64)),
+        run: impl FnOnce(&mut dyn FnMut(usize, usize, &[f64], &[f64])),
     ) -> Vec<(f64, f64)> {
         let mut out = Vec::new();
-        run(&mut |row, j, t, p| {
-            assert_eq!(row * el.len() + j, out.len(), "out of order");
-            out.push((t, p));
+        run(&mut |row, start, t, p| {
+            assert_eq!(row * el.len() + start, out.len(), "out of order");
+            assert_eq!(t.len(), p.len());
+            out.extend(t.iter().copied().zip(p.iter().copied()));
         });
         assert_eq!(out.len(), flows.len() * el.len());
         out

@@ -374,12 +374,15 @@ impl Propeller {
             &self.aerofoil,
             &self.elements,
             &flows[..self.stations.len()],
-            |k, j, d_tangential, d_thrust| {
-                let (r, sum) = (radius[j], &mut sums[k]);
-                sum[0] += d_thrust;
-                sum[1] += d_tangential;
-                sum[2] += r * d_thrust;
-                torque_sum -= r * d_tangential;
+            |k, start, d_tangential, d_thrust| {
+                let mut sum = sums[k];
+                for ((&r, &ft), &fn_) in radius[start..].iter().zip(d_tangential).zip(d_thrust) {
+                    sum[0] += fn_;
+                    sum[1] += ft;
+                    sum[2] += r * fn_;
+                    torque_sum -= r * ft;
+                }
+                sums[k] = sum;
             },
         );
         for (st, &[t, f, rt]) in self.stations.iter().zip(&sums) {

@@ -454,13 +454,16 @@ impl Rotor {
             &self.aerofoil,
             &self.elements,
             &flows[..nb],
-            |k, j, ft, fn_| {
-                let (rho, cb, sum) = (radius[j], flap[k].1, &mut sums[k]);
-                sum[0] += ft;
-                sum[1] += fn_;
-                sum[2] += rho * ft;
-                sum[3] += rho * fn_;
-                sum[4] += fn_ * cb * (e + rho * cb);
+            |k, start, ft, fn_| {
+                let (cb, mut sum) = (flap[k].1, sums[k]);
+                for ((&rho, &ft), &fn_) in radius[start..].iter().zip(ft).zip(fn_) {
+                    sum[0] += ft;
+                    sum[1] += fn_;
+                    sum[2] += rho * ft;
+                    sum[3] += rho * fn_;
+                    sum[4] += fn_ * cb * (e + rho * cb);
+                }
+                sums[k] = sum;
             },
         );
 
