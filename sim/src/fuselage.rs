@@ -52,7 +52,6 @@
 //! ```
 
 use crate::loads::{AirData, Loads};
-use crate::rotor_wash;
 use crate::surfaces::full_circle_axis;
 use crate::table::Table1;
 use crate::validate::{self, ConfigError};
@@ -95,6 +94,8 @@ pub struct Fuselage {
     pub reference_point_body: Vector3<f64>,
     pub download_area_m2: f64,
     pub rotor_wash_factor: f64,
+    /// Tables in α (drag, lift, pitch moment) and in β (side force, yaw and roll moments), each
+    /// set on one set of breakpoints, so that a lookup locates α and β once.
     drag_area: Table1,
     lift_area: Table1,
     pitch_moment: Table1,
@@ -182,12 +183,15 @@ impl Fuselage {
             alpha_rad = vel_body.z.atan2(vel_body.x);
             beta_rad = (vel_body.y / speed).clamp(-1.0, 1.0).asin();
             let q = 0.5 * air.density_kg_m3 * speed_sq;
-            let drag = self.drag_area.lookup(alpha_rad);
-            let lift = self.lift_area.lookup(alpha_rad);
-            let pitch = self.pitch_moment.lookup(alpha_rad);
-            let side = self.side_area.lookup(beta_rad);
-            let yaw = self.yaw_moment.lookup(beta_rad);
-            let roll = self.roll_moment.lookup(beta_rad);
+            // The α tables share their breakpoints, and so do the β tables.
+            let at_alpha = self.drag_area.position(alpha_rad);
+            let drag = self.drag_area.at_position(at_alpha);
+            let lift = self.lift_area.at_position(at_alpha);
+            let pitch = self.pitch_moment.at_position(at_alpha);
+            let at_beta = self.side_area.position(beta_rad);
+            let side = self.side_area.at_position(at_beta);
+            let yaw = self.yaw_moment.at_position(at_beta);
+            let roll = self.roll_moment.at_position(at_beta);
             clamped = drag.clamped
                 || lift.clamped
                 || pitch.clamped
@@ -202,7 +206,7 @@ impl Fuselage {
                     + Vector3::y() * side.value);
             moment_ref_body = q * Vector3::new(roll.value, pitch.value, yaw.value);
         }
-        let wash_body = rotor_wash::wash_velocity_body(&air.wake, r, self.rotor_wash_factor);
+        let wash_body = air.wake.velocity_body(r, self.rotor_wash_factor);
         let wash_speed = wash_body.norm();
         let half_rho_area = 0.5 * air.density_kg_m3 * self.download_area_m2;
         force_body += wash_body * (half_rho_area * wash_speed);
@@ -223,6 +227,7 @@ impl Fuselage {
 mod tests {
     use super::*;
     use crate::loads::Wake;
+    use crate::rotor_wash::Wash;
     use approx::assert_relative_eq;
 
     const RHO: f64 = 1.225;
@@ -326,7 +331,7 @@ mod tests {
     #[test]
     fn hover_wash_gives_the_download() {
         let mut a = air(Vector3::zeros());
-        a.wake = hover_wake();
+        a.wake = Wash::new(hover_wake());
         let out = x3().loads(&a);
         let expected = 0.5 * RHO * (1.5f64 * 12.0).powi(2) * 6.0;
         assert_relative_eq!(out.download_n, expected, max_relative = 1e-12);
@@ -344,11 +349,11 @@ mod tests {
         let a = 3f64.to_radians();
         let dry = air(Vector3::new(30.0 * a.cos(), 0.0, 30.0 * a.sin()));
         let mut wet = dry;
-        wet.wake = Wake {
+        wet.wake = Wash::new(Wake {
             skew_rad: 40f64.to_radians(),
             induced_vel_m_s: 6.0,
             ..hover_wake()
-        };
+        });
         let d = fus.loads(&dry);
         let w = fus.loads(&wet);
         assert!(w.download_n > 0.0, "the wake reaches the fuselage");

@@ -1,6 +1,7 @@
 //! What every aerodynamic component receives (the local air data) and returns (force and
 //! moment about the centre of gravity, in body axes).
 
+use crate::rotor_wash::Wash;
 use nalgebra::Vector3;
 
 /// Force and moment of one component, in body (FRD) axes, moment about the CG.
@@ -50,8 +51,8 @@ pub struct AirData {
     pub vel_air_body: Vector3<f64>,
     /// Body angular rates p, q, r (rad/s).
     pub omega_body: Vector3<f64>,
-    /// The main rotor's wake, for the surfaces it washes.
-    pub wake: Wake,
+    /// The main rotor's wake, prepared for the surfaces it washes.
+    pub wake: Wash,
 }
 
 impl AirData {
@@ -89,7 +90,7 @@ impl AirData {
             sound_speed_m_s: 340.3,
             vel_air_body,
             omega_body,
-            wake: Wake::default(),
+            wake: Wash::default(),
         }
     }
 }

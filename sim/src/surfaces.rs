@@ -80,7 +80,6 @@
 
 use crate::angle::wrap_pi;
 use crate::loads::{AirData, Loads};
-use crate::rotor_wash;
 use crate::table::Table1;
 use crate::validate::{self, ConfigError};
 use nalgebra::Vector3;
@@ -249,12 +248,14 @@ pub struct Surface {
     pub position_body: Vector3<f64>,
     pub area_m2: f64,
     pub span_m: f64,
-    /// Rotation about body x (rad): 0 horizontal (lift up), π/2 vertical (lift right).
-    pub cant_rad: f64,
+    /// The lift-positive normal n̂ = (0, sin c, −cos c), body axes, of the cant c (the rotation
+    /// about body x: 0 horizontal, lift up; π/2 vertical, lift right).
+    normal_body: Vector3<f64>,
     pub incidence_rad: f64,
     pub control: Option<Control>,
     pub rotor_wash_factor: f64,
     pub dynamic_pressure_ratio: f64,
+    /// CL and CD over α, on the same breakpoints (a lookup locates α once).
     cl: Table1,
     cd: Table1,
 }
@@ -401,7 +402,10 @@ impl Surface {
             position_body,
             area_m2,
             span_m,
-            cant_rad,
+            normal_body: {
+                let (s, c) = cant_rad.sin_cos();
+                Vector3::new(0.0, s, -c)
+            },
             incidence_rad,
             control,
             rotor_wash_factor,
@@ -411,11 +415,10 @@ impl Surface {
         })
     }
 
-    /// The lift-positive normal n̂ = (0, sin c, −cos c), body axes.
+    /// The lift-positive normal n̂ = (0, sin c, −cos c), body axes, c the cant.
     #[inline]
     pub fn normal_body(&self) -> Vector3<f64> {
-        let (s, c) = self.cant_rad.sin_cos();
-        Vector3::new(0.0, s, -c)
+        self.normal_body
     }
 
     /// (CL, CD) at an effective angle of attack (any value, wrapped to ±π).
@@ -427,8 +430,9 @@ impl Surface {
     /// Force and moment about the CG at one instant; `controls` in the order of
     /// [`CONTROL_NAMES`] (rad).
     pub fn loads(&self, air: &AirData, controls: &[f64; 6]) -> SurfaceOutput {
-        let wash_body =
-            rotor_wash::wash_velocity_body(&air.wake, &self.position_body, self.rotor_wash_factor);
+        let wash_body = air
+            .wake
+            .velocity_body(&self.position_body, self.rotor_wash_factor);
         let vel_rel_body = air.point_vel_air_body(&self.position_body) - wash_body;
         let x_hat = Vector3::x();
         let n_hat = self.normal_body();
@@ -438,8 +442,10 @@ impl Surface {
             c.effectiveness * controls.get(c.input).copied().unwrap_or(0.0)
         });
         let alpha_rad = wrap_pi((-v_n).atan2(v_x) + self.incidence_rad + delta);
-        let cl = self.cl.lookup(alpha_rad);
-        let cd = self.cd.lookup(alpha_rad);
+        // CL and CD share their breakpoints.
+        let at_alpha = self.cl.position(alpha_rad);
+        let cl = self.cl.at_position(at_alpha);
+        let cd = self.cd.at_position(at_alpha);
         let clamped = cl.clamped || cd.clamped;
         let speed_sq = v_x * v_x + v_n * v_n;
         if !(speed_sq.is_finite() && speed_sq > MIN_SPEED_SQ) {
@@ -512,6 +518,7 @@ fn refuse_present(section: &str, kind: &str, keys: &[(&str, bool)]) -> Result<()
 mod tests {
     use super::*;
     use crate::loads::Wake;
+    use crate::rotor_wash::Wash;
     use approx::assert_relative_eq;
 
     const RHO: f64 = 1.225;
@@ -689,7 +696,7 @@ mod tests {
     fn wing_under_the_hover_wake_gets_a_download() {
         let wing = x3(0);
         let mut a = air(Vector3::zeros());
-        a.wake = Wake::x3_hover(0.0);
+        a.wake = Wash::new(Wake::x3_hover(0.0));
         let out = wing.loads(&a, &NO_CONTROLS);
         let f = out.loads.force_body;
         assert!(f.z > 0.0, "download: {f}");

@@ -73,6 +73,15 @@ pub struct Lookup {
     pub clamped: bool,
 }
 
+/// Where a value falls among a [`Table1`]'s breakpoints: the interval's lower index, the
+/// fraction across it and whether the value was clamped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Position {
+    i: usize,
+    f: f64,
+    clamped: bool,
+}
+
 /// A piecewise-linear function of one variable.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table1 {
@@ -97,7 +106,22 @@ impl Table1 {
     /// Interpolated value at `x`, clamped at the edges.
     #[inline]
     pub fn lookup(&self, x: f64) -> Lookup {
+        self.at_position(self.position(x))
+    }
+
+    /// Where `x` falls among the breakpoints, for [`Table1::at_position`] of this table and of
+    /// every other on the same breakpoints (one search for several tables of one variable).
+    #[inline]
+    pub fn position(&self, x: f64) -> Position {
         let (i, f, clamped) = self.x.locate(x);
+        Position { i, f, clamped }
+    }
+
+    /// The interpolated value at a position found by [`Table1::position`] on these
+    /// breakpoints (the value at `x` when the position is that of `x`).
+    #[inline]
+    pub fn at_position(&self, p: Position) -> Lookup {
+        let Position { i, f, clamped } = p;
         Lookup {
             value: self.y[i] + f * (self.y[i + 1] - self.y[i]),
             clamped,

@@ -30,10 +30,11 @@ use crate::controls::Controls;
 use crate::drivetrain::{DrivetrainOutput, DrivetrainState};
 use crate::fuselage::FuselageOutput;
 use crate::ground::{self, GroundContact};
-use crate::loads::{AirData, Loads, Wake};
+use crate::loads::{AirData, Loads};
 use crate::plant::{Environment, Plant, Schedule, TrimFailure};
 use crate::rigid_body::{self, RIGID_BODY_STATES, RigidBodyState, STANDARD_GRAVITY_M_S2};
 use crate::rotor::{MAX_ROTORS, RotorInput, RotorOutput};
+use crate::rotor_wash::Wash;
 use nalgebra::{Matrix6, Vector3, Vector6};
 
 mod report;
@@ -278,7 +279,7 @@ impl NonlinearPlant {
             sound_speed_m_s: atm.sound_speed_m_s,
             vel_air_body,
             omega_body: rb.omega_body,
-            wake: Wake::default(),
+            wake: Wash::default(),
         };
 
         let mut first_moment = self.airframe_first_moment_body;
@@ -317,7 +318,7 @@ impl NonlinearPlant {
                 rhs += b * (out.flap_inertia_kg_m2 * out.flap_free[k]);
             }
         }
-        air.wake = rotor_out[0].wake;
+        air.wake = Wash::new(rotor_out[0].wake);
 
         // Propellers.
         for (i, (prop, &ix)) in ac.propellers.iter().zip(&lay.propellers).enumerate() {
