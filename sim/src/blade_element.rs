@@ -116,33 +116,33 @@ pub struct BladeFlow {
 }
 
 /// Every element's force along the direction of motion F_T and along the blade normal F_N
-/// (N; see the module docs) for each of several blades (rows) over the same elements, one
-/// [`BladeFlow`] each: handed to `sink(row, start, F_T, F_N)` blade by blade, in runs of
+/// (N; see the module docs) for each of `rows` blades over the same elements, blade `row` in
+/// the flow `flow(row)`: handed to `sink(row, start, F_T, F_N)` blade by blade, in runs of
 /// consecutive elements (from element `start`, one slice entry each) in element order, so the
 /// caller sums them in the order it always has.
 pub fn section_forces(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flows: &[BladeFlow],
+    (rows, flow): (usize, impl Fn(usize) -> BladeFlow),
     sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU has the features the copy was compiled for (checked just above).
-        unsafe { section_forces_avx2(aerofoil, elements, flows, sink) };
+        unsafe { section_forces_avx2(aerofoil, elements, (rows, flow), sink) };
         return;
     }
-    section_forces_portable(aerofoil, elements, flows, sink);
+    section_forces_portable(aerofoil, elements, (rows, flow), sink);
 }
 
 /// The kernel compiled for any CPU of the target.
 fn section_forces_portable(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flows: &[BladeFlow],
+    rows: (usize, impl Fn(usize) -> BladeFlow),
     sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
-    kernel(aerofoil, elements, flows, sink);
+    kernel(aerofoil, elements, rows, sink);
 }
 
 /// The kernel compiled with AVX2 and FMA (four lanes of f64).
@@ -151,10 +151,10 @@ fn section_forces_portable(
 fn section_forces_avx2(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flows: &[BladeFlow],
+    rows: (usize, impl Fn(usize) -> BladeFlow),
     sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
-    kernel(aerofoil, elements, flows, sink);
+    kernel(aerofoil, elements, rows, sink);
 }
 
 /// The lane passes' arrays, one entry per element of a chunk.
@@ -177,7 +177,7 @@ struct Scratch {
 fn kernel(
     aerofoil: &Aerofoil,
     elements: &BladeElements,
-    flows: &[BladeFlow],
+    (rows, flow): (usize, impl Fn(usize) -> BladeFlow),
     mut sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     let n = elements.len();
@@ -195,7 +195,8 @@ fn kernel(
         ft: [0.0; CHUNK],
         fn_: [0.0; CHUNK],
     };
-    for (row, flow) in flows.iter().enumerate() {
+    for row in 0..rows {
+        let flow = flow(row);
         let mut start = 0;
         while start < n {
             let end = (start + CHUNK).min(n);
@@ -210,7 +211,7 @@ fn kernel(
                     &elements.lift[lanes.clone()],
                     &elements.weight[lanes],
                 ],
-                flow,
+                &flow,
                 &mut scratch,
                 end - start,
             );
@@ -390,7 +391,9 @@ mod tests {
         let fl = flows();
         for el in blades() {
             let n = el.len();
-            let got = forces(&el, &fl, |s| section_forces(&foil, &el, &fl, s));
+            let got = forces(&el, &fl, |s| {
+                section_forces(&foil, &el, (fl.len(), |k| fl[k]), s)
+            });
             for (row, f) in fl.iter().enumerate() {
                 for j in 0..n {
                     let (ft, fn_) = got[row * n + j];
@@ -417,7 +420,9 @@ mod tests {
         let fl = flows();
         for el in blades() {
             let n = el.len();
-            let all = forces(&el, &fl, |s| section_forces(&foil, &el, &fl, s));
+            let all = forces(&el, &fl, |s| {
+                section_forces(&foil, &el, (fl.len(), |k| fl[k]), s)
+            });
             for j in 0..n {
                 let one = BladeElements::new(
                     vec![el.radius_m()[j]],
@@ -425,7 +430,9 @@ mod tests {
                     vec![el.lift()[j]],
                     vec![el.weight()[j]],
                 );
-                let alone = forces(&one, &fl, |s| section_forces(&foil, &one, &fl, s));
+                let alone = forces(&one, &fl, |s| {
+                    section_forces(&foil, &one, (fl.len(), |k| fl[k]), s)
+                });
                 for (row, f) in alone.iter().enumerate() {
                     assert_eq!(f, &all[row * n + j], "row {row}, element {j} of {n}");
                 }
@@ -444,13 +451,17 @@ mod tests {
         let vector = false;
         let mut worst: f64 = 0.0;
         for el in blades() {
-            let portable = forces(&el, &fl, |s| section_forces_portable(&foil, &el, &fl, s));
-            let dispatched = forces(&el, &fl, |s| section_forces(&foil, &el, &fl, s));
+            let portable = forces(&el, &fl, |s| {
+                section_forces_portable(&foil, &el, (fl.len(), |k| fl[k]), s)
+            });
+            let dispatched = forces(&el, &fl, |s| {
+                section_forces(&foil, &el, (fl.len(), |k| fl[k]), s)
+            });
             #[cfg(target_arch = "x86_64")]
             let dispatched = if vector {
                 // SAFETY: the features were detected above.
                 forces(&el, &fl, |s| unsafe {
-                    section_forces_avx2(&foil, &el, &fl, s)
+                    section_forces_avx2(&foil, &el, (fl.len(), |k| fl[k]), s)
                 })
             } else {
                 dispatched

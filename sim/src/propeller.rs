@@ -354,18 +354,6 @@ impl Propeller {
         let mut lever_moment_body = Vector3::zeros();
         let mut thrust_sum = 0.0;
         let mut torque_sum = 0.0;
-        let mut flows = [BladeFlow::default(); MAX_AZIMUTH_STATIONS];
-        for (st, flow) in self.stations.iter().zip(&mut flows) {
-            *flow = BladeFlow {
-                along_m_s: vel_hub_body.dot(&st.tangential_body),
-                along_per_m: spin,
-                normal_m_s: up_hub,
-                normal_per_m: air.omega_body.dot(&st.thrust_lever_body),
-                pitch_rad,
-                inv_sound_s_m: inv_a,
-                scale: half_rho,
-            };
-        }
         // Per station, the sums over the blade's elements of thrust, tangential force and
         // radius times thrust.
         let mut sums = [[0.0; 3]; MAX_AZIMUTH_STATIONS];
@@ -373,7 +361,18 @@ impl Propeller {
         blade_element::section_forces(
             &self.aerofoil,
             &self.elements,
-            &flows[..self.stations.len()],
+            (self.stations.len(), |k| {
+                let st = &self.stations[k];
+                BladeFlow {
+                    along_m_s: vel_hub_body.dot(&st.tangential_body),
+                    along_per_m: spin,
+                    normal_m_s: up_hub,
+                    normal_per_m: air.omega_body.dot(&st.thrust_lever_body),
+                    pitch_rad,
+                    inv_sound_s_m: inv_a,
+                    scale: half_rho,
+                }
+            }),
             |k, start, d_tangential, d_thrust| {
                 let mut sum = sums[k];
                 for ((&r, &ft), &fn_) in radius[start..].iter().zip(d_tangential).zip(d_thrust) {

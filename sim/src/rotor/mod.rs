@@ -453,7 +453,7 @@ impl Rotor {
         blade_element::section_forces(
             &self.aerofoil,
             &self.elements,
-            &flows[..nb],
+            (nb, |k| flows[k]),
             |k, start, ft, fn_| {
                 let (cb, mut sum) = (flap[k].1, sums[k]);
                 for ((&rho, &ft), &fn_) in radius[start..].iter().zip(ft).zip(fn_) {
