@@ -158,19 +158,16 @@ fn section_forces_avx2(
 }
 
 /// The lane passes' arrays, one entry per element of a chunk.
+#[derive(Default)]
 struct Scratch {
-    ut: [f64; CHUNK],
-    up: [f64; CHUNK],
-    w: [f64; CHUNK],
-    alpha: [f64; CHUNK],
-    mach: [f64; CHUNK],
+    /// UT, UP and W (m/s), α (rad) and Mach.
+    flow: [[f64; CHUNK]; 5],
+    /// The aerofoil cell.
     cell: [i32; CHUNK],
-    ta: [f64; CHUNK],
-    tm: [f64; CHUNK],
-    cl: [f64; CHUNK],
-    cd: [f64; CHUNK],
-    ft: [f64; CHUNK],
-    fn_: [f64; CHUNK],
+    /// The fractions across the cell in α and in Mach, CL and CD.
+    lookup: [[f64; CHUNK]; 4],
+    /// F_T and F_N (N).
+    force: [[f64; CHUNK]; 2],
 }
 
 #[inline(always)]
@@ -181,20 +178,7 @@ fn kernel(
     mut sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     let n = elements.len();
-    let mut scratch = Scratch {
-        ut: [0.0; CHUNK],
-        up: [0.0; CHUNK],
-        w: [0.0; CHUNK],
-        alpha: [0.0; CHUNK],
-        mach: [0.0; CHUNK],
-        cell: [0; CHUNK],
-        ta: [0.0; CHUNK],
-        tm: [0.0; CHUNK],
-        cl: [0.0; CHUNK],
-        cd: [0.0; CHUNK],
-        ft: [0.0; CHUNK],
-        fn_: [0.0; CHUNK],
-    };
+    let mut scratch = Scratch::default();
     for row in 0..rows {
         let flow = flow(row);
         let mut start = 0;
@@ -215,12 +199,8 @@ fn kernel(
                 &mut scratch,
                 end - start,
             );
-            sink(
-                row,
-                start,
-                &scratch.ft[..end - start],
-                &scratch.fn_[..end - start],
-            );
+            let [ft, fn_] = &scratch.force;
+            sink(row, start, &ft[..end - start], &fn_[..end - start]);
             start = end;
         }
     }
@@ -241,35 +221,10 @@ fn chunk(
     // without bounds checks and without a scalar remainder.
     let m = radius.len() / LANES * LANES;
     let (radius, twist, lift, weight) = (&radius[..m], &twist[..m], &lift[..m], &weight[..m]);
-    let Scratch {
-        ut,
-        up,
-        w,
-        alpha,
-        mach,
-        cell,
-        ta,
-        tm,
-        cl,
-        cd,
-        ft,
-        fn_,
-    } = scratch;
-    let (ut, up, w, alpha, mach) = (
-        &mut ut[..m],
-        &mut up[..m],
-        &mut w[..m],
-        &mut alpha[..m],
-        &mut mach[..m],
-    );
-    let (cell, ta, tm, cl, cd) = (
-        &mut cell[..m],
-        &mut ta[..m],
-        &mut tm[..m],
-        &mut cl[..m],
-        &mut cd[..m],
-    );
-    let (ft, fn_) = (&mut ft[..m], &mut fn_[..m]);
+    let [ut, up, w, alpha, mach] = scratch.flow.each_mut().map(|a| &mut a[..m]);
+    let [ta, tm, cl, cd] = scratch.lookup.each_mut().map(|a| &mut a[..m]);
+    let [ft, fn_] = scratch.force.each_mut().map(|a| &mut a[..m]);
+    let cell = &mut scratch.cell[..m];
     // Velocities, angle of attack and Mach, in lanes.
     for j in 0..m {
         let t = flow.along_m_s + radius[j] * flow.along_per_m;
@@ -383,17 +338,20 @@ mod tests {
         out
     }
 
+    /// Every row's forces from the dispatched kernel, one blade per flow of `fl`.
+    fn dispatched(foil: &Aerofoil, el: &BladeElements, fl: &[BladeFlow]) -> Vec<(f64, f64)> {
+        forces(el, fl, |s| {
+            section_forces(foil, el, (fl.len(), |k| fl[k]), s)
+        })
+    }
+
     #[test]
     fn each_element_is_the_section_at_its_own_flow() {
         // Independent of the kernel's passes: the library atan2 and the formulas element by
         // element (the fast atan2 is within 1e-8 rad of it).
-        let foil = section();
-        let fl = flows();
+        let (foil, fl) = (section(), flows());
         for el in blades() {
-            let n = el.len();
-            let got = forces(&el, &fl, |s| {
-                section_forces(&foil, &el, (fl.len(), |k| fl[k]), s)
-            });
+            let (n, got) = (el.len(), dispatched(&foil, &el, &fl));
             for (row, f) in fl.iter().enumerate() {
                 for j in 0..n {
                     let (ft, fn_) = got[row * n + j];
@@ -416,13 +374,9 @@ mod tests {
     #[test]
     fn an_element_does_not_depend_on_its_chunk_or_padding() {
         // Each element alone (one lane of a padded group) gives the same bits as in its blade.
-        let foil = section();
-        let fl = flows();
+        let (foil, fl) = (section(), flows());
         for el in blades() {
-            let n = el.len();
-            let all = forces(&el, &fl, |s| {
-                section_forces(&foil, &el, (fl.len(), |k| fl[k]), s)
-            });
+            let (n, all) = (el.len(), dispatched(&foil, &el, &fl));
             for j in 0..n {
                 let one = BladeElements::new(
                     vec![el.radius_m()[j]],
@@ -430,9 +384,7 @@ mod tests {
                     vec![el.lift()[j]],
                     vec![el.weight()[j]],
                 );
-                let alone = forces(&one, &fl, |s| {
-                    section_forces(&foil, &one, (fl.len(), |k| fl[k]), s)
-                });
+                let alone = dispatched(&foil, &one, &fl);
                 for (row, f) in alone.iter().enumerate() {
                     assert_eq!(f, &all[row * n + j], "row {row}, element {j} of {n}");
                 }
@@ -442,8 +394,7 @@ mod tests {
 
     #[test]
     fn both_compiled_copies_agree() {
-        let foil = section();
-        let fl = flows();
+        let (foil, fl) = (section(), flows());
         #[cfg(target_arch = "x86_64")]
         let vector = std::arch::is_x86_feature_detected!("avx2")
             && std::arch::is_x86_feature_detected!("fma");
@@ -454,9 +405,7 @@ mod tests {
             let portable = forces(&el, &fl, |s| {
                 section_forces_portable(&foil, &el, (fl.len(), |k| fl[k]), s)
             });
-            let dispatched = forces(&el, &fl, |s| {
-                section_forces(&foil, &el, (fl.len(), |k| fl[k]), s)
-            });
+            let dispatched = dispatched(&foil, &el, &fl);
             #[cfg(target_arch = "x86_64")]
             let dispatched = if vector {
                 // SAFETY: the features were detected above.
