@@ -84,6 +84,33 @@ fn default_true() -> bool {
     true
 }
 
+/// A parametric section named `name` for tests ([`RawAerofoil::Parametric`]): lift slope a0
+/// (1/rad), CLmax, δ0, δ2 and M_dd as given, CDmax 2, the default stall blend, Prandtl–Glauert
+/// as given.
+#[cfg(test)]
+pub(crate) fn test_section(
+    name: &str,
+    lift_slope_per_rad: f64,
+    cl_max: f64,
+    cd0: f64,
+    cd_cl2: f64,
+    mach_drag_divergence: f64,
+    prandtl_glauert: bool,
+) -> Aerofoil {
+    let raw = RawAerofoil::Parametric {
+        name: name.into(),
+        lift_slope_per_rad,
+        cl_max,
+        cd0,
+        cd_cl2,
+        cd_max: 2.0,
+        mach_drag_divergence,
+        stall_blend_deg: default_blend_deg(),
+        prandtl_glauert,
+    };
+    Aerofoil::from_raw("aerofoil[0]", &raw).expect("a valid test section")
+}
+
 impl RawAerofoil {
     /// The aerofoil's name, by which rotors, propellers and surfaces refer to it.
     pub fn name(&self) -> &str {
@@ -320,20 +347,7 @@ mod tests {
     use approx::assert_relative_eq;
 
     fn naca0012() -> Aerofoil {
-        let raw: RawAerofoil = toml::from_str(
-            r#"
-            kind = "parametric"
-            name = "test"
-            lift_slope_per_rad = 5.73
-            cl_max = 1.2
-            cd0 = 0.008
-            cd_cl2 = 0.0
-            cd_max = 2.0
-            mach_drag_divergence = 0.8
-            "#,
-        )
-        .unwrap();
-        Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
+        test_section("test", 5.73, 1.2, 0.008, 0.0, 0.8, true)
     }
 
     #[test]
@@ -443,21 +457,7 @@ mod tests {
 
     #[test]
     fn prandtl_glauert_can_be_switched_off() {
-        let raw: RawAerofoil = toml::from_str(
-            r#"
-            kind = "parametric"
-            name = "effective"
-            lift_slope_per_rad = 6.0
-            cl_max = 1.2
-            cd0 = 0.008
-            cd_cl2 = 0.0
-            cd_max = 2.0
-            mach_drag_divergence = 0.8
-            prandtl_glauert = false
-            "#,
-        )
-        .unwrap();
-        let f = Aerofoil::from_raw("aerofoil[0]", &raw).unwrap();
+        let f = test_section("effective", 6.0, 1.2, 0.008, 0.0, 0.8, false);
         let a = 4f64.to_radians();
         assert_relative_eq!(f.coefficients(a, 0.6).0, 6.0 * a, max_relative = 1e-9);
     }

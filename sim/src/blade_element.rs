@@ -263,23 +263,10 @@ fn chunk(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::aerofoil::RawAerofoil;
+    use crate::aerofoil::test_section;
 
     fn section() -> Aerofoil {
-        let raw: RawAerofoil = toml::from_str(
-            r#"
-            kind = "parametric"
-            name = "test"
-            lift_slope_per_rad = 5.73
-            cl_max = 1.4
-            cd0 = 0.008
-            cd_cl2 = 0.4
-            cd_max = 2.0
-            mach_drag_divergence = 0.78
-            "#,
-        )
-        .unwrap();
-        Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
+        test_section("test", 5.73, 1.4, 0.008, 0.4, 0.78, true)
     }
 
     /// Elements with tip loss and uneven weights: 37 (two chunks and a padded one) and 6 (one

@@ -498,7 +498,6 @@ impl Propeller {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::aerofoil::RawAerofoil;
     use crate::fastmath;
     use crate::vortex_ring::*;
     use approx::assert_relative_eq;
@@ -509,20 +508,7 @@ mod tests {
     const CD0: f64 = 0.009;
 
     fn section() -> Aerofoil {
-        let raw: RawAerofoil = toml::from_str(
-            r#"
-            kind = "parametric"
-            name = "prop_section"
-            lift_slope_per_rad = 5.9
-            cl_max = 1.3
-            cd0 = 0.009
-            cd_cl2 = 0.0
-            cd_max = 2.0
-            mach_drag_divergence = 1.0
-            "#,
-        )
-        .unwrap();
-        Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
+        crate::aerofoil::test_section("prop_section", 5.9, 1.3, CD0, 0.0, 1.0, true)
     }
 
     const LEFT: &str = r#"

@@ -2,27 +2,13 @@
 //! profile power, and the disc's response to steady body rates in hover.
 
 use super::*;
-use crate::aerofoil::RawAerofoil;
 use approx::assert_relative_eq;
 
 const RHO: f64 = 1.225;
 const SOUND: f64 = 340.3;
 
 fn aerofoil(cd0: f64) -> Aerofoil {
-    let raw: RawAerofoil = toml::from_str(&format!(
-        r#"
-        kind = "parametric"
-        name = "test"
-        lift_slope_per_rad = 5.9
-        cl_max = 1.4
-        cd0 = {cd0}
-        cd_cl2 = 0.0
-        cd_max = 2.0
-        mach_drag_divergence = 0.95
-        "#
-    ))
-    .unwrap();
-    Aerofoil::from_raw("aerofoil[0]", &raw).unwrap()
+    crate::aerofoil::test_section("test", 5.9, 1.4, cd0, 0.0, 0.95, true)
 }
 
 /// The default aircraft's main rotor in the test's own aerofoil, at the shaft centre: 5 blades
