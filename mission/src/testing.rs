@@ -1,8 +1,8 @@
 //! Test code only: a kinematic stand-in for the real flight, so that the vehicle protocol and
 //! the SITL loop are tested without the plant and the SCAS. It moves a point mass straight at
 //! the goal with fixed speed limits; nothing of it is a flight model. Also the mission-item
-//! builders and the small mission every mission test starts from, and the vehicle
-//! configuration of the tests.
+//! builders and the small mission every mission test starts from, the vehicle configuration
+//! of the tests and their ground station's address.
 
 use crate::flight::{FlightSystem, Tunable};
 use crate::geo::{GeoOrigin, Geodetic};
