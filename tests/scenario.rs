@@ -218,7 +218,10 @@ fn the_failure_scenarios_respond_and_meet_their_criteria() {
         }
         // Every criterion of the issue but the autorotation's rotor speed is judged, and every
         // relaxation listed is one the file makes.
-        for (criterion, _) in &ISSUE_CRITERIA[1..] {
+        let judged_everywhere = ISSUE_CRITERIA
+            .iter()
+            .filter(|c| c.0 != "rotor_speed_min_fraction");
+        for (criterion, _) in judged_everywhere {
             assert!(
                 checks.iter().any(|c| c["name"] == *criterion),
                 "{name}: no {criterion}"

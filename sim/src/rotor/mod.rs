@@ -409,10 +409,12 @@ impl Rotor {
         let mut inertia_h = Matrix3::zeros();
         let (mut thrust, mut c_s, mut c_c) = (0.0, 0.0, 0.0);
 
-        // Each blade's azimuth and flap (sine and cosine) and the air velocity along it.
+        // Each blade's azimuth and flap (sine and cosine), its axes and the air velocity along
+        // it.
         let (sin_step, cos_step) = self.blade_spacing_sin_cos;
         let mut azimuth = [(0.0, 0.0); MAX_BLADES];
         let mut flap = [(0.0, 0.0); MAX_BLADES];
+        let mut axes = [BladeAxes::default(); MAX_BLADES];
         let mut flows = [BladeFlow::default(); MAX_BLADES];
         let (mut sp, mut cp) = psi0.sin_cos();
         for k in 0..nb {
@@ -422,7 +424,8 @@ impl Rotor {
             }
             let (sb, cb) = input.flap[k].sin_cos();
             (azimuth[k], flap[k]) = ((sp, cp), (sb, cb));
-            let BladeAxes { e_r, e_t, e_s, e_n } = BladeAxes::new(s, azimuth[k], flap[k]);
+            axes[k] = BladeAxes::new(s, azimuth[k], flap[k]);
+            let BladeAxes { e_r, e_t, e_s, e_n } = axes[k];
             let h = e_r * e;
 
             // Affine element velocity relative to the air: V(ρ) = A + ρ B.
@@ -469,7 +472,7 @@ impl Rotor {
 
         for k in 0..nb {
             let ((sp, cp), (sb, cb)) = (azimuth[k], flap[k]);
-            let BladeAxes { e_r, e_t, e_s, e_n } = BladeAxes::new(s, azimuth[k], flap[k]);
+            let BladeAxes { e_r, e_t, e_s, e_n } = axes[k];
             let h = e_r * e;
             let beta = input.flap[k];
             let beta_dot = input.flap_rate[k];
@@ -572,6 +575,7 @@ impl Rotor {
 /// A blade's unit vectors in the hub frame at azimuth ψ and flap β: e_r radial in the disc
 /// plane, e_t the direction of motion (∂e_r/∂ψ), e_s along the flapped blade and e_n normal
 /// to it.
+#[derive(Debug, Clone, Copy, Default)]
 struct BladeAxes {
     e_r: Vector3<f64>,
     e_t: Vector3<f64>,
