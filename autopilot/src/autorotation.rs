@@ -12,9 +12,14 @@
 //!   `glide_speed_m_s`; the flight path is what the power balance gives;
 //! - **flare** (below `flare_height_m`, or earlier when the ground is nearer than
 //!   `flare_time_s` at the present sink rate; down to the cushion): the speed target starts at
-//!   the forward speed of the flare's entry and falls at `flare_decel_m_s2` to
-//!   `touchdown_speed_m_s`, nose up: the aircraft's kinetic energy goes into the rotor and the
-//!   sink slows;
+//!   the forward speed of the flare's entry and falls to `touchdown_speed_m_s`, nose up: the
+//!   aircraft's kinetic energy goes into the rotor and the sink slows. It falls at
+//!   `flare_decel_m_s2` scaled by how much of the sink is still to be taken out before the
+//!   cushion: the deceleration of the sink that reaches `cushion_sink_m_s` at
+//!   `cushion_height_m`, (w² − w_c²) / (2 (h − h_c)), against `flare_sink_decel_m_s2`, the
+//!   ratio within 0…1 ([`AutorotationLimits::flare_decel_at`]). A flare that has already
+//!   stopped the sink high up eases off and keeps its speed for lower down instead of
+//!   ballooning;
 //! - **cushion** (below `cushion_height_m`): the collective rises to hold a touch-down sink of
 //!   `cushion_sink_m_s`, spending the rotor's energy (its speed may fall now);
 //! - on the gear: collective down (flat pitch), the landing detector of guidance disarms.
@@ -22,7 +27,7 @@
 //! The speed loop: a pitch-attitude offset from the SCAS's scheduled attitude, PI on the
 //! forward-speed error, clamped to `pitch_offset_max_deg` and slewed at no more than 20°/s. While
 //! the flare's speed target is still falling, the offset has a feed-forward of
-//! atan(`flare_decel_m_s2` / g), the tilt of a thrust equal to the weight that gives that
+//! atan(deceleration / g), the tilt of a thrust equal to the weight that gives that
 //! deceleration (2 m/s² → 11.5°), so that the flare's attitude is reached in the first second
 //! instead of waiting for a speed error to build. The SCAS is given the measured forward speed
 //! and climb rate as its references, so that its own speed and climb channels, whose actuators
@@ -37,6 +42,18 @@
 //! pitched to 26°. The deceleration trades the touch-down speed over the ground against the
 //! sink: 1.5 m/s² gave 18–24 m/s at 1.5–2.1 m/s vertical, 2.0 gives 16–22 m/s at
 //! 1.7–2.3 m/s, 2.5 gave 15–19 m/s at up to 2.8 m/s.
+//!
+//! Why the flare's deceleration follows the sink (turbulence seeds 0–15): at a fixed 2 m/s²,
+//! the seeds that reached the flare height sinking at only 8.5–10.4 m/s (a gust, the rotor
+//! speed up) stopped the sink at 9–13 m (seed 8: 0.3 m/s at 13 m, 29 m/s), then, their speed
+//! spent and the collective lowered by the rotor-speed loop as the rotor slowed (317 to
+//! 300 rpm), sank again to 3.4–6.5 m/s at the cushion height and touched down at 2.7–3.9 m/s
+//! (seeds 8, 10, 11, 12, 15). Scaled by the sink still to be stopped, with a full flare at a
+//! sink deceleration of 3 m/s² (that of seed 0's flare, 11.3 to 2.9 m/s over 20 m), they
+//! touch down at 1.7–2.4 m/s, the rotor never below 0.88; 2.5 m/s² there gave up to 2.9 m/s
+//! and 3.5–4 m/s² the same as 3; letting the deceleration rise to 1.5 times the nominal when
+//! the sink is late gave 2.8 m/s and a rotor at 0.82 on seed 4. A stronger cushion instead
+//! (twice its gain) left seed 8 at 3.4 m/s and took the hover's rotor speed to 0.67–0.70.
 //!
 //! Why the 8 m/s is out of reach, an energy estimate: below about 25 m/s the
 //! deceleration of a pitch attitude within 25° (about 3.5 m/s² at 22°, measured) no longer
@@ -81,8 +98,11 @@ pub struct AutorotationLimits {
     /// (s).
     pub flare_time_s: f64,
     /// Deceleration the flare's speed target falls at (m/s², along the heading over the
-    /// ground).
+    /// ground) while the sink still needs `flare_sink_decel_m_s2` or more to reach the cushion
+    /// at its sink; in proportion below that.
     pub flare_decel_m_s2: f64,
+    /// Deceleration of the sink (m/s², vertical) at which the flare decelerates fully.
+    pub flare_sink_decel_m_s2: f64,
     /// Height above the ground below which the collective cushions the touch-down (m).
     pub cushion_height_m: f64,
     /// The cushion starts earlier when the ground is nearer than this at the present sink
@@ -106,6 +126,7 @@ impl Default for AutorotationLimits {
             flare_height_m: 25.0,
             flare_time_s: 2.5,
             flare_decel_m_s2: 2.0,
+            flare_sink_decel_m_s2: 3.0,
             cushion_height_m: 6.0,
             cushion_time_s: 1.0,
             touchdown_speed_m_s: 5.0,
@@ -116,6 +137,23 @@ impl Default for AutorotationLimits {
     }
 }
 
+impl AutorotationLimits {
+    /// The deceleration the flare's speed target falls at (m/s²) at `height_m` above the
+    /// ground and a sink of `sink_m_s` (positive down): `flare_decel_m_s2` times the
+    /// deceleration of the sink that brings it to `cushion_sink_m_s` at `cushion_height_m`
+    /// over `flare_sink_decel_m_s2`, the ratio within 0…1 (none once the sink is down to the
+    /// cushion's, or the aircraft climbs).
+    pub fn flare_decel_at(&self, height_m: f64, sink_m_s: f64) -> f64 {
+        let to_go_m = (height_m - self.cushion_height_m).max(FLARE_TO_GO_MIN_M);
+        let needed_m_s2 =
+            (sink_m_s * sink_m_s.abs() - self.cushion_sink_m_s.powi(2)) / (2.0 * to_go_m);
+        self.flare_decel_m_s2 * (needed_m_s2 / self.flare_sink_decel_m_s2).clamp(0.0, 1.0)
+    }
+}
+
+/// The least height above the cushion's that the flare's sink deceleration is worked out
+/// over (m): near and below the cushion height the flare decelerates fully.
+const FLARE_TO_GO_MIN_M: f64 = 0.5;
 /// Speed loop: pitch offset per m/s of forward-speed excess (rad per m/s), proportional.
 const SPEED_KP_RAD_PER_M_S: f64 = 0.04;
 /// Speed loop: integral (rad per m).
@@ -190,11 +228,12 @@ impl Glide {
             Phase::Glide
         };
         let hv = state.heading_frame_velocity_m_s();
+        let decel = l.flare_decel_at(h, sink);
         let speed_target = match self.phase {
             Phase::Glide => l.glide_speed_m_s,
             Phase::Flare => {
                 let target = match self.flare_speed_m_s {
-                    Some(v) => v - l.flare_decel_m_s2 * dt_s,
+                    Some(v) => v - decel * dt_s,
                     None => hv.x,
                 }
                 .max(l.touchdown_speed_m_s);
@@ -212,7 +251,7 @@ impl Glide {
         .to_radians();
         // While the flare's target falls: the attitude of its deceleration, fed forward.
         let feed_forward = if self.phase == Phase::Flare && speed_target > l.touchdown_speed_m_s {
-            (l.flare_decel_m_s2 / sim::rigid_body::STANDARD_GRAVITY_M_S2).atan()
+            (decel / sim::rigid_body::STANDARD_GRAVITY_M_S2).atan()
         } else {
             0.0
         };
@@ -413,8 +452,10 @@ mod tests {
     #[test]
     fn the_flare_decelerates_at_its_rate_with_its_attitude_fed_forward() {
         let l = AutorotationLimits::default();
-        // Into the flare at 35 m/s, 20 m up, and staying at 35 m/s.
-        let s = state(35.0, 20.0, 30.0);
+        // Into the flare at 35 m/s, 20 m up, sinking at 11 m/s (a full flare), and staying
+        // at 35 m/s.
+        let mut s = state(35.0, 20.0, 30.0);
+        s.vel_ned_m_s.z = 11.0;
         let mut g = Glide::new(l, &s);
         let mut r = g.update(0.01, &s, None).1;
         for _ in 0..99 {
@@ -440,6 +481,31 @@ mod tests {
             "{}",
             r.pitch_offset_rad
         );
+    }
+
+    #[test]
+    fn the_flare_decelerates_by_the_sink_still_to_be_stopped() {
+        let l = AutorotationLimits::default();
+        // 25 m up at 11.4 m/s: (11.4² − 1.5²) / (2 × 19 m) = 3.36 m/s², beyond the full
+        // flare's 3 m/s²: the nominal deceleration.
+        assert_eq!(l.flare_decel_at(25.0, 11.4), l.flare_decel_m_s2);
+        // 13 m up at 4.5 m/s: (4.5² − 1.5²) / (2 × 7 m) = 1.286 m/s², 3/7 of the full flare's.
+        let d = l.flare_decel_at(13.0, 4.5);
+        assert!((d - l.flare_decel_m_s2 * 3.0 / 7.0).abs() < 1e-12, "{d}");
+        // Ballooning (sinking slower than the cushion's sink, or climbing): none.
+        assert_eq!(l.flare_decel_at(13.0, 1.0), 0.0);
+        assert_eq!(l.flare_decel_at(13.0, -1.0), 0.0);
+        // At and below the cushion height any sink above the cushion's decelerates fully.
+        assert_eq!(l.flare_decel_at(5.0, 3.0), l.flare_decel_m_s2);
+        // In the glide: a flare entered while ballooning holds its speed target.
+        let mut s = state(30.0, 13.0, 30.0);
+        s.vel_ned_m_s.z = 0.5;
+        let mut g = Glide::new(l, &s);
+        let mut r = g.update(0.01, &s, None).1;
+        for _ in 0..50 {
+            r = g.update(0.01, &s, None).1;
+        }
+        assert!(r.pitch_offset_rad.abs() < 1e-12, "{}", r.pitch_offset_rad);
     }
 
     #[test]
