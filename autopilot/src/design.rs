@@ -53,7 +53,8 @@ const LONGITUDINAL_INPUTS: [usize; 3] = [Controls::B1, Controls::THETA0, Control
 /// The method as written into the file.
 pub const METHOD: &str = "LQR per grid node on the coupled 9-state point model with first-order \
     actuators, the Pd/rudder yaw split and integrators of forward, lateral and climb speed and \
-    heading; Bryson's-rule weights; CARE by matrix sign function with Newton-Kleinman refinement";
+    heading; Bryson's-rule weights; without Pd, half of Pa's yaw moment; CARE by matrix sign \
+    function with Newton-Kleinman refinement";
 
 /// Why a gain design failed.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -282,8 +283,38 @@ fn bryson(max: &[f64]) -> Vec<f64> {
     max.iter().map(|m| 1.0 / (m * m)).collect()
 }
 
+/// The share of the mean propeller pitch's yaw moment (the ṙ row of B at Pa) that the LQR
+/// without Pd is designed with; its checks and the flight see all of it. Pa yaws the
+/// aircraft only through the differential pitch Pd: the node's trim has Pd at its nominal
+/// (8.7° in the hover), so the point model promises far more yaw from Pa than a Pd jammed at
+/// its cruise 1.1° gives, and a law designed with all of it held the rudder's yaw in the
+/// run-on with Pa: at 11.7 m/s (`jam_pd_40`, seed 9) Pa 16.8° pushed, the rotor tilted back
+/// to hold the speed and the pitch attitude reached 26–27°, beyond 25° on four of 16
+/// turbulence seeds. Designed with half, the rudder carries the yaw, its reserve stops the
+/// landing's deceleration at a faster run-on, and the 16 seeds fly within 12.7° of pitch,
+/// touching down at 0.5–2.4 m/s and 21–24.4 m/s over the ground; a quarter ran on faster,
+/// to 25.2 m/s, and three quarters pitched to 22.3°.
+const WITHOUT_PD_PA_YAW_FACTOR: f64 = 0.5;
+
+/// The model the LQR of a point is designed on: its [`DesignModel`], without Pd with
+/// [`WITHOUT_PD_PA_YAW_FACTOR`] of Pa's yaw moment.
+fn lqr_model(
+    a: &SMatrix<f64, STATES, STATES>,
+    b: &SMatrix<f64, STATES, INPUTS>,
+    x0: &SVector<f64, STATES>,
+    aircraft: &Aircraft,
+    lost: Option<usize>,
+) -> DesignModel {
+    let mut model = DesignModel::new(a, b, x0, aircraft, lost);
+    if lost == Some(Controls::PD) {
+        model.a[(PointState::R, STATES + Controls::PA)] *= WITHOUT_PD_PA_YAW_FACTOR;
+    }
+    model
+}
+
 /// The LQR of one node: feedback, integral and forward-acceleration gains (the node's trim is
-/// the LPV model's) for the actuators of `lost` ([`command_mix`]).
+/// the LPV model's) for the actuators of `lost` ([`command_mix`]); without Pd, designed with
+/// [`WITHOUT_PD_PA_YAW_FACTOR`] of Pa's yaw moment.
 fn design_node(
     n: &sim::lpv::Node,
     aircraft: &Aircraft,
@@ -292,7 +323,7 @@ fn design_node(
     lost: Option<usize>,
 ) -> Result<NodeLaw, DesignError> {
     let (a, b, x0) = (n.a, n.b, n.x0);
-    let model = DesignModel::new(&a, &b, &x0, aircraft, lost);
+    let model = lqr_model(&a, &b, &x0, aircraft, lost);
     let sol = care::solve(&model.a, &model.b, q, r).map_err(|source| DesignError::Care {
         airspeed_m_s: n.airspeed_m_s,
         rotor_speed_rad_s: n.rotor_speed_rad_s,
@@ -552,6 +583,34 @@ mod tests {
             assert_eq!(reallocation_weights(&nominal, lost), nominal);
         }
         assert_eq!(reallocation_weights(&nominal, Controls::DELTA_R), nominal);
+    }
+
+    /// Only the LQR without Pd sees less of Pa's yaw moment, and only that entry differs from
+    /// the design model its checks use.
+    #[test]
+    fn the_lqr_without_pd_is_designed_with_half_of_pa_yaw_moment() {
+        let aircraft = Aircraft::default_aircraft();
+        let a = SMatrix::<f64, STATES, STATES>::from_fn(|i, j| (i * STATES + j) as f64 * 0.01);
+        let b = SMatrix::<f64, STATES, INPUTS>::from_fn(|i, j| 1.0 + (i * INPUTS + j) as f64);
+        let mut x0 = SVector::<f64, STATES>::zeros();
+        x0[PointState::U] = 20.0;
+        let pa_yaw = (PointState::R, STATES + Controls::PA);
+        for lost in [
+            None,
+            Some(Controls::PD),
+            Some(Controls::DELTA_R),
+            Some(Controls::PA),
+        ] {
+            let full = DesignModel::new(&a, &b, &x0, &aircraft, lost);
+            let lqr = lqr_model(&a, &b, &x0, &aircraft, lost);
+            let mut expected = full.a.clone();
+            if lost == Some(Controls::PD) {
+                expected[pa_yaw] = WITHOUT_PD_PA_YAW_FACTOR * b[(PointState::R, Controls::PA)];
+                assert_ne!(lqr.a, full.a);
+            }
+            assert_eq!(lqr.a, expected, "{lost:?}");
+            assert_eq!(lqr.b, full.b);
+        }
     }
 
     #[test]
