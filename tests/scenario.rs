@@ -132,8 +132,8 @@ const ISSUE_CRITERIA: [(&str, f64); 5] = [
 /// - `engine_failure_60`: below about 25 m/s the deceleration a pitch attitude within 25°
 ///   gives no longer pays the rotor's power, and the deficit, paid from the rotor's 0.62 MJ
 ///   above 85 % of its speed and a sink of at most 2.5 m/s, is spent at about 13–14 m/s; the
-///   flare touches down at 19.5 m/s over the ground (2.1 m/s vertical, rotor speed never below
-///   0.93 of its reference, |pitch| at most 21.4°; 21.7 m/s in still air).
+///   flare touches down at 20.0 m/s over the ground (2.1 m/s vertical, rotor speed never below
+///   0.94 of its reference, |pitch| at most 20.9°; 21.7 m/s in still air).
 /// - `engine_failure_hover`: a 10 m hover is in the height-velocity diagram's avoid region;
 ///   the touch-down is 7.4 m/s vertical with the rotor down to 0.77 of its reference.
 /// - `jam_pa_40`: both propellers stuck at their 40 m/s pitch (15.5°) push with about half the
@@ -141,7 +141,7 @@ const ISSUE_CRITERIA: [(&str, f64); 5] = [
 ///   touch-down needs 28–29° nose-up and the deceleration peaks at 39.2°.
 /// - `jam_pd_40`: with Pd stuck at 1.1° (the hover needs 8.7°) yaw is the rudder's alone,
 ///   which needs airflow: the landing runs on at the speed where the rudder's reserve is
-///   spent, and touches down at 21.7 m/s over the ground (1.3 m/s vertical).
+///   spent, and touches down at 22.2 m/s over the ground (0.7 m/s vertical).
 /// - `jam_theta0_40`: with the collective stuck at 12.5° (the trim at 45 m/s; the hover needs
 ///   17.4°) there is no vertical landing: the run-on at the slowest speed whose held range
 ///   holds it touches down at 21.6 m/s over the ground (1.1 m/s vertical).
