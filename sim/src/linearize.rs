@@ -43,6 +43,7 @@ use crate::controls::Controls;
 use crate::drivetrain::DrivetrainState;
 use crate::lpv::STATES;
 use crate::nonlinear::NonlinearPlant;
+use crate::parallel;
 use crate::periodic::{self, PeriodicOptions};
 use crate::plant::{Environment, Plant};
 use crate::point_state::PointState;
@@ -291,9 +292,103 @@ pub enum LinearizeError {
     OutputLength { expected: usize, found: usize },
 }
 
+/// The perturbed points of central differences about (x0, u0), one step per state and per
+/// input, and the Jacobians A = ∂f/∂x, B = ∂f/∂u from the derivatives f(x, u) at them. The
+/// points are independent, to be evaluated in any order or in parallel; the Jacobians are
+/// assembled in the points' order, so that the result does not depend on how they were run.
+#[derive(Debug, Clone, Copy)]
+pub struct CentralDifferences<'a> {
+    pub x0: &'a [f64],
+    pub u0: &'a [f64],
+    pub x_step: &'a [f64],
+    pub u_step: &'a [f64],
+}
+
+impl CentralDifferences<'_> {
+    /// Number of perturbed points: two per state and per input.
+    pub fn len(&self) -> usize {
+        2 * (self.x0.len() + self.u0.len())
+    }
+
+    /// Whether there is nothing to perturb.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Which variable point `k` perturbs (`x[j]` or `u[j]`), its step and sign: points
+    /// 2j, 2j + 1 are x[j] + h, x[j] − h, then the inputs' likewise.
+    fn variable(&self, k: usize) -> (bool, usize, f64, f64) {
+        let (j, sign) = (k / 2, if k.is_multiple_of(2) { 1.0 } else { -1.0 });
+        let n = self.x0.len();
+        if j < n {
+            (true, j, self.x_step[j], sign)
+        } else {
+            (false, j - n, self.u_step[j - n], sign)
+        }
+    }
+
+    /// The perturbed (x, u) of point `k` (`k < len()`).
+    pub fn point(&self, k: usize) -> (Vec<f64>, Vec<f64>) {
+        let (is_x, j, h, sign) = self.variable(k);
+        let mut xp = self.x0.to_vec();
+        let mut up = self.u0.to_vec();
+        if is_x {
+            xp[j] += sign * h;
+        } else {
+            up[j] += sign * h;
+        }
+        (xp, up)
+    }
+
+    /// A and B from the derivatives at the points in their order, taken until the first that
+    /// has the wrong length or is not finite, which is reported (the perturbed variable as
+    /// `x[j]` or `u[j]`).
+    pub fn jacobians(
+        &self,
+        derivatives: impl IntoIterator<Item = Vec<f64>>,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), LinearizeError> {
+        let n = self.x0.len();
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, self.u0.len());
+        let mut plus = Vec::new();
+        for (k, d) in derivatives.into_iter().enumerate().take(self.len()) {
+            let (is_x, j, h, _) = self.variable(k);
+            if d.len() != n {
+                return Err(LinearizeError::OutputLength {
+                    expected: n,
+                    found: d.len(),
+                });
+            }
+            if !d.iter().all(|v| v.is_finite()) {
+                return Err(LinearizeError::NonFinite {
+                    perturbed: if is_x {
+                        format!("x[{j}]")
+                    } else {
+                        format!("u[{j}]")
+                    },
+                });
+            }
+            if k.is_multiple_of(2) {
+                plus = d;
+                continue;
+            }
+            let mut column = if is_x {
+                a.column_mut(j)
+            } else {
+                b.column_mut(j)
+            };
+            for ((c, p), q) in column.iter_mut().zip(&plus).zip(&d) {
+                *c = (p - q) / (2.0 * h);
+            }
+        }
+        Ok((a, b))
+    }
+}
+
 /// Central-difference Jacobians A = ∂f/∂x, B = ∂f/∂u of `f(x, u) -> ẋ` about (x0, u0), with one
-/// step per state and per input. `f` must return `x0.len()` values. A non-finite derivative is
-/// reported with the perturbed variable as `x[j]` or `u[j]`.
+/// step per state and per input ([`CentralDifferences`], evaluated in order on this thread).
+/// `f` must return `x0.len()` values. A non-finite derivative is reported with the perturbed
+/// variable as `x[j]` or `u[j]`.
 pub fn central_differences<F>(
     mut f: F,
     x0: &[f64],
@@ -304,58 +399,16 @@ pub fn central_differences<F>(
 where
     F: FnMut(&[f64], &[f64]) -> Vec<f64>,
 {
-    let n = x0.len();
-    let m = u0.len();
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DMatrix::zeros(n, m);
-    let column = |f: &mut F, x: &[f64], u: &[f64], j: usize, is_x: bool| {
-        let h = if is_x { x_step[j] } else { u_step[j] };
-        let perturbed = if is_x {
-            format!("x[{j}]")
-        } else {
-            format!("u[{j}]")
-        };
-        let mut eval = |sign: f64| -> Result<Vec<f64>, LinearizeError> {
-            let mut xp = x.to_vec();
-            let mut up = u.to_vec();
-            if is_x {
-                xp[j] += sign * h;
-            } else {
-                up[j] += sign * h;
-            }
-            let d = f(&xp, &up);
-            if d.len() != n {
-                return Err(LinearizeError::OutputLength {
-                    expected: n,
-                    found: d.len(),
-                });
-            }
-            if d.iter().all(|v| v.is_finite()) {
-                Ok(d)
-            } else {
-                Err(LinearizeError::NonFinite {
-                    perturbed: perturbed.clone(),
-                })
-            }
-        };
-        let plus = eval(1.0)?;
-        let minus = eval(-1.0)?;
-        Ok::<Vec<f64>, LinearizeError>(
-            plus.iter()
-                .zip(&minus)
-                .map(|(p, q)| (p - q) / (2.0 * h))
-                .collect(),
-        )
+    let cd = CentralDifferences {
+        x0,
+        u0,
+        x_step,
+        u_step,
     };
-    for j in 0..n {
-        let c = column(&mut f, x0, u0, j, true)?;
-        a.column_mut(j).copy_from_slice(&c);
-    }
-    for j in 0..m {
-        let c = column(&mut f, x0, u0, j, false)?;
-        b.column_mut(j).copy_from_slice(&c);
-    }
-    Ok((a, b))
+    cd.jacobians((0..cd.len()).map(|k| {
+        let (x, u) = cd.point(k);
+        f(&x, &u)
+    }))
 }
 
 /// 3-2-1 Euler-angle rates (φ̇, θ̇, ψ̇) from body rates and (φ, θ).
@@ -494,40 +547,102 @@ pub fn rigid_body_point(plant: &NonlinearPlant, state: &[f64]) -> [f64; 9] {
     SVector::from(PointState::of_rigid_body(&plant.rigid_body(state))).into()
 }
 
-/// The linear model of `plant` about `trim` (see the module documentation).
+/// The linear model of `plant` about `trim` (see the module documentation), its perturbed
+/// periodic solutions on every core ([`parallel::map`]): the same numbers as on one.
 pub fn linearize(
     plant: &NonlinearPlant,
     trim: &Trim,
     opts: &LinearizeOptions,
 ) -> Result<LinearModel, LinearizeError> {
-    check_options(plant, trim, opts)?;
-    let problem = Problem::new(plant, trim, opts);
-    let x0 = problem.x0();
-    let u0 = trim.controls;
-    let state_names = opts.order.state_names();
-    let input_names: Vec<String> = Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect();
-    let (a, b) = central_differences(
-        |z, u| problem.derivative(z, u),
-        &x0,
-        &u0.to_array(),
-        &opts.state_steps(),
-        &[opts.input_step_rad; Controls::COUNT],
-    )
-    .map_err(|e| match e {
-        LinearizeError::NonFinite { perturbed } => LinearizeError::NonFinite {
-            perturbed: rename(&perturbed, &state_names, &input_names),
-        },
-        e => e,
-    })?;
-    Ok(LinearModel {
-        a,
-        b,
-        state_names,
-        input_names,
-        x0,
-        u0,
-        order: opts.order,
-    })
+    let l = Linearization::new(plant, trim, opts)?;
+    let derivatives = parallel::map(l.evaluations(), parallel::available_threads(), |k| {
+        l.evaluate(k)
+    });
+    l.model(derivatives)
+}
+
+/// One linearisation split into its perturbed periodic solutions ([`Self::evaluate`]:
+/// independent, to be run in any order, on any thread) and the model from their derivatives
+/// ([`Self::model`], in a fixed order): [`linearize`] and the point models of many conditions
+/// ([`crate::point_model`]) share it.
+pub struct Linearization<'a> {
+    problem: Problem<'a>,
+    /// The model's state at trim.
+    x0: Vec<f64>,
+    u0: Controls,
+    /// The trim controls as an array, in the order of [`Controls::NAMES`].
+    u0_array: [f64; Controls::COUNT],
+    x_step: Vec<f64>,
+    u_step: [f64; Controls::COUNT],
+}
+
+impl<'a> Linearization<'a> {
+    /// Checks the options and the trim against the plant.
+    pub fn new(
+        plant: &'a NonlinearPlant,
+        trim: &Trim,
+        opts: &LinearizeOptions,
+    ) -> Result<Self, LinearizeError> {
+        check_options(plant, trim, opts)?;
+        let problem = Problem::new(plant, trim, opts);
+        Ok(Self {
+            x0: problem.x0(),
+            u0: trim.controls,
+            u0_array: trim.controls.to_array(),
+            x_step: opts.state_steps(),
+            u_step: [opts.input_step_rad; Controls::COUNT],
+            problem,
+        })
+    }
+
+    fn differences(&self) -> CentralDifferences<'_> {
+        CentralDifferences {
+            x0: &self.x0,
+            u0: &self.u0_array,
+            x_step: &self.x_step,
+            u_step: &self.u_step,
+        }
+    }
+
+    /// Number of perturbed periodic solutions.
+    pub fn evaluations(&self) -> usize {
+        self.differences().len()
+    }
+
+    /// The model's ẋ at perturbed point `k` (`k < evaluations()`, the order of
+    /// [`CentralDifferences`]).
+    pub fn evaluate(&self, k: usize) -> Vec<f64> {
+        let (z, u) = self.differences().point(k);
+        self.problem.derivative(&z, &u)
+    }
+
+    /// The model from the derivatives at every perturbed point, in their order.
+    pub fn model(
+        &self,
+        derivatives: impl IntoIterator<Item = Vec<f64>>,
+    ) -> Result<LinearModel, LinearizeError> {
+        let order = self.problem.order;
+        let state_names = order.state_names();
+        let input_names: Vec<String> = Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect();
+        let (a, b) = self
+            .differences()
+            .jacobians(derivatives)
+            .map_err(|e| match e {
+                LinearizeError::NonFinite { perturbed } => LinearizeError::NonFinite {
+                    perturbed: rename(&perturbed, &state_names, &input_names),
+                },
+                e => e,
+            })?;
+        Ok(LinearModel {
+            a,
+            b,
+            state_names,
+            input_names,
+            x0: self.x0.clone(),
+            u0: self.u0,
+            order,
+        })
+    }
 }
 
 /// `x[j]` / `u[j]` → the model's name of that variable.
@@ -715,6 +830,26 @@ mod tests {
             let t = trim::trim(&plant, &TrimCondition::level(0.0), None).expect("hover trims");
             (plant, t)
         })
+    }
+
+    /// The perturbed points run in parallel, in any order: the same model, bit for bit, as
+    /// one thread running them in order.
+    #[test]
+    fn the_parallel_linearisation_equals_the_serial_one_exactly() {
+        let (plant, t) = hover();
+        let opts = LinearizeOptions {
+            settle_revolutions: 1,
+            ..Default::default()
+        };
+        let l = Linearization::new(plant, t, &opts).expect("linearises");
+        let serial = l
+            .model((0..l.evaluations()).map(|k| l.evaluate(k)))
+            .expect("linearises");
+        for threads in [2, 3] {
+            let d = parallel::map(l.evaluations(), threads, |k| l.evaluate(k));
+            assert_eq!(l.model(d).expect("linearises"), serial, "{threads} threads");
+        }
+        assert_eq!(linearize(plant, t, &opts).expect("linearises"), serial);
     }
 
     #[test]
