@@ -1,11 +1,19 @@
 //! Point models over a set of flight conditions (the paper's Eq. 8): trim each condition, then
-//! linearise about it, in parallel chunks of conditions (each chunk one warm-start chain of
-//! trims), results in the order of the conditions.
+//! linearise about it, results in the order of the conditions.
+//!
+//! The conditions are trimmed in `threads` contiguous chunks ([`parallel::chunks`]), each one
+//! warm-start chain of trims run by one thread; every perturbed periodic solution of every
+//! linearisation is a job of its own, taken by whichever thread is free
+//! ([`parallel::chains_then_jobs`]), so that the threads stay busy while the last chain is
+//! still trimming. The trims depend on the chunking alone and each linearisation is assembled
+//! in a fixed order: the models do not depend on which thread ran what.
 
-use crate::linearize::{self, LinearModel, LinearizeError, LinearizeOptions};
+use crate::linearize::{LinearModel, Linearization, LinearizeError, LinearizeOptions};
 use crate::nonlinear::NonlinearPlant;
 use crate::parallel;
 use crate::trim::{self, Trim, TrimCondition, TrimError};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use thiserror::Error;
 
 /// A trim and the linear model about it.
@@ -24,6 +32,16 @@ pub enum PointModelError {
     Linearize(#[from] LinearizeError),
 }
 
+/// One condition's trim, its linearisation and the derivatives of its perturbed points as the
+/// jobs deliver them.
+struct Linearized<'a> {
+    trim: Trim,
+    linearization: Linearization<'a>,
+    derivatives: Vec<OnceLock<Vec<f64>>>,
+    /// Perturbed points not yet evaluated.
+    remaining: AtomicUsize,
+}
+
 /// Trims and linearises every condition; `progress` is called once per condition when done.
 pub fn point_models(
     plant: &NonlinearPlant,
@@ -32,18 +50,105 @@ pub fn point_models(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<PointModel, PointModelError>> {
-    let silent = || {};
-    parallel::chunked(conditions, threads, |chunk| {
-        trim::sweep(plant, chunk, &silent)
-            .into_iter()
-            .map(|t| {
-                let r = t.map_err(PointModelError::from).and_then(|trim| {
-                    let model = linearize::linearize(plant, &trim, opts)?;
-                    Ok(PointModel { trim, model })
+    // Set by the chains, in the order of the conditions.
+    let points: Vec<OnceLock<Result<Linearized, PointModelError>>> =
+        conditions.iter().map(|_| OnceLock::new()).collect();
+    let mut start = 0;
+    let chains: Vec<(usize, &[TrimCondition])> = parallel::chunks(conditions, threads)
+        .map(|c| {
+            start += c.len();
+            (start - c.len(), c)
+        })
+        .collect();
+    parallel::chains_then_jobs(
+        threads,
+        chains,
+        Vec::new(),
+        |(start, chain), jobs| {
+            let mut i = start;
+            trim::sweep_each(plant, chain, |t| {
+                let point = t.map_err(PointModelError::from).and_then(|trim| {
+                    let linearization = Linearization::new(plant, &trim, opts)?;
+                    let n = linearization.evaluations();
+                    Ok(Linearized {
+                        trim,
+                        linearization,
+                        derivatives: (0..n).map(|_| OnceLock::new()).collect(),
+                        remaining: AtomicUsize::new(n),
+                    })
                 });
-                progress();
-                r
+                let evaluations = point.as_ref().ok().map(|l| l.derivatives.len());
+                let _ = points[i].set(point);
+                match evaluations {
+                    Some(n) => (0..n).for_each(|k| jobs.push((i, k))),
+                    None => progress(),
+                }
+                i += 1;
+            });
+        },
+        |(i, k)| {
+            if let Some(Ok(l)) = points[i].get() {
+                let _ = l.derivatives[k].set(l.linearization.evaluate(k));
+                if l.remaining.fetch_sub(1, Ordering::AcqRel) == 1 {
+                    progress();
+                }
+            }
+        },
+    );
+    points
+        .into_iter()
+        .map(|p| {
+            let l = p.into_inner().expect("every condition was trimmed")?;
+            let derivatives = l
+                .derivatives
+                .into_iter()
+                .map(|d| d.into_inner().expect("every perturbed point was evaluated"));
+            let model = l.linearization.model(derivatives)?;
+            Ok(PointModel {
+                trim: l.trim,
+                model,
             })
-            .collect()
-    })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aircraft::Aircraft;
+    use crate::linearize;
+
+    /// The pool's models are those of each chunk's chain of trims linearised one by one, bit
+    /// for bit, with one progress call per condition.
+    #[test]
+    fn point_models_equal_the_chained_trims_linearised_one_by_one() {
+        let plant = NonlinearPlant::new(Aircraft::default_aircraft());
+        let conditions: Vec<TrimCondition> = [0.0, 10.0, 20.0]
+            .iter()
+            .map(|&v| TrimCondition::level(v))
+            .collect();
+        let opts = LinearizeOptions {
+            settle_revolutions: 1,
+            ..Default::default()
+        };
+        let calls = AtomicUsize::new(0);
+        let got = point_models(&plant, &conditions, &opts, 2, &|| {
+            calls.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(calls.into_inner(), conditions.len());
+        let want = parallel::chunks(&conditions, 2)
+            .flat_map(|chain| trim::sweep(&plant, chain, &|| {}))
+            .map(|t| {
+                let t = t.expect("trims");
+                let m = linearize::linearize(&plant, &t, &opts).expect("linearises");
+                (t, m)
+            })
+            .collect::<Vec<_>>();
+        assert_eq!(got.len(), want.len());
+        for (g, (t, m)) in got.into_iter().zip(want) {
+            let g = g.expect("a point model");
+            assert_eq!(g.trim.state, t.state);
+            assert_eq!(g.model, m);
+        }
+    }
 }

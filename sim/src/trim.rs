@@ -652,26 +652,37 @@ pub fn sweep(
     conditions: &[TrimCondition],
     progress: &(dyn Fn() + Sync),
 ) -> Vec<Result<Trim, TrimError>> {
+    let mut trims = Vec::with_capacity(conditions.len());
+    sweep_each(plant, conditions, |t| {
+        trims.push(t);
+        progress();
+    });
+    trims
+}
+
+/// As [`sweep`], handing each result to `each` as soon as it is had, in the order of
+/// `conditions`.
+pub fn sweep_each(
+    plant: &NonlinearPlant,
+    conditions: &[TrimCondition],
+    mut each: impl FnMut(Result<Trim, TrimError>),
+) {
     let mut last: Option<Trim> = None;
-    conditions
-        .iter()
-        .map(|c| {
-            let t = match &last {
-                Some(n) => trim_from(plant, c, n, None),
-                None => trim(plant, c, None),
-            }
-            .or_else(|e| match (&e, &last) {
-                // A warm start can lead Newton astray after a large jump: retry cold.
-                (TrimError::NotConverged { .. }, Some(_)) => trim(plant, c, None),
-                _ => Err(e),
-            });
-            if let Ok(t) = &t {
-                last = Some(t.clone());
-            }
-            progress();
-            t
-        })
-        .collect()
+    for c in conditions {
+        let t = match &last {
+            Some(n) => trim_from(plant, c, n, None),
+            None => trim(plant, c, None),
+        }
+        .or_else(|e| match (&e, &last) {
+            // A warm start can lead Newton astray after a large jump: retry cold.
+            (TrimError::NotConverged { .. }, Some(_)) => trim(plant, c, None),
+            _ => Err(e),
+        });
+        if let Ok(t) = &t {
+            last = Some(t.clone());
+        }
+        each(t);
+    }
 }
 
 /// As [`sweep`], split into `threads` contiguous chunks trimmed in parallel (each chunk its own
