@@ -17,6 +17,17 @@
 //!   the coupled flap–inflow response to a body rate, decays by about 0.3 per revolution, so 6
 //!   revolutions leave about 0.5 % of it in the worst (pitch-due-to-roll-rate) entry and far less
 //!   in the principal ones; [`step_check`] measures the residual by doubling them;
+//! - the second point of each central difference, x − h, starts instead from the first's
+//!   settled rotor state reflected about the unperturbed one, 2 x̄ − x(x + h) (every unfrozen
+//!   state but the azimuth; x̄: the trim state settled as a perturbed point is, once per
+//!   linearisation): to first order in h that is its own periodic state, less the first's
+//!   residual transient, so it settles for only [`LinearizeOptions::reflected_settle_revolutions`]
+//!   (default 2) before its averaging revolution, and the difference keeps the residual of one
+//!   point instead of two. Measured against 30 settle revolutions on the default aircraft (the
+//!   measure of [`step_check`]), the largest change is 0.0023 in hover, 0.013 at 14 m/s,
+//!   0.031 at 24 m/s, 0.0010 at 40 m/s and 0.0004 at 68 m/s, against 0.0044, 0.025, 0.051,
+//!   0.0016 and 0.0005 with both points settled from the trim state, in 10 revolutions per
+//!   variable instead of 14;
 //! - u̇ … ṙ are the body accelerations averaged over the following revolution (the plant's
 //!   [`rigid_body::VELOCITY`] and [`rigid_body::RATES`] rows), φ̇ θ̇ ψ̇ follow from p, q, r and (φ, θ) through the 3-2-1
 //!   Euler kinematics (Etkin & Reid, *Dynamics of Flight*, ch. 4):
@@ -137,6 +148,9 @@ pub struct LinearizeOptions {
     pub input_step_rad: f64,
     /// Revolutions run before the averaging revolution of every perturbed point.
     pub settle_revolutions: usize,
+    /// Revolutions run before the averaging revolution of every second (x − h) point of a
+    /// central difference, started from the first's rotor state reflected about the trim's.
+    pub reflected_settle_revolutions: usize,
     pub order: ModelOrder,
     /// Step of λ0, λ1s, λ1c ([`ModelOrder::Full`] only).
     pub inflow_step: f64,
@@ -154,6 +168,7 @@ impl Default for LinearizeOptions {
             state_step: [0.05, 0.05, 0.05, 0.005, 0.005, 0.005, 0.002, 0.002, 0.002],
             input_step_rad: 0.002,
             settle_revolutions: 6,
+            reflected_settle_revolutions: 2,
             order: ModelOrder::RigidBody,
             inflow_step: 1e-4,
             rotor_speed_step_rad_s: 0.05,
@@ -425,6 +440,13 @@ struct Problem<'a> {
     env: Environment,
     periodic: PeriodicOptions,
     frozen: Vec<bool>,
+    /// The states reflected about the trim for the second point of a central difference.
+    reflected: Vec<bool>,
+    /// Revolutions settled from a reflected start.
+    reflected_settle: usize,
+    /// The trim state settled as a perturbed point is, unperturbed: what the second points
+    /// are reflected about.
+    center: Vec<f64>,
     order: ModelOrder,
     /// The main rotor's inflow λ0, λ1s, λ1c in the plant state.
     inflow: Range<usize>,
@@ -441,16 +463,32 @@ impl<'a> Problem<'a> {
             frozen[inflow.clone()].fill(true);
             frozen[drivetrain.clone()].fill(true);
         }
+        let mut reflected: Vec<bool> = frozen.iter().map(|f| !f).collect();
+        reflected[plant.layout.azimuth()] = false;
+        let periodic = PeriodicOptions {
+            settle_revolutions: opts.settle_revolutions,
+            balance_drivetrain: opts.order == ModelOrder::RigidBody,
+            ..PeriodicOptions::default()
+        };
+        let center = periodic::converge_masked(
+            plant,
+            &trim.state,
+            &trim.controls,
+            &trim.environment,
+            &periodic,
+            &frozen,
+            false,
+        )
+        .state;
         Self {
+            center,
             plant,
             base: trim.state.clone(),
             env: trim.environment,
-            periodic: PeriodicOptions {
-                settle_revolutions: opts.settle_revolutions,
-                balance_drivetrain: opts.order == ModelOrder::RigidBody,
-                ..PeriodicOptions::default()
-            },
+            periodic,
             frozen,
+            reflected,
+            reflected_settle: opts.reflected_settle_revolutions,
             order: opts.order,
             inflow,
             drivetrain,
@@ -467,10 +505,16 @@ impl<'a> Problem<'a> {
         x
     }
 
-    /// The model's ẋ at model state `z` and controls `u`.
-    fn derivative(&self, z: &[f64], u: &[f64]) -> Vec<f64> {
+    /// The model's ẋ at model state `z` and controls `u`, and the periodic state, from the
+    /// trim's state or `warm` (with `settle` revolutions).
+    fn derivative(
+        &self,
+        z: &[f64],
+        u: &[f64],
+        warm: Option<(&[f64], usize)>,
+    ) -> (Vec<f64>, Vec<f64>) {
         let plant = self.plant;
-        let mut x = self.base.clone();
+        let mut x = warm.map_or_else(|| self.base.clone(), |(w, _)| w.to_vec());
         let mut rb = plant.rigid_body(&x);
         let point = PointState::from_slice(z);
         point.apply_to(&mut rb);
@@ -480,15 +524,12 @@ impl<'a> Problem<'a> {
             x[self.drivetrain.clone()].copy_from_slice(&z[FULL_DRIVETRAIN]);
         }
         let controls = Controls::from_slice(u);
-        let sol = periodic::converge_masked(
-            plant,
-            &x,
-            &controls,
-            &self.env,
-            &self.periodic,
-            &self.frozen,
-            false,
-        );
+        let opts = PeriodicOptions {
+            settle_revolutions: warm.map_or(self.periodic.settle_revolutions, |(_, s)| s),
+            ..self.periodic
+        };
+        let sol =
+            periodic::converge_masked(plant, &x, &controls, &self.env, &opts, &self.frozen, false);
         let md = &sol.mean_derivative;
         let mut out = Vec::with_capacity(self.order.state_count());
         out.extend_from_slice(&md[rigid_body::VELOCITY]);
@@ -498,7 +539,24 @@ impl<'a> Problem<'a> {
             out.extend_from_slice(&md[self.inflow.clone()]);
             out.extend_from_slice(&md[self.drivetrain.clone()]);
         }
-        out
+        (out, sol.state)
+    }
+
+    /// `settled` reflected about [`Self::center`] in the reflected states, the trim state in
+    /// the others.
+    fn reflect(&self, settled: &[f64]) -> Vec<f64> {
+        let mut x = self.base.clone();
+        for (((x, s), &r), c) in x
+            .iter_mut()
+            .zip(settled)
+            .zip(&self.reflected)
+            .zip(&self.center)
+        {
+            if r {
+                *x = 2.0 * c - s;
+            }
+        }
+        x
     }
 }
 
@@ -604,23 +662,30 @@ impl<'a> Linearization<'a> {
         }
     }
 
-    /// Number of perturbed periodic solutions.
+    /// Number of perturbed variables (columns of [A B]), each two periodic solutions.
     pub fn evaluations(&self) -> usize {
-        self.differences().len()
+        self.differences().len() / 2
     }
 
-    /// The model's ẋ at perturbed point `k` (`k < evaluations()`, the order of
-    /// [`CentralDifferences`]).
-    pub fn evaluate(&self, k: usize) -> Vec<f64> {
-        let (z, u) = self.differences().point(k);
-        self.problem.derivative(&z, &u)
+    /// The model's ẋ at the two perturbed points of variable `j` (`j < evaluations()`, the
+    /// order of [`CentralDifferences`]).
+    pub fn evaluate(&self, j: usize) -> [Vec<f64>; 2] {
+        let cd = self.differences();
+        let (z, u) = cd.point(2 * j);
+        let (plus, settled) = self.problem.derivative(&z, &u, None);
+        let (z, u) = cd.point(2 * j + 1);
+        let start = self.problem.reflect(&settled);
+        let warm = (start.as_slice(), self.problem.reflected_settle);
+        let (minus, _) = self.problem.derivative(&z, &u, Some(warm));
+        [plus, minus]
     }
 
-    /// The model from the derivatives at every perturbed point, in their order.
+    /// The model from the derivatives of every perturbed variable, in their order.
     pub fn model(
         &self,
-        derivatives: impl IntoIterator<Item = Vec<f64>>,
+        derivatives: impl IntoIterator<Item = [Vec<f64>; 2]>,
     ) -> Result<LinearModel, LinearizeError> {
+        let derivatives = derivatives.into_iter().flatten();
         let order = self.problem.order;
         let state_names = order.state_names();
         let input_names: Vec<String> = Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect();
@@ -708,6 +773,7 @@ pub fn step_check(
         trim,
         &LinearizeOptions {
             settle_revolutions: 2 * opts.settle_revolutions,
+            reflected_settle_revolutions: 2 * opts.reflected_settle_revolutions,
             ..*opts
         },
     )?;

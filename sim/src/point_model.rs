@@ -37,7 +37,7 @@ pub enum PointModelError {
 struct Linearized<'a> {
     trim: Trim,
     linearization: Linearization<'a>,
-    derivatives: Vec<OnceLock<Vec<f64>>>,
+    derivatives: Vec<OnceLock<[Vec<f64>; 2]>>,
     /// Perturbed points not yet evaluated.
     remaining: AtomicUsize,
 }
