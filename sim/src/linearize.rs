@@ -149,7 +149,8 @@ pub struct LinearizeOptions {
     /// Revolutions run before the averaging revolution of every perturbed point.
     pub settle_revolutions: usize,
     /// Revolutions run before the averaging revolution of every second (x − h) point of a
-    /// central difference, started from the first's rotor state reflected about the trim's.
+    /// central difference, started from the first's rotor state reflected about the
+    /// unperturbed periodic state (see the module documentation).
     pub reflected_settle_revolutions: usize,
     pub order: ModelOrder,
     /// Step of λ0, λ1s, λ1c ([`ModelOrder::Full`] only).
@@ -440,7 +441,8 @@ struct Problem<'a> {
     env: Environment,
     periodic: PeriodicOptions,
     frozen: Vec<bool>,
-    /// The states reflected about the trim for the second point of a central difference.
+    /// The states reflected about [`Self::center`] for the second point of a central
+    /// difference: the unfrozen ones but the azimuth.
     reflected: Vec<bool>,
     /// Revolutions settled from a reflected start.
     reflected_settle: usize,
