@@ -17,6 +17,17 @@
 //!   the coupled flap–inflow response to a body rate, decays by about 0.3 per revolution, so 6
 //!   revolutions leave about 0.5 % of it in the worst (pitch-due-to-roll-rate) entry and far less
 //!   in the principal ones; [`step_check`] measures the residual by doubling them;
+//! - the second point of each central difference, x − h, starts instead from the first's
+//!   settled rotor state reflected about the unperturbed one, 2 x̄ − x(x + h) (every unfrozen
+//!   state but the azimuth; x̄: the trim state settled as a perturbed point is, once per
+//!   linearisation): to first order in h that is its own periodic state, less the first's
+//!   residual transient, so it settles for only [`LinearizeOptions::reflected_settle_revolutions`]
+//!   (default 2) before its averaging revolution, and the difference keeps the residual of one
+//!   point instead of two. Measured against 30 settle revolutions on the default aircraft (the
+//!   measure of [`step_check`]), the largest change is 0.0023 in hover, 0.013 at 14 m/s,
+//!   0.031 at 24 m/s, 0.0010 at 40 m/s and 0.0004 at 68 m/s, against 0.0044, 0.025, 0.051,
+//!   0.0016 and 0.0005 with both points settled from the trim state, in 10 revolutions per
+//!   variable instead of 14;
 //! - u̇ … ṙ are the body accelerations averaged over the following revolution (the plant's
 //!   [`rigid_body::VELOCITY`] and [`rigid_body::RATES`] rows), φ̇ θ̇ ψ̇ follow from p, q, r and (φ, θ) through the 3-2-1
 //!   Euler kinematics (Etkin & Reid, *Dynamics of Flight*, ch. 4):
@@ -43,6 +54,7 @@ use crate::controls::Controls;
 use crate::drivetrain::DrivetrainState;
 use crate::lpv::STATES;
 use crate::nonlinear::NonlinearPlant;
+use crate::parallel;
 use crate::periodic::{self, PeriodicOptions};
 use crate::plant::{Environment, Plant};
 use crate::point_state::PointState;
@@ -136,6 +148,10 @@ pub struct LinearizeOptions {
     pub input_step_rad: f64,
     /// Revolutions run before the averaging revolution of every perturbed point.
     pub settle_revolutions: usize,
+    /// Revolutions run before the averaging revolution of every second (x − h) point of a
+    /// central difference, started from the first's rotor state reflected about the
+    /// unperturbed periodic state (see the module documentation).
+    pub reflected_settle_revolutions: usize,
     pub order: ModelOrder,
     /// Step of λ0, λ1s, λ1c ([`ModelOrder::Full`] only).
     pub inflow_step: f64,
@@ -153,6 +169,7 @@ impl Default for LinearizeOptions {
             state_step: [0.05, 0.05, 0.05, 0.005, 0.005, 0.005, 0.002, 0.002, 0.002],
             input_step_rad: 0.002,
             settle_revolutions: 6,
+            reflected_settle_revolutions: 2,
             order: ModelOrder::RigidBody,
             inflow_step: 1e-4,
             rotor_speed_step_rad_s: 0.05,
@@ -291,9 +308,103 @@ pub enum LinearizeError {
     OutputLength { expected: usize, found: usize },
 }
 
+/// The perturbed points of central differences about (x0, u0), one step per state and per
+/// input, and the Jacobians A = ∂f/∂x, B = ∂f/∂u from the derivatives f(x, u) at them. The
+/// points are independent, to be evaluated in any order or in parallel; the Jacobians are
+/// assembled in the points' order, so that the result does not depend on how they were run.
+#[derive(Debug, Clone, Copy)]
+pub struct CentralDifferences<'a> {
+    pub x0: &'a [f64],
+    pub u0: &'a [f64],
+    pub x_step: &'a [f64],
+    pub u_step: &'a [f64],
+}
+
+impl CentralDifferences<'_> {
+    /// Number of perturbed points: two per state and per input.
+    pub fn len(&self) -> usize {
+        2 * (self.x0.len() + self.u0.len())
+    }
+
+    /// Whether there is nothing to perturb.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Which variable point `k` perturbs (`x[j]` or `u[j]`), its step and sign: points
+    /// 2j, 2j + 1 are x[j] + h, x[j] − h, then the inputs' likewise.
+    fn variable(&self, k: usize) -> (bool, usize, f64, f64) {
+        let (j, sign) = (k / 2, if k.is_multiple_of(2) { 1.0 } else { -1.0 });
+        let n = self.x0.len();
+        if j < n {
+            (true, j, self.x_step[j], sign)
+        } else {
+            (false, j - n, self.u_step[j - n], sign)
+        }
+    }
+
+    /// The perturbed (x, u) of point `k` (`k < len()`).
+    pub fn point(&self, k: usize) -> (Vec<f64>, Vec<f64>) {
+        let (is_x, j, h, sign) = self.variable(k);
+        let mut xp = self.x0.to_vec();
+        let mut up = self.u0.to_vec();
+        if is_x {
+            xp[j] += sign * h;
+        } else {
+            up[j] += sign * h;
+        }
+        (xp, up)
+    }
+
+    /// A and B from the derivatives at the points in their order, taken until the first that
+    /// has the wrong length or is not finite, which is reported (the perturbed variable as
+    /// `x[j]` or `u[j]`).
+    pub fn jacobians(
+        &self,
+        derivatives: impl IntoIterator<Item = Vec<f64>>,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), LinearizeError> {
+        let n = self.x0.len();
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, self.u0.len());
+        let mut plus = Vec::new();
+        for (k, d) in derivatives.into_iter().enumerate().take(self.len()) {
+            let (is_x, j, h, _) = self.variable(k);
+            if d.len() != n {
+                return Err(LinearizeError::OutputLength {
+                    expected: n,
+                    found: d.len(),
+                });
+            }
+            if !d.iter().all(|v| v.is_finite()) {
+                return Err(LinearizeError::NonFinite {
+                    perturbed: if is_x {
+                        format!("x[{j}]")
+                    } else {
+                        format!("u[{j}]")
+                    },
+                });
+            }
+            if k.is_multiple_of(2) {
+                plus = d;
+                continue;
+            }
+            let mut column = if is_x {
+                a.column_mut(j)
+            } else {
+                b.column_mut(j)
+            };
+            for ((c, p), q) in column.iter_mut().zip(&plus).zip(&d) {
+                *c = (p - q) / (2.0 * h);
+            }
+        }
+        Ok((a, b))
+    }
+}
+
 /// Central-difference Jacobians A = ∂f/∂x, B = ∂f/∂u of `f(x, u) -> ẋ` about (x0, u0), with one
-/// step per state and per input. `f` must return `x0.len()` values. A non-finite derivative is
-/// reported with the perturbed variable as `x[j]` or `u[j]`.
+/// step per state and per input ([`CentralDifferences`], evaluated in order on this thread).
+/// `f` must return `x0.len()` values. A non-finite derivative is reported with the perturbed
+/// variable as `x[j]` or `u[j]`.
 pub fn central_differences<F>(
     mut f: F,
     x0: &[f64],
@@ -304,58 +415,16 @@ pub fn central_differences<F>(
 where
     F: FnMut(&[f64], &[f64]) -> Vec<f64>,
 {
-    let n = x0.len();
-    let m = u0.len();
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DMatrix::zeros(n, m);
-    let column = |f: &mut F, x: &[f64], u: &[f64], j: usize, is_x: bool| {
-        let h = if is_x { x_step[j] } else { u_step[j] };
-        let perturbed = if is_x {
-            format!("x[{j}]")
-        } else {
-            format!("u[{j}]")
-        };
-        let mut eval = |sign: f64| -> Result<Vec<f64>, LinearizeError> {
-            let mut xp = x.to_vec();
-            let mut up = u.to_vec();
-            if is_x {
-                xp[j] += sign * h;
-            } else {
-                up[j] += sign * h;
-            }
-            let d = f(&xp, &up);
-            if d.len() != n {
-                return Err(LinearizeError::OutputLength {
-                    expected: n,
-                    found: d.len(),
-                });
-            }
-            if d.iter().all(|v| v.is_finite()) {
-                Ok(d)
-            } else {
-                Err(LinearizeError::NonFinite {
-                    perturbed: perturbed.clone(),
-                })
-            }
-        };
-        let plus = eval(1.0)?;
-        let minus = eval(-1.0)?;
-        Ok::<Vec<f64>, LinearizeError>(
-            plus.iter()
-                .zip(&minus)
-                .map(|(p, q)| (p - q) / (2.0 * h))
-                .collect(),
-        )
+    let cd = CentralDifferences {
+        x0,
+        u0,
+        x_step,
+        u_step,
     };
-    for j in 0..n {
-        let c = column(&mut f, x0, u0, j, true)?;
-        a.column_mut(j).copy_from_slice(&c);
-    }
-    for j in 0..m {
-        let c = column(&mut f, x0, u0, j, false)?;
-        b.column_mut(j).copy_from_slice(&c);
-    }
-    Ok((a, b))
+    cd.jacobians((0..cd.len()).map(|k| {
+        let (x, u) = cd.point(k);
+        f(&x, &u)
+    }))
 }
 
 /// 3-2-1 Euler-angle rates (φ̇, θ̇, ψ̇) from body rates and (φ, θ).
@@ -372,6 +441,14 @@ struct Problem<'a> {
     env: Environment,
     periodic: PeriodicOptions,
     frozen: Vec<bool>,
+    /// The states reflected about [`Self::center`] for the second point of a central
+    /// difference: the unfrozen ones but the azimuth.
+    reflected: Vec<bool>,
+    /// Revolutions settled from a reflected start.
+    reflected_settle: usize,
+    /// The trim state settled as a perturbed point is, unperturbed: what the second points
+    /// are reflected about.
+    center: Vec<f64>,
     order: ModelOrder,
     /// The main rotor's inflow λ0, λ1s, λ1c in the plant state.
     inflow: Range<usize>,
@@ -388,16 +465,32 @@ impl<'a> Problem<'a> {
             frozen[inflow.clone()].fill(true);
             frozen[drivetrain.clone()].fill(true);
         }
+        let mut reflected: Vec<bool> = frozen.iter().map(|f| !f).collect();
+        reflected[plant.layout.azimuth()] = false;
+        let periodic = PeriodicOptions {
+            settle_revolutions: opts.settle_revolutions,
+            balance_drivetrain: opts.order == ModelOrder::RigidBody,
+            ..PeriodicOptions::default()
+        };
+        let center = periodic::converge_masked(
+            plant,
+            &trim.state,
+            &trim.controls,
+            &trim.environment,
+            &periodic,
+            &frozen,
+            false,
+        )
+        .state;
         Self {
+            center,
             plant,
             base: trim.state.clone(),
             env: trim.environment,
-            periodic: PeriodicOptions {
-                settle_revolutions: opts.settle_revolutions,
-                balance_drivetrain: opts.order == ModelOrder::RigidBody,
-                ..PeriodicOptions::default()
-            },
+            periodic,
             frozen,
+            reflected,
+            reflected_settle: opts.reflected_settle_revolutions,
             order: opts.order,
             inflow,
             drivetrain,
@@ -414,10 +507,16 @@ impl<'a> Problem<'a> {
         x
     }
 
-    /// The model's ẋ at model state `z` and controls `u`.
-    fn derivative(&self, z: &[f64], u: &[f64]) -> Vec<f64> {
+    /// The model's ẋ at model state `z` and controls `u`, and the periodic state, from the
+    /// trim's state or `warm` (with `settle` revolutions).
+    fn derivative(
+        &self,
+        z: &[f64],
+        u: &[f64],
+        warm: Option<(&[f64], usize)>,
+    ) -> (Vec<f64>, Vec<f64>) {
         let plant = self.plant;
-        let mut x = self.base.clone();
+        let mut x = warm.map_or_else(|| self.base.clone(), |(w, _)| w.to_vec());
         let mut rb = plant.rigid_body(&x);
         let point = PointState::from_slice(z);
         point.apply_to(&mut rb);
@@ -427,15 +526,12 @@ impl<'a> Problem<'a> {
             x[self.drivetrain.clone()].copy_from_slice(&z[FULL_DRIVETRAIN]);
         }
         let controls = Controls::from_slice(u);
-        let sol = periodic::converge_masked(
-            plant,
-            &x,
-            &controls,
-            &self.env,
-            &self.periodic,
-            &self.frozen,
-            false,
-        );
+        let opts = PeriodicOptions {
+            settle_revolutions: warm.map_or(self.periodic.settle_revolutions, |(_, s)| s),
+            ..self.periodic
+        };
+        let sol =
+            periodic::converge_masked(plant, &x, &controls, &self.env, &opts, &self.frozen, false);
         let md = &sol.mean_derivative;
         let mut out = Vec::with_capacity(self.order.state_count());
         out.extend_from_slice(&md[rigid_body::VELOCITY]);
@@ -445,7 +541,24 @@ impl<'a> Problem<'a> {
             out.extend_from_slice(&md[self.inflow.clone()]);
             out.extend_from_slice(&md[self.drivetrain.clone()]);
         }
-        out
+        (out, sol.state)
+    }
+
+    /// `settled` reflected about [`Self::center`] in the reflected states, the trim state in
+    /// the others.
+    fn reflect(&self, settled: &[f64]) -> Vec<f64> {
+        let mut x = self.base.clone();
+        for (((x, s), &r), c) in x
+            .iter_mut()
+            .zip(settled)
+            .zip(&self.reflected)
+            .zip(&self.center)
+        {
+            if r {
+                *x = 2.0 * c - s;
+            }
+        }
+        x
     }
 }
 
@@ -494,40 +607,109 @@ pub fn rigid_body_point(plant: &NonlinearPlant, state: &[f64]) -> [f64; 9] {
     SVector::from(PointState::of_rigid_body(&plant.rigid_body(state))).into()
 }
 
-/// The linear model of `plant` about `trim` (see the module documentation).
+/// The linear model of `plant` about `trim` (see the module documentation), its perturbed
+/// periodic solutions on every core ([`parallel::map`]): the same numbers as on one.
 pub fn linearize(
     plant: &NonlinearPlant,
     trim: &Trim,
     opts: &LinearizeOptions,
 ) -> Result<LinearModel, LinearizeError> {
-    check_options(plant, trim, opts)?;
-    let problem = Problem::new(plant, trim, opts);
-    let x0 = problem.x0();
-    let u0 = trim.controls;
-    let state_names = opts.order.state_names();
-    let input_names: Vec<String> = Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect();
-    let (a, b) = central_differences(
-        |z, u| problem.derivative(z, u),
-        &x0,
-        &u0.to_array(),
-        &opts.state_steps(),
-        &[opts.input_step_rad; Controls::COUNT],
-    )
-    .map_err(|e| match e {
-        LinearizeError::NonFinite { perturbed } => LinearizeError::NonFinite {
-            perturbed: rename(&perturbed, &state_names, &input_names),
-        },
-        e => e,
-    })?;
-    Ok(LinearModel {
-        a,
-        b,
-        state_names,
-        input_names,
-        x0,
-        u0,
-        order: opts.order,
-    })
+    let l = Linearization::new(plant, trim, opts)?;
+    let derivatives = parallel::map(l.evaluations(), parallel::available_threads(), |k| {
+        l.evaluate(k)
+    });
+    l.model(derivatives)
+}
+
+/// One linearisation split into its perturbed periodic solutions ([`Self::evaluate`]:
+/// independent, to be run in any order, on any thread) and the model from their derivatives
+/// ([`Self::model`], in a fixed order): [`linearize`] and the point models of many conditions
+/// ([`crate::point_model`]) share it.
+pub struct Linearization<'a> {
+    problem: Problem<'a>,
+    /// The model's state at trim.
+    x0: Vec<f64>,
+    u0: Controls,
+    /// The trim controls as an array, in the order of [`Controls::NAMES`].
+    u0_array: [f64; Controls::COUNT],
+    x_step: Vec<f64>,
+    u_step: [f64; Controls::COUNT],
+}
+
+impl<'a> Linearization<'a> {
+    /// Checks the options and the trim against the plant.
+    pub fn new(
+        plant: &'a NonlinearPlant,
+        trim: &Trim,
+        opts: &LinearizeOptions,
+    ) -> Result<Self, LinearizeError> {
+        check_options(plant, trim, opts)?;
+        let problem = Problem::new(plant, trim, opts);
+        Ok(Self {
+            x0: problem.x0(),
+            u0: trim.controls,
+            u0_array: trim.controls.to_array(),
+            x_step: opts.state_steps(),
+            u_step: [opts.input_step_rad; Controls::COUNT],
+            problem,
+        })
+    }
+
+    fn differences(&self) -> CentralDifferences<'_> {
+        CentralDifferences {
+            x0: &self.x0,
+            u0: &self.u0_array,
+            x_step: &self.x_step,
+            u_step: &self.u_step,
+        }
+    }
+
+    /// Number of perturbed variables (columns of [A B]), each two periodic solutions.
+    pub fn evaluations(&self) -> usize {
+        self.differences().len() / 2
+    }
+
+    /// The model's ẋ at the two perturbed points of variable `j` (`j < evaluations()`, the
+    /// order of [`CentralDifferences`]).
+    pub fn evaluate(&self, j: usize) -> [Vec<f64>; 2] {
+        let cd = self.differences();
+        let (z, u) = cd.point(2 * j);
+        let (plus, settled) = self.problem.derivative(&z, &u, None);
+        let (z, u) = cd.point(2 * j + 1);
+        let start = self.problem.reflect(&settled);
+        let warm = (start.as_slice(), self.problem.reflected_settle);
+        let (minus, _) = self.problem.derivative(&z, &u, Some(warm));
+        [plus, minus]
+    }
+
+    /// The model from the derivatives of every perturbed variable, in their order.
+    pub fn model(
+        &self,
+        derivatives: impl IntoIterator<Item = [Vec<f64>; 2]>,
+    ) -> Result<LinearModel, LinearizeError> {
+        let derivatives = derivatives.into_iter().flatten();
+        let order = self.problem.order;
+        let state_names = order.state_names();
+        let input_names: Vec<String> = Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect();
+        let (a, b) = self
+            .differences()
+            .jacobians(derivatives)
+            .map_err(|e| match e {
+                LinearizeError::NonFinite { perturbed } => LinearizeError::NonFinite {
+                    perturbed: rename(&perturbed, &state_names, &input_names),
+                },
+                e => e,
+            })?;
+        Ok(LinearModel {
+            a,
+            b,
+            state_names,
+            input_names,
+            x0: self.x0.clone(),
+            u0: self.u0,
+            order,
+        })
+    }
 }
 
 /// `x[j]` / `u[j]` → the model's name of that variable.
@@ -593,6 +775,7 @@ pub fn step_check(
         trim,
         &LinearizeOptions {
             settle_revolutions: 2 * opts.settle_revolutions,
+            reflected_settle_revolutions: 2 * opts.reflected_settle_revolutions,
             ..*opts
         },
     )?;
@@ -715,6 +898,26 @@ mod tests {
             let t = trim::trim(&plant, &TrimCondition::level(0.0), None).expect("hover trims");
             (plant, t)
         })
+    }
+
+    /// The perturbed points run in parallel, in any order: the same model, bit for bit, as
+    /// one thread running them in order.
+    #[test]
+    fn the_parallel_linearisation_equals_the_serial_one_exactly() {
+        let (plant, t) = hover();
+        let opts = LinearizeOptions {
+            settle_revolutions: 1,
+            ..Default::default()
+        };
+        let l = Linearization::new(plant, t, &opts).expect("linearises");
+        let serial = l
+            .model((0..l.evaluations()).map(|k| l.evaluate(k)))
+            .expect("linearises");
+        for threads in [2, 3] {
+            let d = parallel::map(l.evaluations(), threads, |k| l.evaluate(k));
+            assert_eq!(l.model(d).expect("linearises"), serial, "{threads} threads");
+        }
+        assert_eq!(linearize(plant, t, &opts).expect("linearises"), serial);
     }
 
     #[test]
