@@ -16,4 +16,6 @@ if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/e2e/requirements.txt
-"$venv/bin/python" -m pytest -q tests/e2e
+# Two vehicles at a time (pytest-xdist), then the tests marked `alone` on their own.
+"$venv/bin/python" -m pytest -q -n 2 -m "not alone" tests/e2e
+"$venv/bin/python" -m pytest -q -m alone tests/e2e

@@ -166,11 +166,19 @@ class Gcs:
 
 
 # Instances handed to the tests' vehicles: 20..89 (the vehicle accepts 0..=99; 3 and 4 and
-# 90..98 are taken by tests that choose their own), starting where this process's id puts it
-# so that two test sessions on one machine are unlikely to share ports, and wrapping round
-# (a session starts more than 70 vehicles only if tests are added: they then reuse instances
-# of vehicles long stopped).
-_INSTANCES = range(20, 90)
+# 90..98 are taken by tests that choose their own), split between the parallel workers
+# (pytest-xdist names them gw0, gw1, ...) so that no two running vehicles share an instance's
+# ports, starting where this process's id puts it so that two test sessions on one machine are
+# unlikely to share ports, and wrapping round (a worker starts more vehicles than its share
+# only if tests are added: they then reuse instances of vehicles long stopped).
+def _worker_instances(first=20, end=90):
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    worker = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw"))
+    share = (end - first) // workers
+    return range(first + worker * share, first + (worker + 1) * share)
+
+
+_INSTANCES = _worker_instances()
 _instance_count = [os.getpid()]
 
 
@@ -178,6 +186,13 @@ def next_instance():
     """The instance for the next vehicle a test starts."""
     _instance_count[0] += 1
     return _INSTANCES[_instance_count[0] % len(_INSTANCES)]
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "alone: measures the vehicle's pace or rates against wall time, so it runs after the "
+        "parallel tests, with the machine to itself (tools/test.sh)")
 
 
 @pytest.fixture(scope="session")

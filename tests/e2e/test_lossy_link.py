@@ -7,6 +7,8 @@ import socket
 import threading
 import time
 
+import pytest
+
 from conftest import SPEEDUP, mavlink, mavutil
 
 from test_mission import home_of, small_mission
@@ -256,6 +258,9 @@ def rate_and_pace(gcs, seconds):
     return n / wall, (last.time_boot_ms - first.time_boot_ms) * 1e-3 / wall
 
 
+# Compares the vehicle's pace under a flood with its quiet pace: a vehicle of another test
+# running beside it would take the cores the flood needs and fail it for no fault of its own.
+@pytest.mark.alone
 def test_a_flooding_peer_starves_neither_the_physics_nor_other_peers(sitl, gcs):
     quiet_rate, quiet_pace = rate_and_pace(gcs, 3.0)
     stop = threading.Event()

@@ -9,8 +9,7 @@
 // SET_MODE and REQUEST_DATA_STREAM are deprecated but still sent by clients.
 #![allow(deprecated)]
 
-use mission::{flight, geo, link, plan, vehicle, wire}; // the shared test code names these as `crate::...`
-mod support;
+use crate::support;
 
 use autopilot::goal::Goal;
 use mavlink::MessageData;

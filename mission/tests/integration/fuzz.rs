@@ -25,8 +25,7 @@
 // Superseded messages (MISSION_ITEM, MISSION_REQUEST, SET_MODE, ...) are still sent by clients.
 #![allow(deprecated)]
 
-use mission::{flight, geo, link, plan, vehicle, wire}; // the shared test code names these as `crate::...`
-mod support;
+use crate::support;
 
 use mavlink::{
     MAVLinkV2MessageRaw, MavHeader, MavlinkReader, MavlinkVersion, Message, MessageData,

@@ -5,7 +5,7 @@
 // SET_MODE and REQUEST_DATA_STREAM are deprecated but still sent by clients.
 #![allow(deprecated)]
 
-#[path = "../../src/testing.rs"]
+#[path = "../../../src/testing.rs"]
 pub mod testing;
 
 use autopilot::goal::Goal;

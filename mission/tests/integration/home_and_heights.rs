@@ -4,8 +4,7 @@
 
 #![allow(deprecated)] // MAV_CMD_GET_HOME_POSITION: what older ground stations send
 
-use mission::{flight, geo, link, plan, vehicle, wire}; // the shared test code names these as `crate::...`
-mod support;
+use crate::support;
 
 use autopilot::goal::Goal;
 use mavlink::MessageData;

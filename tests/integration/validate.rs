@@ -1,7 +1,7 @@
 //! `compound-sitl validate` end to end on the current plant: the report's structure, its
 //! agreement with the built-in published data, and an exit code that follows the table.
 
-mod support;
+use crate::support;
 use support::{bin, scratch};
 
 #[test]

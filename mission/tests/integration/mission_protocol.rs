@@ -5,8 +5,7 @@
 // The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect but still sent.
 #![allow(deprecated)]
 
-use mission::{flight, geo, link, plan, vehicle, wire}; // the shared test code names these as `crate::...`
-mod support;
+use crate::support;
 
 use mission::dialect::{
     MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA,

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-mod support;
+use crate::support;
 use support::{bin, scratch};
 
 /// Runs `cmd` and asserts that it succeeded (printing its output, labelled `what`, if not).

@@ -70,7 +70,7 @@ fn a_writer_killed_at_any_moment_leaves_a_whole_file() {
         let mut child = Command::new(&exe)
             .args([
                 "--exact",
-                "writer_child",
+                "persist_crash::writer_child",
                 "--ignored",
                 "--test-threads",
                 "1",
