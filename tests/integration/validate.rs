@@ -19,7 +19,7 @@ fn validate_reports_every_published_quantity_and_exits_by_the_table() {
 
     // One row per [[quantity]] of the built-in file, each with its source and judgement.
     let data: toml::Value =
-        toml::from_str(include_str!("../sim/validation/published.toml")).unwrap();
+        toml::from_str(include_str!("../../sim/validation/published.toml")).unwrap();
     let quantities = data["quantity"].as_array().unwrap();
     let rows = report["rows"].as_array().unwrap();
     assert_eq!(rows.len(), quantities.len(), "{stdout}");

@@ -690,7 +690,7 @@ fn download(t: &mut MissionTransfer, stored: &Mission, ctx: &MissionContext) -> 
             (i.target_system, i.target_component),
             (GCS.system_id, GCS.component_id)
         );
-        items.push(wire::item_from_int(i));
+        items.push(mission::wire::item_from_int(i));
     }
     let m = Mission::validate(items).unwrap();
     assert_eq!(

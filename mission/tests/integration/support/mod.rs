@@ -1,7 +1,6 @@
 //! Shared by the hostile-input tests: the kinematic flight double of the crate's unit tests, a
 //! vehicle on it, and a snapshot of everything a refused message must leave as it was. Each
 //! test file uses a part of it.
-#![allow(dead_code)]
 // SET_MODE and REQUEST_DATA_STREAM are deprecated but still sent by clients.
 #![allow(deprecated)]
 
