@@ -5,8 +5,7 @@
 // The legacy MISSION_ITEM / MISSION_REQUEST are deprecated in the dialect but still sent.
 #![allow(deprecated)]
 
-use mission::{flight, geo, link, plan, vehicle, wire}; // the shared test code names these as `crate::...`
-mod support;
+use crate::support;
 
 use mission::dialect::{
     MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA,
@@ -691,7 +690,7 @@ fn download(t: &mut MissionTransfer, stored: &Mission, ctx: &MissionContext) -> 
             (i.target_system, i.target_component),
             (GCS.system_id, GCS.component_id)
         );
-        items.push(wire::item_from_int(i));
+        items.push(mission::wire::item_from_int(i));
     }
     let m = Mission::validate(items).unwrap();
     assert_eq!(
