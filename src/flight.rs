@@ -6,7 +6,9 @@
 
 use anyhow::{Context, Result, bail};
 use autopilot::autorotation::CollectiveLaw;
-use autopilot::failsafe::{self, Detected, FailureKind, HeldControl, Monitor, YawReserve};
+use autopilot::failsafe::{
+    self, Detected, FailureKind, HeldControl, Monitor, RunOnSpeed, YawReserve,
+};
 use autopilot::gains::{CHANNELS, GainSchedule};
 use autopilot::goal::{Goal, GuidanceStatus};
 use autopilot::guidance::{Guidance, GuidanceLimits, Output};
@@ -338,12 +340,14 @@ impl FlightSystem for Flight {
                     CONTROL_PERIOD_S,
                     &self.commands,
                     &self.aircraft.actuators,
+                    &state,
                 );
-                if reserve_spent
-                    && self.guidance.minimum_speed_m_s() == 0.0
-                    && matches!(self.guidance.goal(), Goal::Land { .. })
-                {
-                    self.guidance.set_minimum_speed(state.ground_speed_m_s());
+                if !self.guidance.runs_on() && matches!(self.guidance.goal(), Goal::Land { .. }) {
+                    match reserve_spent {
+                        Some(RunOnSpeed::Ground(v)) => self.guidance.set_minimum_speed(v),
+                        Some(RunOnSpeed::Air(v)) => self.guidance.set_minimum_airspeed(v),
+                        None => {}
+                    }
                 }
                 // Below the speed at which the other controls balance a jammed or run-away
                 // one, level flight cannot be held: a landing runs on at it.

@@ -16,6 +16,7 @@
 //! actuator → a precautionary landing, the SCAS flying on with the others.
 
 use crate::gains::GainSchedule;
+use crate::state::VehicleState;
 use sim::actuators::Actuators;
 use sim::controls::Controls;
 use sim::drivetrain::Drivetrain;
@@ -208,20 +209,46 @@ pub const YAW_RESERVE_FRACTION: f64 = 0.4;
 /// that propeller's authority does not fall with speed as the rudder's does, but the rotor's
 /// torque it must balance alone grows as the aircraft slows, so 20 % is kept.
 pub const PROPELLER_YAW_RESERVE_FRACTION: f64 = 0.8;
+/// Airspeed added to the one at which Pd's reserve is spent after a propeller is lost, for
+/// the run-on (m/s). Near the 6–8 m/s at which it is spent the torque to balance grows so
+/// steeply that the second's wait and the reference's own stop (a further 1–2 m/s) take Pd
+/// to its limit: `prop_right_60` seed 5, spent at 6.2 m/s and held there, flew the run-on
+/// with Pd at 25°, the heading 20–40° off and a 4.5–5 m/s sink against the 2 m/s asked
+/// (touch-down 4.4 m/s); seed 0, spent at 8.2 m/s, held 2 m/s. With 2.2 m/s added, seeds
+/// 0–15 touch down at 0.2–2.1 m/s vertical, 2.1–6.6 m/s over the ground in the 4.3 m/s
+/// headwind (1.5 m/s: up to 2.05 and 7.2; 2.0 added to the airspeed where Pd first went
+/// beyond 80 %: up to 1.8 and 7.8).
+pub const PROPELLER_RUN_ON_MARGIN_M_S: f64 = 2.2;
 /// How long the command must stay beyond that fraction (s): a gust's peak passes.
 pub const YAW_RESERVE_TIME_S: f64 = 1.0;
+
+/// The speed a run-on landing holds, as [`YawReserve::update`] chooses it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RunOnSpeed {
+    /// A ground speed (m/s, [`crate::guidance::Guidance::set_minimum_speed`]).
+    Ground(f64),
+    /// An airspeed along the track (m/s, [`crate::guidance::Guidance::set_minimum_airspeed`]).
+    Air(f64),
+}
 
 /// After a failure that leaves one yaw control (Pd or δr lost: the other one; a propeller
 /// lost: Pd, on the propeller left), watches that control's command: a deceleration spends its
 /// travel. Once the command has stayed beyond the reserve's fraction of its travel for
 /// [`YAW_RESERVE_TIME_S`], the aircraft is as slow as its yaw control allows with the reserve
-/// a gust needs (the caller then holds that speed: a run-on landing). `default()` watches
-/// nothing.
+/// a gust needs, and the caller holds a speed: a run-on landing. After a lost Pd or rudder,
+/// the ground speed reached (seeds 0–15 of `jam_pd_40` and `jam_delta_r_40` pass with it;
+/// held as an airspeed instead, the same speed moved two of `jam_pd_40`'s gusty touch-downs
+/// onto their limits, 2.52–2.60 m/s and 25.2 m/s, with no seed the better for it). After a
+/// lost propeller, the airspeed reached plus [`PROPELLER_RUN_ON_MARGIN_M_S`]: the torque the
+/// one propeller balances follows the airflow, and the ground speed, in a headwind, is
+/// 4–5 m/s less. `default()` watches nothing.
 #[derive(Debug, Clone, Default)]
 pub struct YawReserve {
     /// The control watched ([`Controls::NAMES`] order) and the fraction of its travel that
     /// may be spent.
     watched: Option<(usize, f64)>,
+    /// Whether the failure was a lost propeller (the run-on by airspeed).
+    propeller_lost: bool,
     over_s: f64,
 }
 
@@ -236,7 +263,7 @@ impl YawReserve {
         };
         Self {
             watched,
-            over_s: 0.0,
+            ..Self::default()
         }
     }
 
@@ -244,15 +271,21 @@ impl YawReserve {
     pub fn after_propeller_loss() -> Self {
         Self {
             watched: Some((Controls::PD, PROPELLER_YAW_RESERVE_FRACTION)),
+            propeller_lost: true,
             over_s: 0.0,
         }
     }
 
-    /// One control period: whether the watched yaw control's reserve is spent now.
-    pub fn update(&mut self, dt_s: f64, command: &Controls, actuators: &Actuators) -> bool {
-        let Some((control, fraction)) = self.watched else {
-            return false;
-        };
+    /// One control period in `state`: the speed to hold when the watched yaw control's
+    /// reserve is spent now (see [`YawReserve`]), `None` while it is not.
+    pub fn update(
+        &mut self,
+        dt_s: f64,
+        command: &Controls,
+        actuators: &Actuators,
+        state: &VehicleState,
+    ) -> Option<RunOnSpeed> {
+        let (control, fraction) = self.watched?;
         let c = command.to_array()[control];
         let ch = &actuators.channels[control];
         let travel = if c >= 0.0 { ch.max_rad } else { -ch.min_rad };
@@ -261,7 +294,13 @@ impl YawReserve {
         } else {
             self.over_s = 0.0;
         }
-        self.over_s >= YAW_RESERVE_TIME_S
+        (self.over_s >= YAW_RESERVE_TIME_S).then(|| {
+            if self.propeller_lost {
+                RunOnSpeed::Air(state.schedule.airspeed_m_s + PROPELLER_RUN_ON_MARGIN_M_S)
+            } else {
+                RunOnSpeed::Ground(state.ground_speed_m_s())
+            }
+        })
     }
 }
 
@@ -362,6 +401,26 @@ pub fn response(kind: FailureKind, autorotation: bool, return_on_propeller_loss:
 mod tests {
     use super::*;
 
+    /// Level flight north at `airspeed_m_s` in still air, 100 m up.
+    fn level_north(airspeed_m_s: f64) -> VehicleState {
+        VehicleState {
+            time_s: 0.0,
+            pos_ned_m: nalgebra::Vector3::new(0.0, 0.0, -100.0),
+            vel_ned_m_s: nalgebra::Vector3::new(airspeed_m_s, 0.0, 0.0),
+            air_vel_body_m_s: nalgebra::Vector3::new(airspeed_m_s, 0.0, 0.0),
+            ned_from_body: nalgebra::UnitQuaternion::identity(),
+            omega_body_rad_s: nalgebra::Vector3::zeros(),
+            schedule: sim::plant::Schedule {
+                airspeed_m_s,
+                rotor_speed_rad_s: 30.0,
+            },
+            power_fraction: 0.5,
+            height_agl_m: 100.0,
+            on_ground: false,
+            controls: Controls::default(),
+        }
+    }
+
     fn monitor() -> Monitor {
         Monitor::new(
             sim::aircraft::Aircraft::default_aircraft().actuators,
@@ -429,8 +488,9 @@ mod tests {
             delta_r_rad: deg.to_radians(),
             ..Controls::default()
         };
+        let state = level_north(20.0);
         let run = |mut r: YawReserve, command: Controls, periods: usize| {
-            (0..periods).any(|_| r.update(0.01, &command, &actuators))
+            (0..periods).any(|_| r.update(0.01, &command, &actuators, &state).is_some())
         };
         let pd_lost = || YawReserve::after_actuator_loss(Controls::PD);
         assert_eq!(
@@ -458,6 +518,33 @@ mod tests {
         assert!(run(YawReserve::after_propeller_loss(), pd(-20.5), 101));
         assert!(!run(YawReserve::after_propeller_loss(), pd(19.5), 1000));
         assert!(!run(YawReserve::after_propeller_loss(), rudder(25.0), 1000));
+    }
+
+    /// Spent, the reserve asks for the ground speed reached after a lost yaw control, and
+    /// for the airspeed reached plus the margin after a lost propeller.
+    #[test]
+    fn a_spent_reserve_holds_the_ground_speed_or_after_a_propeller_the_airspeed_and_margin() {
+        let actuators = sim::aircraft::Aircraft::default_aircraft().actuators;
+        let mut state = level_north(20.0);
+        state.vel_ned_m_s.x = 16.0;
+        let spent = |mut r: YawReserve, command: Controls| {
+            (0..101)
+                .filter_map(|_| r.update(0.01, &command, &actuators, &state))
+                .next_back()
+        };
+        let full = Controls {
+            pd_rad: 24f64.to_radians(),
+            delta_r_rad: 24f64.to_radians(),
+            ..Controls::default()
+        };
+        assert_eq!(
+            spent(YawReserve::after_actuator_loss(Controls::PD), full),
+            Some(RunOnSpeed::Ground(16.0))
+        );
+        assert_eq!(
+            spent(YawReserve::after_propeller_loss(), full),
+            Some(RunOnSpeed::Air(20.0 + PROPELLER_RUN_ON_MARGIN_M_S))
+        );
     }
 
     /// The synthetic schedule, whose held ranges are [trim − 0.05, trim + 0.1] with the trim

@@ -32,8 +32,10 @@
 //! at the descent limit, slowing linearly to `touchdown_speed_m_s` over the last
 //! `flare_height_m`; touch-down is declared after `touchdown_time_s` on the gear. After a
 //! failure that leaves an axis controllable only at speed, a minimum ground speed
-//! ([`Guidance::set_minimum_speed`]) turns a landing into a run-on landing: that speed along
-//! the track, the same descent, a touch-down running.
+//! ([`Guidance::set_minimum_speed`]) or airspeed ([`Guidance::set_minimum_airspeed`]) turns a
+//! landing into a run-on landing: the faster of the two along the track (the airspeed through
+//! the wind along it, estimated from the ground and air velocities and low-passed over
+//! [`WIND_TIME_CONSTANT_S`]), the same descent, a touch-down running.
 //!
 //! All the numbers are tuning values of the guidance, not aircraft data: their defaults
 //! ([`GuidanceLimits::default`]) are ordinary helicopter-autopilot choices (1.5 m/s²,
@@ -118,6 +120,11 @@ impl Default for GuidanceLimits {
 /// the reference velocity (s): a few millimetres at approach speeds, where the field (the
 /// braking curve, its linear end) is smooth.
 const FEED_FORWARD_STEP_S: f64 = 0.01;
+
+/// Time constant of the low-pass wind estimate that turns a minimum airspeed into a ground
+/// speed along the track (s): long against the light-turbulence gusts' few seconds, short
+/// against a descent's change of the mean wind.
+pub const WIND_TIME_CONSTANT_S: f64 = 20.0;
 
 /// Gain of the heading reference's final approach, heading rate per radian of heading error
 /// (1/s).
@@ -220,6 +227,12 @@ pub struct Guidance {
     /// The slowest ground speed the aircraft may fly after a failure (m/s; 0: none): a
     /// landing then runs on at it (see [`Guidance::set_minimum_speed`]).
     minimum_speed_m_s: f64,
+    /// The slowest airspeed along the track the aircraft may fly after a failure (m/s; 0:
+    /// none; see [`Guidance::set_minimum_airspeed`]).
+    minimum_airspeed_m_s: f64,
+    /// Low-pass estimate of the horizontal wind, NED (m/s): the ground velocity less the
+    /// velocity through the air; `None` until the first flying update.
+    wind_ned_m_s: Option<Vector2<f64>>,
 }
 
 impl Guidance {
@@ -241,6 +254,8 @@ impl Guidance {
             autorotation: AutorotationLimits::default(),
             glide: None,
             minimum_speed_m_s: 0.0,
+            minimum_airspeed_m_s: 0.0,
+            wind_ned_m_s: None,
         }
     }
 
@@ -265,16 +280,32 @@ impl Guidance {
     /// speed along the track it was flying (its point is not used), descends on the landing
     /// profile and touches down running; on the gear the brakes stop it.
     pub fn set_minimum_speed(&mut self, speed_m_s: f64) {
-        self.minimum_speed_m_s = if speed_m_s.is_finite() {
-            speed_m_s.max(0.0)
-        } else {
-            0.0
-        };
+        self.minimum_speed_m_s = speed_floor(speed_m_s);
     }
 
     /// The slowest ground speed the aircraft may fly (m/s; 0: no limit).
     pub fn minimum_speed_m_s(&self) -> f64 {
         self.minimum_speed_m_s
+    }
+
+    /// Sets the slowest airspeed along the track the aircraft may fly (m/s, at least 0; 0
+    /// lifts it), for a failure whose remaining control needs airflow rather than ground
+    /// speed (a yaw control left to balance the rotor's torque). A landing then runs on as
+    /// with [`Guidance::set_minimum_speed`], at the faster of the two floors, this one
+    /// through the estimated wind along the track: in a headwind it runs on slower over the
+    /// ground.
+    pub fn set_minimum_airspeed(&mut self, speed_m_s: f64) {
+        self.minimum_airspeed_m_s = speed_floor(speed_m_s);
+    }
+
+    /// The slowest airspeed along the track the aircraft may fly (m/s; 0: no limit).
+    pub fn minimum_airspeed_m_s(&self) -> f64 {
+        self.minimum_airspeed_m_s
+    }
+
+    /// Whether a minimum ground speed or airspeed turns a landing into a run-on.
+    pub fn runs_on(&self) -> bool {
+        self.minimum_speed_m_s > 0.0 || self.minimum_airspeed_m_s > 0.0
     }
 
     /// The current goal.
@@ -346,6 +377,9 @@ impl Guidance {
             return (Output::Ground, status);
         }
 
+        let wind = state.vel_ned_m_s.xy() - (state.ned_from_body * state.air_vel_body_m_s).xy();
+        let estimate = self.wind_ned_m_s.get_or_insert(wind);
+        *estimate += (wind - *estimate) * (dt_s / WIND_TIME_CONSTANT_S).min(1.0);
         if let Goal::Autorotate { toward_ned_m } = self.goal {
             return self.autorotate(dt_s, state, toward_ned_m);
         }
@@ -364,22 +398,20 @@ impl Guidance {
             (here, (ahead - here) / FEED_FORWARD_STEP_S)
         };
         let (target_vel, target_rate, target_point, exit_speed, goal_heading) = match self.goal {
-            Goal::Land { .. } if self.minimum_speed_m_s > 0.0 => {
-                // A run-on landing: the minimum speed along the track flown (the nose when
-                // there is hardly any).
+            Goal::Land { .. } if self.runs_on() => {
+                // A run-on landing: the faster minimum speed along the track flown (the nose
+                // when there is hardly any), the airspeed's through the wind along it.
                 let speed = self.vel_ref.norm();
                 let along = if speed > 1.0 {
                     self.vel_ref / speed
                 } else {
                     Vector2::new(psi.cos(), psi.sin())
                 };
-                (
-                    along * self.minimum_speed_m_s,
-                    Vector2::zeros(),
-                    None,
-                    0.0,
-                    None,
-                )
+                let wind_along = self.wind_ned_m_s.map_or(0.0, |w| w.dot(&along));
+                let floor = self
+                    .minimum_speed_m_s
+                    .max(self.minimum_airspeed_m_s + wind_along);
+                (along * floor.max(0.0), Vector2::zeros(), None, 0.0, None)
             }
             Goal::Takeoff { .. } | Goal::Land { .. } => {
                 let (v, rate) = approach_to(&self.anchor, l.speed_max_m_s, 0.0);
@@ -654,6 +686,15 @@ impl Guidance {
     }
 }
 
+/// A speed floor as set (m/s): at least 0, and 0 (none) for a non-finite value.
+fn speed_floor(speed_m_s: f64) -> f64 {
+    if speed_m_s.is_finite() {
+        speed_m_s.max(0.0)
+    } else {
+        0.0
+    }
+}
+
 /// 0 below `lo`, 1 above `hi`, a C¹ cubic between.
 fn smoothstep(lo: f64, hi: f64, x: f64) -> f64 {
     let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
@@ -694,8 +735,19 @@ mod tests {
     }
 
     /// A point mass that follows the reference exactly (velocity = reference, heading =
-    /// reference): the guidance alone, no aircraft.
+    /// reference): the guidance alone, no aircraft, in still air.
     fn fly(g: &mut Guidance, s: &mut VehicleState, seconds: f64) -> Vec<Reference> {
+        fly_in_wind(g, s, seconds, Vector2::zeros())
+    }
+
+    /// The same in a steady horizontal wind (NED, m/s): the air velocity is the ground
+    /// velocity less the wind.
+    fn fly_in_wind(
+        g: &mut Guidance,
+        s: &mut VehicleState,
+        seconds: f64,
+        wind_ned_m_s: Vector2<f64>,
+    ) -> Vec<Reference> {
         let dt = 0.01;
         let mut refs = Vec::new();
         for _ in 0..(seconds / dt).round() as usize {
@@ -713,6 +765,8 @@ mod tests {
             s.pos_ned_m += s.vel_ned_m_s * dt;
             s.height_agl_m = -s.pos_ned_m.z;
             s.ned_from_body = UnitQuaternion::from_euler_angles(0.0, 0.0, psi);
+            let air_ned = s.vel_ned_m_s - Vector3::new(wind_ned_m_s.x, wind_ned_m_s.y, 0.0);
+            s.air_vel_body_m_s = s.ned_from_body.inverse() * air_ned;
             s.on_ground = s.height_agl_m <= 0.0;
             s.time_s += dt;
             refs.push(r);
@@ -910,6 +964,38 @@ mod tests {
         assert_eq!(g.minimum_speed_m_s(), 0.0);
         g.set_minimum_speed(-3.0);
         assert_eq!(g.minimum_speed_m_s(), 0.0);
+    }
+
+    /// A minimum airspeed of 12 m/s in a 5 m/s headwind: LAND asked at 20 m/s over the ground
+    /// heading north slows to the 7 m/s over the ground that the wind estimate gives; a
+    /// minimum ground speed of 9 m/s, the faster floor, then
+    /// holds 9 m/s; NaN lifts the airspeed floor.
+    #[test]
+    fn a_landing_with_a_minimum_airspeed_runs_on_through_the_wind() {
+        let mut g = Guidance::new(GuidanceLimits::default());
+        let headwind = Vector2::new(-5.0, 0.0);
+        let mut s = state_at(
+            Vector3::new(0.0, 0.0, -300.0),
+            Vector3::new(20.0, 0.0, 0.0),
+            0.0,
+            false,
+        );
+        s.air_vel_body_m_s = Vector3::new(25.0, 0.0, 0.0);
+        g.set_goal(Goal::Takeoff { height_m: 300.0 }, &s);
+        assert!(!g.runs_on());
+        g.set_minimum_airspeed(12.0);
+        assert!(g.runs_on());
+        assert_eq!(g.minimum_airspeed_m_s(), 12.0);
+        g.set_goal(Goal::Land { at_ned_m: None }, &s);
+        let refs = fly_in_wind(&mut g, &mut s, 60.0, headwind);
+        let last = refs.last().unwrap();
+        assert!((last.forward_speed_m_s - 7.0).abs() < 0.05, "{last:?}");
+        g.set_minimum_speed(9.0);
+        let refs = fly_in_wind(&mut g, &mut s, 30.0, headwind);
+        let last = refs.last().unwrap();
+        assert!((last.forward_speed_m_s - 9.0).abs() < 0.01, "{last:?}");
+        g.set_minimum_airspeed(f64::NAN);
+        assert_eq!(g.minimum_airspeed_m_s(), 0.0);
     }
 
     /// Landing at a point 1.8 m from where the landing starts (a mission's NAV_LAND entered at
