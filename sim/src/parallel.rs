@@ -6,12 +6,15 @@
 //!   the item count and the thread count.
 //! - [`map`]: independent items handed out one at a time to whichever thread is free (items of
 //!   uneven cost balance over the threads).
-//! - [`chains_then_jobs`]: a pool whose threads first take the chains (each run whole, in
-//!   order, by one thread), which may add independent jobs that any free thread takes: a trim
-//!   sweep's chains and the linearisations of the trims they produce.
+//! - [`chains_then_jobs`]: chains (each run whole, in order, by one thread) which may add
+//!   independent jobs that any free thread takes: a trim sweep's chains and the
+//!   linearisations of the trims they produce.
+//!
+//! [`map`] and [`chains_then_jobs`] run on a rayon pool of the given number of threads (work
+//! stealing hands the next item or job to whichever thread is free); [`chunked`] needs no
+//! more than scoped threads.
 
-use std::collections::VecDeque;
-use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
+use rayon::prelude::*;
 
 /// The number of threads worth running: the machine's available parallelism (1 if unknown).
 pub fn available_threads() -> usize {
@@ -45,82 +48,37 @@ pub fn chunked<T: Sync, R: Send>(
     })
 }
 
+/// A rayon pool of `threads` threads (at least one).
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .expect("a thread pool starts")
+}
+
 /// `f(0) … f(count − 1)` on `threads` threads, each taking the next index when free; the
 /// results in the order of the indices.
 pub fn map<R: Send>(count: usize, threads: usize, f: impl Fn(usize) -> R + Sync) -> Vec<R> {
-    let slots: Vec<Mutex<Option<R>>> = (0..count).map(|_| Mutex::new(None)).collect();
-    chains_then_jobs(
-        threads,
-        Vec::<()>::new(),
-        (0..count).collect(),
-        |(), _| {},
-        |k| {
-            let r = f(k);
-            *slots[k].lock().unwrap_or_else(PoisonError::into_inner) = Some(r);
-        },
-    );
-    slots
-        .into_iter()
-        .map(|s| {
-            s.into_inner()
-                .unwrap_or_else(PoisonError::into_inner)
-                .expect("every index was computed")
-        })
-        .collect()
+    pool(threads).install(|| (0..count).into_par_iter().map(&f).collect())
 }
 
 /// Where a chain of [`chains_then_jobs`] adds jobs.
-pub struct Jobs<'a, J> {
-    push: &'a (dyn Fn(J) + Sync),
+pub struct Jobs<'a, 'scope, J> {
+    scope: &'a rayon::Scope<'scope>,
+    job: &'scope (dyn Fn(J) + Sync),
 }
 
-impl<J> Jobs<'_, J> {
-    /// Queues a job for the next free thread (jobs are taken in the order queued).
-    pub fn push(&self, job: J) {
-        (self.push)(job);
+impl<'scope, J: Send + 'scope> Jobs<'_, 'scope, J> {
+    /// Queues a job for the next free thread.
+    pub fn push(&self, j: J) {
+        let job = self.job;
+        self.scope.spawn(move |_| job(j));
     }
 }
 
-/// The shared queue of [`chains_then_jobs`].
-struct Pool<C, J> {
-    queue: Mutex<Queue<C, J>>,
-    /// Signalled when a job is queued or a chain ends.
-    ready: Condvar,
-}
-
-struct Queue<C, J> {
-    chains: VecDeque<C>,
-    jobs: VecDeque<J>,
-    /// Chains being run (which may still queue jobs).
-    running: usize,
-}
-
-impl<C, J> Pool<C, J> {
-    fn lock(&self) -> MutexGuard<'_, Queue<C, J>> {
-        // Nothing panics while holding the lock; a poisoned queue is still consistent.
-        self.queue.lock().unwrap_or_else(PoisonError::into_inner)
-    }
-}
-
-/// Marks a chain ended when dropped, also when the chain panics (so no thread waits for it).
-struct Running<'a, C, J>(&'a Pool<C, J>);
-
-impl<C, J> Drop for Running<'_, C, J> {
-    fn drop(&mut self) {
-        self.0.lock().running -= 1;
-        self.0.ready.notify_all();
-    }
-}
-
-/// What a free thread takes next.
-enum Task<C, J> {
-    Chain(C),
-    Job(J),
-}
-
-/// Runs `chains` and `jobs` on `threads` threads. A free thread takes the next chain while
-/// any is left and runs it whole (`chain`, which may queue jobs through [`Jobs::push`]), then
-/// the next job (`job`); threads end when no chain is left or running and no job is queued.
+/// Runs `chains` and `jobs` on `threads` threads: each chain whole on one thread (`chain`,
+/// which may queue jobs through [`Jobs::push`]), each job (`job`) on whichever thread is free;
+/// returns when every chain and every job has run.
 pub fn chains_then_jobs<C: Send, J: Send>(
     threads: usize,
     chains: Vec<C>,
@@ -128,57 +86,22 @@ pub fn chains_then_jobs<C: Send, J: Send>(
     chain: impl Fn(C, &Jobs<J>) + Sync,
     job: impl Fn(J) + Sync,
 ) {
-    let pool = Pool {
-        queue: Mutex::new(Queue {
-            chains: chains.into(),
-            jobs: jobs.into(),
-            running: 0,
-        }),
-        ready: Condvar::new(),
-    };
-    let next = || {
-        let mut q = pool.lock();
-        loop {
-            if let Some(c) = q.chains.pop_front() {
-                q.running += 1;
-                return Some(Task::Chain(c));
-            }
-            if let Some(j) = q.jobs.pop_front() {
-                return Some(Task::Job(j));
-            }
-            if q.running == 0 {
-                return None;
-            }
-            q = pool.ready.wait(q).unwrap_or_else(PoisonError::into_inner);
+    let chain = &chain;
+    let job: &(dyn Fn(J) + Sync) = &job;
+    pool(threads).scope(|scope| {
+        for c in chains {
+            scope.spawn(move |scope| chain(c, &Jobs { scope, job }));
         }
-    };
-    let push = |j: J| {
-        pool.lock().jobs.push_back(j);
-        pool.ready.notify_one();
-    };
-    let handle = Jobs { push: &push };
-    let worker = || {
-        while let Some(task) = next() {
-            match task {
-                Task::Chain(c) => {
-                    let _running = Running(&pool);
-                    chain(c, &handle);
-                }
-                Task::Job(j) => job(j),
-            }
+        for j in jobs {
+            scope.spawn(move |_| job(j));
         }
-    };
-    std::thread::scope(|scope| {
-        for _ in 1..threads.max(1) {
-            scope.spawn(worker);
-        }
-        worker();
     });
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     #[test]
