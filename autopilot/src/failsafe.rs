@@ -272,7 +272,7 @@ impl YawReserve {
         Self {
             watched: Some((Controls::PD, PROPELLER_YAW_RESERVE_FRACTION)),
             propeller_lost: true,
-            over_s: 0.0,
+            ..Self::default()
         }
     }
 

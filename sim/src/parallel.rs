@@ -10,9 +10,8 @@
 //!   independent jobs that any free thread takes: a trim sweep's chains and the
 //!   linearisations of the trims they produce.
 //!
-//! [`map`] and [`chains_then_jobs`] run on a rayon pool of the given number of threads (work
-//! stealing hands the next item or job to whichever thread is free); [`chunked`] needs no
-//! more than scoped threads.
+//! All three run on a rayon pool of the given number of threads (work stealing hands the next
+//! chunk, item or job to whichever thread is free).
 
 use rayon::prelude::*;
 
@@ -36,16 +35,9 @@ pub fn chunked<T: Sync, R: Send>(
     threads: usize,
     f: impl Fn(&[T]) -> Vec<R> + Sync,
 ) -> Vec<R> {
-    let f = &f;
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = chunks(items, threads)
-            .map(|c| scope.spawn(move || f(c)))
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect()
-    })
+    let chunks: Vec<&[T]> = chunks(items, threads).collect();
+    let parts: Vec<Vec<R>> = pool(threads).install(|| chunks.into_par_iter().map(&f).collect());
+    parts.into_iter().flatten().collect()
 }
 
 /// A rayon pool of `threads` threads (at least one).
