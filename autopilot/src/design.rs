@@ -254,8 +254,9 @@ pub fn law_matrix(
 /// The command increment per planned forward acceleration (rad per m/s²): the B1, θ0, Pa
 /// increments whose steady effect is that horizontal acceleration along the heading with no
 /// pitch or heave acceleration (u̇, ẇ, q̇ rows of B at the trim attitude); zero if the three
-/// longitudinal controls cannot produce it, one of them `lost` included (the integrators then
-/// carry the acceleration alone).
+/// longitudinal controls cannot produce it, one of them `lost` included (without Pa the SCAS
+/// feeds the acceleration forward as a pitch attitude instead; without B1 or θ0 the
+/// integrators carry it alone).
 fn forward_accel_gain(
     b: &SMatrix<f64, STATES, INPUTS>,
     x0: &SVector<f64, STATES>,

@@ -308,7 +308,15 @@ impl Scas {
         let turn = reference.turn_rate_rad_s;
         let phi_t = s.trim_state[PointState::ROLL]
             + (reference.forward_speed_m_s * turn / STANDARD_GRAVITY_M_S2).atan();
-        let theta_t = s.trim_state[PointState::PITCH] + reference.pitch_offset_rad;
+        // Without Pa the speed is flown by the pitch attitude alone, and the law has no
+        // feed-forward of the planned acceleration (`forward_accel_gain` is zero): it is the
+        // attitude's instead, the tilt -atan(a/g) of a thrust equal to the weight that gives it.
+        let accel_tilt = if self.lost == Some(Controls::PA) {
+            -(reference.forward_accel_m_s2 / STANDARD_GRAVITY_M_S2).atan()
+        } else {
+            0.0
+        };
+        let theta_t = s.trim_state[PointState::PITCH] + reference.pitch_offset_rad + accel_tilt;
         // Body rates of a steady turn at the current attitude.
         let rates_t = Vector3::new(
             -turn * theta.sin(),
@@ -384,7 +392,7 @@ impl Scas {
 mod tests {
     use super::*;
     use crate::gains::tests::synthetic_with;
-    use crate::gains::{PA, YAW};
+    use crate::gains::{B1, PA, YAW};
     use sim::rigid_body::ned_from_body_euler;
     use std::f64::consts::PI;
 
@@ -596,6 +604,33 @@ mod tests {
             scas.update(0.01, &r, &s);
         }
         assert_eq!(pa(&scas), start);
+    }
+
+    /// Without Pa the planned acceleration is fed forward as the pitch attitude's target, the
+    /// tilt −atan(a/g): a deceleration of 1.5 m/s² moves the law as a pitch offset of
+    /// atan(1.5/g) nose up does, through the pitch feedback to B1. With Pa, the acceleration
+    /// goes only through the (here zero) acceleration gains and moves nothing.
+    #[test]
+    fn without_pa_a_planned_acceleration_is_a_pitch_attitude() {
+        let a = aircraft();
+        let gains = one_path(&a, |n| n.feedback_gain[B1][PointState::PITCH] = -0.8);
+        let s = state(mid_controls(&a));
+        let hold = Reference::hover(s.euler_rad().2);
+        let braking = Reference {
+            forward_accel_m_s2: -1.5,
+            ..hold
+        };
+        let nose_up = Reference {
+            pitch_offset_rad: (1.5 / STANDARD_GRAVITY_M_S2).atan(),
+            ..hold
+        };
+        let mut scas = Scas::new(&a, gains).unwrap();
+        scas.reset(&s);
+        let b1 = |scas: &Scas, r: &Reference| scas.law(r, &s).command[Controls::B1];
+        assert_eq!(b1(&scas, &braking), b1(&scas, &hold));
+        assert!((b1(&scas, &nose_up) - b1(&scas, &hold)).abs() > 0.05);
+        scas.reallocate(Controls::PA, &s);
+        assert!((b1(&scas, &braking) - b1(&scas, &nose_up)).abs() < 1e-15);
     }
 
     #[test]
