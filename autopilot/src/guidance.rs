@@ -35,7 +35,8 @@
 //! ([`Guidance::set_minimum_speed`]) or airspeed ([`Guidance::set_minimum_airspeed`]) turns a
 //! landing into a run-on landing: the faster of the two along the track (the airspeed through
 //! the wind along it, estimated from the ground and air velocities and low-passed over
-//! [`WIND_TIME_CONSTANT_S`]), the same descent, a touch-down running.
+//! [`WIND_TIME_CONSTANT_S`]), the track turned into the wind when it blows from ahead of the
+//! beam, the same descent, a touch-down running.
 //!
 //! All the numbers are tuning values of the guidance, not aircraft data: their defaults
 //! ([`GuidanceLimits::default`]) are ordinary helicopter-autopilot choices (1.5 m/s²,
@@ -125,6 +126,18 @@ const FEED_FORWARD_STEP_S: f64 = 0.01;
 /// speed along the track (s): long against the light-turbulence gusts' few seconds, short
 /// against a descent's change of the mean wind.
 pub const WIND_TIME_CONSTANT_S: f64 = 20.0;
+
+/// A run-on landing turns into the wind estimate when it blows at least this hard (m/s) from
+/// within [`INTO_WIND_WITHIN_DEG`] of the track: less ground speed at the touch-down, no
+/// crosswind to hold with sideslip.
+const INTO_WIND_MIN_M_S: f64 = 1.0;
+/// How far off the track the wind may come from for a run-on landing to turn into it (deg);
+/// farther round, the turn would take the height and the room the landing has.
+const INTO_WIND_WITHIN_DEG: f64 = 90.0;
+/// How far ahead of the track flown a run-on landing's target turns toward the wind, per
+/// update (deg): within the 25° at which a target off the nose waits at low speed, so the
+/// turn is flown at the run-on speed.
+const INTO_WIND_STEP_DEG: f64 = 15.0;
 
 /// Gain of the heading reference's final approach, heading rate per radian of heading error
 /// (1/s).
@@ -277,8 +290,9 @@ impl Guidance {
     /// Sets the slowest ground speed the aircraft may fly (m/s, at least 0; 0 lifts it), for
     /// a failure that leaves some axis controllable only at speed (a yaw control lost: the
     /// rudder alone needs airflow). A landing ([`Goal::Land`]) then runs on: it holds this
-    /// speed along the track it was flying (its point is not used), descends on the landing
-    /// profile and touches down running; on the gear the brakes stop it.
+    /// speed along the track it was flying (its point is not used), turning into the wind
+    /// estimate when that blows from within [`INTO_WIND_WITHIN_DEG`] of the track, descends
+    /// on the landing profile and touches down running; on the gear the brakes stop it.
     pub fn set_minimum_speed(&mut self, speed_m_s: f64) {
         self.minimum_speed_m_s = speed_floor(speed_m_s);
     }
@@ -400,13 +414,24 @@ impl Guidance {
         let (target_vel, target_rate, target_point, exit_speed, goal_heading) = match self.goal {
             Goal::Land { .. } if self.runs_on() => {
                 // A run-on landing: the faster minimum speed along the track flown (the nose
-                // when there is hardly any), the airspeed's through the wind along it.
+                // when there is hardly any), turning into the wind when it blows from ahead,
+                // the airspeed's through the wind along it.
                 let speed = self.vel_ref.norm();
-                let along = if speed > 1.0 {
-                    self.vel_ref / speed
+                let track = if speed > 1.0 {
+                    self.vel_ref.y.atan2(self.vel_ref.x)
                 } else {
-                    Vector2::new(psi.cos(), psi.sin())
+                    psi
                 };
+                let turn = self
+                    .wind_ned_m_s
+                    .filter(|w| w.norm() >= INTO_WIND_MIN_M_S)
+                    .map(|w| wrap_pi((-w.y).atan2(-w.x) - track))
+                    .filter(|off| off.abs() <= INTO_WIND_WITHIN_DEG.to_radians())
+                    .map_or(0.0, |off| {
+                        let step = INTO_WIND_STEP_DEG.to_radians();
+                        off.clamp(-step, step)
+                    });
+                let along = Vector2::new((track + turn).cos(), (track + turn).sin());
                 let wind_along = self.wind_ned_m_s.map_or(0.0, |w| w.dot(&along));
                 let floor = self
                     .minimum_speed_m_s
@@ -996,6 +1021,43 @@ mod tests {
         assert!((last.forward_speed_m_s - 9.0).abs() < 0.01, "{last:?}");
         g.set_minimum_airspeed(f64::NAN);
         assert_eq!(g.minimum_airspeed_m_s(), 0.0);
+    }
+
+    /// A run-on landing at 20 m/s over the ground, flown north: with a 6 m/s wind from 60°
+    /// it turns into the wind (track and heading at 60°, no crosswind); with the same wind
+    /// from 150°, behind the beam, it keeps its track.
+    #[test]
+    fn a_run_on_landing_turns_into_a_wind_from_ahead_and_not_from_behind() {
+        let run_on = |from_deg: f64| {
+            let mut g = Guidance::new(GuidanceLimits::default());
+            let to = (from_deg + 180.0).to_radians();
+            let wind = Vector2::new(to.cos(), to.sin()) * 6.0;
+            let mut s = state_at(
+                Vector3::new(0.0, 0.0, -300.0),
+                Vector3::new(20.0, 0.0, 0.0),
+                0.0,
+                false,
+            );
+            s.air_vel_body_m_s = Vector3::new(20.0 - wind.x, -wind.y, 0.0);
+            g.set_goal(Goal::Takeoff { height_m: 300.0 }, &s);
+            g.set_minimum_speed(20.0);
+            g.set_goal(Goal::Land { at_ned_m: None }, &s);
+            let last = *fly_in_wind(&mut g, &mut s, 60.0, wind).last().unwrap();
+            let track = s.vel_ned_m_s.y.atan2(s.vel_ned_m_s.x).to_degrees();
+            (last, track)
+        };
+        let (ahead, track) = run_on(60.0);
+        assert!(
+            (ahead.heading_rad.to_degrees() - 60.0).abs() < 0.5,
+            "{ahead:?}"
+        );
+        assert!((track - 60.0).abs() < 0.5, "{track}");
+        assert!((ahead.forward_speed_m_s - 20.0).abs() < 0.05, "{ahead:?}");
+        let (behind, track) = run_on(150.0);
+        assert!(
+            behind.heading_rad.abs() < 1e-6 && track.abs() < 1e-6,
+            "{behind:?}"
+        );
     }
 
     /// Landing at a point 1.8 m from where the landing starts (a mission's NAV_LAND entered at
