@@ -40,7 +40,7 @@
 //! down at 4.4–4.6 m/s vertical, with the time trigger at 1.7–2.3 m/s. Without the
 //! feed-forward the same seeds touched down at 6.3–6.6 m/s, and at the former 10°/s seed 3
 //! pitched to 26°. The deceleration trades the touch-down speed over the ground against the
-//! sink: 1.5 m/s² gave 18–24 m/s at 1.5–2.1 m/s vertical, 2.0 gives 16–22 m/s at
+//! sink: 1.5 m/s² gave 18–24 m/s at 1.5–2.1 m/s vertical, 2.0 gave 16–22 m/s at
 //! 1.7–2.3 m/s, 2.5 gave 15–19 m/s at up to 2.8 m/s.
 //!
 //! Why the flare's deceleration follows the sink (turbulence seeds 0–15): at a fixed 2 m/s²,
@@ -54,6 +54,16 @@
 //! and 3.5–4 m/s² the same as 3; letting the deceleration rise to 1.5 times the nominal when
 //! the sink is late gave 2.8 m/s and a rotor at 0.82 on seed 4. A stronger cushion instead
 //! (twice its gain) left seed 8 at 3.4 m/s and took the hover's rotor speed to 0.67–0.70.
+//!
+//! The present 2.1 m/s² and 20° (chosen on seeds 0–15 of `engine_failure_60`, checked on
+//! seeds 16–63): most of the speed goes in the cushion, nose up at the offset's
+//! limit, so a limit of 20° instead of 18° takes about 1.3 m/s more off every touch-down. With
+//! 2.0 m/s² and 18°, 58 of the 64 seeds met the criteria (touch-downs 14.5–24.5 m/s over the
+//! ground, up to 2.37 m/s vertical); with 2.1 m/s² and 20°, 63 (13.0–23.5 m/s, up to
+//! 2.49 m/s, |pitch| at most 23.9°, the rotor never below 0.87). At 2.3 m/s² the sink took
+//! over (2.6 m/s). A flare that starts 3 s above the ground instead of 2.5 s eases off higher
+//! and keeps more speed (19–25 m/s). Holding the flare's attitude while the sink is still
+//! above the cushion's ballooned: 48 of 64 failed, up to 3.9 m/s vertical.
 //!
 //! Why the 8 m/s is out of reach, an energy estimate: below about 25 m/s the
 //! deceleration of a pitch attitude within 25° (about 3.5 m/s² at 22°, measured) no longer
@@ -125,13 +135,13 @@ impl Default for AutorotationLimits {
             glide_speed_m_s: 35.0,
             flare_height_m: 25.0,
             flare_time_s: 2.5,
-            flare_decel_m_s2: 2.0,
+            flare_decel_m_s2: 2.1,
             flare_sink_decel_m_s2: 3.0,
             cushion_height_m: 6.0,
             cushion_time_s: 1.0,
             touchdown_speed_m_s: 5.0,
             cushion_sink_m_s: 1.5,
-            pitch_offset_max_deg: 18.0,
+            pitch_offset_max_deg: 20.0,
             glide_pitch_offset_max_deg: 8.0,
         }
     }
@@ -165,7 +175,7 @@ const ROTOR_KI: f64 = 0.01;
 /// Cushion: collective per m/s of sink in excess of the target (rad per m/s).
 const CUSHION_KP: f64 = 0.03;
 /// Fastest change of the pitch-attitude offset (rad/s): 20°/s, so that the flare's attitude
-/// (about 18° above the glide's) is reached in under 1 s of its 2.5 s.
+/// (about 17° above the glide's) is reached in under 1 s of its 2.5 s.
 const PITCH_OFFSET_RATE_RAD_S: f64 = 0.349;
 /// Bank of the glide's turn toward its point (deg).
 const GLIDE_BANK_DEG: f64 = 15.0;
@@ -462,12 +472,12 @@ mod tests {
             r = g.update(0.01, &s, None).1;
         }
         // After 1 s (100 periods, the first at the entry speed) the target is
-        // 35 − 2 m/s² × 0.99 s = 33.02 m/s, 1.98 m/s below the speed; the integral holds
-        // ki × Σ 0.02·k m/s × 0.01 s (k = 0…99) = 0.004 × 0.99 m. The offset (slewed at
-        // 20°/s, it caught up in 0.75 s) is atan(2 / 9.80665) = 0.20113 rad, plus
-        // 0.04 × 1.98 = 0.0792 rad, plus 0.00396 rad: 0.28429 rad (16.3°, within 18°).
+        // 35 − 2.1 m/s² × 0.99 s = 32.921 m/s, 2.079 m/s below the speed; the integral holds
+        // ki × Σ 0.021·k m/s × 0.01 s (k = 0…99) = 0.004 × 1.0395 m. The offset (slewed at
+        // 20°/s, it caught up in 0.85 s) is atan(2.1 / 9.80665) = 0.21095 rad, plus
+        // 0.04 × 2.079 = 0.08316 rad, plus 0.00416 rad: 0.29827 rad (17.1°, within 20°).
         assert!(
-            (r.pitch_offset_rad - 0.28429).abs() < 1e-4,
+            (r.pitch_offset_rad - 0.29827).abs() < 1e-4,
             "{}",
             r.pitch_offset_rad
         );
