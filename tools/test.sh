@@ -16,6 +16,8 @@ if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/e2e/requirements.txt
-# Two vehicles at a time (pytest-xdist), then the tests marked `alone` on their own.
-"$venv/bin/python" -m pytest -q -n 2 -m "not alone" tests/e2e
+# Four vehicles at a time (pytest-xdist): the tests wait on the vehicles' paced time far more
+# than they compute (about one core's worth at two at a time, 62 s; 42 s at four, 53 s at
+# six), then the tests marked `alone` on their own.
+"$venv/bin/python" -m pytest -q -n 4 -m "not alone" tests/e2e
 "$venv/bin/python" -m pytest -q -m alone tests/e2e
