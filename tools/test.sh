@@ -16,8 +16,8 @@ if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r tests/e2e/requirements.txt
-# Four vehicles at a time (pytest-xdist): the tests wait on the vehicles' paced time far more
-# than they compute (about one core's worth at two at a time, 62 s; 42 s at four, 53 s at
-# six), then the tests marked `alone` on their own.
-"$venv/bin/python" -m pytest -q -n 4 -m "not alone" tests/e2e
+# Two vehicles at a time (pytest-xdist), then the tests marked `alone` on their own. Four at a
+# time took 42 s against 62 s on a quiet machine, but from a fresh clone one test's parameter
+# answer did not come within its 5 s (91 s in all): two cores do not carry four vehicles.
+"$venv/bin/python" -m pytest -q -n 2 -m "not alone" tests/e2e
 "$venv/bin/python" -m pytest -q -m alone tests/e2e
