@@ -151,15 +151,31 @@ class Gcs:
     def wait_heartbeat(self, condition, timeout):
         return self.recv("HEARTBEAT", timeout, condition)
 
+    def _param_exchange(self, send, name, timeout):
+        """Sends a parameter request and waits for its PARAM_VALUE, resending once a second as
+        ground stations do: on a busy machine a datagram of either way can be lost (a starved
+        test process lets its socket's buffer overflow with telemetry). None at the timeout."""
+        deadline = time.monotonic() + timeout
+        while True:
+            send()
+            left = deadline - time.monotonic()
+            m = self.recv("PARAM_VALUE", min(1.0, max(left, 0.0)), lambda m: m.param_id == name)
+            if m is not None or time.monotonic() >= deadline:
+                return m
+
     def param_set(self, name, value, timeout=5.0):
-        self.mav.param_set_send(self.conn.target_system, self.conn.target_component,
-                                name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32)
-        return self.recv("PARAM_VALUE", timeout, lambda m: m.param_id == name)
+        return self._param_exchange(
+            lambda: self.mav.param_set_send(self.conn.target_system, self.conn.target_component,
+                                            name.encode(), value,
+                                            mavlink.MAV_PARAM_TYPE_REAL32),
+            name, timeout)
 
     def param_get(self, name, timeout=5.0):
-        self.mav.param_request_read_send(self.conn.target_system, self.conn.target_component,
-                                         name.encode(), -1)
-        return self.recv("PARAM_VALUE", timeout, lambda m: m.param_id == name)
+        return self._param_exchange(
+            lambda: self.mav.param_request_read_send(self.conn.target_system,
+                                                     self.conn.target_component,
+                                                     name.encode(), -1),
+            name, timeout)
 
     def close(self):
         self.conn.close()
