@@ -134,9 +134,9 @@ const INTO_WIND_MIN_M_S: f64 = 1.0;
 /// How far off the track the wind may come from for a run-on landing to turn into it (deg);
 /// farther round, the turn would take the height and the room the landing has.
 const INTO_WIND_WITHIN_DEG: f64 = 90.0;
-/// How far ahead of the track flown a run-on landing's target turns toward the wind, per
-/// update (deg): within the 25° at which a target off the nose waits at low speed, so the
-/// turn is flown at the run-on speed.
+/// How far ahead of the track flown a run-on landing's target may point toward the wind
+/// (deg): within the 25° at which a target off the nose waits at low speed, so the turn is
+/// flown at the run-on speed.
 const INTO_WIND_STEP_DEG: f64 = 15.0;
 
 /// Gain of the heading reference's final approach, heading rate per radian of heading error

@@ -12,7 +12,9 @@
 //! - δx, the point states' perturbations from their targets: body-axis ground velocity minus
 //!   the reference velocity resolved at the target attitude; p, q, r minus the rates of the
 //!   planned turn; φ minus the trim roll plus the coordinated-turn bank atan(V_ref ψ̇_ref / g);
-//!   θ minus θ_trim(V) (the paper's θ_ref); ψ minus the heading reference (wrapped);
+//!   θ minus θ_trim(V) (the paper's θ_ref) and the reference's pitch offset, and without Pa
+//!   minus the tilt −atan(a_ref/g) that gives the planned acceleration (a_ff is zero then: the
+//!   speed is flown by the attitude alone); ψ minus the heading reference (wrapped);
 //! - δa, the actuator positions minus U0; M(V), the channel-to-actuator mix with the yaw
 //!   command split onto Pd and δr ([`command_mix`]);
 //! - ζ, one integrator per command channel, ζ̇ = H(ρ)·e with e the tracking errors of forward,
