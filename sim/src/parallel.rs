@@ -68,13 +68,12 @@ impl<'scope, J: Send + 'scope> Jobs<'_, 'scope, J> {
     }
 }
 
-/// Runs `chains` and `jobs` on `threads` threads: each chain whole on one thread (`chain`,
-/// which may queue jobs through [`Jobs::push`]), each job (`job`) on whichever thread is free;
-/// returns when every chain and every job has run.
+/// Runs `chains` on `threads` threads: each chain whole on one thread (`chain`, which may
+/// queue jobs through [`Jobs::push`]), each job it queues (`job`) on whichever thread is
+/// free; returns when every chain and every job has run.
 pub fn chains_then_jobs<C: Send, J: Send>(
     threads: usize,
     chains: Vec<C>,
-    jobs: Vec<J>,
     chain: impl Fn(C, &Jobs<J>) + Sync,
     job: impl Fn(J) + Sync,
 ) {
@@ -83,9 +82,6 @@ pub fn chains_then_jobs<C: Send, J: Send>(
     pool(threads).scope(|scope| {
         for c in chains {
             scope.spawn(move |scope| chain(c, &Jobs { scope, job }));
-        }
-        for j in jobs {
-            scope.spawn(move |_| job(j));
         }
     });
 }
@@ -130,7 +126,6 @@ mod tests {
             chains_then_jobs(
                 threads,
                 chains.clone(),
-                vec![100, 101],
                 |c, jobs| {
                     let mut last = None;
                     for i in c {
@@ -140,10 +135,8 @@ mod tests {
                     }
                     order.lock().unwrap().push(last);
                 },
-                |j| {
-                    if j < 20 {
-                        done[j].fetch_add(1, Ordering::Relaxed);
-                    }
+                |j: usize| {
+                    done[j].fetch_add(1, Ordering::Relaxed);
                 },
             );
             assert!(done.iter().all(|d| d.load(Ordering::Relaxed) == 1));

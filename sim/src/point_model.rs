@@ -63,7 +63,6 @@ pub fn point_models(
     parallel::chains_then_jobs(
         threads,
         chains,
-        Vec::new(),
         |(start, chain), jobs| {
             let mut i = start;
             trim::sweep_each(plant, chain, |t| {
