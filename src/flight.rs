@@ -381,14 +381,20 @@ impl FlightSystem for Flight {
                 self.reference = None;
             }
         }
+        // The turbulence advances once a control period and is held over it, so that a seed
+        // gives the same gusts whatever step the plant takes (its spectrum lies far below the
+        // 50 Hz a period resolves).
+        self.wind.step(
+            CONTROL_PERIOD_S,
+            state.height_agl_m.max(0.0),
+            state.airspeed_m_s(),
+        );
+        self.env.gust_body = self.wind.gust_body();
         // The plant's own step, chosen at the start of the period, a whole number per period.
         let plant = self.plant.0.as_ref();
         let substeps = period_substeps(plant.step_s(&self.x, &self.env));
         let h = CONTROL_PERIOD_S / substeps as f64;
         for _ in 0..substeps {
-            self.wind
-                .step(h, state.height_agl_m.max(0.0), state.airspeed_m_s());
-            self.env.gust_body = self.wind.gust_body();
             self.propagator
                 .step(plant, &mut self.x, &self.commands, &self.env, h);
         }

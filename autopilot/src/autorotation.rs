@@ -79,6 +79,7 @@
 //! kp·(∂Q/∂θ0)/J ≈ 0.03 × 140 kN m/rad / 4000 kg m² ≈ 1 1/s for the default aircraft in the
 //! glide.
 
+use crate::guidance::into_wind_offset_rad;
 use crate::reference::Reference;
 use crate::state::VehicleState;
 use nalgebra::{Vector2, Vector3};
@@ -137,7 +138,7 @@ impl Default for AutorotationLimits {
             flare_time_s: 2.5,
             flare_decel_m_s2: 2.1,
             flare_sink_decel_m_s2: 3.0,
-            cushion_height_m: 6.0,
+            cushion_height_m: 6.3,
             cushion_time_s: 1.0,
             touchdown_speed_m_s: 5.0,
             cushion_sink_m_s: 1.5,
@@ -214,12 +215,14 @@ impl Glide {
     }
 
     /// One guidance period: the phase and the SCAS reference, gliding toward `toward`
-    /// (NED, m) when given, else straight ahead.
+    /// (NED, m) when given, else straight ahead or into the wind estimate `wind_ned_m_s`
+    /// (NED, m/s) when it blows from ahead of the beam.
     pub fn update(
         &mut self,
         dt_s: f64,
         state: &VehicleState,
         toward: Option<Vector3<f64>>,
+        wind_ned_m_s: Option<Vector2<f64>>,
     ) -> (Phase, Reference) {
         let l = self.limits;
         let h = state.height_agl_m;
@@ -274,12 +277,18 @@ impl Glide {
         self.pitch_offset_rad += (target - self.pitch_offset_rad).clamp(-step, step);
         let pitch_offset = self.pitch_offset_rad;
 
-        // Heading: toward the point while it is far and the aircraft is gliding.
+        // Heading, while the aircraft glides: toward the point while it is far and ahead of
+        // the beam; else into the wind when it blows from ahead of the beam.
         let mut turn_rate = 0.0;
-        if let (Some(t), Phase::Glide) = (toward, self.phase) {
-            let d: Vector2<f64> = t.xy() - state.pos_ned_m.xy();
-            let err = wrap_pi(d.y.atan2(d.x) - self.heading_rad);
-            if d.norm() > STRAIGHT_WITHIN_M && err.abs() < TURN_WITHIN_DEG.to_radians() {
+        if self.phase == Phase::Glide {
+            let to_point = toward.and_then(|t| {
+                let d: Vector2<f64> = t.xy() - state.pos_ned_m.xy();
+                let err = wrap_pi(d.y.atan2(d.x) - self.heading_rad);
+                (d.norm() > STRAIGHT_WITHIN_M && err.abs() < TURN_WITHIN_DEG.to_radians())
+                    .then_some(err)
+            });
+            let err = to_point.or_else(|| into_wind_offset_rad(wind_ned_m_s, self.heading_rad));
+            if let Some(err) = err {
                 let speed = hv.x.max(1.0);
                 let max_rate = sim::rigid_body::STANDARD_GRAVITY_M_S2
                     * GLIDE_BANK_DEG.to_radians().tan()
@@ -396,7 +405,7 @@ mod tests {
     fn phases_by_height_and_the_speed_loop_pitches_up_when_fast() {
         let l = AutorotationLimits::default();
         let mut g = Glide::new(l, &state(36.0, 300.0, 30.0));
-        let (phase, r) = g.update(0.01, &state(36.0, 300.0, 30.0), None);
+        let (phase, r) = g.update(0.01, &state(36.0, 300.0, 30.0), None, None);
         assert_eq!(phase, Phase::Glide);
         // 1 m/s too fast: nose up, at first by the rate limit's step.
         assert!((r.pitch_offset_rad - PITCH_OFFSET_RATE_RAD_S * 0.01).abs() < 1e-12);
@@ -406,7 +415,7 @@ mod tests {
         // After 1 s: kp·1 m/s plus ki·1 m/s·1 s.
         let mut r = r;
         for _ in 0..99 {
-            r = g.update(0.01, &state(36.0, 300.0, 30.0), None).1;
+            r = g.update(0.01, &state(36.0, 300.0, 30.0), None, None).1;
         }
         let expected = SPEED_KP_RAD_PER_M_S + SPEED_KI_RAD_PER_M;
         assert!(
@@ -415,7 +424,7 @@ mod tests {
             r.pitch_offset_rad
         );
         for _ in 0..100 {
-            r = g.update(0.01, &state(20.0, 300.0, 30.0), None).1;
+            r = g.update(0.01, &state(20.0, 300.0, 30.0), None, None).1;
         }
         assert!(
             r.pitch_offset_rad < 0.0,
@@ -425,21 +434,21 @@ mod tests {
         // In the glide the offset stays within its gentler cap.
         assert!(r.pitch_offset_rad >= -l.glide_pitch_offset_max_deg.to_radians() - 1e-12);
         assert_eq!(
-            g.update(0.01, &state(35.0, 20.0, 30.0), None).0,
+            g.update(0.01, &state(35.0, 20.0, 30.0), None, None).0,
             Phase::Flare
         );
         // Once flaring, a balloon above the flare height does not restart the glide.
         assert_eq!(
-            g.update(0.01, &state(35.0, 30.0, 30.0), None).0,
+            g.update(0.01, &state(35.0, 30.0, 30.0), None, None).0,
             Phase::Flare
         );
         assert_eq!(
-            g.update(0.01, &state(10.0, 3.0, 30.0), None).0,
+            g.update(0.01, &state(10.0, 3.0, 30.0), None, None).0,
             Phase::Cushion
         );
         let mut s = state(5.0, 0.0, 30.0);
         s.on_ground = true;
-        assert_eq!(g.update(0.01, &s, None).0, Phase::Ground);
+        assert_eq!(g.update(0.01, &s, None, None).0, Phase::Ground);
     }
 
     #[test]
@@ -449,7 +458,7 @@ mod tests {
             let mut s = state(35.0, height, 30.0);
             s.vel_ned_m_s.z = sink;
             let mut g = Glide::new(l, &s);
-            g.update(0.01, &s, None).0
+            g.update(0.01, &s, None, None).0
         };
         // 30 m up at 10 m/s: 3 s to the ground, beyond the flare's 2.5 s.
         assert_eq!(at(30.0, 10.0), Phase::Glide);
@@ -467,9 +476,9 @@ mod tests {
         let mut s = state(35.0, 20.0, 30.0);
         s.vel_ned_m_s.z = 11.0;
         let mut g = Glide::new(l, &s);
-        let mut r = g.update(0.01, &s, None).1;
+        let mut r = g.update(0.01, &s, None, None).1;
         for _ in 0..99 {
-            r = g.update(0.01, &s, None).1;
+            r = g.update(0.01, &s, None, None).1;
         }
         // After 1 s (100 periods, the first at the entry speed) the target is
         // 35 − 2.1 m/s² × 0.99 s = 32.921 m/s, 2.079 m/s below the speed; the integral holds
@@ -485,7 +494,7 @@ mod tests {
         // 5 m/s short of it, the nose goes down.
         let s = state(0.0, 9.0, 30.0);
         let mut g = Glide::new(l, &s);
-        let r = g.update(0.01, &s, None).1;
+        let r = g.update(0.01, &s, None, None).1;
         assert!(
             (r.pitch_offset_rad + PITCH_OFFSET_RATE_RAD_S * 0.01).abs() < 1e-12,
             "{}",
@@ -499,9 +508,11 @@ mod tests {
         // 25 m up at 11.4 m/s: (11.4² − 1.5²) / (2 × 19 m) = 3.36 m/s², beyond the full
         // flare's 3 m/s²: the nominal deceleration.
         assert_eq!(l.flare_decel_at(25.0, 11.4), l.flare_decel_m_s2);
-        // 13 m up at 4.5 m/s: (4.5² − 1.5²) / (2 × 7 m) = 1.286 m/s², 3/7 of the full flare's.
+        // 13 m up at 4.5 m/s: (4.5² − 1.5²) / (2 × 6.7 m) = 1.343 m/s² (the cushion at 6.3 m),
+        // 0.448 of the full flare's.
         let d = l.flare_decel_at(13.0, 4.5);
-        assert!((d - l.flare_decel_m_s2 * 3.0 / 7.0).abs() < 1e-12, "{d}");
+        let needed = (4.5f64.powi(2) - 1.5f64.powi(2)) / (2.0 * (13.0 - 6.3));
+        assert!((d - l.flare_decel_m_s2 * needed / 3.0).abs() < 1e-12, "{d}");
         // Ballooning (sinking slower than the cushion's sink, or climbing): none.
         assert_eq!(l.flare_decel_at(13.0, 1.0), 0.0);
         assert_eq!(l.flare_decel_at(13.0, -1.0), 0.0);
@@ -511,9 +522,9 @@ mod tests {
         let mut s = state(30.0, 13.0, 30.0);
         s.vel_ned_m_s.z = 0.5;
         let mut g = Glide::new(l, &s);
-        let mut r = g.update(0.01, &s, None).1;
+        let mut r = g.update(0.01, &s, None, None).1;
         for _ in 0..50 {
-            r = g.update(0.01, &s, None).1;
+            r = g.update(0.01, &s, None, None).1;
         }
         assert!(r.pitch_offset_rad.abs() < 1e-12, "{}", r.pitch_offset_rad);
     }
@@ -524,13 +535,52 @@ mod tests {
         let s = state(35.0, 300.0, 30.0);
         let mut g = Glide::new(l, &s);
         // Home 2 km to the north-east: turn right (positive yaw rate), within the bank.
-        let (_, r) = g.update(0.01, &s, Some(Vector3::new(2000.0, 2000.0, 0.0)));
+        let (_, r) = g.update(0.01, &s, Some(Vector3::new(2000.0, 2000.0, 0.0)), None);
         let max = sim::rigid_body::STANDARD_GRAVITY_M_S2 * GLIDE_BANK_DEG.to_radians().tan() / 35.0;
         assert!(r.turn_rate_rad_s > 0.0 && r.turn_rate_rad_s <= max + 1e-12);
         // Home behind: straight ahead.
         let mut g = Glide::new(l, &s);
-        let (_, r) = g.update(0.01, &s, Some(Vector3::new(-2000.0, 100.0, 0.0)));
+        let (_, r) = g.update(0.01, &s, Some(Vector3::new(-2000.0, 100.0, 0.0)), None);
         assert_eq!(r.turn_rate_rad_s, 0.0);
+    }
+
+    /// The wind (NED, m/s) of `speed` blowing from `from_deg`.
+    fn wind_from(from_deg: f64, speed: f64) -> Option<Vector2<f64>> {
+        let from = from_deg.to_radians();
+        Some(-Vector2::new(from.cos(), from.sin()) * speed)
+    }
+
+    #[test]
+    fn a_glide_with_no_point_ahead_turns_into_a_wind_from_ahead_of_the_beam() {
+        let l = AutorotationLimits::default();
+        let s = state(35.0, 300.0, 30.0);
+        let max = sim::rigid_body::STANDARD_GRAVITY_M_S2 * GLIDE_BANK_DEG.to_radians().tan() / 35.0;
+        let turn = |toward, wind| {
+            let mut g = Glide::new(l, &s);
+            g.update(0.01, &s, toward, wind).1.turn_rate_rad_s
+        };
+        // Heading north, 5 m/s from 10° (right) and from −10° (left): toward it at the heading
+        // gain's rate; from 60°, at the bank's.
+        let right = turn(None, wind_from(10.0, 5.0));
+        assert!(
+            (right - HEADING_GAIN_1_S * 10f64.to_radians()).abs() < 1e-9,
+            "{right}"
+        );
+        assert!((turn(None, wind_from(-10.0, 5.0)) + right).abs() < 1e-9);
+        assert!((turn(None, wind_from(60.0, 5.0)) - max).abs() < 1e-12);
+        // From behind the beam, or too light to matter: straight ahead.
+        assert_eq!(turn(None, wind_from(150.0, 5.0)), 0.0);
+        assert_eq!(turn(None, wind_from(30.0, 0.5)), 0.0);
+        // A point ahead is still flown to, whatever the wind; one behind leaves the wind.
+        let home = Some(Vector3::new(2000.0, -2000.0, 0.0));
+        assert!(turn(home, wind_from(10.0, 5.0)) < 0.0);
+        let behind = Some(Vector3::new(-2000.0, 100.0, 0.0));
+        assert_eq!(turn(behind, wind_from(10.0, 5.0)), right);
+        // Not in the flare.
+        let low = state(35.0, 10.0, 30.0);
+        let mut g = Glide::new(l, &low);
+        let (phase, r) = g.update(0.01, &low, None, wind_from(30.0, 5.0));
+        assert_eq!((phase, r.turn_rate_rad_s), (Phase::Flare, 0.0));
     }
 
     #[test]

@@ -127,13 +127,23 @@ const FEED_FORWARD_STEP_S: f64 = 0.01;
 /// against a descent's change of the mean wind.
 pub const WIND_TIME_CONSTANT_S: f64 = 20.0;
 
-/// A run-on landing turns into the wind estimate when it blows at least this hard (m/s) from
-/// within [`INTO_WIND_WITHIN_DEG`] of the track: less ground speed at the touch-down, no
-/// crosswind to hold with sideslip.
+/// A run-on landing, or an autorotation's glide, turns into the wind estimate when it blows
+/// at least this hard (m/s) from within [`INTO_WIND_WITHIN_DEG`] of the track: less ground
+/// speed at the touch-down, no crosswind to hold with sideslip.
 const INTO_WIND_MIN_M_S: f64 = 1.0;
-/// How far off the track the wind may come from for a run-on landing to turn into it (deg);
-/// farther round, the turn would take the height and the room the landing has.
+/// How far off the track the wind may come from for a landing to turn into it (deg); farther
+/// round, the turn would take the height and the room the landing has.
 const INTO_WIND_WITHIN_DEG: f64 = 90.0;
+
+/// How far the upwind direction lies from `track_rad` (rad, positive to the right), when the
+/// wind estimate `wind_ned_m_s` (NED, m/s) is one a landing turns into (see
+/// [`INTO_WIND_MIN_M_S`] and [`INTO_WIND_WITHIN_DEG`]); None otherwise.
+pub fn into_wind_offset_rad(wind_ned_m_s: Option<Vector2<f64>>, track_rad: f64) -> Option<f64> {
+    wind_ned_m_s
+        .filter(|w| w.norm() >= INTO_WIND_MIN_M_S)
+        .map(|w| wrap_pi((-w.y).atan2(-w.x) - track_rad))
+        .filter(|off| off.abs() <= INTO_WIND_WITHIN_DEG.to_radians())
+}
 /// How far ahead of the track flown a run-on landing's target may point toward the wind
 /// (deg): within the 25° at which a target off the nose waits at low speed, so the turn is
 /// flown at the run-on speed.
@@ -422,15 +432,10 @@ impl Guidance {
                 } else {
                     psi
                 };
-                let turn = self
-                    .wind_ned_m_s
-                    .filter(|w| w.norm() >= INTO_WIND_MIN_M_S)
-                    .map(|w| wrap_pi((-w.y).atan2(-w.x) - track))
-                    .filter(|off| off.abs() <= INTO_WIND_WITHIN_DEG.to_radians())
-                    .map_or(0.0, |off| {
-                        let step = INTO_WIND_STEP_DEG.to_radians();
-                        off.clamp(-step, step)
-                    });
+                let turn = into_wind_offset_rad(self.wind_ned_m_s, track).map_or(0.0, |off| {
+                    let step = INTO_WIND_STEP_DEG.to_radians();
+                    off.clamp(-step, step)
+                });
                 let along = Vector2::new((track + turn).cos(), (track + turn).sin());
                 let wind_along = self.wind_ned_m_s.map_or(0.0, |w| w.dot(&along));
                 let floor = self
@@ -636,7 +641,7 @@ impl Guidance {
         let glide = self
             .glide
             .get_or_insert_with(|| Glide::new(autorotation, state));
-        let (phase, reference) = glide.update(dt_s, state, toward);
+        let (phase, reference) = glide.update(dt_s, state, toward, self.wind_ned_m_s);
         if state.on_ground && state.ground_speed_m_s() < 0.5 {
             self.time_on_gear_s += dt_s;
             if self.time_on_gear_s >= self.limits.touchdown_time_s {
