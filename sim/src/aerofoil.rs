@@ -255,9 +255,10 @@ impl Aerofoil {
         }
     }
 
-    /// The cell at index `index` (from [`grid_position`]).
+    /// The cell at index `index` (from [`grid_position`]: a whole number held as f64; NaN
+    /// reads the first cell).
     #[inline(always)]
-    pub fn cell(&self, index: i32) -> &Cell {
+    pub fn cell(&self, index: f64) -> &Cell {
         &self.cells[index as usize]
     }
 
@@ -271,17 +272,17 @@ impl Aerofoil {
 
 /// Where angle of attack `alpha_rad`, already in (−π, π] ([`wrap_pi`]), and Mach number `mach`
 /// (clamped to the grid) fall in the stored grid: the index of their cell (for
-/// [`Aerofoil::cell`]; a valid one for NaN input, whose fractions are NaN) and the fractions across it
-/// in α and in Mach. Branch-free and without library calls, so that the blade-element kernel
-/// runs it in vector lanes.
+/// [`Aerofoil::cell`]; NaN for NaN input, whose fractions are NaN too, which reads the first
+/// cell) and the fractions across it in α and in Mach. Branch-free, without library calls and
+/// all in f64 (the index is a whole number, turned into an integer only where the cell is
+/// read), so that the blade-element kernel runs it in vector lanes.
 #[inline(always)]
-pub fn grid_position(alpha_rad: f64, mach: f64) -> (i32, f64, f64) {
+pub fn grid_position(alpha_rad: f64, mach: f64) -> (f64, f64, f64) {
     let fa = (alpha_rad + PI) * (180.0 / PI / ALPHA_STEP_DEG);
     let i = floor_non_negative(fa).min((ALPHA_POINTS - 2) as f64);
     let fm = mach.clamp(0.0, MACH_STEP * (MACH_POINTS - 1) as f64) / MACH_STEP;
     let j = floor_non_negative(fm).min((MACH_POINTS - 2) as f64);
-    let index = (i * (MACH_POINTS - 1) as f64 + j) as i32;
-    (index, fa - i, fm - j)
+    (i * (MACH_POINTS - 1) as f64 + j, fa - i, fm - j)
 }
 
 /// ⌊x⌋ for 0 ≤ x < 2⁵² (the grid's coordinates), NaN for NaN: adding and taking away 2⁵²

@@ -10,10 +10,12 @@
 //! w_j the element's weight, then F_T = −q (CL UP + CD UT) and F_N = q (CL UT − CD UP) (N).
 //!
 //! The work is split in passes over a chunk of up to [`CHUNK`] elements: velocities, angle of
-//! attack and Mach (branch-free, including the `atan2`, so the loop runs in vector lanes),
-//! where each element falls in the aerofoil table (in lanes, [`aerofoil::grid_position`]; an
-//! angle of attack outside (−π, π] is wrapped first, one element at a time), the table lookup
-//! (one cache line per element, [`Aerofoil::cell`]), and the forces (in lanes again). The lane
+//! attack and Mach (branch-free, including the `atan2` and bringing an angle of attack past
+//! ±π back by a turn, so the loop runs in vector lanes; an angle still outside (−π, π] is
+//! wrapped after it, one element at a time), where each element falls in the aerofoil table
+//! (in lanes, [`aerofoil::grid_position`]), the table lookup (one cache line per element,
+//! [`Aerofoil::cell`]), and the forces (in lanes again). The passes' arrays are kept per
+//! thread, not made afresh at every call. The lane
 //! passes run over whole groups of [`LANES`] elements: a blade's element arrays are padded to
 //! a multiple of it with elements of no weight and no lift, whose forces (zero) are computed
 //! and not handed on. The kernel is compiled twice from the same source: a portable copy and,
@@ -25,6 +27,7 @@
 use crate::aerofoil::{self, Aerofoil};
 use crate::angle::wrap_pi;
 use crate::fastmath;
+use std::cell::Cell;
 use std::f64::consts::PI;
 
 /// Elements per group of the lane passes (four f64 in an AVX2 register).
@@ -157,13 +160,21 @@ fn section_forces_avx2(
     kernel(aerofoil, elements, rows, sink);
 }
 
+thread_local! {
+    /// The lane passes' arrays, one set per thread: made (and zeroed) once, not at every call.
+    /// A call takes them out and puts them back (a pointer's move each way), so that the
+    /// kernel runs in the caller's frame, compiled with its CPU features, and not inside a
+    /// closure handed to the thread-local.
+    static SCRATCH: Cell<Option<Box<Scratch>>> = const { Cell::new(None) };
+}
+
 /// The lane passes' arrays, one entry per element of a chunk.
 #[derive(Default)]
 struct Scratch {
     /// UT, UP and W (m/s), α (rad) and Mach.
     flow: [[f64; CHUNK]; 5],
-    /// The aerofoil cell.
-    cell: [i32; CHUNK],
+    /// The aerofoil cell's index (a whole number, see [`aerofoil::grid_position`]).
+    cell: [f64; CHUNK],
     /// The fractions across the cell in α and in Mach, CL and CD.
     lookup: [[f64; CHUNK]; 4],
     /// F_T and F_N (N).
@@ -178,7 +189,7 @@ fn kernel(
     mut sink: impl FnMut(usize, usize, &[f64], &[f64]),
 ) {
     let n = elements.len();
-    let mut scratch = Scratch::default();
+    let mut scratch = SCRATCH.take().unwrap_or_default();
     for row in 0..rows {
         let flow = flow(row);
         let mut start = 0;
@@ -204,6 +215,7 @@ fn kernel(
             start = end;
         }
     }
+    SCRATCH.set(Some(scratch));
 }
 
 /// One chunk of at most [`CHUNK`] elements: their radii, twists, lift fractions and weights,
@@ -225,7 +237,10 @@ fn chunk(
     let [ta, tm, cl, cd] = scratch.lookup.each_mut().map(|a| &mut a[..m]);
     let [ft, fn_] = scratch.force.each_mut().map(|a| &mut a[..m]);
     let cell = &mut scratch.cell[..m];
-    // Velocities, angle of attack and Mach, in lanes.
+    // Velocities, angle of attack and Mach, in lanes. An angle of attack past ±π (the blade
+    // pitch added to reverse flow) is brought back by one turn, as `wrap_pi` does (the same
+    // bits) for any angle within ±3π; one still outside (±π], or NaN, is flagged.
+    let mut outside = false;
     for j in 0..m {
         let t = flow.along_m_s + radius[j] * flow.along_per_m;
         let p = flow.normal_m_s + radius[j] * flow.normal_per_m;
@@ -233,11 +248,19 @@ fn chunk(
         ut[j] = t;
         up[j] = p;
         w[j] = s;
-        alpha[j] = flow.pitch_rad + twist[j] - fastmath::atan2(p, t);
+        let a = flow.pitch_rad + twist[j] - fastmath::atan2(p, t);
+        let a = if a > PI {
+            a - 2.0 * PI
+        } else if a <= -PI {
+            a + 2.0 * PI
+        } else {
+            a
+        };
+        outside |= !(a > -PI && a <= PI);
+        alpha[j] = a;
         mach[j] = s * flow.inv_sound_s_m;
     }
-    // An angle of attack past ±π (the blade pitch added to reverse flow) wrapped.
-    if alpha.iter().fold(false, |o, &a| o | !(a > -PI && a <= PI)) {
+    if outside {
         for a in alpha.iter_mut() {
             *a = wrap_pi(*a);
         }

@@ -350,7 +350,7 @@ mod tests {
         let dry = air(Vector3::new(30.0 * a.cos(), 0.0, 30.0 * a.sin()));
         let mut wet = dry;
         wet.wake = Wash::new(Wake {
-            skew_rad: 40f64.to_radians(),
+            skew_sin_cos: 40f64.to_radians().sin_cos(),
             induced_vel_m_s: 6.0,
             ..hover_wake()
         });

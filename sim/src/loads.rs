@@ -71,7 +71,7 @@ impl Wake {
     pub(crate) fn x3_hover(skew_rad: f64) -> Self {
         Self {
             induced_vel_m_s: 12.0,
-            skew_rad,
+            skew_sin_cos: skew_rad.sin_cos(),
             hub_body: Vector3::new(0.2, 0.0, -1.6),
             shaft_down_body: Vector3::new(0.0, 0.0, 1.0),
             downwind_body: Vector3::new(-1.0, 0.0, 0.0),
@@ -101,8 +101,9 @@ pub struct Wake {
     /// Mean induced velocity at the disc, along the shaft, positive downward through the disc
     /// (m/s); the fully developed far wake carries about twice this.
     pub induced_vel_m_s: f64,
-    /// Wake skew angle χ from the shaft axis (rad): 0 in hover, towards π/2 in fast flight.
-    pub skew_rad: f64,
+    /// Wake skew angle χ from the shaft axis as (sin χ, cos χ): χ = 0 in hover, towards π/2
+    /// in fast flight.
+    pub skew_sin_cos: (f64, f64),
     /// Hub position, body axes (m from CG).
     pub hub_body: Vector3<f64>,
     /// Unit vector along the shaft pointing down through the disc, body axes.

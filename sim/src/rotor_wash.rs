@@ -145,7 +145,12 @@ impl Wash {
 impl Frame {
     /// The frame of `wake`, or `None` when it washes no point.
     fn of(wake: &Wake) -> Option<Self> {
-        if !(wake.radius_m.is_finite() && wake.radius_m > 0.0 && wake.skew_rad.is_finite()) {
+        let (sin_chi, cos_chi) = wake.skew_sin_cos;
+        if !(wake.radius_m.is_finite()
+            && wake.radius_m > 0.0
+            && sin_chi.is_finite()
+            && cos_chi.is_finite())
+        {
             return None;
         }
         let down = wake.shaft_down_body.try_normalize(1e-9)?;
@@ -156,8 +161,8 @@ impl Frame {
         // plane.
         let downwind = wake.downwind_body - down * wake.downwind_body.dot(&down);
         let downwind = downwind.try_normalize(1e-9)?;
-        let chi = wake.skew_rad.clamp(0.0, FRAC_PI_2);
-        let (sin_chi, cos_chi) = chi.sin_cos();
+        // χ within [0, π/2].
+        let (sin_chi, cos_chi) = (sin_chi.clamp(0.0, 1.0), cos_chi.clamp(0.0, 1.0));
         let axis_body = down * cos_chi + downwind * sin_chi;
         let axis_cos = axis_body.dot(&down);
         if axis_cos < MIN_AXIS_COSINE {
@@ -333,7 +338,7 @@ mod tests {
         assert_eq!(Wash::new(w).velocity_body(&p, 1.0), Vector3::zeros());
         let mut w = wake(f64::NAN);
         assert_eq!(Wash::new(w).velocity_body(&p, 1.0), Vector3::zeros());
-        w.skew_rad = 0.0;
+        w.skew_sin_cos = (0.0, 1.0);
         w.shaft_down_body = Vector3::new(f64::NAN, 0.0, 1.0);
         assert_eq!(Wash::new(w).velocity_body(&p, 1.0), Vector3::zeros());
     }

@@ -133,6 +133,11 @@ pub const DRIVETRAIN_STATES: usize = 1 + DrivetrainState::LEN;
 thread_local! {
     /// Derivative evaluations of any nonlinear plant on this thread (see [`evaluations`]).
     static EVALUATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    /// The rotors' outputs of an evaluation, one set per thread: made (and zeroed) once, not
+    /// at every evaluation; an evaluation takes them out and puts them back. Every entry an
+    /// evaluation reads (its rotors, their blades) it has written first.
+    static ROTOR_OUTPUTS: std::cell::Cell<Option<Box<[RotorOutput; MAX_ROTORS]>>> =
+        const { std::cell::Cell::new(None) };
 }
 
 /// How many times [`NonlinearPlant::evaluate`] has run on the calling thread: the cost
@@ -296,7 +301,7 @@ impl NonlinearPlant {
         let mut load_torque = 0.0;
 
         // Rotors.
-        let mut rotor_out: [RotorOutput; MAX_ROTORS] = Default::default();
+        let mut rotor_out = ROTOR_OUTPUTS.take().unwrap_or_default();
         for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(rotor_out.iter_mut()) {
             let own = &x[start..start + rotor.state_len()];
             let input = RotorInput {
@@ -414,13 +419,12 @@ impl NonlinearPlant {
         // so. A singular mass matrix (no aircraft the file validation accepts has one) gives
         // NaN accelerations, which every runner's non-finite check reports and stops on; zeros
         // would fly on as if nothing had happened.
-        let y = match m_eff.cholesky() {
-            Some(c) => c.solve(&rhs),
-            None => m_eff
+        let y = cholesky_solve(&m_eff, &rhs).unwrap_or_else(|| {
+            m_eff
                 .lu()
                 .solve(&rhs)
-                .unwrap_or_else(|| Vector6::repeat(f64::NAN)),
-        };
+                .unwrap_or_else(|| Vector6::repeat(f64::NAN))
+        });
         let a_cg = Vector3::new(y[0], y[1], y[2]);
         let w_dot = Vector3::new(y[3], y[4], y[5]);
         let v_dot = a_cg - w.cross(&rb.vel_body);
@@ -429,7 +433,7 @@ impl NonlinearPlant {
         rigid_body::write_accelerations(&v_dot, &w_dot, dx);
         dx[lay.azimuth()] = omega;
         dx[lay.drivetrain_state()].copy_from_slice(&dt_dot.to_array());
-        for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(&rotor_out) {
+        for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(rotor_out.iter()) {
             let (flap, rate, inflow) = (
                 rotor.flap_states(),
                 rotor.flap_rate_states(),
@@ -470,7 +474,7 @@ impl NonlinearPlant {
                 engine_power_w: dt_out.engine_power_w,
                 power_limited: dt_out.power_limited,
             };
-            for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(&rotor_out) {
+            for ((rotor, &start), out) in ac.rotors.iter().zip(&lay.rotors).zip(rotor_out.iter()) {
                 let (b0, b1c, b1s) = rotor.multiblade(&x[start..start + rotor.blades], psi);
                 // The blades' flap-acceleration reaction, now that β̈ is known.
                 let mut flap_reaction = Vector6::zeros();
@@ -506,7 +510,40 @@ impl NonlinearPlant {
                 }
             }
         }
+        ROTOR_OUTPUTS.set(Some(rotor_out));
     }
+}
+
+/// x with M x = b for a symmetric positive definite 6×6 M (its lower triangle read), by
+/// Cholesky factorisation M = L Lᵀ and the two triangular solves; None when M is not
+/// positive definite. nalgebra's `Cholesky` does the same for any size through views and took
+/// 4 % of an evaluation; written out for the fixed size the loops unroll, and it takes a third
+/// of that.
+fn cholesky_solve(m: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
+    const N: usize = 6;
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut l = [[0.0; N]; N];
+    for j in 0..N {
+        let d = m[(j, j)] - dot(&l[j][..j], &l[j][..j]);
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let diagonal = d.sqrt();
+        l[j][j] = diagonal;
+        for i in j + 1..N {
+            l[i][j] = (m[(i, j)] - dot(&l[i][..j], &l[j][..j])) / diagonal;
+        }
+    }
+    let mut y = [0.0; N];
+    for i in 0..N {
+        y[i] = (b[i] - dot(&l[i][..i], &y[..i])) / l[i][i];
+    }
+    let mut x = Vector6::zeros();
+    for i in (0..N).rev() {
+        let later: f64 = (i + 1..N).map(|k| l[k][i] * x[k]).sum();
+        x[i] = (y[i] - later) / l[i][i];
+    }
+    Some(x)
 }
 
 impl Plant for NonlinearPlant {
@@ -613,6 +650,24 @@ impl Plant for NonlinearPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_mass_matrix_solve_is_the_lu_solution_and_refuses_an_indefinite_matrix() {
+        // A symmetric positive definite matrix with couplings of every sign, as a mass matrix
+        // of airframe and blades has.
+        let a = Matrix6::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        let m = a * a.transpose() + Matrix6::identity() * 0.5;
+        let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -0.25, 4.0);
+        let x = cholesky_solve(&m, &b).expect("positive definite");
+        let lu = m.lu().solve(&b).unwrap();
+        assert!((x - lu).norm() < 1e-12 * lu.norm(), "{x} {lu}");
+        assert!((m * x - b).norm() < 1e-12 * b.norm());
+        // Indefinite, or NaN: refused (the caller falls back to LU).
+        let mut indefinite = m;
+        indefinite[(2, 2)] = -1.0;
+        assert!(cholesky_solve(&indefinite, &b).is_none());
+        assert!(cholesky_solve(&(m * f64::NAN), &b).is_none());
+    }
 
     #[test]
     fn mean_of_reports_averages_numbers_or_s_flags_and_keeps_counts() {

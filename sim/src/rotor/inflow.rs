@@ -54,20 +54,36 @@ pub const M1: f64 = 16.0 / (45.0 * PI);
 const VT_FLOOR: f64 = 1e-3;
 
 /// The inputs of the inflow equations at one instant (all non-dimensional by ΩR).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InflowForcing {
     /// In-plane advance ratio μ ≥ 0.
     pub mu: f64,
     /// Axial inflow of the free stream through the disc, positive downward (climb).
     pub mu_z: f64,
-    /// Azimuth of the downwind direction in the rotor's own ψ convention (rad).
-    pub downwind_azimuth_rad: f64,
+    /// The azimuth ψw of the downwind direction in the rotor's own ψ convention, as
+    /// (sin ψw, cos ψw): the in-plane air velocity's components over its magnitude, with no
+    /// angle taken and turned back.
+    pub downwind_sin_cos: (f64, f64),
     /// Aerodynamic thrust coefficient.
     pub ct: f64,
     /// sin ψ harmonic of the normal-load moment, /ρπR²(ΩR)²R.
     pub c_s: f64,
     /// cos ψ harmonic of the normal-load moment, /ρπR²(ΩR)²R.
     pub c_c: f64,
+}
+
+impl Default for InflowForcing {
+    /// No free stream and no load, the downwind azimuth at 0.
+    fn default() -> Self {
+        Self {
+            mu: 0.0,
+            mu_z: 0.0,
+            downwind_sin_cos: (0.0, 1.0),
+            ct: 0.0,
+            c_s: 0.0,
+            c_c: 0.0,
+        }
+    }
 }
 
 /// Wake geometry derived from the inflow state.
@@ -77,21 +93,38 @@ pub struct WakeParameters {
     pub lambda: f64,
     /// Mass-flow parameter V_T.
     pub v_t: f64,
-    /// Wake skew angle χ (rad).
-    pub skew_rad: f64,
+    /// Wake skew angle χ as (sin χ, cos χ): (μ, |λ|) over their norm.
+    pub skew_sin_cos: (f64, f64),
+}
+
+impl WakeParameters {
+    /// The wake skew angle χ (rad), in [0, π/2].
+    pub fn skew_rad(&self) -> f64 {
+        self.skew_sin_cos.0.atan2(self.skew_sin_cos.1)
+    }
+
+    /// tan(χ/2) = sin χ / (1 + cos χ).
+    pub fn tan_half_skew(&self) -> f64 {
+        self.skew_sin_cos.0 / (1.0 + self.skew_sin_cos.1)
+    }
 }
 
 /// Wake parameters for uniform inflow `lambda0`.
 pub fn wake(lambda0: f64, mu: f64, mu_z: f64) -> WakeParameters {
     let lambda = mu_z + lambda0;
-    let v_t = (mu * mu + lambda * lambda).sqrt().max(VT_FLOOR);
+    let norm = (mu * mu + lambda * lambda).sqrt();
     // Measured from the wake's axis whichever way the flow passes the disc (up through it in
-    // the windmill-brake state), so χ is continuous through λ = 0 (edgewise, π/2).
-    let skew_rad = mu.atan2(lambda.abs());
+    // the windmill-brake state), so χ is continuous through λ = 0 (edgewise, π/2); 0 with no
+    // flow at all.
+    let skew_sin_cos = if norm > 0.0 {
+        (mu / norm, lambda.abs() / norm)
+    } else {
+        (0.0, 1.0)
+    };
     WakeParameters {
         lambda,
-        v_t,
-        skew_rad,
+        v_t: norm.max(VT_FLOOR),
+        skew_sin_cos,
     }
 }
 
@@ -102,12 +135,12 @@ pub fn rates_per_rev(state: [f64; 3], f: &InflowForcing) -> [f64; 3] {
     let v_t = crate::vortex_ring::mass_flow(f.ct, f.mu * f.mu, f.mu_z, l0).max(VT_FLOOR);
     let v_m = ((f.mu * f.mu + w.lambda * (w.lambda + l0)) / w.v_t).max(VT_FLOOR);
     // Rotate the harmonics into wind axes (ψ' = ψ − ψw).
-    let (sn, c) = f.downwind_azimuth_rad.sin_cos();
+    let (sn, c) = f.downwind_sin_cos;
     let to_wind = |s: f64, cc: f64| (s * c - cc * sn, s * sn + cc * c);
     let (l1s_w, l1c_w) = to_wind(l1s, l1c);
     let (cs_w, cc_w) = to_wind(f.c_s, f.c_c);
     // L⁻¹ λ' with L = [[a, 0, −k], [0, b, 0], [k, 0, d]] (see the module docs).
-    let x = (w.skew_rad / 2.0).tan();
+    let x = w.tan_half_skew();
     let a = 0.5;
     let k = 15.0 * PI / 64.0 * x;
     let b = 2.0 * (1.0 + x * x);
@@ -278,7 +311,7 @@ mod tests {
         };
         let s = settle(&f, [0.02, 0.0, 0.0]);
         let w = wake(s[0], f.mu, f.mu_z);
-        let expected = 15.0 * PI / 32.0 * (w.skew_rad / 2.0).tan();
+        let expected = 15.0 * PI / 32.0 * (w.skew_rad() / 2.0).tan();
         assert_relative_eq!(s[2] / s[0], expected, max_relative = 1e-6);
         assert!(s[2] > 0.0, "more inflow at the rear");
         // Momentum theory in forward flight: CT = 2 λ0 V_T.
@@ -292,7 +325,7 @@ mod tests {
             mu: 0.2,
             mu_z: 0.01,
             ct: 0.0075,
-            downwind_azimuth_rad: PI / 2.0,
+            downwind_sin_cos: (PI / 2.0).sin_cos(),
             ..Default::default()
         };
         let s = settle(&f, [0.02, 0.0, 0.0]);

@@ -307,7 +307,9 @@ impl Rotor {
     /// blade whose hinge sits at `hinge_from_cg` and whose span points along the unit vector
     /// `span_dir`, both in one frame: the blade is a rod of mass mb, first moment Sβ and second
     /// moment Iβ about its hinge, so ∫r dm = mb h + Sβ s and ∫(|r|²1 − r rᵀ) dm =
-    /// mb(|h|²1 − h hᵀ) + Sβ(2 h·s 1 − h sᵀ − s hᵀ) + Iβ(1 − s sᵀ).
+    /// mb(|h|²1 − h hᵀ) + Sβ(2 h·s 1 − h sᵀ − s hᵀ) + Iβ(1 − s sᵀ), worked out as
+    /// (h·u + s·v) 1 − (h uᵀ + s vᵀ) with u = mb h + Sβ s (the first moment) and v = Sβ h + Iβ s
+    /// (s a unit vector): two outer products instead of four.
     fn blade_mass_moments(
         &self,
         hinge_from_cg: &Vector3<f64>,
@@ -321,9 +323,9 @@ impl Rotor {
         let h = hinge_from_cg;
         let e = span_dir;
         let first = h * m + e * s;
-        let inertia = (Matrix3::identity() * h.dot(h) - h * h.transpose()) * m
-            + (Matrix3::identity() * (2.0 * h.dot(e)) - h * e.transpose() - e * h.transpose()) * s
-            + (Matrix3::identity() - e * e.transpose()) * i;
+        let v = h * s + e * i;
+        let inertia = Matrix3::identity() * (h.dot(&first) + e.dot(&v))
+            - (h * first.transpose() + e * v.transpose());
         (first, inertia)
     }
 
@@ -374,10 +376,11 @@ impl Rotor {
         let v_ip = (v_hub_h.x * v_hub_h.x + v_hub_h.y * v_hub_h.y).sqrt();
         let mu = v_ip / omega_r;
         let mu_z = -v_hub_h.z / omega_r;
-        let downwind_azimuth_rad = if v_ip > 1e-6 {
-            (-s * v_hub_h.y).atan2(v_hub_h.x)
+        // The downwind azimuth ψw = atan2(−s v_y, v_x), as its sine and cosine.
+        let downwind_sin_cos = if v_ip > 1e-6 {
+            (-s * v_hub_h.y / v_ip, v_hub_h.x / v_ip)
         } else {
-            0.0
+            (0.0, 1.0)
         };
         // The wake trails along the in-plane air velocity relative to the hub: opposite to
         // the hub's in-plane motion (aft, −x_h, when there is none).
@@ -422,7 +425,7 @@ impl Rotor {
                 // The next blade's azimuth, ψ_k = ψ_{k−1} + 2π/Nb.
                 (sp, cp) = (sp * cos_step + cp * sin_step, cp * cos_step - sp * sin_step);
             }
-            let (sb, cb) = input.flap[k].sin_cos();
+            let (sb, cb) = crate::fastmath::sin_cos_small(input.flap[k]);
             (azimuth[k], flap[k]) = ((sp, cp), (sb, cb));
             axes[k] = BladeAxes::new(s, azimuth[k], flap[k]);
             let BladeAxes { e_r, e_t, e_s, e_n } = axes[k];
@@ -538,7 +541,7 @@ impl Rotor {
         let forcing = inflow::InflowForcing {
             mu,
             mu_z,
-            downwind_azimuth_rad,
+            downwind_sin_cos,
             ct: thrust / norm,
             c_s: c_s / (norm * r),
             c_c: c_c / (norm * r),
@@ -549,7 +552,7 @@ impl Rotor {
         let w = inflow::wake(l0, mu, mu_z);
         out.wake = Wake {
             induced_vel_m_s: k_ground * l0 * omega_r,
-            skew_rad: w.skew_rad,
+            skew_sin_cos: w.skew_sin_cos,
             hub_body: self.hub_body,
             shaft_down_body: self.body_from_hub * z_h,
             downwind_body: self.body_from_hub * downwind_h,
