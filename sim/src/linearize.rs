@@ -11,23 +11,41 @@
 //! - the body velocity, rates and attitude are set (the attitude quaternion is rebuilt from the
 //!   perturbed Euler angles) and frozen, with rotor speed and engine held at trim and the
 //!   governor balanced every revolution exactly as [`periodic::converge`] does;
-//! - blade flap, rotor inflow and propeller inflow are run to their periodic state, warm-started
-//!   from the trim state, for [`LinearizeOptions::settle_revolutions`] revolutions before the
-//!   averaging one. Default 6: the slowest rotor transient of the default aircraft in hover,
-//!   the coupled flap–inflow response to a body rate, decays by about 0.3 per revolution, so 6
-//!   revolutions leave about 0.5 % of it in the worst (pitch-due-to-roll-rate) entry and far less
-//!   in the principal ones; [`step_check`] measures the residual by doubling them;
-//! - the second point of each central difference, x − h, starts instead from the first's
-//!   settled rotor state reflected about the unperturbed one, 2 x̄ − x(x + h) (every unfrozen
-//!   state but the azimuth; x̄: the trim state settled as a perturbed point is, once per
-//!   linearisation): to first order in h that is its own periodic state, less the first's
-//!   residual transient, so it settles for only [`LinearizeOptions::reflected_settle_revolutions`]
-//!   (default 2) before its averaging revolution, and the difference keeps the residual of one
-//!   point instead of two. Measured against 30 settle revolutions on the default aircraft (the
-//!   measure of [`step_check`]), the largest change is 0.0023 in hover, 0.013 at 14 m/s,
-//!   0.031 at 24 m/s, 0.0010 at 40 m/s and 0.0004 at 68 m/s, against 0.0044, 0.025, 0.051,
-//!   0.0016 and 0.0005 with both points settled from the trim state, in 10 revolutions per
-//!   variable instead of 14;
+//! - blade flap, rotor inflow and propeller inflow (the periodic states: every unfrozen state
+//!   but the azimuth) are put at their periodic state by one Newton step on the rotor's
+//!   one-revolution map Φ, then run for one averaging revolution (after
+//!   [`LinearizeOptions::settle_revolutions`], default 0). Once per linearisation, about the
+//!   trim state c (already periodic: the trim's own periodic solution; settling it 6 more
+//!   revolutions first leaves the residuals below unchanged to three digits), the map's
+//!   Jacobian M = ∂Φ/∂x and the averaged derivative's G = ∂ẋ/∂x in the periodic states are
+//!   taken by forward differences, one revolution per periodic state (blade flap angles
+//!   1e-4 rad, flap rates 1e-4 rad times Ω — a once-per-revolution flap of that amplitude —,
+//!   inflows 1e-5: a tenth of the periodic-state offsets the perturbed points produce, large
+//!   against rounding and small against the trim values; ten times larger or smaller steps
+//!   move the residuals below by at most 0.00001). Every perturbed point runs one revolution
+//!   from c, x₁ = Φ(c), and starts its averaging revolution at x* = c + (I − M)⁻¹ (x₁ − c);
+//!   the averaged derivative is then corrected by that revolution's own residual,
+//!   ẋ + G (I − M)⁻¹ (Φ(x*) − x*), the next Newton step taken to first order at no cost.
+//!   (Taking the derivative to first order from x₁ alone, without the averaging revolution,
+//!   leaves errors up to 0.03 in the cross-coupling entries: the averaged derivative is not
+//!   linear enough in the rotor state over the points' offsets.)
+//!   Both points of a central difference are predicted from their own revolution: the Newton
+//!   residuals, of second order in h, then cancel in the difference. The x − h point predicted
+//!   instead from the x + h one, c + (I − M)⁻¹ (2 (Φ(c) − c) − (x₁ − c)), would save one
+//!   revolution of four per variable but leaves up to 0.0006 (14 and 68 m/s).
+//!
+//!   The slowest rotor transient, the coupled flap–inflow response to a body rate, decays by
+//!   about 0.3 per revolution: settling from the trim state alone (the earlier method: 6
+//!   revolutions, the x − h point from the x + h one's state reflected about c for 2 more, 157
+//!   revolutions per linearisation) left residuals of 0.0023 in hover, 0.013 at 14 m/s, 0.031
+//!   at 24 m/s, 0.0010 at 40 m/s and 0.0004 at 68 m/s against 30 settle revolutions (the
+//!   measure of [`step_check`]). The prediction leaves 0.000004, 0.00007, 0.00009, 0.00002 and
+//!   0.00036, in 76 revolutions: one for c, one per periodic state (15 on the default aircraft:
+//!   five blades' flap angles and rates, λ0 λ1s λ1c, two propellers' inflow) and two per
+//!   perturbed point, 14 440 derivative evaluations in hover instead of 29 704 (−51 %);
+//!   [`step_check`] measures the residual against one more revolution settled before the
+//!   averaging one. The revolutions from c are independent jobs, and so are the points'
+//!   averaging revolutions once M is known ([`Linearization`]'s two stages);
 //! - u̇ … ṙ are the body accelerations averaged over the following revolution (the plant's
 //!   [`rigid_body::VELOCITY`] and [`rigid_body::RATES`] rows), φ̇ θ̇ ψ̇ follow from p, q, r and (φ, θ) through the 3-2-1
 //!   Euler kinematics (Etkin & Reid, *Dynamics of Flight*, ch. 4):
@@ -35,8 +53,10 @@
 //!
 //! [`ModelOrder::Full`] keeps the main-rotor inflow λ0, λ1s, λ1c and the drivetrain — rotor
 //! speed Ω with the engine torque and governor integral that govern it — as states (15 in all):
-//! they are perturbed directly and held while only blade flap (and propeller inflow) settle,
-//! with no drivetrain rebalancing; their rows are the plant's own averaged derivatives. (With
+//! they are perturbed directly and held while only blade flap and propeller inflow, the
+//! periodic states then, are predicted as above (97 revolutions instead of 217; residual
+//! against 30 settle revolutions at most 0.0007, at 68 m/s, where settling left 0.011), with
+//! no drivetrain rebalancing; their rows are the plant's own averaged derivatives. (With
 //! the engine torque held instead, the Ω row would be that of an ungoverned rotor, a 1.5 s
 //! mode that the governed aircraft does not have, and the heave and yaw modes would move far
 //! from the quasi-static model's.) Blade flap stays quasi-static. The inflow is not slow
@@ -47,8 +67,11 @@
 //! Central differences, f'(x) ≈ (f(x + h) − f(x − h)) / 2h, truncation error O(h²). The default
 //! steps ([`LinearizeOptions::default`]) are small against the trim (0.05 m/s, 0.005 rad/s,
 //! 0.002 rad for attitudes and controls) but give difference signals far above the periodic
-//! solution's settling residual; [`step_check`] verifies both by halving every step and by
-//! doubling the settle revolutions, against [`STEP_CHECK_TOLERANCE`].
+//! solution's residual; [`step_check`] verifies both by halving every step and by settling one
+//! more revolution before the averaging one, against [`STEP_CHECK_TOLERANCE`]. (Halving
+//! changes the model by 0.002 in hover, 0.027 at 14 m/s, 0.003 at 24 m/s, 0.008 at 40 m/s and
+//! 0.026 at 68 m/s — small cross-coupling entries, ∂ṙ/∂Pa and ∂u̇/∂δr, in the worst cases —,
+//! as it did with the settled points: a property of the plant, not of the rotor reduction.)
 
 use crate::controls::Controls;
 use crate::drivetrain::DrivetrainState;
@@ -60,7 +83,7 @@ use crate::plant::{Environment, Plant};
 use crate::point_state::PointState;
 use crate::rigid_body;
 use crate::trim::Trim;
-use nalgebra::{Complex, DMatrix, SVector, Schur};
+use nalgebra::{Complex, DMatrix, DVector, SVector, Schur};
 use serde::Serialize;
 use std::ops::Range;
 use thiserror::Error;
@@ -90,7 +113,7 @@ pub const FULL_EXTRA_STATE_NAMES: [&str; 6] = [
 ];
 
 /// Largest change of any derivative (in the measure of [`step_check`]) accepted when the steps
-/// are halved or the settle revolutions doubled.
+/// are halved or the periodic solutions settled further.
 pub const STEP_CHECK_TOLERANCE: f64 = 0.01;
 
 /// The full model's inflow λ0, λ1s, λ1c in its state (after the nine point states).
@@ -146,12 +169,9 @@ pub struct LinearizeOptions {
     pub state_step: [f64; 9],
     /// Step of every control (rad).
     pub input_step_rad: f64,
-    /// Revolutions run before the averaging revolution of every perturbed point.
+    /// Revolutions run from every perturbed point's predicted periodic state before its
+    /// averaging revolution (see the module documentation).
     pub settle_revolutions: usize,
-    /// Revolutions run before the averaging revolution of every second (x − h) point of a
-    /// central difference, started from the first's rotor state reflected about the
-    /// unperturbed periodic state (see the module documentation).
-    pub reflected_settle_revolutions: usize,
     pub order: ModelOrder,
     /// Step of λ0, λ1s, λ1c ([`ModelOrder::Full`] only).
     pub inflow_step: f64,
@@ -168,8 +188,7 @@ impl Default for LinearizeOptions {
         Self {
             state_step: [0.05, 0.05, 0.05, 0.005, 0.005, 0.005, 0.002, 0.002, 0.002],
             input_step_rad: 0.002,
-            settle_revolutions: 6,
-            reflected_settle_revolutions: 2,
+            settle_revolutions: 0,
             order: ModelOrder::RigidBody,
             inflow_step: 1e-4,
             rotor_speed_step_rad_s: 0.05,
@@ -270,8 +289,8 @@ impl LinearModel {
     }
 }
 
-/// How much the derivatives change when every step is halved, and when the settle revolutions
-/// are doubled.
+/// How much the derivatives change when every step is halved, and when one more revolution is
+/// settled before every averaging one.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StepCheck {
     /// Largest change of an [A B] entry between the default and halved steps, in the measure
@@ -279,7 +298,7 @@ pub struct StepCheck {
     pub max_relative_change: f64,
     /// (state derivative, perturbed state or input) of that entry.
     pub worst: (String, String),
-    /// The same measure between the given and doubled settle revolutions: the periodic
+    /// The same measure between the given settle revolutions and one more: the periodic
     /// solution's residual relative to the difference signal.
     pub max_settle_change: f64,
     pub worst_settle: (String, String),
@@ -304,6 +323,8 @@ pub enum LinearizeError {
     EulerSingularity { pitch_rad: f64 },
     #[error("the derivative is not finite when `{perturbed}` is perturbed")]
     NonFinite { perturbed: String },
+    #[error("the rotor's one-revolution map has an eigenvalue 1: no isolated periodic solution")]
+    NotContracting,
     #[error("the derivative function returned {found} values for {expected} states")]
     OutputLength { expected: usize, found: usize },
 }
@@ -434,20 +455,34 @@ pub fn euler_rates(p: f64, q: f64, r: f64, phi: f64, theta: f64) -> [f64; 3] {
     [p + a * theta.tan(), q * c - r * s, a / theta.cos()]
 }
 
-/// What the perturbation closure needs of the plant.
+/// Step of a blade's flap angle in the one-revolution map's Jacobian (rad).
+const MONODROMY_FLAP_STEP_RAD: f64 = 1e-4;
+/// Step of an inflow state (main-rotor λ0, λ1s, λ1c, propeller λi, non-dimensional) and of any
+/// other periodic state in the one-revolution map's Jacobian.
+const MONODROMY_INFLOW_STEP: f64 = 1e-5;
+
+/// One revolution of the rotor from a start of [`Linearization`]'s: the periodic states at its
+/// end and the model's ẋ averaged over it. The result of one job ([`Linearization::revolve`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Revolution {
+    /// The periodic states (see the module documentation) at the end of the revolution.
+    periodic: Vec<f64>,
+    /// The model's ẋ averaged over the revolution.
+    derivative: Vec<f64>,
+}
+
+/// The plant, the periodic states and the center the perturbed points start from.
 struct Problem<'a> {
     plant: &'a NonlinearPlant,
-    base: Vec<f64>,
     env: Environment,
-    periodic: PeriodicOptions,
+    periodic_options: PeriodicOptions,
     frozen: Vec<bool>,
-    /// The states reflected about [`Self::center`] for the second point of a central
-    /// difference: the unfrozen ones but the azimuth.
-    reflected: Vec<bool>,
-    /// Revolutions settled from a reflected start.
-    reflected_settle: usize,
-    /// The trim state settled as a perturbed point is, unperturbed: what the second points
-    /// are reflected about.
+    /// The periodic states: the unfrozen ones but the azimuth (blade flap angles and rates,
+    /// the main rotor's inflow in [`ModelOrder::RigidBody`], propeller inflow).
+    periodic: Vec<usize>,
+    /// Their steps in the one-revolution map's Jacobian.
+    periodic_step: Vec<f64>,
+    /// The trim state, with the actuators at the trim controls: every run starts from it.
     center: Vec<f64>,
     order: ModelOrder,
     /// The main rotor's inflow λ0, λ1s, λ1c in the plant state.
@@ -465,100 +500,120 @@ impl<'a> Problem<'a> {
             frozen[inflow.clone()].fill(true);
             frozen[drivetrain.clone()].fill(true);
         }
-        let mut reflected: Vec<bool> = frozen.iter().map(|f| !f).collect();
-        reflected[plant.layout.azimuth()] = false;
-        let periodic = PeriodicOptions {
-            settle_revolutions: opts.settle_revolutions,
+        let azimuth = plant.layout.azimuth();
+        let periodic: Vec<usize> = (0..frozen.len())
+            .filter(|&i| !frozen[i] && i != azimuth)
+            .collect();
+        // Flap rates by the flap step at the rotor's angular rate: a once-per-revolution flap
+        // of the flap step's amplitude.
+        let omega = plant
+            .drivetrain_state(&trim.state)
+            .rotor_speed_rad_s
+            .abs()
+            .max(1.0);
+        let mut step = vec![MONODROMY_INFLOW_STEP; frozen.len()];
+        for (rotor, &start) in plant.aircraft.rotors.iter().zip(&plant.layout.rotors) {
+            let flap = rotor.flap_states();
+            let rates = rotor.flap_rate_states();
+            step[start + flap.start..start + flap.end].fill(MONODROMY_FLAP_STEP_RAD);
+            step[start + rates.start..start + rates.end].fill(MONODROMY_FLAP_STEP_RAD * omega);
+        }
+        let periodic_step = periodic.iter().map(|&i| step[i]).collect();
+        let periodic_options = PeriodicOptions {
+            settle_revolutions: 0,
             balance_drivetrain: opts.order == ModelOrder::RigidBody,
             ..PeriodicOptions::default()
         };
-        let center = periodic::converge_masked(
-            plant,
-            &trim.state,
-            &trim.controls,
-            &trim.environment,
-            &periodic,
-            &frozen,
-            false,
-        )
-        .state;
+        let mut center = trim.state.clone();
+        plant.set_actuator_positions(&mut center, &trim.controls);
         Self {
-            center,
             plant,
-            base: trim.state.clone(),
             env: trim.environment,
-            periodic,
+            periodic_options,
             frozen,
-            reflected,
-            reflected_settle: opts.reflected_settle_revolutions,
+            periodic,
+            periodic_step,
+            center,
             order: opts.order,
             inflow,
             drivetrain,
         }
     }
 
-    /// The model's state vector at the base state.
+    /// The model's state vector at the center.
     fn x0(&self) -> Vec<f64> {
-        let mut x = rigid_body_point(self.plant, &self.base).to_vec();
+        let mut x = rigid_body_point(self.plant, &self.center).to_vec();
         if self.order == ModelOrder::Full {
-            x.extend_from_slice(&self.base[self.inflow.clone()]);
-            x.extend_from_slice(&self.base[self.drivetrain.clone()]);
+            x.extend_from_slice(&self.center[self.inflow.clone()]);
+            x.extend_from_slice(&self.center[self.drivetrain.clone()]);
         }
         x
     }
 
-    /// The model's ẋ at model state `z` and controls `u`, and the periodic state, from the
-    /// trim's state or `warm` (with `settle` revolutions).
-    fn derivative(
-        &self,
-        z: &[f64],
-        u: &[f64],
-        warm: Option<(&[f64], usize)>,
-    ) -> (Vec<f64>, Vec<f64>) {
+    /// The center with the model state `z` set: the start of the perturbed point at `z`.
+    fn start(&self, z: &[f64]) -> Vec<f64> {
         let plant = self.plant;
-        let mut x = warm.map_or_else(|| self.base.clone(), |(w, _)| w.to_vec());
+        let mut x = self.center.clone();
         let mut rb = plant.rigid_body(&x);
-        let point = PointState::from_slice(z);
-        point.apply_to(&mut rb);
+        PointState::from_slice(z).apply_to(&mut rb);
         plant.set_rigid_body(&mut x, &rb);
         if self.order == ModelOrder::Full {
             x[self.inflow.clone()].copy_from_slice(&z[FULL_INFLOW]);
             x[self.drivetrain.clone()].copy_from_slice(&z[FULL_DRIVETRAIN]);
         }
-        let controls = Controls::from_slice(u);
+        x
+    }
+
+    /// The periodic states of `x`.
+    fn periodic_of(&self, x: &[f64]) -> Vec<f64> {
+        self.periodic.iter().map(|&i| x[i]).collect()
+    }
+
+    /// `x` after `settle` revolutions at controls `u`.
+    fn settled(&self, x: &[f64], u: &[f64], settle: usize) -> Vec<f64> {
         let opts = PeriodicOptions {
-            settle_revolutions: warm.map_or(self.periodic.settle_revolutions, |(_, s)| s),
-            ..self.periodic
+            settle_revolutions: settle.saturating_sub(1),
+            ..self.periodic_options
         };
-        let sol =
-            periodic::converge_masked(plant, &x, &controls, &self.env, &opts, &self.frozen, false);
+        let controls = Controls::from_slice(u);
+        periodic::converge_masked(
+            self.plant,
+            x,
+            &controls,
+            &self.env,
+            &opts,
+            &self.frozen,
+            false,
+        )
+        .state
+    }
+
+    /// The model's ẋ averaged over one revolution from `x` at model state `z` and controls
+    /// `u`, and the periodic states at its end.
+    fn run(&self, x: &[f64], z: &[f64], u: &[f64]) -> Revolution {
+        let controls = Controls::from_slice(u);
+        let sol = periodic::converge_masked(
+            self.plant,
+            x,
+            &controls,
+            &self.env,
+            &self.periodic_options,
+            &self.frozen,
+            false,
+        );
         let md = &sol.mean_derivative;
         let mut out = Vec::with_capacity(self.order.state_count());
         out.extend_from_slice(&md[rigid_body::VELOCITY]);
         out.extend_from_slice(&md[rigid_body::RATES]);
-        out.extend(point.euler_rates());
+        out.extend(PointState::from_slice(z).euler_rates());
         if self.order == ModelOrder::Full {
             out.extend_from_slice(&md[self.inflow.clone()]);
             out.extend_from_slice(&md[self.drivetrain.clone()]);
         }
-        (out, sol.state)
-    }
-
-    /// `settled` reflected about [`Self::center`] in the reflected states, the trim state in
-    /// the others.
-    fn reflect(&self, settled: &[f64]) -> Vec<f64> {
-        let mut x = self.base.clone();
-        for (((x, s), &r), c) in x
-            .iter_mut()
-            .zip(settled)
-            .zip(&self.reflected)
-            .zip(&self.center)
-        {
-            if r {
-                *x = 2.0 * c - s;
-            }
+        Revolution {
+            periodic: self.periodic_of(&sol.state),
+            derivative: out,
         }
-        x
     }
 }
 
@@ -578,7 +633,6 @@ fn check_options(
         positive("state_step", h)?;
     }
     positive("input_step_rad", opts.input_step_rad)?;
-    positive("settle_revolutions", opts.settle_revolutions as f64)?;
     if opts.order == ModelOrder::Full {
         positive("inflow_step", opts.inflow_step)?;
         positive("rotor_speed_step_rad_s", opts.rotor_speed_step_rad_s)?;
@@ -607,24 +661,36 @@ pub fn rigid_body_point(plant: &NonlinearPlant, state: &[f64]) -> [f64; 9] {
     SVector::from(PointState::of_rigid_body(&plant.rigid_body(state))).into()
 }
 
-/// The linear model of `plant` about `trim` (see the module documentation), its perturbed
-/// periodic solutions on every core ([`parallel::map`]): the same numbers as on one.
+/// The linear model of `plant` about `trim` (see the module documentation), its revolutions
+/// on every core ([`parallel::map`]): the same numbers as on one.
 pub fn linearize(
     plant: &NonlinearPlant,
     trim: &Trim,
     opts: &LinearizeOptions,
 ) -> Result<LinearModel, LinearizeError> {
+    linearize_on(plant, trim, opts, parallel::available_threads())
+}
+
+/// [`linearize`] on `threads` threads.
+fn linearize_on(
+    plant: &NonlinearPlant,
+    trim: &Trim,
+    opts: &LinearizeOptions,
+    threads: usize,
+) -> Result<LinearModel, LinearizeError> {
     let l = Linearization::new(plant, trim, opts)?;
-    let derivatives = parallel::map(l.evaluations(), parallel::available_threads(), |k| {
-        l.evaluate(k)
-    });
+    let revolutions = parallel::map(l.revolutions(), threads, |k| l.revolve(k));
+    let prediction = l.predict(revolutions)?;
+    let derivatives = parallel::map(l.points(), threads, |k| l.evaluate(&prediction, k));
     l.model(derivatives)
 }
 
-/// One linearisation split into its perturbed periodic solutions ([`Self::evaluate`]:
-/// independent, to be run in any order, on any thread) and the model from their derivatives
-/// ([`Self::model`], in a fixed order): [`linearize`] and the point models of many conditions
-/// ([`crate::point_model`]) share it.
+/// One linearisation split into its runs, in two stages of independent jobs to be run in any
+/// order, on any thread: the revolutions from the center ([`Self::revolve`]), from which
+/// [`Self::predict`] takes the one-revolution map and every point's predicted periodic state,
+/// then the perturbed points from those ([`Self::evaluate`]), from whose derivatives
+/// [`Self::model`] assembles the model in a fixed order. [`linearize`] and the point models of
+/// many conditions ([`crate::point_model`]) share it.
 pub struct Linearization<'a> {
     problem: Problem<'a>,
     /// The model's state at trim.
@@ -634,6 +700,21 @@ pub struct Linearization<'a> {
     u0_array: [f64; Controls::COUNT],
     x_step: Vec<f64>,
     u_step: [f64; Controls::COUNT],
+    /// Revolutions settled from a predicted periodic state before the averaging one.
+    settle: usize,
+}
+
+/// The one-revolution map about the center and the predicted periodic state of every
+/// perturbed point ([`Linearization::predict`]).
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    /// LU factors of I − M, M = ∂Φ/∂x the one-revolution map's Jacobian in the periodic
+    /// states.
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// G: the model's ẋ averaged over a revolution by the periodic states at its start.
+    g: DMatrix<f64>,
+    /// Every perturbed point's predicted periodic state, as its offset from the center's.
+    offsets: Vec<DVector<f64>>,
 }
 
 impl<'a> Linearization<'a> {
@@ -651,6 +732,7 @@ impl<'a> Linearization<'a> {
             u0_array: trim.controls.to_array(),
             x_step: opts.state_steps(),
             u_step: [opts.input_step_rad; Controls::COUNT],
+            settle: opts.settle_revolutions,
             problem,
         })
     }
@@ -664,30 +746,127 @@ impl<'a> Linearization<'a> {
         }
     }
 
-    /// Number of perturbed variables (columns of [A B]), each two periodic solutions.
-    pub fn evaluations(&self) -> usize {
-        self.differences().len() / 2
+    /// Number of first-stage jobs: the center's revolution, one per periodic state (the
+    /// columns of the one-revolution map's Jacobian), then one per perturbed point.
+    pub fn revolutions(&self) -> usize {
+        1 + self.problem.periodic.len() + self.differences().len()
     }
 
-    /// The model's ẋ at the two perturbed points of variable `j` (`j < evaluations()`, the
-    /// order of [`CentralDifferences`]).
-    pub fn evaluate(&self, j: usize) -> [Vec<f64>; 2] {
-        let cd = self.differences();
-        let (z, u) = cd.point(2 * j);
-        let (plus, settled) = self.problem.derivative(&z, &u, None);
-        let (z, u) = cd.point(2 * j + 1);
-        let start = self.problem.reflect(&settled);
-        let warm = (start.as_slice(), self.problem.reflected_settle);
-        let (minus, _) = self.problem.derivative(&z, &u, Some(warm));
-        [plus, minus]
+    /// Revolution `k` (`k < revolutions()`): one revolution from the center, with one periodic
+    /// state or one model variable perturbed (see [`Self::revolutions`]).
+    pub fn revolve(&self, k: usize) -> Revolution {
+        let p = &self.problem;
+        let n = p.periodic.len();
+        if k <= n {
+            let mut x = p.start(&self.x0);
+            if k > 0 {
+                x[p.periodic[k - 1]] += p.periodic_step[k - 1];
+            }
+            p.run(&x, &self.x0, &self.u0_array)
+        } else {
+            let (z, u) = self.differences().point(k - 1 - n);
+            p.run(&p.start(&z), &z, &u)
+        }
     }
 
-    /// The model from the derivatives of every perturbed variable, in their order.
+    /// The one-revolution map's Jacobian M and the mean derivative's G by forward differences
+    /// of the first revolutions against the center's, and every point's periodic state
+    /// predicted by one Newton step from the center, c + (I − M)⁻¹ (Φ(c) − c).
+    pub fn predict(
+        &self,
+        revolutions: impl IntoIterator<Item = Revolution>,
+    ) -> Result<Prediction, LinearizeError> {
+        let p = &self.problem;
+        let n = p.periodic.len();
+        let revolutions: Vec<Revolution> = revolutions.into_iter().collect();
+        if revolutions.len() != self.revolutions() {
+            return Err(LinearizeError::OutputLength {
+                expected: self.revolutions(),
+                found: revolutions.len(),
+            });
+        }
+        let base = &revolutions[0];
+        let mut m = DMatrix::identity(n, n);
+        let mut g = DMatrix::zeros(base.derivative.len(), n);
+        for (j, r) in revolutions[..=n].iter().enumerate() {
+            let finite = r
+                .periodic
+                .iter()
+                .chain(&r.derivative)
+                .all(|v| v.is_finite());
+            if !finite {
+                return Err(LinearizeError::NonFinite {
+                    perturbed: match j {
+                        0 => "none (the center)".to_string(),
+                        j => format!("rotor state {}", p.periodic[j - 1]),
+                    },
+                });
+            }
+            if j == 0 {
+                continue;
+            }
+            let h = p.periodic_step[j - 1];
+            for i in 0..n {
+                m[(i, j - 1)] -= (r.periodic[i] - base.periodic[i]) / h;
+            }
+            for i in 0..g.nrows() {
+                g[(i, j - 1)] = (r.derivative[i] - base.derivative[i]) / h;
+            }
+        }
+        let lu = m.lu();
+        if !lu.is_invertible() {
+            return Err(LinearizeError::NotContracting);
+        }
+        let center = p.periodic_of(&p.center);
+        let offsets = revolutions[n + 1..]
+            .iter()
+            .map(|r| {
+                let b =
+                    DVector::from_iterator(n, r.periodic.iter().zip(&center).map(|(x, c)| x - c));
+                lu.solve(&b).unwrap_or_else(|| b.map(|_| f64::NAN))
+            })
+            .collect();
+        Ok(Prediction { lu, g, offsets })
+    }
+
+    /// Number of second-stage jobs: the perturbed points of [`CentralDifferences`].
+    pub fn points(&self) -> usize {
+        self.differences().len()
+    }
+
+    /// The model's ẋ at perturbed point `k` (`k < points()`, the order of
+    /// [`CentralDifferences`]): averaged over one revolution from its predicted periodic state
+    /// (after [`LinearizeOptions::settle_revolutions`]), corrected by that revolution's own
+    /// residual, G (I − M)⁻¹ (Φ(x) − x).
+    pub fn evaluate(&self, prediction: &Prediction, k: usize) -> Vec<f64> {
+        let p = &self.problem;
+        let (z, u) = self.differences().point(k);
+        let mut x = p.start(&z);
+        for (&i, o) in p.periodic.iter().zip(prediction.offsets[k].iter()) {
+            x[i] += o;
+        }
+        if self.settle > 0 {
+            x = p.settled(&x, &u, self.settle);
+        }
+        let r = p.run(&x, &z, &u);
+        let start = p.periodic_of(&x);
+        let residual = DVector::from_iterator(
+            start.len(),
+            r.periodic.iter().zip(&start).map(|(e, s)| e - s),
+        );
+        let newton = prediction
+            .lu
+            .solve(&residual)
+            .unwrap_or_else(|| residual.map(|_| f64::NAN));
+        let d = DVector::from_column_slice(&r.derivative) + &prediction.g * newton;
+        d.iter().copied().collect()
+    }
+
+    /// The model from the derivatives at the perturbed points, in their order.
     pub fn model(
         &self,
-        derivatives: impl IntoIterator<Item = [Vec<f64>; 2]>,
+        derivatives: impl IntoIterator<Item = Vec<f64>>,
     ) -> Result<LinearModel, LinearizeError> {
-        let derivatives = derivatives.into_iter().flatten();
         let order = self.problem.order;
         let state_names = order.state_names();
         let input_names: Vec<String> = Controls::NAMES.iter().map(|n| format!("{n}_rad")).collect();
@@ -761,7 +940,7 @@ fn compare(reference: &LinearModel, other: &LinearModel, steps: &[f64]) -> (f64,
     worst
 }
 
-/// Linearises with `opts`, with every step halved and with the settle revolutions doubled, and
+/// Linearises with `opts`, with every step halved and with one more settle revolution, and
 /// reports the largest changes (measure: see [`StepCheck`]; pass: [`StepCheck::passes`]).
 pub fn step_check(
     plant: &NonlinearPlant,
@@ -774,8 +953,7 @@ pub fn step_check(
         plant,
         trim,
         &LinearizeOptions {
-            settle_revolutions: 2 * opts.settle_revolutions,
-            reflected_settle_revolutions: 2 * opts.reflected_settle_revolutions,
+            settle_revolutions: opts.settle_revolutions + 1,
             ..*opts
         },
     )?;
@@ -905,19 +1083,65 @@ mod tests {
     #[test]
     fn the_parallel_linearisation_equals_the_serial_one_exactly() {
         let (plant, t) = hover();
-        let opts = LinearizeOptions {
-            settle_revolutions: 1,
-            ..Default::default()
-        };
+        let opts = LinearizeOptions::default();
         let l = Linearization::new(plant, t, &opts).expect("linearises");
+        let prediction = l
+            .predict((0..l.revolutions()).map(|k| l.revolve(k)))
+            .expect("predicts");
         let serial = l
-            .model((0..l.evaluations()).map(|k| l.evaluate(k)))
+            .model((0..l.points()).map(|k| l.evaluate(&prediction, k)))
             .expect("linearises");
         for threads in [2, 3] {
-            let d = parallel::map(l.evaluations(), threads, |k| l.evaluate(k));
-            assert_eq!(l.model(d).expect("linearises"), serial, "{threads} threads");
+            let m = linearize_on(plant, t, &opts, threads).expect("linearises");
+            assert_eq!(m, serial, "{threads} threads");
         }
         assert_eq!(linearize(plant, t, &opts).expect("linearises"), serial);
+    }
+
+    /// One Newton step on the one-revolution map from the center lands on each perturbed
+    /// point's periodic state (the state settled for 30 revolutions from the prediction):
+    /// within 2e-3 of its offset from the center (measured: 3e-5 to 7e-4), where the first
+    /// revolution's end misses it by 2.5 % to all of it.
+    #[test]
+    fn the_predicted_periodic_states_are_the_settled_ones() {
+        let (plant, t) = hover();
+        let l = Linearization::new(plant, t, &LinearizeOptions::default()).expect("linearises");
+        let revolutions: Vec<Revolution> = (0..l.revolutions()).map(|k| l.revolve(k)).collect();
+        let prediction = l.predict(revolutions.clone()).expect("predicts");
+        let p = &l.problem;
+        let first = 1 + p.periodic.len();
+        let center = p.periodic_of(&p.center);
+        // Each periodic state in units of its monodromy step.
+        let distance = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .zip(&p.periodic_step)
+                .map(|((a, b), h)| (a - b).abs() / h)
+                .fold(0.0, f64::max)
+        };
+        let points = [
+            2 * PointState::P,
+            2 * PointState::W + 1,
+            2 * (STATES + Controls::THETA0),
+            2 * (STATES + Controls::B1) + 1,
+        ];
+        for k in points {
+            let (z, u) = l.differences().point(k);
+            let mut x = p.start(&z);
+            for (&i, o) in p.periodic.iter().zip(prediction.offsets[k].iter()) {
+                x[i] += o;
+            }
+            let predicted = p.periodic_of(&x);
+            let settled = p.periodic_of(&p.settled(&x, &u, 30));
+            let offset = distance(&settled, &center);
+            let error = distance(&predicted, &settled);
+            let unpredicted = distance(&revolutions[first + k].periodic, &settled);
+            assert!(error < 2e-3 * offset, "point {k}: {error} of {offset}");
+            assert!(
+                unpredicted > 1e-2 * offset,
+                "point {k}: {unpredicted} of {offset}"
+            );
+        }
     }
 
     #[test]

@@ -7,8 +7,9 @@
 //! - [`map`]: independent items handed out one at a time to whichever thread is free (items of
 //!   uneven cost balance over the threads).
 //! - [`chains_then_jobs`]: chains (each run whole, in order, by one thread) which may add
-//!   independent jobs that any free thread takes: a trim sweep's chains and the
-//!   linearisations of the trims they produce.
+//!   independent jobs that any free thread takes, and jobs which may add further jobs: a trim
+//!   sweep's chains and the two stages of revolutions of the linearisations of the trims they
+//!   produce.
 //!
 //! All three run on a rayon pool of the given number of threads (work stealing hands the next
 //! chunk, item or job to whichever thread is free).
@@ -54,31 +55,34 @@ pub fn map<R: Send>(count: usize, threads: usize, f: impl Fn(usize) -> R + Sync)
     pool(threads).install(|| (0..count).into_par_iter().map(&f).collect())
 }
 
-/// Where a chain of [`chains_then_jobs`] adds jobs.
+/// The job function of [`chains_then_jobs`].
+type Job<'scope, J> = dyn Fn(J, &Jobs<'_, 'scope, J>) + Sync + 'scope;
+
+/// Where a chain or a job of [`chains_then_jobs`] adds jobs.
 pub struct Jobs<'a, 'scope, J> {
     scope: &'a rayon::Scope<'scope>,
-    job: &'scope (dyn Fn(J) + Sync),
+    job: &'scope Job<'scope, J>,
 }
 
 impl<'scope, J: Send + 'scope> Jobs<'_, 'scope, J> {
     /// Queues a job for the next free thread.
     pub fn push(&self, j: J) {
         let job = self.job;
-        self.scope.spawn(move |_| job(j));
+        self.scope.spawn(move |scope| job(j, &Jobs { scope, job }));
     }
 }
 
 /// Runs `chains` on `threads` threads: each chain whole on one thread (`chain`, which may
-/// queue jobs through [`Jobs::push`]), each job it queues (`job`) on whichever thread is
-/// free; returns when every chain and every job has run.
+/// queue jobs through [`Jobs::push`]), each job queued (`job`, which may queue more) on
+/// whichever thread is free; returns when every chain and every job has run.
 pub fn chains_then_jobs<C: Send, J: Send>(
     threads: usize,
     chains: Vec<C>,
     chain: impl Fn(C, &Jobs<J>) + Sync,
-    job: impl Fn(J) + Sync,
+    job: impl Fn(J, &Jobs<J>) + Sync,
 ) {
     let chain = &chain;
-    let job: &(dyn Fn(J) + Sync) = &job;
+    let job: &Job<'_, J> = &job;
     pool(threads).scope(|scope| {
         for c in chains {
             scope.spawn(move |scope| chain(c, &Jobs { scope, job }));
@@ -116,7 +120,7 @@ mod tests {
     }
 
     #[test]
-    fn every_chain_runs_in_order_and_every_job_it_queues_runs_once() {
+    fn every_chain_runs_in_order_and_every_job_queued_runs_once() {
         for threads in [1, 2, 5] {
             let chains: Vec<Vec<usize>> = chunks(&(0..20).collect::<Vec<_>>(), 3)
                 .map(|c| c.to_vec())
@@ -135,11 +139,15 @@ mod tests {
                     }
                     order.lock().unwrap().push(last);
                 },
-                |j: usize| {
-                    done[j].fetch_add(1, Ordering::Relaxed);
+                |j: usize, jobs| {
+                    done[j % 20].fetch_add(1, Ordering::Relaxed);
+                    // Every job queues one more, which queues none.
+                    if j < 20 {
+                        jobs.push(j + 20);
+                    }
                 },
             );
-            assert!(done.iter().all(|d| d.load(Ordering::Relaxed) == 1));
+            assert!(done.iter().all(|d| d.load(Ordering::Relaxed) == 2));
             assert_eq!(order.lock().unwrap().len(), chains.len());
         }
     }

@@ -2,13 +2,17 @@
 //! linearise about it, results in the order of the conditions.
 //!
 //! The conditions are trimmed in `threads` contiguous chunks ([`parallel::chunks`]), each one
-//! warm-start chain of trims run by one thread; every perturbed periodic solution of every
-//! linearisation is a job of its own, taken by whichever thread is free
-//! ([`parallel::chains_then_jobs`]), so that the threads stay busy while the last chain is
-//! still trimming. The trims depend on the chunking alone and each linearisation is assembled
-//! in a fixed order: the models do not depend on which thread ran what.
+//! warm-start chain of trims run by one thread; every revolution of every linearisation is a
+//! job of its own, taken by whichever thread is free ([`parallel::chains_then_jobs`]), so that
+//! the threads stay busy while the last chain is still trimming: the revolutions from the
+//! center, then, queued by the last of them, the perturbed points from their predicted
+//! periodic states ([`Linearization`]'s two stages). The trims depend on the chunking alone and
+//! each prediction and each linearisation is assembled in a fixed order: the models do not
+//! depend on which thread ran what.
 
-use crate::linearize::{LinearModel, Linearization, LinearizeError, LinearizeOptions};
+use crate::linearize::{
+    LinearModel, Linearization, LinearizeError, LinearizeOptions, Prediction, Revolution,
+};
 use crate::nonlinear::NonlinearPlant;
 use crate::parallel;
 use crate::trim::{self, Trim, TrimCondition, TrimError};
@@ -32,14 +36,25 @@ pub enum PointModelError {
     Linearize(#[from] LinearizeError),
 }
 
-/// One condition's trim, its linearisation and the derivatives of its perturbed points as the
-/// jobs deliver them.
+/// One condition's trim, its linearisation and the results of its two stages as the jobs
+/// deliver them.
 struct Linearized<'a> {
     trim: Trim,
     linearization: Linearization<'a>,
-    derivatives: Vec<OnceLock<[Vec<f64>; 2]>>,
+    revolutions: Vec<OnceLock<Revolution>>,
+    /// Revolutions not yet run.
+    remaining_revolutions: AtomicUsize,
+    /// Set by the last revolution.
+    prediction: OnceLock<Result<Prediction, LinearizeError>>,
+    derivatives: Vec<OnceLock<Vec<f64>>>,
     /// Perturbed points not yet evaluated.
-    remaining: AtomicUsize,
+    remaining_points: AtomicUsize,
+}
+
+/// A job: revolution or perturbed point `k` of condition `i`.
+enum Job {
+    Revolution { i: usize, k: usize },
+    Point { i: usize, k: usize },
 }
 
 /// Trims and linearises every condition; `progress` is called once per condition when done.
@@ -68,27 +83,57 @@ pub fn point_models(
             trim::sweep_each(plant, chain, |t| {
                 let point = t.map_err(PointModelError::from).and_then(|trim| {
                     let linearization = Linearization::new(plant, &trim, opts)?;
-                    let n = linearization.evaluations();
+                    let (n, m) = (linearization.revolutions(), linearization.points());
                     Ok(Linearized {
                         trim,
                         linearization,
-                        derivatives: (0..n).map(|_| OnceLock::new()).collect(),
-                        remaining: AtomicUsize::new(n),
+                        revolutions: (0..n).map(|_| OnceLock::new()).collect(),
+                        remaining_revolutions: AtomicUsize::new(n),
+                        prediction: OnceLock::new(),
+                        derivatives: (0..m).map(|_| OnceLock::new()).collect(),
+                        remaining_points: AtomicUsize::new(m),
                     })
                 });
-                let evaluations = point.as_ref().ok().map(|l| l.derivatives.len());
+                let revolutions = point.as_ref().ok().map(|l| l.revolutions.len());
                 let _ = points[i].set(point);
-                match evaluations {
-                    Some(n) => (0..n).for_each(|k| jobs.push((i, k))),
+                match revolutions {
+                    Some(n) => (0..n).for_each(|k| jobs.push(Job::Revolution { i, k })),
                     None => progress(),
                 }
                 i += 1;
             });
         },
-        |(i, k)| {
-            if let Some(Ok(l)) = points[i].get() {
-                let _ = l.derivatives[k].set(l.linearization.evaluate(k));
-                if l.remaining.fetch_sub(1, Ordering::AcqRel) == 1 {
+        |job, jobs| match job {
+            Job::Revolution { i, k } => {
+                let Some(Ok(l)) = points[i].get() else {
+                    return;
+                };
+                let _ = l.revolutions[k].set(l.linearization.revolve(k));
+                if l.remaining_revolutions.fetch_sub(1, Ordering::AcqRel) != 1 {
+                    return;
+                }
+                let revolutions = l
+                    .revolutions
+                    .iter()
+                    .map(|r| r.get().expect("every revolution ran").clone());
+                let prediction = l.linearization.predict(revolutions);
+                let ok = prediction.is_ok();
+                let _ = l.prediction.set(prediction);
+                if ok {
+                    (0..l.derivatives.len()).for_each(|k| jobs.push(Job::Point { i, k }));
+                } else {
+                    progress();
+                }
+            }
+            Job::Point { i, k } => {
+                let Some(Ok(l)) = points[i].get() else {
+                    return;
+                };
+                let Some(Ok(prediction)) = l.prediction.get() else {
+                    return;
+                };
+                let _ = l.derivatives[k].set(l.linearization.evaluate(prediction, k));
+                if l.remaining_points.fetch_sub(1, Ordering::AcqRel) == 1 {
                     progress();
                 }
             }
@@ -98,6 +143,7 @@ pub fn point_models(
         .into_iter()
         .map(|p| {
             let l = p.into_inner().expect("every condition was trimmed")?;
+            l.prediction.into_inner().expect("every revolution ran")?;
             let derivatives = l
                 .derivatives
                 .into_iter()
@@ -126,10 +172,7 @@ mod tests {
             .iter()
             .map(|&v| TrimCondition::level(v))
             .collect();
-        let opts = LinearizeOptions {
-            settle_revolutions: 1,
-            ..Default::default()
-        };
+        let opts = LinearizeOptions::default();
         let calls = AtomicUsize::new(0);
         let got = point_models(&plant, &conditions, &opts, 2, &|| {
             calls.fetch_add(1, Ordering::Relaxed);
