@@ -47,6 +47,7 @@ pub struct Figures {
     pub rotor_speed_min_fraction: f64,
     /// Largest |θ| while airborne (deg).
     pub max_abs_pitch_deg: f64,
+    /// The run ended on the gear, or at a landing its guidance detected.
     pub ended_landed: bool,
     pub flight_time_s: f64,
 }
@@ -64,12 +65,15 @@ fn deg(rad: f64) -> f64 {
     rad.to_degrees()
 }
 
-/// Judges the samples of a run against the criteria; `home` is the start position (NED, m).
+/// Judges the samples of a run against the criteria; `home` is the start position (NED, m);
+/// `landed`: the run ended at a landing its guidance detected (on the gear long enough), which
+/// counts as ending landed even if the last sample has the gear a bounce's millimetres up.
 pub fn judge(
     c: &Criteria,
     samples: &[Sample],
     home: &Vector3<f64>,
     aborted: Option<&str>,
+    landed: bool,
 ) -> Verdict {
     let airborne: Vec<&Sample> = samples
         .iter()
@@ -153,7 +157,7 @@ pub fn judge(
         .map(|s| s.state.rotor_speed_rad_s() / s.rotor_speed_reference_rad_s)
         .fold(f64::INFINITY, f64::min);
     let last = samples.last();
-    let ended_landed = last.is_some_and(|s| s.state.on_ground) && !airborne.is_empty();
+    let ended_landed = (landed || last.is_some_and(|s| s.state.on_ground)) && !airborne.is_empty();
     let figures = Figures {
         peak_ground_speed_m_s: samples
             .iter()
@@ -274,5 +278,73 @@ pub fn judge(
         checks,
         figures,
         aborted: aborted.map(str::to_string),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use autopilot::state::VehicleState;
+    use nalgebra::UnitQuaternion;
+    use sim::controls::Controls;
+    use sim::plant::Schedule;
+
+    /// A sample at gear height `height_m`, on the gear or not, sinking at 1 m/s.
+    fn sample(time_s: f64, height_m: f64, on_ground: bool) -> Sample {
+        Sample {
+            time_s,
+            state: VehicleState {
+                time_s,
+                pos_ned_m: Vector3::new(0.0, 0.0, -height_m),
+                vel_ned_m_s: Vector3::new(0.0, 0.0, 1.0),
+                air_vel_body_m_s: Vector3::zeros(),
+                ned_from_body: UnitQuaternion::identity(),
+                omega_body_rad_s: Vector3::zeros(),
+                schedule: Schedule {
+                    airspeed_m_s: 0.0,
+                    rotor_speed_rad_s: 33.3,
+                },
+                power_fraction: 0.5,
+                height_agl_m: height_m,
+                on_ground,
+                controls: Controls::default(),
+            },
+            reference: None,
+            commands: Controls::default(),
+            step: 0,
+            pitch_trim_rad: None,
+            propeller_pitch_rad: [0.0; 2],
+            rotor_speed_reference_rad_s: 33.3,
+            failures_detected: 0,
+        }
+    }
+
+    #[test]
+    fn a_run_ended_at_a_detected_landing_counts_as_landed_even_a_bounce_up() {
+        let criteria = Criteria {
+            must_land: true,
+            ..Criteria::default()
+        };
+        let must_land = |samples: &[Sample], landed: bool| {
+            judge(&criteria, samples, &Vector3::zeros(), None, landed)
+                .checks
+                .iter()
+                .find(|c| c.name == "must_land")
+                .map(|c| c.passed)
+        };
+        let down = [sample(0.0, 10.0, false), sample(1.0, 0.0, true)];
+        // The last sample one period after the detector's decision, the gear 1 mm up.
+        let bounced = [
+            sample(0.0, 10.0, false),
+            sample(1.0, 0.0, true),
+            sample(1.1, 0.001, false),
+        ];
+        let hovering = [sample(0.0, 10.0, false), sample(1.0, 10.0, false)];
+        assert_eq!(must_land(&down, false), Some(true));
+        assert_eq!(must_land(&bounced, true), Some(true));
+        assert_eq!(must_land(&bounced, false), Some(false));
+        assert_eq!(must_land(&hovering, false), Some(false));
+        // Never airborne: no landing, whatever the detector says.
+        assert_eq!(must_land(&[sample(0.0, 0.0, true)], true), Some(false));
     }
 }

@@ -281,7 +281,14 @@ pub fn run(scenario: &Scenario, setup: RunSetup) -> Result<Run> {
         }
         flight.step();
     }
-    let verdict = criteria::judge(&scenario.criteria, &samples, &home, aborted.as_deref());
+    let landed = flight.status().landed;
+    let verdict = criteria::judge(
+        &scenario.criteria,
+        &samples,
+        &home,
+        aborted.as_deref(),
+        landed,
+    );
     Ok(Run {
         scenario: scenario.clone(),
         plant,
