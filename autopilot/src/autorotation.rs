@@ -8,8 +8,10 @@
 //! axial flow; the differential pitch Pd still trims yaw), and the speed is held by the pitch
 //! attitude, as in any helicopter's glide. Phases, by height above the ground:
 //!
-//! - **glide** (above `flare_height_m`): toward a point (home) or straight ahead at
-//!   `glide_speed_m_s`; the flight path is what the power balance gives;
+//! - **glide** (above `flare_height_m`): toward a point (home) when it lies ahead of the
+//!   beam, else into the wind estimate when that blows from ahead of the beam (less ground
+//!   speed left at the touch-down), else straight ahead, at `glide_speed_m_s`; the flight path
+//!   is what the power balance gives;
 //! - **flare** (below `flare_height_m`, or earlier when the ground is nearer than
 //!   `flare_time_s` at the present sink rate; down to the cushion): the speed target starts at
 //!   the forward speed of the flare's entry and falls to `touchdown_speed_m_s`, nose up: the
@@ -64,6 +66,14 @@
 //! over (2.6 m/s). A flare that starts 3 s above the ground instead of 2.5 s eases off higher
 //! and keeps more speed (19–25 m/s). Holding the flare's attitude while the sink is still
 //! above the cushion's ballooned: 48 of 64 failed, up to 3.9 m/s vertical.
+//!
+//! The glide into the wind and the cushion at 6.3 m (chosen on seeds 0–47 with the gusts as
+//! drawn once a control period, checked on seeds 48–111): turning into `engine_failure_60`'s
+//! wind from 30° takes the worst touch-down over the ground of seeds 0–47 from 23.39 to
+//! 23.20 m/s, the least from 14.7 to 13.1 m/s. A cushion that starts 0.3 m higher spends the
+//! forward speed over a longer cushion: 47 of seeds 0–47 and 58 of seeds 48–111 meet the
+//! criteria (at 6 m: 47 and 56; at 6.5 m the sink takes over, 2.6 m/s; 7 m: 36 of 48). The
+//! worst seed, 106, touches down at 5.4 m/s vertical either way.
 //!
 //! Why the 8 m/s is out of reach, an energy estimate: below about 25 m/s the
 //! deceleration of a pitch attitude within 25° (about 3.5 m/s² at 22°, measured) no longer

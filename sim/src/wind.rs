@@ -2,8 +2,10 @@
 //! model), seeded and advanced by the run loop.
 //!
 //! The plant derivative does not own the wind: the run loop calls [`Wind::step`] once per
-//! integration step and hands [`Wind::steady_ned`] and [`Wind::gust_body`] to the derivative,
-//! which keeps the derivative a pure function of state and inputs (RK4 stages see one wind).
+//! control period and hands [`Wind::steady_ned`] and [`Wind::gust_body`] to the derivative,
+//! which keeps the derivative a pure function of state and inputs (every RK4 stage of every
+//! step in the period sees one wind), and a seed the same gusts whatever step the plant
+//! takes.
 //!
 //! Turbulence (MIL-F-8785C, *Flying Qualities of Piloted Airplanes*, 1980, continuous random
 //! turbulence, Dryden form and low-altitude model; the same in MIL-HDBK-1797), at true airspeed

@@ -87,16 +87,16 @@ impl StateLayout {
 /// Integration step in the air (s), the control period: 19° of rotor azimuth at 318 rpm.
 /// Chosen by the step-accuracy comparison against 0.5 ms (the binary's `step_accuracy`, the
 /// bench's `--step-study`), whose thresholds are 0.05 m/s, 0.05 m and 0.1° RMS over the
-/// envelope and 1 % of a 1° doublet's peak: at 10 ms the envelope stays within 0.009 m/s,
-/// 0.008 m and 0.032° RMS and the doublets within 7e-4 of their peak (at 5 ms: 1e-5 m/s,
+/// envelope and 1 % of a 1° doublet's peak: at 10 ms the envelope stays within 0.006 m/s,
+/// 0.004 m and 0.018° RMS and the doublets within 7e-4 of their peak (at 5 ms: 1e-5 m/s,
 /// 2e-6 m, 3e-5° and 6e-5). The doublets grow as RK4's h⁴ (12× for twice the step); the
 /// envelope's differences are not in its transients but in the slow drift of the pitch
 /// attitude and Pa along the direction in which the two trade for the same longitudinal
-/// force (up to 0.03° and 0.02° in the hover after the deceleration), which the SCAS's
-/// integrators settle wherever the small bias of the coarser step leaves them. Over the
-/// failure campaign (13 scenarios × 48 turbulence seeds, the same gusts at either step) the
-/// 10 ms plant meets the criteria on 614 runs, the 5 ms plant on 611, the touch-downs of the
-/// marginal runs within 0.1 m/s of each other.
+/// force (up to 0.03° and 0.02° in the hover after the deceleration, as first measured),
+/// which the SCAS's integrators settle wherever the small bias of the coarser step leaves
+/// them. Over the failure campaign (13 scenarios × 48 turbulence seeds, the same gusts at
+/// either step) the 10 ms plant met the criteria on 614 of 624 runs, the 5 ms plant on 611,
+/// the touch-downs of the marginal runs within 0.1 m/s of each other.
 pub const AIR_STEP_S: f64 = 0.01;
 
 /// The nonlinear plant's fixed RK4 steps (s): [`Plant::step_s`] is `ground_s` where the gear is
