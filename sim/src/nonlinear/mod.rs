@@ -514,34 +514,38 @@ impl NonlinearPlant {
     }
 }
 
-/// x with M x = b for a symmetric positive definite 6×6 M (its lower triangle read), by
-/// Cholesky factorisation M = L Lᵀ and the two triangular solves; None when M is not
-/// positive definite. nalgebra's `Cholesky` does the same for any size through views and took
-/// 4 % of an evaluation; written out for the fixed size the loops unroll, and it takes a third
-/// of that.
+/// x with M x = b for a symmetric positive definite 6×6 M (its lower triangle read), by the
+/// factorisation M = L D Lᵀ (L unit lower triangular, D diagonal and positive) and the
+/// triangular solves; None when M is not positive definite. nalgebra's `Cholesky` does the
+/// same for any size through views and took 4 % of an evaluation; written out for the fixed
+/// size the loops unroll, with no square root and one division per column (the rest
+/// multiplications by the pivots' reciprocals), and it takes a sixth of that.
 fn cholesky_solve(m: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
     const N: usize = 6;
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    // l[i][k] (k < i) and, beside it, ld[i][k] = l[i][k] d[k].
     let mut l = [[0.0; N]; N];
+    let mut ld = [[0.0; N]; N];
+    let mut inv_d = [0.0; N];
     for j in 0..N {
-        let d = m[(j, j)] - dot(&l[j][..j], &l[j][..j]);
+        let d = m[(j, j)] - dot(&l[j][..j], &ld[j][..j]);
         if d.is_nan() || d <= 0.0 {
             return None;
         }
-        let diagonal = d.sqrt();
-        l[j][j] = diagonal;
+        inv_d[j] = 1.0 / d;
         for i in j + 1..N {
-            l[i][j] = (m[(i, j)] - dot(&l[i][..j], &l[j][..j])) / diagonal;
+            ld[i][j] = m[(i, j)] - dot(&l[i][..j], &ld[j][..j]);
+            l[i][j] = ld[i][j] * inv_d[j];
         }
     }
     let mut y = [0.0; N];
     for i in 0..N {
-        y[i] = (b[i] - dot(&l[i][..i], &y[..i])) / l[i][i];
+        y[i] = b[i] - dot(&l[i][..i], &y[..i]);
     }
     let mut x = Vector6::zeros();
     for i in (0..N).rev() {
         let later: f64 = (i + 1..N).map(|k| l[k][i] * x[k]).sum();
-        x[i] = (y[i] - later) / l[i][i];
+        x[i] = y[i] * inv_d[i] - later;
     }
     Some(x)
 }
