@@ -134,6 +134,10 @@ const INTO_WIND_MIN_M_S: f64 = 1.0;
 /// How far off the track the wind may come from for a landing to turn into it (deg); farther
 /// round, the turn would take the height and the room the landing has.
 const INTO_WIND_WITHIN_DEG: f64 = 90.0;
+/// How far ahead of the track flown a run-on landing's target may point toward the wind
+/// (deg): within the 25° at which a target off the nose waits at low speed, so the turn is
+/// flown at the run-on speed.
+const INTO_WIND_STEP_DEG: f64 = 15.0;
 
 /// How far the upwind direction lies from `track_rad` (rad, positive to the right), when the
 /// wind estimate `wind_ned_m_s` (NED, m/s) is one a landing turns into (see
@@ -144,10 +148,6 @@ pub fn into_wind_offset_rad(wind_ned_m_s: Option<Vector2<f64>>, track_rad: f64) 
         .map(|w| wrap_pi((-w.y).atan2(-w.x) - track_rad))
         .filter(|off| off.abs() <= INTO_WIND_WITHIN_DEG.to_radians())
 }
-/// How far ahead of the track flown a run-on landing's target may point toward the wind
-/// (deg): within the 25° at which a target off the nose waits at low speed, so the turn is
-/// flown at the run-on speed.
-const INTO_WIND_STEP_DEG: f64 = 15.0;
 
 /// Gain of the heading reference's final approach, heading rate per radian of heading error
 /// (1/s).

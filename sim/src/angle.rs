@@ -14,9 +14,39 @@ pub fn wrap_pi(a: f64) -> f64 {
     if w <= -PI { w + 2.0 * PI } else { w }
 }
 
+/// `a` brought into (−π, π] by at most one turn, as [`wrap_pi`] does for any angle within
+/// (−3π, 3π), and without a branch or a library call, so that a loop over an array of angles
+/// runs in vector lanes (the blade-element kernel's angles of attack: blade pitch and twist
+/// added to an `atan2`). An angle farther out, or NaN, stays outside (−π, π]: the caller
+/// checks and wraps it with [`wrap_pi`].
+#[inline(always)]
+pub fn wrap_pi_one_turn(a: f64) -> f64 {
+    if a > PI {
+        a - 2.0 * PI
+    } else if a <= -PI {
+        a + 2.0 * PI
+    } else {
+        a
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_turn_is_the_full_wrap_within_three_half_turns_either_side() {
+        for i in -30_000..=30_000 {
+            let a = 3.0 * PI * f64::from(i) / 30_001.0;
+            assert_eq!(wrap_pi_one_turn(a).to_bits(), wrap_pi(a).to_bits(), "{a}");
+        }
+        for a in [PI, -PI, PI.next_up(), (-PI).next_down(), 0.0] {
+            assert_eq!(wrap_pi_one_turn(a).to_bits(), wrap_pi(a).to_bits(), "{a}");
+        }
+        // Farther out, or NaN: left outside for the caller to see.
+        assert!(wrap_pi_one_turn(3.5 * PI) > PI);
+        assert!(wrap_pi_one_turn(f64::NAN).is_nan());
+    }
 
     #[test]
     fn wraps_into_the_half_open_interval() {

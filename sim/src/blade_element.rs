@@ -25,7 +25,7 @@
 //! function.
 
 use crate::aerofoil::{self, Aerofoil};
-use crate::angle::wrap_pi;
+use crate::angle::{wrap_pi, wrap_pi_one_turn};
 use crate::fastmath;
 use std::cell::Cell;
 use std::f64::consts::PI;
@@ -238,8 +238,8 @@ fn chunk(
     let [ft, fn_] = scratch.force.each_mut().map(|a| &mut a[..m]);
     let cell = &mut scratch.cell[..m];
     // Velocities, angle of attack and Mach, in lanes. An angle of attack past ±π (the blade
-    // pitch added to reverse flow) is brought back by one turn, as `wrap_pi` does (the same
-    // bits) for any angle within ±3π; one still outside (±π], or NaN, is flagged.
+    // pitch added to reverse flow) is brought back by one turn; one still outside (−π, π],
+    // or NaN, is flagged.
     let mut outside = false;
     for j in 0..m {
         let t = flow.along_m_s + radius[j] * flow.along_per_m;
@@ -248,14 +248,7 @@ fn chunk(
         ut[j] = t;
         up[j] = p;
         w[j] = s;
-        let a = flow.pitch_rad + twist[j] - fastmath::atan2(p, t);
-        let a = if a > PI {
-            a - 2.0 * PI
-        } else if a <= -PI {
-            a + 2.0 * PI
-        } else {
-            a
-        };
+        let a = wrap_pi_one_turn(flow.pitch_rad + twist[j] - fastmath::atan2(p, t));
         outside |= !(a > -PI && a <= PI);
         alpha[j] = a;
         mach[j] = s * flow.inv_sound_s_m;

@@ -124,12 +124,7 @@ pub fn mass_flow(ct: f64, mu2: f64, mu_z: f64, inflow: f64) -> f64 {
     let lambda_h = (0.5 * ct.abs()).sqrt();
     if lambda_h > 1e-9 {
         let x = ct.signum() * mu_z / lambda_h;
-        // Outside a real descent the weight is zero: the edgewise ratio is not needed.
-        let w = if x < VRS_ONSET {
-            vortex_ring_weight(x, mu2.sqrt() / lambda_h)
-        } else {
-            0.0
-        };
+        let w = vortex_ring_weight(x, mu2.sqrt() / lambda_h);
         if w > 0.0 {
             let empirical = lambda_h / vortex_ring_ratio(x);
             axial2 = (1.0 - w) * axial2 + w * empirical * empirical;

@@ -419,7 +419,7 @@ impl NonlinearPlant {
         // so. A singular mass matrix (no aircraft the file validation accepts has one) gives
         // NaN accelerations, which every runner's non-finite check reports and stops on; zeros
         // would fly on as if nothing had happened.
-        let y = cholesky_solve(&m_eff, &rhs).unwrap_or_else(|| {
+        let y = ldlt_solve(&m_eff, &rhs).unwrap_or_else(|| {
             m_eff
                 .lu()
                 .solve(&rhs)
@@ -520,7 +520,7 @@ impl NonlinearPlant {
 /// same for any size through views and took 4 % of an evaluation; written out for the fixed
 /// size (the loops unroll), with no square root and one division per column (the rest
 /// multiplications by the pivots' reciprocals), the whole evaluation is about 5 % cheaper.
-fn cholesky_solve(m: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
+fn ldlt_solve(m: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
     const N: usize = 6;
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     // l[i][k] (k < i) and, beside it, ld[i][k] = l[i][k] d[k].
@@ -662,15 +662,15 @@ mod tests {
         let a = Matrix6::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
         let m = a * a.transpose() + Matrix6::identity() * 0.5;
         let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -0.25, 4.0);
-        let x = cholesky_solve(&m, &b).expect("positive definite");
+        let x = ldlt_solve(&m, &b).expect("positive definite");
         let lu = m.lu().solve(&b).unwrap();
         assert!((x - lu).norm() < 1e-12 * lu.norm(), "{x} {lu}");
         assert!((m * x - b).norm() < 1e-12 * b.norm());
         // Indefinite, or NaN: refused (the caller falls back to LU).
         let mut indefinite = m;
         indefinite[(2, 2)] = -1.0;
-        assert!(cholesky_solve(&indefinite, &b).is_none());
-        assert!(cholesky_solve(&(m * f64::NAN), &b).is_none());
+        assert!(ldlt_solve(&indefinite, &b).is_none());
+        assert!(ldlt_solve(&(m * f64::NAN), &b).is_none());
     }
 
     #[test]

@@ -98,11 +98,6 @@ pub struct WakeParameters {
 }
 
 impl WakeParameters {
-    /// The wake skew angle χ (rad), in [0, π/2].
-    pub fn skew_rad(&self) -> f64 {
-        self.skew_sin_cos.0.atan2(self.skew_sin_cos.1)
-    }
-
     /// tan(χ/2) = sin χ / (1 + cos χ).
     pub fn tan_half_skew(&self) -> f64 {
         self.skew_sin_cos.0 / (1.0 + self.skew_sin_cos.1)
@@ -311,7 +306,8 @@ mod tests {
         };
         let s = settle(&f, [0.02, 0.0, 0.0]);
         let w = wake(s[0], f.mu, f.mu_z);
-        let expected = 15.0 * PI / 32.0 * (w.skew_rad() / 2.0).tan();
+        let skew_rad = w.skew_sin_cos.0.atan2(w.skew_sin_cos.1);
+        let expected = 15.0 * PI / 32.0 * (skew_rad / 2.0).tan();
         assert_relative_eq!(s[2] / s[0], expected, max_relative = 1e-6);
         assert!(s[2] > 0.0, "more inflow at the rear");
         // Momentum theory in forward flight: CT = 2 λ0 V_T.
